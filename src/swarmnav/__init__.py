@@ -1,0 +1,31 @@
+"""swarmnav: decentralized drone-swarm formation keeping and collision avoidance, simulated
+and measured.
+
+>>> import swarmnav
+>>> result = swarmnav.simulate(swarmnav.load_scenario("open"), controller="direct", seed=1)
+>>> result.metrics["all_arrived"]
+True
+"""
+
+from swarmnav.controllers import (
+    Command,
+    CompiledController,
+    Controller,
+    DroneObservation,
+    Observations,
+    PerDroneController,
+    controller_names,
+    make_controller,
+    register,
+)
+from swarmnav.engine import Simulation, simulate
+from swarmnav.result import Result, read_run
+from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scenario
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Command", "CompiledController", "Controller", "DroneObservation", "Observations",
+    "PerDroneController", "Result", "Scenario", "ScenarioError", "Simulation", "builtin_names",
+    "controller_names", "load_scenario", "make_controller", "read_run", "register", "simulate",
+]

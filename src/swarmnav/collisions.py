@@ -1,0 +1,183 @@
+"""Contacts and clearances: bodies (discs of diameter ``width``) against obstacles and each other.
+
+A contact is counted once when it begins: each drone remembers up to :data:`SLOTS` obstacles and
+drones it currently touches, and a new event is raised only for a pair not touching the step
+before. The smallest clearance (body edge to obstacle, body edge to body edge) is tracked every
+step with an exact nearest search that widens ring by ring over the uniform grids.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from swarmnav.geometry import cell_of, signed_distance
+
+SLOTS = 4
+
+# event kinds raised here (the engine owns the full list)
+EV_OBSTACLE_COLLISION = 2
+EV_DRONE_COLLISION = 3
+
+
+@njit(cache=True)
+def _remember(slots, i, other):
+    """Whether ``other`` was already among drone ``i``'s contacts; adds it if not."""
+    for s in range(SLOTS):
+        if slots[i, s] == other:
+            return True
+    for s in range(SLOTS):
+        if slots[i, s] < 0:
+            slots[i, s] = other
+            return False
+    slots[i, SLOTS - 1] = other
+    return False
+
+
+@njit(cache=True)
+def _forget_absent(slots, i, touching, n_touching):
+    for s in range(SLOTS):
+        if slots[i, s] < 0:
+            continue
+        still = False
+        for q in range(n_touching):
+            if touching[q] == slots[i, s]:
+                still = True
+        if not still:
+            slots[i, s] = -1
+
+
+@njit(cache=True)
+def nearest_obstacle(px, py, kind, circle, segments, seg_start, seg_end, bound,
+                     ox0, oy0, ocell, onx, ony, ostart, oitems, touch, touching):
+    """Signed distance from the point to the nearest obstacle (inf if there is none), and the
+    ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count)."""
+    best = np.inf
+    count = 0
+    if kind.shape[0] == 0:
+        return best, count
+    cx, cy = cell_of(px, py, ox0, oy0, ocell, onx, ony)
+    ring = 0
+    max_ring = max(onx, ony)
+    while ring <= max_ring:
+        for iy in range(cy - ring, cy + ring + 1):
+            if iy < 0 or iy >= ony:
+                continue
+            for ix in range(cx - ring, cx + ring + 1):
+                if ix < 0 or ix >= onx:
+                    continue
+                if abs(ix - cx) != ring and abs(iy - cy) != ring:
+                    continue
+                c = iy * onx + ix
+                for q in range(ostart[c], ostart[c + 1]):
+                    k = oitems[q]
+                    ddx = bound[k, 0] - px
+                    ddy = bound[k, 1] - py
+                    if math.sqrt(ddx * ddx + ddy * ddy) - bound[k, 2] > max(best, touch):
+                        continue
+                    d = signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end)
+                    if d < best:
+                        best = d
+                    if d < touch:
+                        seen = False
+                        for t in range(count):
+                            if touching[t] == k:
+                                seen = True
+                        if not seen and count < touching.shape[0]:
+                            touching[count] = k
+                            count += 1
+        # every obstacle not yet visited lies at least ring * cell away
+        if best < np.inf and best <= ring * ocell:
+            break
+        ring += 1
+    return best, count
+
+
+@njit(cache=True)
+def check_contacts(step, pos, present, active, body_width,
+                   kind, circle, segments, seg_start, seg_end, bound,
+                   ox0, oy0, ocell, onx, ony, ostart, oitems,
+                   dx0, dy0, dcell, dnx, dny, dstart, ditems,
+                   obstacle_slots, drone_slots, clearance_out, separation_out,
+                   ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count):
+    """Count new contacts as events; return the step's (min obstacle clearance, min separation)
+    and the counts of new obstacle and drone collisions."""
+    n = pos.shape[0]
+    radius = body_width / 2.0
+    touching = np.empty(SLOTS, np.int64)
+    min_clear = np.inf
+    min_sep = np.inf
+    new_obstacle = 0
+    new_drone = 0
+    for i in range(n):
+        clearance_out[i] = np.inf
+        separation_out[i] = np.inf
+        if not present[i]:
+            continue
+        px = pos[i, 0]
+        py = pos[i, 1]
+        if active[i]:
+            d, count = nearest_obstacle(px, py, kind, circle, segments, seg_start, seg_end, bound,
+                                        ox0, oy0, ocell, onx, ony, ostart, oitems, radius, touching)
+            clearance_out[i] = d - radius
+            min_clear = min(min_clear, d - radius)
+            _forget_absent(obstacle_slots, i, touching, count)
+            for q in range(count):
+                if not _remember(obstacle_slots, i, touching[q]):
+                    new_obstacle += 1
+                    e = ev_count[0]
+                    if e < ev_step.shape[0]:
+                        ev_step[e] = step
+                        ev_kind[e] = EV_OBSTACLE_COLLISION
+                        ev_drone[e] = i
+                        ev_other[e] = touching[q]
+                        ev_value[e] = d - radius
+                    ev_count[0] = e + 1
+        # nearest other drone: ring search over the drone grid
+        cx, cy = cell_of(px, py, dx0, dy0, dcell, dnx, dny)
+        best = np.inf
+        n_touch = 0
+        ring = 0
+        max_ring = max(dnx, dny)
+        while ring <= max_ring:
+            for iy in range(cy - ring, cy + ring + 1):
+                if iy < 0 or iy >= dny:
+                    continue
+                for ix in range(cx - ring, cx + ring + 1):
+                    if ix < 0 or ix >= dnx:
+                        continue
+                    if abs(ix - cx) != ring and abs(iy - cy) != ring:
+                        continue
+                    c = iy * dnx + ix
+                    for q in range(dstart[c], dstart[c + 1]):
+                        j = ditems[q]
+                        if j == i or not present[j]:
+                            continue
+                        ddx = pos[j, 0] - px
+                        ddy = pos[j, 1] - py
+                        gap = math.sqrt(ddx * ddx + ddy * ddy) - body_width
+                        if gap < best:
+                            best = gap
+                        if gap < 0.0 and j > i and n_touch < SLOTS:
+                            touching[n_touch] = j
+                            n_touch += 1
+            if best < np.inf and best + body_width <= ring * dcell:
+                break
+            ring += 1
+        separation_out[i] = best
+        min_sep = min(min_sep, best)
+        _forget_absent(drone_slots, i, touching, n_touch)
+        for q in range(n_touch):
+            if not _remember(drone_slots, i, touching[q]):
+                new_drone += 1
+                e = ev_count[0]
+                if e < ev_step.shape[0]:
+                    ev_step[e] = step
+                    ev_kind[e] = EV_DRONE_COLLISION
+                    ev_drone[e] = i
+                    ev_other[e] = touching[q]
+                    ev_value[e] = best
+                ev_count[0] = e + 1
+    return min_clear, min_sep, new_obstacle, new_drone

@@ -1,0 +1,71 @@
+"""``direct``: the reference controller without any avoidance.
+
+The head of a queue (or a drone whose leader is out of sight) flies straight at its
+destination and stops there; a follower steers at its slot ``spacing`` behind its leader at the
+leader's speed plus ``gain`` times the distance error. For tests and benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from numba import njit, prange
+from pydantic import Field
+
+from swarmnav.controllers import register
+from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
+from swarmnav.controllers.common import approach_speed, slot_behind, unit
+
+
+class DirectParams(ControllerParams):
+    gain: float = Field(0.8, gt=0, description="speed added per metre of distance error, 1/s")
+
+
+class DirectTuple(NamedTuple):
+    gain: float
+
+
+@njit(cache=True, parallel=False)
+def direct_kernel(t, position, velocity, heading, destination, leader_visible, leader_position,
+                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params,
+                  memory, out_velocity, out_mode, out_following):
+    for i in prange(position.shape[0]):
+        if not active[i]:
+            continue
+        if leader_visible[i]:
+            lx = position[i, 0] + leader_position[i, 0]
+            ly = position[i, 1] + leader_position[i, 1]
+            sx, sy = slot_behind(lx, ly, leader_heading[i], config.spacing, 0.0)
+            dx = sx - position[i, 0]
+            dy = sy - position[i, 1]
+            lvx = velocity[i, 0] + leader_velocity[i, 0]
+            lvy = velocity[i, 1] + leader_velocity[i, 1]
+            error = math.sqrt(leader_position[i, 0] ** 2 + leader_position[i, 1] ** 2) - config.spacing
+            speed = max(0.0, min(config.max_speed, math.sqrt(lvx * lvx + lvy * lvy) + params.gain * error))
+            speed = min(speed, params.gain * math.sqrt(dx * dx + dy * dy) + math.sqrt(lvx * lvx + lvy * lvy))
+            ux, uy = unit(dx, dy)
+            out_velocity[i, 0] = speed * ux
+            out_velocity[i, 1] = speed * uy
+            out_mode[i] = FORMATION
+            out_following[i] = True
+        else:
+            dx = destination[i, 0] - position[i, 0]
+            dy = destination[i, 1] - position[i, 1]
+            dist = math.sqrt(dx * dx + dy * dy)
+            speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+            ux, uy = unit(dx, dy)
+            out_velocity[i, 0] = speed * ux
+            out_velocity[i, 1] = speed * uy
+            out_mode[i] = SELF_LEAD
+            out_following[i] = False
+
+
+@register
+class Direct(CompiledController):
+    """Straight to the destination or the slot; no obstacle avoidance."""
+
+    name = "direct"
+    Params = DirectParams
+    ParamsTuple = DirectTuple
+    kernel = direct_kernel

@@ -1,0 +1,196 @@
+"""Geometry kernels: rays against circles and segments, distances, point in polygon, and the
+uniform grids the engine uses for obstacle and neighbour queries.
+
+Everything here is a numba ``njit`` function at module level over plain floats and numpy
+arrays (``cache=True``); with ``NUMBA_DISABLE_JIT=1`` the same code runs as Python.
+
+An obstacle is either a circle or a closed polygon (rectangles are polygons). The world keeps,
+per obstacle ``k``: ``kind[k]`` (:data:`CIRCLE` or :data:`POLYGON`), ``circle[k] = (cx, cy, r)``
+and the range ``seg_start[k]:seg_end[k]`` of its edges in ``segments`` (rows ``x1, y1, x2, y2``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+CIRCLE = 0
+POLYGON = 1
+INF = np.inf
+
+
+@njit(cache=True)
+def ray_circle(ox, oy, dx, dy, cx, cy, r):
+    """Distance along the unit ray (o, d) to the circle, 0 if o is inside, inf if missed."""
+    fx = ox - cx
+    fy = oy - cy
+    c = fx * fx + fy * fy - r * r
+    if c <= 0.0:
+        return 0.0
+    b = fx * dx + fy * dy
+    if b >= 0.0:
+        return INF
+    disc = b * b - c
+    if disc < 0.0:
+        return INF
+    return -b - math.sqrt(disc)
+
+
+@njit(cache=True)
+def ray_segment(ox, oy, dx, dy, x1, y1, x2, y2):
+    """Distance along the unit ray (o, d) to the segment, inf if missed."""
+    ex = x2 - x1
+    ey = y2 - y1
+    denom = dx * ey - dy * ex
+    if denom == 0.0:
+        return INF
+    wx = x1 - ox
+    wy = y1 - oy
+    t = (wx * ey - wy * ex) / denom
+    u = (wx * dy - wy * dx) / denom
+    if t < 0.0 or u < 0.0 or u > 1.0:
+        return INF
+    return t
+
+
+@njit(cache=True)
+def point_segment_distance(px, py, x1, y1, x2, y2):
+    ex = x2 - x1
+    ey = y2 - y1
+    length2 = ex * ex + ey * ey
+    u = 0.0
+    if length2 > 0.0:
+        u = ((px - x1) * ex + (py - y1) * ey) / length2
+        u = min(1.0, max(0.0, u))
+    qx = x1 + u * ex - px
+    qy = y1 + u * ey - py
+    return math.sqrt(qx * qx + qy * qy)
+
+
+@njit(cache=True)
+def inside_polygon(px, py, segments, start, end):
+    """Crossing-number test against the closed polygon made of ``segments[start:end]``."""
+    inside = False
+    for s in range(start, end):
+        x1 = segments[s, 0]
+        y1 = segments[s, 1]
+        x2 = segments[s, 2]
+        y2 = segments[s, 3]
+        if (y1 > py) != (y2 > py):
+            x_cross = x1 + (py - y1) * (x2 - x1) / (y2 - y1)
+            if px < x_cross:
+                inside = not inside
+    return inside
+
+
+@njit(cache=True)
+def ray_obstacle(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
+    """Distance along the unit ray to obstacle ``k`` (0 when starting inside it)."""
+    if kind[k] == CIRCLE:
+        return ray_circle(ox, oy, dx, dy, circle[k, 0], circle[k, 1], circle[k, 2])
+    if inside_polygon(ox, oy, segments, seg_start[k], seg_end[k]):
+        return 0.0
+    best = INF
+    for s in range(seg_start[k], seg_end[k]):
+        t = ray_segment(ox, oy, dx, dy, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
+        if t < best:
+            best = t
+    return best
+
+
+@njit(cache=True)
+def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
+    """Distance from the point to obstacle ``k``'s boundary, negative inside it."""
+    if kind[k] == CIRCLE:
+        ddx = px - circle[k, 0]
+        ddy = py - circle[k, 1]
+        return math.sqrt(ddx * ddx + ddy * ddy) - circle[k, 2]
+    best = INF
+    for s in range(seg_start[k], seg_end[k]):
+        d = point_segment_distance(px, py, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
+        if d < best:
+            best = d
+    if inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+        return -best
+    return best
+
+
+@njit(cache=True)
+def wrap_angle(a):
+    """The angle in [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+# --- uniform grids --------------------------------------------------------------------------
+# A grid is (x0, y0, cell, nx, ny) plus CSR arrays: the items of cell c are
+# items[start[c]:start[c + 1]]. Static obstacles are binned once by bounding box; drones are
+# re-binned every step by counting sort (bin_points).
+
+
+@njit(cache=True)
+def cell_of(x, y, x0, y0, cell, nx, ny):
+    """Clamped (ix, iy) of the cell holding (x, y)."""
+    ix = int(math.floor((x - x0) / cell))
+    iy = int(math.floor((y - y0) / cell))
+    ix = min(nx - 1, max(0, ix))
+    iy = min(ny - 1, max(0, iy))
+    return ix, iy
+
+
+@njit(cache=True)
+def cell_span(x, y, radius, x0, y0, cell, nx, ny):
+    """Clamped cell index bounds (ix0, ix1, iy0, iy1), inclusive, of a disc's bounding box."""
+    ix0, iy0 = cell_of(x - radius, y - radius, x0, y0, cell, nx, ny)
+    ix1, iy1 = cell_of(x + radius, y + radius, x0, y0, cell, nx, ny)
+    return ix0, ix1, iy0, iy1
+
+
+@njit(cache=True)
+def bin_points(xy, active, x0, y0, cell, nx, ny, start, items):
+    """Counting sort of the active points into cells; fills ``start`` (nx*ny+1) and ``items``.
+
+    Points are listed in index order within a cell, which keeps every query deterministic.
+    """
+    ncell = nx * ny
+    start[:] = 0
+    n = xy.shape[0]
+    cells = np.empty(n, np.int64)
+    for i in range(n):
+        if active[i]:
+            ix, iy = cell_of(xy[i, 0], xy[i, 1], x0, y0, cell, nx, ny)
+            c = iy * nx + ix
+            cells[i] = c
+            start[c + 1] += 1
+        else:
+            cells[i] = -1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:ncell].copy()
+    for i in range(n):
+        c = cells[i]
+        if c >= 0:
+            items[fill[c]] = i
+            fill[c] += 1
+
+
+def bin_boxes(boxes: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny: int):
+    """CSR grid of items by bounding box ``(xmin, ymin, xmax, ymax)``; built once, in numpy."""
+    cells_per_item = []
+    for k, (bx0, by0, bx1, by1) in enumerate(boxes):
+        ix0 = int(np.clip(np.floor((bx0 - x0) / cell), 0, nx - 1))
+        ix1 = int(np.clip(np.floor((bx1 - x0) / cell), 0, nx - 1))
+        iy0 = int(np.clip(np.floor((by0 - y0) / cell), 0, ny - 1))
+        iy1 = int(np.clip(np.floor((by1 - y0) / cell), 0, ny - 1))
+        iy, ix = np.mgrid[iy0 : iy1 + 1, ix0 : ix1 + 1]
+        cells_per_item.append(((iy * nx + ix).ravel(), np.full(ix.size, k)))
+    start = np.zeros(nx * ny + 1, np.int64)
+    if not cells_per_item:
+        return start, np.zeros(0, np.int64)
+    cells = np.concatenate([c for c, _ in cells_per_item])
+    ids = np.concatenate([i for _, i in cells_per_item])
+    order = np.lexsort((ids, cells))
+    counts = np.bincount(cells, minlength=nx * ny)
+    start[1:] = np.cumsum(counts)
+    return start, ids[order].astype(np.int64)

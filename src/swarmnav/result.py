@@ -1,0 +1,85 @@
+"""The result of a run and its files (SPEC §3): ``metrics.json``, ``trajectory.parquet``,
+``scenario.yaml`` and ``events.jsonl``."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import yaml
+
+from swarmnav.scenarios.model import Scenario
+from swarmnav.world import World
+
+
+@dataclass
+class Result:
+    """What a run produced.
+
+    Attributes:
+        scenario: the fully resolved scenario that ran (seed set, defaults filled).
+        controller: the controller's name.
+        seed: the run's seed.
+        metrics: the ``metrics.json`` mapping.
+        trajectory: one row per drone per recorded step (``pyarrow.Table``).
+        events: mode switches, faults, collisions, arrivals, in order.
+        world: the resolved world (obstacles, spawn, destinations), for plots.
+    """
+
+    scenario: Scenario
+    controller: str
+    seed: int
+    metrics: dict
+    trajectory: pa.Table
+    events: list[dict]
+    world: World
+
+    @property
+    def status(self) -> str:
+        return self.metrics["status"]
+
+    def save(self, directory: str | Path) -> Path:
+        """Write the four files into ``directory`` (created if needed); returns it."""
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        _atomic_write(out / "metrics.json", json.dumps(self.metrics, indent=2, allow_nan=False) + "\n")
+        _atomic_write(
+            out / "scenario.yaml",
+            yaml.safe_dump(self.scenario.model_dump(mode="json"), sort_keys=False),
+        )
+        _atomic_write(out / "events.jsonl", "".join(json.dumps(e) + "\n" for e in self.events))
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=".trajectory.", suffix=".parquet")
+        os.close(fd)
+        try:
+            pq.write_table(self.trajectory, tmp, compression="zstd")
+            os.replace(tmp, out / "trajectory.parquet")
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        return out
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def read_run(directory: str | Path) -> tuple[dict, pa.Table, Scenario, list[dict]]:
+    """Read a run directory back: metrics, trajectory, scenario and events."""
+    d = Path(directory)
+    metrics = json.loads((d / "metrics.json").read_text())
+    trajectory = pq.read_table(d / "trajectory.parquet")
+    scenario = Scenario.model_validate(yaml.safe_load((d / "scenario.yaml").read_text()))
+    events = [json.loads(line) for line in (d / "events.jsonl").read_text().splitlines() if line]
+    return metrics, trajectory, scenario, events

@@ -1,0 +1,238 @@
+"""The scenario schema (SPEC §2): pydantic models that reject unknown keys and non-finite numbers.
+
+Only the shape and ranges of single fields are checked here; checks that relate fields to one
+another (obstacles inside the arena, a destination inside an obstacle, ...) live in
+:mod:`swarmnav.scenarios.checks`, which reports every problem with the field it concerns.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+PositiveFloat = Annotated[float, Field(gt=0)]
+NonNegativeFloat = Annotated[float, Field(ge=0)]
+Point = tuple[float, float]
+Region = tuple[Point, Point]
+
+
+class Strict(BaseModel):
+    """Base of every scenario model: unknown keys and NaN/inf are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_assignment=True)
+
+
+class Arena(Strict):
+    width: PositiveFloat = 700.0
+    height: PositiveFloat = 500.0
+
+
+class PowerModel(Strict):
+    """Rotary-wing propulsion power (Zeng, Xu and Zhang 2019), SPEC §6, plus the drone's mass
+    for the work of acceleration."""
+
+    P0: NonNegativeFloat = 79.86
+    Pi: NonNegativeFloat = 88.63
+    U_tip: PositiveFloat = 120.0
+    v0: PositiveFloat = 4.03
+    d0: NonNegativeFloat = 0.6
+    rho: NonNegativeFloat = 1.225
+    s: NonNegativeFloat = 0.05
+    A: NonNegativeFloat = 0.503
+    mass: NonNegativeFloat = 2.0
+
+
+class DroneSpec(Strict):
+    width: PositiveFloat = 0.5
+    cruise_speed: PositiveFloat = 8.0
+    max_speed: PositiveFloat = 14.0
+    max_accel: PositiveFloat = 4.0
+    max_turn_rate: PositiveFloat = 90.0
+    power: PowerModel = PowerModel()
+
+
+class Spawn(Strict):
+    """Random spawn in ``region``; without a region, a strip along the arena's west side
+    (x from 2 % to 25 % of the width, y from 5 % to 95 % of the height), so that a scenario
+    resized from the command line keeps a sensible spawn."""
+
+    region: Region | None = None
+    min_separation: PositiveFloat = 8.0
+
+
+class Swarm(Strict):
+    count: Annotated[int, Field(ge=1)] = 5
+    squad_size: Annotated[int, Field(ge=1)] | None = None
+    spawn: Spawn = Spawn()
+    positions: list[Point] | None = None
+    drone: DroneSpec = DroneSpec()
+
+
+class Formation(Strict):
+    """``reattach``: when a drone's leader is lost or stuck, track the nearest active drone
+    ahead in the queue instead (default off: the paper's fail-safe, lead yourself)."""
+
+    shape: Literal["queue"] = "queue"
+    spacing: PositiveFloat = 12.0
+    tolerance: PositiveFloat = 1.5
+    reattach: bool = False
+
+
+class ObstacleSensor(Strict):
+    range: PositiveFloat = 40.0
+    fov: Annotated[float, Field(gt=0, le=360)] = 180.0
+    beams: Annotated[int, Field(ge=1, le=1024)] = 31
+    noise_std: NonNegativeFloat = 0.0
+    dropout: Annotated[float, Field(ge=0, le=1)] = 0.0
+
+
+class NeighbourSensor(Strict):
+    range: PositiveFloat = 150.0
+
+
+class Sensors(Strict):
+    obstacle: ObstacleSensor = ObstacleSensor()
+    neighbour: NeighbourSensor = NeighbourSensor()
+
+
+class Safety(Strict):
+    safe_distance: PositiveFloat = 2.0
+    collision_radius: PositiveFloat = 12.0
+
+
+class Circle(Strict):
+    center: Point
+    radius: PositiveFloat
+
+
+class Rectangle(Strict):
+    center: Point
+    size: tuple[PositiveFloat, PositiveFloat]
+    angle: float = 0.0
+
+
+class Obstacle(Strict):
+    """Exactly one of ``circle``, ``rectangle`` or ``polygon`` (vertices in order; concave
+    allowed, not self-intersecting)."""
+
+    circle: Circle | None = None
+    rectangle: Rectangle | None = None
+    polygon: Annotated[list[Point], Field(min_length=3)] | None = None
+
+    @model_validator(mode="after")
+    def _exactly_one_shape(self) -> Obstacle:
+        given = [k for k in ("circle", "rectangle", "polygon") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "an obstacle needs exactly one of circle, rectangle, polygon; got "
+                + (", ".join(given) if given else "none")
+            )
+        return self
+
+
+class ObstacleField(Strict):
+    """Extra random circles, seeded (by ``seed`` or else the run's seed), kept ``clearance``
+    away from every spawn position and destination."""
+
+    count: Annotated[int, Field(ge=0)] = 0
+    radius: tuple[PositiveFloat, PositiveFloat] = (2.0, 8.0)
+    clearance: NonNegativeFloat = 30.0
+    region: Region | None = None
+    seed: int | None = None
+
+    @model_validator(mode="after")
+    def _ordered_radius(self) -> ObstacleField:
+        if self.radius[0] > self.radius[1]:
+            raise ValueError(f"radius: min must be <= max, got {list(self.radius)}")
+        return self
+
+
+class Destinations(Strict):
+    """One destination per squad, drawn at random in ``region`` (default: a strip along the
+    arena's east side, x from 75 % to 98 % of the width, y from 5 % to 95 %)."""
+
+    region: Region | None = None
+
+
+class ControllerSpec(Strict):
+    name: str = "coaware"
+    params: dict[str, object] = Field(default_factory=dict)
+
+
+FaultKind = Literal["lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck"]
+TIMED_FAULTS = ("sensor_dropout", "sensor_noise", "comm_loss")
+
+
+class Fault(Strict):
+    time: NonNegativeFloat
+    drone: Annotated[int, Field(ge=1)]
+    kind: FaultKind
+    duration: PositiveFloat | None = None
+    noise_std: NonNegativeFloat | None = None
+
+    @model_validator(mode="after")
+    def _duration_when_timed(self) -> Fault:
+        if self.kind in TIMED_FAULTS and self.duration is None:
+            raise ValueError(f"duration: required for a {self.kind} fault")
+        if self.kind not in TIMED_FAULTS and self.duration is not None:
+            raise ValueError(f"duration: a {self.kind} fault has no duration")
+        if self.kind == "sensor_noise" and self.noise_std is None:
+            raise ValueError("noise_std: required for a sensor_noise fault")
+        return self
+
+
+class Scenario(Strict):
+    name: Annotated[str, Field(min_length=1)]
+    seed: int = 0
+    arena: Arena = Arena()
+    dt: PositiveFloat = 0.05
+    duration: PositiveFloat = 600.0
+    destination: Point | None = None
+    destinations: Destinations | None = None
+    arrival_radius: PositiveFloat = 15.0
+    swarm: Swarm = Swarm()
+    formation: Formation = Formation()
+    sensors: Sensors = Sensors()
+    safety: Safety = Safety()
+    obstacles: list[Obstacle] = Field(default_factory=list)
+    obstacle_field: ObstacleField | None = None
+    controller: ControllerSpec = ControllerSpec()
+    faults: list[Fault] = Field(default_factory=list)
+    record_every: Annotated[int, Field(ge=1)] = 1
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _one_destination_key(self) -> Scenario:
+        if (self.destination is None) == (self.destinations is None):
+            raise ValueError("give exactly one of destination or destinations")
+        return self
+
+    @property
+    def steps(self) -> int:
+        """Upper bound on the number of steps (the run stops early once all have arrived)."""
+        return int(round(self.duration / self.dt))
+
+    @property
+    def squad_size(self) -> int:
+        return self.swarm.squad_size or self.swarm.count
+
+    @property
+    def squad_count(self) -> int:
+        return -(-self.swarm.count // self.squad_size)
+
+    def spawn_region(self) -> Region:
+        """The spawn region, defaulting to the west strip described in :class:`Spawn`."""
+        if self.swarm.spawn.region is not None:
+            return self.swarm.spawn.region
+        w, h = self.arena.width, self.arena.height
+        return ((0.02 * w, 0.05 * h), (0.25 * w, 0.95 * h))
+
+    def destination_region(self) -> Region | None:
+        """Where per-squad destinations are drawn, or None with a single ``destination``."""
+        if self.destinations is None:
+            return None
+        if self.destinations.region is not None:
+            return self.destinations.region
+        w, h = self.arena.width, self.arena.height
+        return ((0.75 * w, 0.05 * h), (0.98 * w, 0.95 * h))

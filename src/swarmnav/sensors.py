@@ -1,0 +1,179 @@
+"""Sensors: what one drone can know, computed for all drones at once by compiled kernels.
+
+- Range sensor: ``beams`` rays fanned evenly over ``fov`` around the heading (beam 0 is the
+  rightmost, angles grow counter-clockwise), each returning the distance to the first obstacle
+  or other drone (a disc of diameter ``width``) up to ``range``, or ``inf`` for nothing. Gaussian
+  noise of ``noise_std`` is added to each return, and each beam drops out (returns nothing) with
+  probability ``dropout``. A ``sensor_dropout`` fault blanks every beam.
+- Neighbour sensing: the position, velocity and heading of the drone being followed, relative
+  to the observer, while it is within neighbour range and the link is up (``comm_loss`` cuts it).
+- GPS: own position and velocity, and the destination.
+
+Noise comes from a counter-based hash of (seed, step, drone, beam), not from a generator with
+state, so results do not depend on thread scheduling or on whether numba compiled the code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from swarmnav.geometry import cell_span, ray_circle, ray_obstacle
+
+_MASK32 = 0xFFFFFFFF
+
+
+@njit(cache=True)
+def _mix32(x):
+    # lowbias32-style integer hash on the low 32 bits; every product stays below 2**63 so that
+    # Python ints and numba int64 agree bit for bit.
+    x &= _MASK32
+    x ^= x >> 16
+    x = (x * 0x7FEB352D) & _MASK32
+    x ^= x >> 15
+    x = (x * 0x5BD1E995) & _MASK32
+    x ^= x >> 16
+    return x
+
+
+@njit(cache=True)
+def hash_uniform(seed, step, drone, index):
+    """A uniform number in (0, 1) fixed by its four integer keys."""
+    h = _mix32(seed ^ 0x9E3779B9)
+    h = _mix32(h ^ step)
+    h = _mix32(h ^ (drone * 0x3C6EF372 & _MASK32))
+    h = _mix32(h ^ index)
+    return (h + 0.5) / 4294967296.0
+
+
+@njit(cache=True)
+def hash_normal(seed, step, drone, index):
+    """A standard normal number (Box-Muller on two keyed uniforms)."""
+    u1 = hash_uniform(seed, step, drone, 2 * index)
+    u2 = hash_uniform(seed, step, drone, 2 * index + 1)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+def beam_angles(beams: int, fov_deg: float) -> np.ndarray:
+    """Beam directions relative to the heading, in radians, rightmost first."""
+    if beams == 1:
+        return np.zeros(1)
+    half = math.radians(fov_deg) / 2.0
+    if fov_deg >= 360.0:
+        return np.linspace(-math.pi, math.pi, beams, endpoint=False)
+    return np.linspace(-half, half, beams)
+
+
+@njit(cache=True)
+def cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
+               kind, circle, segments, seg_start, seg_end, bound,
+               ox0, oy0, ocell, onx, ony, ostart, oitems,
+               dx0, dy0, dcell, dnx, dny, dstart, ditems, out):
+    """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit)."""
+    px = pos[i, 0]
+    py = pos[i, 1]
+    nb = beam_angles.shape[0]
+    for b in range(nb):
+        out[b] = np.inf
+    if kind.shape[0] > 0:
+        ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
+        total = 0
+        for iy in range(iy0, iy1 + 1):
+            for ix in range(ix0, ix1 + 1):
+                c = iy * onx + ix
+                total += ostart[c + 1] - ostart[c]
+        candidates = np.empty(total, np.int64)
+        n = 0
+        for iy in range(iy0, iy1 + 1):
+            for ix in range(ix0, ix1 + 1):
+                c = iy * onx + ix
+                for q in range(ostart[c], ostart[c + 1]):
+                    candidates[n] = oitems[q]
+                    n += 1
+        candidates.sort()
+        last = -1
+        for q in range(n):
+            k = candidates[q]
+            if k == last:
+                continue
+            last = k
+            ddx = bound[k, 0] - px
+            ddy = bound[k, 1] - py
+            if math.sqrt(ddx * ddx + ddy * ddy) - bound[k, 2] > sensor_range:
+                continue
+            for b in range(nb):
+                a = heading[i] + beam_angles[b]
+                t = ray_obstacle(px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end)
+                if t < out[b]:
+                    out[b] = t
+    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            c = iy * dnx + ix
+            for q in range(dstart[c], dstart[c + 1]):
+                j = ditems[q]
+                if j == i or not present[j]:
+                    continue
+                ddx = pos[j, 0] - px
+                ddy = pos[j, 1] - py
+                if ddx * ddx + ddy * ddy > (sensor_range + body_radius) ** 2:
+                    continue
+                for b in range(nb):
+                    a = heading[i] + beam_angles[b]
+                    t = ray_circle(px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius)
+                    if t < out[b]:
+                        out[b] = t
+    for b in range(nb):
+        if out[b] > sensor_range:
+            out[b] = np.inf
+
+
+@njit(cache=True, parallel=False)
+def sense_all(step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+              noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius,
+              kind, circle, segments, seg_start, seg_end, bound,
+              ox0, oy0, ocell, onx, ony, ostart, oitems,
+              dx0, dy0, dcell, dnx, dny, dstart, ditems,
+              ranges, leader_visible, leader_position, leader_velocity, leader_heading):
+    """Fill every active drone's observations: beam returns and the followed drone's state."""
+    n = pos.shape[0]
+    nb = beam_angles.shape[0]
+    for i in prange(n):
+        leader_visible[i] = False
+        leader_position[i, 0] = 0.0
+        leader_position[i, 1] = 0.0
+        leader_velocity[i, 0] = 0.0
+        leader_velocity[i, 1] = 0.0
+        leader_heading[i] = 0.0
+        if not active[i]:
+            for b in range(nb):
+                ranges[i, b] = np.inf
+            continue
+        row = ranges[i]
+        cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
+                   kind, circle, segments, seg_start, seg_end, bound,
+                   ox0, oy0, ocell, onx, ony, ostart, oitems,
+                   dx0, dy0, dcell, dnx, dny, dstart, ditems, row)
+        for b in range(nb):
+            if not sensor_up[i]:
+                row[b] = np.inf
+                continue
+            if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
+                row[b] = np.inf
+                continue
+            if noise_std[i] > 0.0 and row[b] < np.inf:
+                r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
+                row[b] = np.inf if r > sensor_range else max(0.0, r)
+        j = followed[i]
+        if j >= 0 and active[j] and link_up[i]:
+            ddx = pos[j, 0] - pos[i, 0]
+            ddy = pos[j, 1] - pos[i, 1]
+            if ddx * ddx + ddy * ddy <= neighbour_range * neighbour_range:
+                leader_visible[i] = True
+                leader_position[i, 0] = ddx
+                leader_position[i, 1] = ddy
+                leader_velocity[i, 0] = vel[j, 0] - vel[i, 0]
+                leader_velocity[i, 1] = vel[j, 1] - vel[i, 1]
+                leader_heading[i] = heading[j]
