@@ -71,7 +71,7 @@ def make_controller(name: str, params: Mapping[str, Any] | None = None) -> Contr
 def _load_builtins() -> None:
     if _REGISTRY:
         return
-    from swarmnav.controllers import direct  # noqa: F401
+    from swarmnav.controllers import coaware, direct  # noqa: F401
 
 
 __all__ = [

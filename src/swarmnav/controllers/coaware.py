@@ -1,0 +1,658 @@
+"""``coaware``: the paper's formation/collision co-awareness (ISCSIC 2019), Algorithms 1-4.
+
+Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its own observation:
+
+- ``E_formation``: the distance error ``|d - spacing| - tolerance`` and the angular error of the
+  leader's bearing from the leader's heading (the drone should sit straight behind it).
+- ``D_obstacle``: the nearest beam return, ignoring returns that fall on the tracked leader's
+  body (the follower knows where its leader is and must not avoid the drone it follows).
+- ``E_collision = R_c - D_obstacle``.
+- STATE selects :func:`formation` (Algorithm 2), :func:`collision_aware_formation`
+  (Algorithm 3) or :func:`collision_avoidance` (Algorithm 4). A follower within tolerance and
+  with nothing sensed keeps its leader's velocity ("the algorithm does not change the
+  formation", mode ``cruise``). A drone that does not see its leader leads itself to the
+  destination (fail-safe, mode ``self_lead``) and follows again the step it sees it.
+
+Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
+obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
+applies the gap rule ``D_fs >= 2 f_s + d_u`` (narrower gaps are merged and bypassed by their
+outer edges, θ11/θ22 of Fig. 3a); :func:`pass_headings` turns an obstacle into the two
+headings that clear it by ``f_s + d_u/2`` on either side, which is exactly the paper's
+``a2 < d_u/2 + f_s`` test: the way ahead is blocked when some return lies closer than that to
+the line of flight.
+
+Choices the paper leaves open are parameters (:class:`CoawareParams`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+from pydantic import Field
+
+from swarmnav.controllers import register
+from swarmnav.controllers.base import (
+    AVOIDANCE,
+    COLLISION_AWARE,
+    CRUISE,
+    FORMATION,
+    SELF_LEAD,
+    CompiledController,
+    ControllerParams,
+)
+from swarmnav.controllers.common import approach_speed, slot_behind, unit
+from swarmnav.geometry import wrap_angle
+
+
+class CoawareParams(ControllerParams):
+    """Gains and choices of ``coaware`` that the paper leaves open."""
+
+    formation_gain: float = Field(
+        0.8, gt=0, description="eq. 1: speed added per metre of distance error to the leader, 1/s"
+    )
+    angular_tolerance: float = Field(
+        20.0, gt=0, le=180, description="angular part of E_formation: allowed bearing error behind the leader, deg"
+    )
+    max_shift: float = Field(
+        6.0, ge=0, description="Algorithm 3: largest sideways shift of the slot, m, reached at D_obstacle = R_c"
+    )
+    aware_slowdown: float = Field(
+        0.3, ge=0, lt=1, description="Algorithm 3: share of speed given up at D_obstacle = R_c"
+    )
+    avoid_speed: float = Field(
+        0.75, gt=0, le=1, description="Algorithm 4: top speed as a share of cruise speed"
+    )
+    brake_gain: float = Field(
+        1.0, gt=0, description="Algorithm 4: speed allowed per metre of free way ahead, 1/s"
+    )
+    min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
+    edge_margin_beams: float = Field(
+        1.0, ge=0, description="extra clearance past a visible edge, in beam spacings (the edge lies "
+        "somewhere between the last return and the first miss)"
+    )
+    collinear_tolerance: float = Field(
+        0.5, ge=0, description="detect_edges: a return this close to the line of the two before it "
+        "continues the same surface, m"
+    )
+    leader_mask: float = Field(
+        1.0, ge=0, description="returns within width/2 + this of the tracked leader are the leader, m"
+    )
+    side_hysteresis: float = Field(
+        45.0, ge=0, description="Algorithm 4: keep the side chosen before unless the other deviates "
+        "this much less, deg"
+    )
+    side_memory: float = Field(
+        2.0, ge=0, description="seconds without a blocking obstacle before the chosen side is forgotten"
+    )
+    gap_middle_below: float = Field(
+        60.0, ge=0, description="Algorithm 4: a free gap of headings narrower than this between two "
+        "obstacles is flown through its middle, deg"
+    )
+
+
+class CoawareTuple(NamedTuple):
+    formation_gain: float
+    angular_tolerance: float
+    max_shift: float
+    aware_slowdown: float
+    avoid_speed: float
+    brake_gain: float
+    min_speed: float
+    edge_margin_beams: float
+    collinear_tolerance: float
+    leader_mask: float
+    side_hysteresis: float
+    side_memory: float
+    gap_middle_below: float
+
+
+# per-drone memory
+SIDE, SIDE_TIME, LAST_BLOCKED = range(3)
+LEFT, RIGHT = 1.0, -1.0
+
+MAX_GROUPS = 64
+
+
+# --- Algorithm 4 building blocks ------------------------------------------------------------
+
+
+@njit(cache=True)
+def detect_edges(r, beta, valid, sensor_range, link, collinear_tolerance,
+                 g_start, g_end, g_left_visible, g_right_visible):
+    """Group consecutive returns into obstacles (Algorithm 4, line 2).
+
+    Beams ``b`` and ``b + 1`` see the same obstacle when both return and their hit points are
+    closer than ``link`` (a gap narrower than that cannot be flown through anyway), or the hit
+    of ``b + 1`` continues the line through the two hits before it (an oblique wall). An edge
+    is *visible* when the sensor saw the surface end: the next beam misses although the
+    surface, extended, would have been within range; or the next beam sees something farther
+    (this obstacle occludes it). An edge at the end of the field of view, or next to a nearer
+    obstacle, is not visible.
+
+    Args:
+        r: returns of one drone, inf for none. beta: beam angles relative to the heading.
+        valid: returns to use (False for masked ones).
+
+    Returns:
+        The number of groups; ``g_*`` hold first and last beam and edge visibility (the
+        left edge is the group's last beam, angles growing counter-clockwise).
+    """
+    nb = r.shape[0]
+    n = 0
+    b = 0
+    while b < nb:
+        if not valid[b]:
+            b += 1
+            continue
+        start = b
+        while b + 1 < nb and valid[b + 1] and _same_surface(r, beta, start, b, link, collinear_tolerance):
+            b += 1
+        if n < g_start.shape[0]:
+            g_start[n] = start
+            g_end[n] = b
+            n += 1
+        b += 1
+    for g in range(n):
+        g_left_visible[g] = _edge_visible(r, beta, valid, g_start[g], g_end[g], 1, sensor_range)
+        g_right_visible[g] = _edge_visible(r, beta, valid, g_end[g], g_start[g], -1, sensor_range)
+    return n
+
+
+@njit(cache=True)
+def _point(r, beta, b):
+    return r[b] * math.cos(beta[b]), r[b] * math.sin(beta[b])
+
+
+@njit(cache=True)
+def _same_surface(r, beta, start, b, link, collinear_tolerance):
+    """Whether the hits of beams b and b + 1 lie on one surface: closer together than
+    ``link``, or at a range step below ``2 link`` (nothing seen between them), or in line with
+    the two hits before or after them (an oblique wall)."""
+    x1, y1 = _point(r, beta, b)
+    x2, y2 = _point(r, beta, b + 1)
+    if math.hypot(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
+        return True
+    nb = r.shape[0]
+    if b - 1 >= start and _in_line(r, beta, b - 1, b, b + 1, collinear_tolerance):
+        return True
+    if b + 2 < nb and r[b + 2] < np.inf and _in_line(r, beta, b + 2, b + 1, b, collinear_tolerance):
+        return True
+    return False
+
+
+@njit(cache=True)
+def _in_line(r, beta, a, b, c, tolerance):
+    """Whether hit c continues the line from hit a through hit b."""
+    x0, y0 = _point(r, beta, a)
+    x1, y1 = _point(r, beta, b)
+    x2, y2 = _point(r, beta, c)
+    ex = x1 - x0
+    ey = y1 - y0
+    length = math.hypot(ex, ey)
+    if length < 1e-9:
+        return False
+    off = abs((x2 - x0) * ey - (y2 - y0) * ex) / length
+    ahead = (x2 - x1) * ex + (y2 - y1) * ey > 0.0
+    return ahead and off < tolerance + 0.05 * math.hypot(x2 - x1, y2 - y1)
+
+
+@njit(cache=True)
+def _edge_visible(r, beta, valid, edge, inner, step, sensor_range):
+    """Whether the group's edge at beam ``edge`` (``inner`` is its other end, ``step`` the
+    outward direction) is where the obstacle really ends."""
+    nxt = edge + step
+    if nxt < 0 or nxt >= r.shape[0]:
+        return False
+    if valid[nxt] and r[nxt] < np.inf:
+        return r[nxt] > r[edge]
+    if r[nxt] < np.inf:
+        return False  # masked return (the leader) next to it: cannot tell
+    if edge == inner:
+        return True
+    xa, ya = _point(r, beta, edge - step)
+    xb, yb = _point(r, beta, edge)
+    # where would the surface through the last two hits cross the next beam?
+    dx = math.cos(beta[nxt])
+    dy = math.sin(beta[nxt])
+    ex = xb - xa
+    ey = yb - ya
+    denom = dx * ey - dy * ex
+    if abs(denom) < 1e-12:
+        return False
+    t = (xa * ey - ya * ex) / denom
+    return 0.0 < t < sensor_range
+
+
+@njit(cache=True)
+def clearance_angle(distance, margin):
+    """Angle that clears a point at ``distance`` by ``margin``; past 90° when closer than
+    ``margin``, so that the drone turns away."""
+    if distance > margin:
+        return math.asin(margin / distance)
+    return 0.5 * math.pi * (1.0 + min(1.0, (margin - distance) / margin))
+
+
+@njit(cache=True)
+def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
+    """Headings (relative to the drone's) that pass the obstacle made of beams first..last on
+    its right (ψ_R) and on its left (ψ_L), clearing every return by ``margin``."""
+    psi_left = -np.inf
+    psi_right = np.inf
+    for b in range(first, last + 1):
+        if r[b] == np.inf:
+            continue
+        c = clearance_angle(r[b], margin)
+        psi_left = max(psi_left, beta[b] + c)
+        psi_right = min(psi_right, beta[b] - c)
+    return psi_right - right_extra, psi_left + left_extra
+
+
+@njit(cache=True)
+def merge_close_obstacles(r, beta, n, g_start, g_end, g_left_visible, g_right_visible,
+                          gap_needed, edge_uncertainty, c_first, c_last, c_left_visible,
+                          c_right_visible):
+    """Apply the gap rule to neighbouring obstacles (Algorithm 4, lines 4-10).
+
+    ``D_fs`` is the distance between the inner edges of two neighbouring obstacles; below
+    ``gap_needed = 2 f_s + d_u`` they become one obstacle, bypassed by its outer edges (θ11,
+    θ22). A true edge lies up to one beam spacing beyond the last return, so ``D_fs`` is
+    measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge.
+
+    Returns:
+        The number of clusters.
+    """
+    m = 0
+    for g in range(n):
+        if m > 0:
+            a = c_last[m - 1]
+            b = g_start[g]
+            xa, ya = _point(r, beta, a)
+            xb, yb = _point(r, beta, b)
+            D_fs = math.hypot(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
+            # a gap is measured only between edges the sensor saw end; an occluded inner edge
+            # hides how wide the gap is, so the two are taken as one obstacle
+            seen = c_left_visible[m - 1] and g_right_visible[g]
+            if D_fs < gap_needed or not seen:
+                c_last[m - 1] = g_end[g]
+                c_left_visible[m - 1] = g_left_visible[g]
+                continue
+        c_first[m] = g_start[g]
+        c_last[m] = g_end[g]
+        c_right_visible[m] = g_right_visible[g]
+        c_left_visible[m] = g_left_visible[g]
+        m += 1
+    return m
+
+
+@njit(cache=True)
+def a1_a2(r, beta, first, last, course, margin):
+    """The paper's a1/a2: the smallest sideways distance of the obstacle's returns from the
+    line of flight ``course`` (relative to the heading), on the left (a1) and the right (a2),
+    counting only returns ahead; inf when there are none on that side."""
+    a1 = np.inf
+    a2 = np.inf
+    for b in range(first, last + 1):
+        if r[b] == np.inf:
+            continue
+        along = r[b] * math.cos(beta[b] - course)
+        side = r[b] * math.sin(beta[b] - course)
+        if along < -margin:
+            continue
+        if side >= 0.0:
+            a1 = min(a1, side)
+        else:
+            a2 = min(a2, -side)
+    return a1, a2
+
+
+@njit(cache=True)
+def free_way(r, beta, course, half_width):
+    """Distance ahead along ``course`` to the first return inside a corridor of
+    ``half_width`` (inf if clear)."""
+    best = np.inf
+    for b in range(r.shape[0]):
+        if r[b] == np.inf:
+            continue
+        along = r[b] * math.cos(beta[b] - course)
+        side = r[b] * math.sin(beta[b] - course)
+        if along > 0.0 and abs(side) < half_width:
+            best = min(best, along)
+    return best
+
+
+@njit(cache=True)
+def choose_course(r, beta, valid, goal, toward_destination, config, params, memory, t):
+    """Algorithm 4's choice of course, relative to the heading.
+
+    Obstacles (after the gap rule) become cones of headings that would pass within
+    ``f_s + d_u/2`` of one of their returns; overlapping cones join, so a gap narrower than a
+    drone plus two safe distances closes by itself, and the free headings between cones are
+    the gaps one can fly through. The course is ``goal`` when it is free. Otherwise the drone
+    passes the cone that blocks it on the side deviating least from ``goal`` (kept with
+    hysteresis), through the middle of the gap when a gap lies on that side, or, when that
+    obstacle shows no edge, on the side of the tangent line to the destination
+    (``toward_destination``, relative to the heading), following its boundary.
+
+    Returns:
+        (course, distance of the blocking obstacle, side, no visible edge); side is 0 when
+        nothing blocks.
+    """
+    nb = r.shape[0]
+    margin = config.safe_distance + config.width / 2.0
+    gap_needed = 2.0 * config.safe_distance + config.width
+    beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
+    rr = np.where(valid, r, np.inf)
+    g_start = np.empty(MAX_GROUPS, np.int64)
+    g_end = np.empty(MAX_GROUPS, np.int64)
+    g_lv = np.empty(MAX_GROUPS, np.bool_)
+    g_rv = np.empty(MAX_GROUPS, np.bool_)
+    n = detect_edges(rr, beta, valid, config.sensor_range, gap_needed, params.collinear_tolerance,
+                     g_start, g_end, g_lv, g_rv)
+    c_first = np.empty(MAX_GROUPS, np.int64)
+    c_last = np.empty(MAX_GROUPS, np.int64)
+    c_lv = np.empty(MAX_GROUPS, np.bool_)
+    c_rv = np.empty(MAX_GROUPS, np.bool_)
+    m = merge_close_obstacles(rr, beta, n, g_start, g_end, g_lv, g_rv, gap_needed,
+                              params.edge_margin_beams * beam_step, c_first, c_last, c_lv, c_rv)
+    # cones of the clusters, joined where they overlap (sweep in order of their right bound)
+    lo = np.empty(MAX_GROUPS)
+    hi = np.empty(MAX_GROUPS)
+    near = np.empty(MAX_GROUPS)
+    extra = params.edge_margin_beams * beam_step
+    for c in range(m):
+        lo[c], hi[c] = pass_headings(rr, beta, c_first[c], c_last[c], margin,
+                                     extra if c_lv[c] else 0.0, extra if c_rv[c] else 0.0)
+        d = np.inf
+        for b in range(c_first[c], c_last[c] + 1):
+            d = min(d, rr[b])
+        near[c] = d
+    order = np.argsort(lo[:m])
+    i_lo = np.empty(MAX_GROUPS)
+    i_hi = np.empty(MAX_GROUPS)
+    i_near = np.empty(MAX_GROUPS)
+    i_lv = np.empty(MAX_GROUPS, np.bool_)
+    i_rv = np.empty(MAX_GROUPS, np.bool_)
+    i_beam = np.empty(MAX_GROUPS, np.int64)
+    k = 0
+    for q in range(m):
+        c = order[q]
+        if k > 0 and lo[c] <= i_hi[k - 1]:
+            if hi[c] > i_hi[k - 1]:
+                i_hi[k - 1] = hi[c]
+                i_lv[k - 1] = c_lv[c]
+            if near[c] < i_near[k - 1]:
+                i_near[k - 1] = near[c]
+                i_beam[k - 1] = c_first[c]
+            continue
+        i_lo[k], i_hi[k], i_near[k] = lo[c], hi[c], near[c]
+        i_lv[k], i_rv[k], i_beam[k] = c_lv[c], c_rv[c], c_first[c]
+        k += 1
+    blocker = -1
+    for q in range(k):
+        if i_lo[q] < goal < i_hi[q]:
+            blocker = q
+    if blocker < 0:
+        if t - memory[LAST_BLOCKED] > params.side_memory:
+            memory[SIDE] = 0.0
+        return goal, np.inf, 0.0, False
+    memory[LAST_BLOCKED] = t
+    q = blocker
+    if i_lo[q] <= -math.pi and i_hi[q] >= math.pi:
+        # surrounded: back away from the nearest return
+        b_near = np.argmin(rr)
+        return wrap_angle(beta[b_near] + math.pi), i_near[q], memory[SIDE], True
+    left = i_hi[q]
+    right = i_lo[q]
+    gap_width = math.radians(params.gap_middle_below)
+    if q + 1 < k and i_lo[q + 1] - left < gap_width:
+        left = 0.5 * (left + i_lo[q + 1])  # a gap on the left: through its middle
+    if q > 0 and right - i_hi[q - 1] < gap_width:
+        right = 0.5 * (right + i_hi[q - 1])
+    no_edge = not i_lv[q] and not i_rv[q]
+    side = memory[SIDE]
+    if no_edge:
+        if side == 0.0:
+            # the tangent line to the destination: pass on the side it points to, seen from
+            # the obstacle's nearest return
+            b_near = c_first[0]
+            best = np.inf
+            for b in range(nb):
+                if rr[b] < best and right - margin <= beta[b] <= left + margin:
+                    best = rr[b]
+                    b_near = b
+            side = LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
+    else:
+        dev_left = abs(left - goal)
+        dev_right = abs(right - goal)
+        hysteresis = math.radians(params.side_hysteresis)
+        if side == 0.0:
+            side = LEFT if dev_left <= dev_right else RIGHT
+        elif i_lv[q] and i_rv[q]:
+            # the side taken is kept while the obstacle blocks (a drone that changes its mind
+            # halfway ends up in front of the obstacle's middle), unless, with the whole
+            # obstacle in view, the other side has become much shorter
+            if side == LEFT and dev_left > dev_right + hysteresis:
+                side = RIGHT
+            elif side == RIGHT and dev_right > dev_left + hysteresis:
+                side = LEFT
+    if side != memory[SIDE]:
+        memory[SIDE] = side
+        memory[SIDE_TIME] = t
+    course = left if side == LEFT else right
+    # a course past ±180° (turning away from a return closer than the margin) is the same turn
+    # the short way round for the dynamics; keep it on the chosen side instead
+    course = min(math.pi - 1e-3, max(-math.pi + 1e-3, course))
+    return course, i_near[q], side, no_edge
+
+
+# --- the paper's algorithms -----------------------------------------------------------------
+
+
+@njit(cache=True)
+def formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params):
+    """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
+    the bearing to the slot (eq. 2, atan2), as the unit vector of eq. 3."""
+    speed = leader_speed + params.formation_gain * distance_error
+    speed = min(config.max_speed, max(0.0, speed))
+    x = slot_x - px
+    y = slot_y - py
+    angle = math.atan2(y, x)  # eq. 2
+    dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
+    # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
+    speed = min(speed, leader_speed + params.formation_gain * math.hypot(x, y))
+    return speed * dx, speed * dy
+
+
+@njit(cache=True)
+def determine_new_formation(D_obstacle, side, config, params):
+    """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
+    side the obstacle will be passed on (away from it), more as it gets closer, and a speed
+    factor below one. Returns (shift, speed factor, weight)."""
+    span = max(1e-9, config.sensor_range - config.collision_radius)
+    weight = min(1.0, max(0.0, (config.sensor_range - D_obstacle) / span))
+    return side * params.max_shift * weight, 1.0 - params.aware_slowdown * weight, weight
+
+
+@njit(cache=True)
+def calculate_formation_error(lx, ly, leader_heading, config, params):
+    """E_formation: distance error beyond tolerance, or the angular error beyond its
+    tolerance expressed along the arc at the spacing, whichever is larger (m)."""
+    d = math.hypot(lx, ly)
+    distance_error = d - config.spacing
+    angular_error = abs(wrap_angle(math.atan2(ly, lx) - leader_heading)) if d > 1e-9 else 0.0
+    E_distance = abs(distance_error) - config.tolerance
+    E_angular = config.spacing * (angular_error - math.radians(params.angular_tolerance))
+    return max(E_distance, E_angular), distance_error
+
+
+@njit(cache=True)
+def mask_leader(r, beta, heading, leader_visible, lx, ly, config, params, valid):
+    """Mark every return as usable except those that fall on the tracked leader's body."""
+    reach = config.width / 2.0 + params.leader_mask
+    for b in range(r.shape[0]):
+        valid[b] = r[b] < np.inf
+        if valid[b] and leader_visible:
+            a = heading + beta[b]
+            hx = r[b] * math.cos(a) - lx
+            hy = r[b] * math.sin(a) - ly
+            if hx * hx + hy * hy < reach * reach:
+                valid[b] = False
+
+
+@njit(cache=True)
+def formation_collision_coawareness(i, t, position, velocity, heading, destination,
+                                    leader_visible, leader_position, leader_velocity,
+                                    leader_heading, ranges, beam_angles, config, params, memory,
+                                    out_velocity):
+    """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity."""
+    px = position[i, 0]
+    py = position[i, 1]
+    h = heading[i]
+    r = ranges[i]
+    beta = beam_angles
+    mem = memory[i]
+    # Lines 14-17 (fail-safe): lead yourself while the leader is out of sight.
+    following = leader_visible[i]
+    lx = leader_position[i, 0]
+    ly = leader_position[i, 1]
+    # Line 4: E_formation, and where the drone is heading for.
+    if following:
+        E_formation, distance_error = calculate_formation_error(lx, ly, leader_heading[i], config, params)
+        lvx = velocity[i, 0] + leader_velocity[i, 0]
+        lvy = velocity[i, 1] + leader_velocity[i, 1]
+        leader_speed = math.hypot(lvx, lvy)
+        slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading[i], config.spacing, 0.0)
+        goal_x, goal_y = slot_x, slot_y
+    else:
+        E_formation, distance_error = 0.0, 0.0
+        lvx = lvy = leader_speed = 0.0
+        goal_x, goal_y = destination[i, 0], destination[i, 1]
+    # Line 5: D_obstacle and E_collision.
+    valid = np.empty(r.shape[0], np.bool_)
+    mask_leader(r, beta, h, following, lx, ly, config, params, valid)
+    D_obstacle = np.inf
+    for b in range(r.shape[0]):
+        if valid[b]:
+            D_obstacle = min(D_obstacle, r[b])
+    obstacle_probable = D_obstacle < np.inf
+    E_collision = config.collision_radius - D_obstacle
+    goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
+    toward_destination = wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
+    # Lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
+    if E_collision > 0.0:
+        collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
+                            leader_speed, distance_error, goal_x, goal_y, config, params, mem, t,
+                            out_velocity)
+        return AVOIDANCE, following
+    if obstacle_probable:
+        collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination,
+                                  following, leader_speed, distance_error, lx, ly,
+                                  leader_heading[i], D_obstacle, goal_x, goal_y, config, params,
+                                  mem, t, out_velocity)
+        return COLLISION_AWARE, following
+    if t - mem[LAST_BLOCKED] > params.side_memory:
+        mem[SIDE] = 0.0
+    if not following:
+        lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
+        return SELF_LEAD, False
+    if E_formation > 0.0:
+        vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
+        out_velocity[i, 0] = vx
+        out_velocity[i, 1] = vy
+        return FORMATION, True
+    out_velocity[i, 0] = lvx
+    out_velocity[i, 1] = lvy
+    return CRUISE, True
+
+
+@njit(cache=True)
+def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, out_velocity):
+    """Fly to the destination at cruise speed (scaled), stopping on it, the course turned by
+    ``turn`` rad."""
+    dist = math.hypot(dest_x - px, dest_y - py)
+    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    angle = math.atan2(dest_y - py, dest_x - px) + turn
+    out_velocity[i, 0] = speed * math.cos(angle)
+    out_velocity[i, 1] = speed * math.sin(angle)
+
+
+@njit(cache=True)
+def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination, following,
+                              leader_speed, distance_error, lx, ly, leader_heading, D_obstacle,
+                              goal_x, goal_y, config, params, mem, t, out_velocity):
+    """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
+    formation toward the side it will be passed on and slow down; the drone's followers follow
+    the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
+    course, D_block, side, _ = choose_course(r, beta, valid, goal, toward_destination, config,
+                                             params, mem, t)
+    if side == 0.0:
+        shift, factor, weight = 0.0, 1.0, 0.0
+    else:
+        shift, factor, weight = determine_new_formation(D_block, side, config, params)
+    if not following:
+        lead_to_destination(i, px, py, goal_x, goal_y, factor, weight * (course - goal), config,
+                            out_velocity)
+        return
+    # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
+    slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
+    vx, vy = formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params)
+    out_velocity[i, 0] = factor * vx
+    out_velocity[i, 1] = factor * vy
+
+
+@njit(cache=True)
+def collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
+                        leader_speed, distance_error, goal_x, goal_y, config, params, mem, t,
+                        out_velocity):
+    """Algorithm 4: the obstacle is critically close; the formation is ignored. Take the course
+    of :func:`choose_course` and brake to the free way along it."""
+    course, _, _, _ = choose_course(r, beta, valid, goal, toward_destination, config, params,
+                                    mem, t)
+    if following:
+        speed = leader_speed + params.formation_gain * distance_error
+    else:
+        dist = math.hypot(goal_x - px, goal_y - py)
+        speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    speed = min(max(0.0, speed), params.avoid_speed * config.cruise_speed)
+    rr = np.where(valid, r, np.inf)
+    ahead = free_way(rr, beta, course, config.width / 2.0 + 0.5 * config.safe_distance)
+    margin = config.safe_distance + config.width / 2.0
+    speed = min(speed, max(params.min_speed, params.brake_gain * (ahead - margin)))
+    out_velocity[i, 0] = speed * math.cos(h + course)
+    out_velocity[i, 1] = speed * math.sin(h + course)
+
+
+@njit(cache=True, parallel=False)
+def coaware_kernel(t, position, velocity, heading, destination, leader_visible, leader_position,
+                   leader_velocity, leader_heading, ranges, beam_angles, active, config, params,
+                   memory, out_velocity, out_mode, out_following):
+    for i in prange(position.shape[0]):
+        if not active[i]:
+            continue
+        mode, following = formation_collision_coawareness(
+            i, t, position, velocity, heading, destination, leader_visible, leader_position,
+            leader_velocity, leader_heading, ranges, beam_angles, config, params, memory,
+            out_velocity)
+        out_mode[i] = mode
+        out_following[i] = following
+
+
+@register
+class Coaware(CompiledController):
+    """The paper's formation/collision co-awareness."""
+
+    name = "coaware"
+    Params = CoawareParams
+    ParamsTuple = CoawareTuple
+    kernel = coaware_kernel
+    memory_width = 3
+
+    def reset(self, n_drones, config) -> None:
+        super().reset(n_drones, config)
+        self.memory[:, LAST_BLOCKED] = -np.inf
+
+
+__all__ = ["Coaware", "CoawareParams", "unit"]
