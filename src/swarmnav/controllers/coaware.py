@@ -60,13 +60,27 @@ class CoawareParams(ControllerParams):
         6.0, ge=0, description="Algorithm 3: largest sideways shift of the slot, m, reached at D_obstacle = R_c"
     )
     aware_slowdown: float = Field(
-        0.3, ge=0, lt=1, description="Algorithm 3: share of speed given up at D_obstacle = R_c"
+        0.3, ge=0, lt=1, description="Algorithm 3: share of speed a drone leading itself gives up at "
+        "D_obstacle = R_c (followers keep Algorithm 2's speed, so the queue does not stretch)"
     )
     avoid_speed: float = Field(
-        0.75, gt=0, le=1, description="Algorithm 4: top speed as a share of cruise speed"
+        0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed"
     )
-    brake_gain: float = Field(
-        1.0, gt=0, description="Algorithm 4: speed allowed per metre of free way ahead, 1/s"
+    cruise_gain: float = Field(
+        0.3, ge=0, description="cruise: inside the tolerance the drone keeps its leader's velocity "
+        "and drifts back to the slot with this weak gain, 1/s"
+    )
+    leader_keepout: float = Field(
+        6.0, ge=0, description="Algorithm 2: a follower whose way to the slot passes closer than this "
+        "to its leader goes round the leader (its own sensor ignores the leader), m"
+    )
+    brake_share: float = Field(
+        0.5, gt=0, le=1, description="share of max_accel assumed for braking: in every mode the speed "
+        "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))"
+    )
+    front_angle: float = Field(
+        60.0, gt=0, le=180, description="returns within this angle of the heading count as in front "
+        "for the stopping-distance limit, deg"
     )
     min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
     edge_margin_beams: float = Field(
@@ -99,7 +113,10 @@ class CoawareTuple(NamedTuple):
     max_shift: float
     aware_slowdown: float
     avoid_speed: float
-    brake_gain: float
+    cruise_gain: float
+    leader_keepout: float
+    brake_share: float
+    front_angle: float
     min_speed: float
     edge_margin_beams: float
     collinear_tolerance: float
@@ -546,12 +563,14 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
         collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
                             leader_speed, distance_error, goal_x, goal_y, config, params, mem, t,
                             out_velocity)
+        limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
         return AVOIDANCE, following
     if obstacle_probable:
         collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination,
                                   following, leader_speed, distance_error, lx, ly,
                                   leader_heading[i], D_obstacle, goal_x, goal_y, config, params,
                                   mem, t, out_velocity)
+        limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
         return COLLISION_AWARE, following
     if t - mem[LAST_BLOCKED] > params.side_memory:
         mem[SIDE] = 0.0
@@ -559,13 +578,63 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
         lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
         return SELF_LEAD, False
     if E_formation > 0.0:
-        vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
+        way_x, way_y = around_leader(px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout)
+        vx, vy = formation(px, py, way_x, way_y, leader_speed, distance_error, config, params)
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
         return FORMATION, True
-    out_velocity[i, 0] = lvx
-    out_velocity[i, 1] = lvy
+    out_velocity[i, 0] = lvx + params.cruise_gain * (goal_x - px)
+    out_velocity[i, 1] = lvy + params.cruise_gain * (goal_y - py)
     return CRUISE, True
+
+
+@njit(cache=True)
+def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
+    """Where to head for ``goal`` without passing closer than ``keepout`` to the leader: the
+    goal itself, or a waypoint beside the leader on the drone's side of the straight line."""
+    ex = goal_x - px
+    ey = goal_y - py
+    length2 = ex * ex + ey * ey
+    if keepout <= 0.0 or length2 < 1e-12:
+        return goal_x, goal_y
+    u = ((leader_x - px) * ex + (leader_y - py) * ey) / length2
+    if u <= 0.0 or u >= 1.0:
+        return goal_x, goal_y
+    cx = px + u * ex - leader_x
+    cy = py + u * ey - leader_y
+    if cx * cx + cy * cy >= keepout * keepout:
+        return goal_x, goal_y
+    # the waypoint: keepout from the leader, perpendicular to the line, on the drone's side
+    nx, ny = -ey, ex
+    if nx * (px - leader_x) + ny * (py - leader_y) < 0.0:
+        nx, ny = -nx, -ny
+    nx, ny = unit(nx, ny)
+    return leader_x + 1.5 * keepout * nx, leader_y + 1.5 * keepout * ny
+
+
+@njit(cache=True)
+def limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity):
+    """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
+    nearest return in front of the commanded direction (the paper's "starts to decelerate" as
+    D_obstacle falls). A command away from every return is left alone, so a drone that has
+    come too close can still leave."""
+    speed = math.hypot(out_velocity[i, 0], out_velocity[i, 1])
+    if speed < 1e-12:
+        return
+    direction = math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h
+    front = math.radians(params.front_angle)
+    nearest = np.inf
+    for b in range(r.shape[0]):
+        if valid[b] and abs(wrap_angle(beta[b] - direction)) <= front:
+            nearest = min(nearest, r[b])
+    if nearest == np.inf:
+        return
+    margin = config.safe_distance + config.width / 2.0
+    limit = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, nearest - margin))
+    limit = max(limit, min(params.min_speed, speed))
+    if speed > limit:
+        out_velocity[i, 0] *= limit / speed
+        out_velocity[i, 1] *= limit / speed
 
 
 @njit(cache=True)
@@ -598,9 +667,10 @@ def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destina
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
+    slot_x, slot_y = around_leader(px, py, px + lx, py + ly, slot_x, slot_y, params.leader_keepout)
     vx, vy = formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params)
-    out_velocity[i, 0] = factor * vx
-    out_velocity[i, 1] = factor * vy
+    out_velocity[i, 0] = vx
+    out_velocity[i, 1] = vy
 
 
 @njit(cache=True)
@@ -616,11 +686,12 @@ def collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, 
     else:
         dist = math.hypot(goal_x - px, goal_y - py)
         speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
-    speed = min(max(0.0, speed), params.avoid_speed * config.cruise_speed)
+    speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     rr = np.where(valid, r, np.inf)
     ahead = free_way(rr, beta, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0
-    speed = min(speed, max(params.min_speed, params.brake_gain * (ahead - margin)))
+    brake = params.brake_share * config.max_accel
+    speed = min(speed, max(params.min_speed, math.sqrt(2.0 * brake * max(0.0, ahead - margin))))
     out_velocity[i, 0] = speed * math.cos(h + course)
     out_velocity[i, 1] = speed * math.sin(h + course)
 

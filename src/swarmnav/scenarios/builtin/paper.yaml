@@ -8,7 +8,7 @@ destination: [650, 250]
 arrival_radius: 15
 swarm:
   count: 5
-  spawn: {region: [[20, 50], [180, 450]], min_separation: 8}
+  spawn: {region: [[20, 170], [140, 330]], min_separation: 8}   # every drone starts within neighbour range of most others
   drone: {width: 0.5, cruise_speed: 8, max_speed: 14, max_accel: 4, max_turn_rate: 90}
 formation: {shape: queue, spacing: 12, tolerance: 1.5}
 sensors:
