@@ -66,6 +66,14 @@ class CoawareParams(ControllerParams):
     avoid_speed: float = Field(
         0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed"
     )
+    lead_time: float = Field(
+        1.0, ge=0, description="eq. 2: the bearing is taken to where the slot will be after this "
+        "long at the leader's velocity, which damps the queue's sideways swing, s"
+    )
+    heading_smoothing: float = Field(
+        0.5, ge=0, description="time constant of the drone's estimate of its leader's heading, "
+        "which places the slot, s"
+    )
     cruise_gain: float = Field(
         0.3, ge=0, description="cruise: inside the tolerance the drone keeps its leader's velocity "
         "and drifts back to the slot with this weak gain, 1/s"
@@ -113,6 +121,8 @@ class CoawareTuple(NamedTuple):
     max_shift: float
     aware_slowdown: float
     avoid_speed: float
+    lead_time: float
+    heading_smoothing: float
     cruise_gain: float
     leader_keepout: float
     brake_share: float
@@ -127,7 +137,7 @@ class CoawareTuple(NamedTuple):
 
 
 # per-drone memory
-SIDE, SIDE_TIME, LAST_BLOCKED = range(3)
+SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING = range(4)
 LEFT, RIGHT = 1.0, -1.0
 
 MAX_GROUPS = 64
@@ -341,7 +351,7 @@ def free_way(r, beta, course, half_width):
 
 
 @njit(cache=True)
-def choose_course(r, beta, valid, goal, toward_destination, config, params, memory, t):
+def choose_course(r, beta, valid, goal, toward_destination, horizon, config, params, memory, t):
     """Algorithm 4's choice of course, relative to the heading.
 
     Obstacles (after the gap rule) become cones of headings that would pass within
@@ -353,6 +363,9 @@ def choose_course(r, beta, valid, goal, toward_destination, config, params, memo
     obstacle shows no edge, on the side of the tangent line to the destination
     (``toward_destination``, relative to the heading), following its boundary.
 
+    Only returns nearer than ``horizon`` can block: a follower's way leads to its slot, and
+    what lies well beyond the slot is its leader's to avoid.
+
     Returns:
         (course, distance of the blocking obstacle, side, no visible edge); side is 0 when
         nothing blocks.
@@ -361,6 +374,7 @@ def choose_course(r, beta, valid, goal, toward_destination, config, params, memo
     margin = config.safe_distance + config.width / 2.0
     gap_needed = 2.0 * config.safe_distance + config.width
     beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
+    valid = valid & (r < horizon)
     rr = np.where(valid, r, np.inf)
     g_start = np.empty(MAX_GROUPS, np.int64)
     g_end = np.empty(MAX_GROUPS, np.int64)
@@ -537,13 +551,18 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
     ly = leader_position[i, 1]
     # Line 4: E_formation, and where the drone is heading for.
     if following:
-        E_formation, distance_error = calculate_formation_error(lx, ly, leader_heading[i], config, params)
+        psi_leader = smoothed_leader_heading(mem, leader_heading[i], config.dt, params.heading_smoothing)
+        E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
         lvx = velocity[i, 0] + leader_velocity[i, 0]
         lvy = velocity[i, 1] + leader_velocity[i, 1]
         leader_speed = math.hypot(lvx, lvy)
-        slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading[i], config.spacing, 0.0)
-        goal_x, goal_y = slot_x, slot_y
+        slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
+        goal_x = slot_x + params.lead_time * lvx
+        goal_y = slot_y + params.lead_time * lvy
     else:
+        mem[LEADER_HEADING] = np.nan
+        psi_leader = 0.0
+        slot_x, slot_y = px, py
         E_formation, distance_error = 0.0, 0.0
         lvx = lvy = leader_speed = 0.0
         goal_x, goal_y = destination[i, 0], destination[i, 1]
@@ -557,7 +576,10 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
     obstacle_probable = D_obstacle < np.inf
     E_collision = config.collision_radius - D_obstacle
     goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
-    toward_destination = wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
+    # the tangent-line rule looks at the destination; a follower's destination is its slot, so
+    # that it passes a large obstacle on the side its leader took
+    toward_destination = goal if following else wrap_angle(
+        math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
     # Lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
     if E_collision > 0.0:
         collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
@@ -567,8 +589,8 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
         return AVOIDANCE, following
     if obstacle_probable:
         collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination,
-                                  following, leader_speed, distance_error, lx, ly,
-                                  leader_heading[i], D_obstacle, goal_x, goal_y, config, params,
+                                  following, leader_speed, lvx, lvy, distance_error, lx, ly,
+                                  psi_leader, D_obstacle, goal_x, goal_y, config, params,
                                   mem, t, out_velocity)
         limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
         return COLLISION_AWARE, following
@@ -583,8 +605,8 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
         return FORMATION, True
-    out_velocity[i, 0] = lvx + params.cruise_gain * (goal_x - px)
-    out_velocity[i, 1] = lvy + params.cruise_gain * (goal_y - py)
+    out_velocity[i, 0] = lvx + params.cruise_gain * (slot_x - px)
+    out_velocity[i, 1] = lvy + params.cruise_gain * (slot_y - py)
     return CRUISE, True
 
 
@@ -610,6 +632,26 @@ def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
         nx, ny = -nx, -ny
     nx, ny = unit(nx, ny)
     return leader_x + 1.5 * keepout * nx, leader_y + 1.5 * keepout * ny
+
+
+@njit(cache=True)
+def smoothed_leader_heading(mem, measured, dt, time_constant):
+    """The drone's low-pass estimate of its leader's heading (first order, on the circle)."""
+    if math.isnan(mem[LEADER_HEADING]) or time_constant <= 0.0:
+        mem[LEADER_HEADING] = measured
+    else:
+        alpha = min(1.0, dt / time_constant)
+        mem[LEADER_HEADING] = wrap_angle(mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING]))
+    return mem[LEADER_HEADING]
+
+
+@njit(cache=True)
+def course_horizon(px, py, goal_x, goal_y, following, config):
+    """How far ahead obstacles matter for the course: the whole sensor range for a drone
+    leading itself; for a follower, the way to its slot plus the collision radius."""
+    if not following:
+        return np.inf
+    return math.hypot(goal_x - px, goal_y - py) + config.collision_radius
 
 
 @njit(cache=True)
@@ -650,13 +692,14 @@ def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, o
 
 @njit(cache=True)
 def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination, following,
-                              leader_speed, distance_error, lx, ly, leader_heading, D_obstacle,
-                              goal_x, goal_y, config, params, mem, t, out_velocity):
+                              leader_speed, lvx, lvy, distance_error, lx, ly, leader_heading,
+                              D_obstacle, goal_x, goal_y, config, params, mem, t, out_velocity):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
     formation toward the side it will be passed on and slow down; the drone's followers follow
     the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
-    course, D_block, side, _ = choose_course(r, beta, valid, goal, toward_destination, config,
-                                             params, mem, t)
+    course, D_block, side, _ = choose_course(r, beta, valid, goal, toward_destination,
+                                             course_horizon(px, py, goal_x, goal_y, following, config),
+                                             config, params, mem, t)
     if side == 0.0:
         shift, factor, weight = 0.0, 1.0, 0.0
     else:
@@ -667,6 +710,8 @@ def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destina
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
+    slot_x += params.lead_time * lvx
+    slot_y += params.lead_time * lvy
     slot_x, slot_y = around_leader(px, py, px + lx, py + ly, slot_x, slot_y, params.leader_keepout)
     vx, vy = formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params)
     out_velocity[i, 0] = vx
@@ -679,8 +724,9 @@ def collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, 
                         out_velocity):
     """Algorithm 4: the obstacle is critically close; the formation is ignored. Take the course
     of :func:`choose_course` and brake to the free way along it."""
-    course, _, _, _ = choose_course(r, beta, valid, goal, toward_destination, config, params,
-                                    mem, t)
+    course, _, _, _ = choose_course(r, beta, valid, goal, toward_destination,
+                                    course_horizon(px, py, goal_x, goal_y, following, config),
+                                    config, params, mem, t)
     if following:
         speed = leader_speed + params.formation_gain * distance_error
     else:
@@ -719,11 +765,12 @@ class Coaware(CompiledController):
     Params = CoawareParams
     ParamsTuple = CoawareTuple
     kernel = coaware_kernel
-    memory_width = 3
+    memory_width = 4
 
     def reset(self, n_drones, config) -> None:
         super().reset(n_drones, config)
         self.memory[:, LAST_BLOCKED] = -np.inf
+        self.memory[:, LEADER_HEADING] = np.nan
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]
