@@ -25,7 +25,21 @@ from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scen
 __version__ = "0.1.0"
 
 __all__ = [
-    "Command", "CompiledController", "Controller", "DroneObservation", "Observations",
-    "PerDroneController", "Result", "Scenario", "ScenarioError", "Simulation", "builtin_names",
-    "controller_names", "load_scenario", "make_controller", "read_run", "register", "simulate",
+    "Command",
+    "CompiledController",
+    "Controller",
+    "DroneObservation",
+    "Observations",
+    "PerDroneController",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "Simulation",
+    "builtin_names",
+    "controller_names",
+    "load_scenario",
+    "make_controller",
+    "read_run",
+    "register",
+    "simulate",
 ]

@@ -50,8 +50,25 @@ def _forget_absent(slots, i, touching, n_touching):
 
 
 @njit(cache=True)
-def nearest_obstacle(px, py, kind, circle, segments, seg_start, seg_end, bound,
-                     ox0, oy0, ocell, onx, ony, ostart, oitems, touch, touching):
+def nearest_obstacle(
+    px,
+    py,
+    kind,
+    circle,
+    segments,
+    seg_start,
+    seg_end,
+    bound,
+    ox0,
+    oy0,
+    ocell,
+    onx,
+    ony,
+    ostart,
+    oitems,
+    touch,
+    touching,
+):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
     ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count)."""
     best = np.inf
@@ -96,12 +113,43 @@ def nearest_obstacle(px, py, kind, circle, segments, seg_start, seg_end, bound,
 
 
 @njit(cache=True)
-def check_contacts(step, pos, present, active, body_width,
-                   kind, circle, segments, seg_start, seg_end, bound,
-                   ox0, oy0, ocell, onx, ony, ostart, oitems,
-                   dx0, dy0, dcell, dnx, dny, dstart, ditems,
-                   obstacle_slots, drone_slots, clearance_out, separation_out,
-                   ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count):
+def check_contacts(
+    step,
+    pos,
+    present,
+    active,
+    body_width,
+    kind,
+    circle,
+    segments,
+    seg_start,
+    seg_end,
+    bound,
+    ox0,
+    oy0,
+    ocell,
+    onx,
+    ony,
+    ostart,
+    oitems,
+    dx0,
+    dy0,
+    dcell,
+    dnx,
+    dny,
+    dstart,
+    ditems,
+    obstacle_slots,
+    drone_slots,
+    clearance_out,
+    separation_out,
+    ev_step,
+    ev_kind,
+    ev_drone,
+    ev_other,
+    ev_value,
+    ev_count,
+):
     """Count new contacts as events; return the step's (min obstacle clearance, min separation)
     and the counts of new obstacle and drone collisions."""
     n = pos.shape[0]
@@ -119,8 +167,25 @@ def check_contacts(step, pos, present, active, body_width,
         px = pos[i, 0]
         py = pos[i, 1]
         if active[i]:
-            d, count = nearest_obstacle(px, py, kind, circle, segments, seg_start, seg_end, bound,
-                                        ox0, oy0, ocell, onx, ony, ostart, oitems, radius, touching)
+            d, count = nearest_obstacle(
+                px,
+                py,
+                kind,
+                circle,
+                segments,
+                seg_start,
+                seg_end,
+                bound,
+                ox0,
+                oy0,
+                ocell,
+                onx,
+                ony,
+                ostart,
+                oitems,
+                radius,
+                touching,
+            )
             clearance_out[i] = d - radius
             min_clear = min(min_clear, d - radius)
             _forget_absent(obstacle_slots, i, touching, count)

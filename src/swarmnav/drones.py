@@ -49,8 +49,19 @@ class DroneParams(NamedTuple):
     def from_spec(cls, spec: DroneSpec) -> DroneParams:
         p = spec.power
         return cls(
-            spec.width, spec.cruise_speed, spec.max_speed, spec.max_accel,
-            math.radians(spec.max_turn_rate), p.P0, p.Pi, p.U_tip, p.v0, p.d0, p.rho, p.s, p.A,
+            spec.width,
+            spec.cruise_speed,
+            spec.max_speed,
+            spec.max_accel,
+            math.radians(spec.max_turn_rate),
+            p.P0,
+            p.Pi,
+            p.U_tip,
+            p.v0,
+            p.d0,
+            p.rho,
+            p.s,
+            p.A,
             p.mass,
         )
 
@@ -82,7 +93,9 @@ def integrate(dt, command, active, pos, vel, heading, speed, energy, path_length
         heading[i] = wrap_angle(heading[i] + turn)
         target = wanted * max(0.0, math.cos(error - turn))
         v_old = speed[i]
-        v_new = min(p.max_speed, max(0.0, v_old + min(accel_limit, max(-accel_limit, target - v_old))))
+        v_new = min(
+            p.max_speed, max(0.0, v_old + min(accel_limit, max(-accel_limit, target - v_old)))
+        )
         speed[i] = v_new
         vel[i, 0] = v_new * math.cos(heading[i])
         vel[i, 1] = v_new * math.sin(heading[i])

@@ -110,8 +110,21 @@ class EventBuffer:
 
 
 @njit(cache=True)
-def _settle_modes(step, status, cmd_mode, cmd_following, mode, following, followed,
-                  ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count):
+def _settle_modes(
+    step,
+    status,
+    cmd_mode,
+    cmd_following,
+    mode,
+    following,
+    followed,
+    ev_step,
+    ev_kind,
+    ev_drone,
+    ev_other,
+    ev_value,
+    ev_count,
+):
     """Adopt the step's decided modes, raising an event for every switch."""
     for i in range(status.shape[0]):
         if status[i] == ACTIVE:
@@ -143,9 +156,24 @@ def _settle_modes(step, status, cmd_mode, cmd_following, mode, following, follow
 
 
 @njit(cache=True)
-def _arrivals(step, pos, status, destination, metric_leader, following, arrived, arrival_step,
-              arrival_radius, hold_distance, ev_step, ev_kind, ev_drone, ev_other, ev_value,
-              ev_count):
+def _arrivals(
+    step,
+    pos,
+    status,
+    destination,
+    metric_leader,
+    following,
+    arrived,
+    arrival_step,
+    arrival_radius,
+    hold_distance,
+    ev_step,
+    ev_kind,
+    ev_drone,
+    ev_other,
+    ev_value,
+    ev_count,
+):
     """Mark arrivals (SPEC §3) in queue order; return whether every active drone has arrived."""
     n = pos.shape[0]
     everyone = True
@@ -190,11 +218,18 @@ class Simulation:
         record_every: record the trajectory every this many steps (default: the scenario's).
     """
 
-    def __init__(self, scenario: Scenario, controller: Controller | None = None,
-                 seed: int | None = None, record_every: int | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        controller: Controller | None = None,
+        seed: int | None = None,
+        record_every: int | None = None,
+    ) -> None:
         self.scenario = scenario
         self.seed = scenario.seed if seed is None else int(seed)
-        self.controller = controller or make_controller(scenario.controller.name, scenario.controller.params)
+        self.controller = controller or make_controller(
+            scenario.controller.name, scenario.controller.params
+        )
         self.record_every = record_every or scenario.record_every
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> Result:
@@ -242,21 +277,68 @@ class Simulation:
         last_progress = t_start
         try:
             for step in range(total):
-                if apply_faults(step, *faults, state.status, state.link_up, state.sensor_up,
-                                state.noise_std, base_noise, state.velocity, state.speed, *events.args()):
-                    queue_links(state.status, world.designated_leader, scn.formation.reattach,
-                                state.followed, state.metric_leader)
+                if apply_faults(
+                    step,
+                    *faults,
+                    state.status,
+                    state.link_up,
+                    state.sensor_up,
+                    state.noise_std,
+                    base_noise,
+                    state.velocity,
+                    state.speed,
+                    *events.args(),
+                ):
+                    queue_links(
+                        state.status,
+                        world.designated_leader,
+                        scn.formation.reattach,
+                        state.followed,
+                        state.metric_leader,
+                    )
                 present = state.status != LOST
                 active = state.status == ACTIVE
                 bin_points(state.position, present, *drone_grid[:5], d_start, d_items)
-                sense_all(step, self.seed, state.position, state.velocity, state.heading, present,
-                          active, state.followed, state.link_up, state.sensor_up, state.noise_std,
-                          sensor.dropout, angles, sensor.range, scn.sensors.neighbour.range,
-                          scn.swarm.drone.width / 2.0, *obstacle_args, *drone_grid, ranges,
-                          leader_visible, leader_position, leader_velocity, leader_heading)
-                obs = Observations(step * scn.dt, state.position, state.velocity, state.heading,
-                                   world.destination, leader_visible, leader_position,
-                                   leader_velocity, leader_heading, ranges, angles, active, config)
+                sense_all(
+                    step,
+                    self.seed,
+                    state.position,
+                    state.velocity,
+                    state.heading,
+                    present,
+                    active,
+                    state.followed,
+                    state.link_up,
+                    state.sensor_up,
+                    state.noise_std,
+                    sensor.dropout,
+                    angles,
+                    sensor.range,
+                    scn.sensors.neighbour.range,
+                    scn.swarm.drone.width / 2.0,
+                    *obstacle_args,
+                    *drone_grid,
+                    ranges,
+                    leader_visible,
+                    leader_position,
+                    leader_velocity,
+                    leader_heading,
+                )
+                obs = Observations(
+                    step * scn.dt,
+                    state.position,
+                    state.velocity,
+                    state.heading,
+                    world.destination,
+                    leader_visible,
+                    leader_position,
+                    leader_velocity,
+                    leader_heading,
+                    ranges,
+                    angles,
+                    active,
+                    config,
+                )
                 tick = time.perf_counter_ns()
                 try:
                     commands = self.controller.act(obs)
@@ -272,23 +354,73 @@ class Simulation:
                 if n_active:
                     decision_ns.append(elapsed / n_active)
                 _check_commands(commands, active, step, scn.dt)
-                _settle_modes(step, state.status, commands.mode, commands.following, state.mode,
-                              state.following, state.followed, *events.args())
+                _settle_modes(
+                    step,
+                    state.status,
+                    commands.mode,
+                    commands.following,
+                    state.mode,
+                    state.following,
+                    state.followed,
+                    *events.args(),
+                )
                 if step % self.record_every == 0:
                     recorder.record(step * scn.dt, state, world)
-                integrate(scn.dt, commands.velocity, active, state.position, state.velocity,
-                          state.heading, state.speed, state.energy, state.path_length, drone)
+                integrate(
+                    scn.dt,
+                    commands.velocity,
+                    active,
+                    state.position,
+                    state.velocity,
+                    state.heading,
+                    state.speed,
+                    state.energy,
+                    state.path_length,
+                    drone,
+                )
                 bin_points(state.position, present, *drone_grid[:5], d_start, d_items)
                 min_clear, min_sep, hits_o, hits_d = check_contacts(
-                    step + 1, state.position, present, active, scn.swarm.drone.width,
-                    *obstacle_args, *drone_grid, obstacle_slots, drone_slots, clearance,
-                    separation, *events.args())
-                done = _arrivals(step + 1, state.position, state.status, world.destination,
-                                 state.metric_leader, state.following, state.arrived,
-                                 state.arrival_step, scn.arrival_radius, hold, *events.args())
-                accumulate(step + 1, scn.dt, state.position, active, state.metric_leader,
-                           scn.formation.spacing, scn.formation.tolerance, per_drone, scalars,
-                           min_clear, min_sep, hits_o, hits_d)
+                    step + 1,
+                    state.position,
+                    present,
+                    active,
+                    scn.swarm.drone.width,
+                    *obstacle_args,
+                    *drone_grid,
+                    obstacle_slots,
+                    drone_slots,
+                    clearance,
+                    separation,
+                    *events.args(),
+                )
+                done = _arrivals(
+                    step + 1,
+                    state.position,
+                    state.status,
+                    world.destination,
+                    state.metric_leader,
+                    state.following,
+                    state.arrived,
+                    state.arrival_step,
+                    scn.arrival_radius,
+                    hold,
+                    *events.args(),
+                )
+                accumulate(
+                    step + 1,
+                    scn.dt,
+                    state.position,
+                    active,
+                    state.metric_leader,
+                    scn.formation.spacing,
+                    scn.formation.tolerance,
+                    per_drone,
+                    scalars,
+                    min_clear,
+                    min_sep,
+                    hits_o,
+                    hits_d,
+                )
                 steps_done = step + 1
                 if events.count[0] > EVENT_BUFFER // 2:
                     log += _drain(events, scn.dt)
@@ -306,11 +438,22 @@ class Simulation:
         log += _drain(events, scn.dt)
         if progress is not None:
             progress(steps_done, total)
-        metrics = self._metrics(world, state, per_drone, scalars, steps_done, wall, decision_ns, status, error)
-        return Result(scn.model_copy(update={"seed": self.seed}), self.controller.name, self.seed,
-                      metrics, recorder.table(), log, world)
+        metrics = self._metrics(
+            world, state, per_drone, scalars, steps_done, wall, decision_ns, status, error
+        )
+        return Result(
+            scn.model_copy(update={"seed": self.seed}),
+            self.controller.name,
+            self.seed,
+            metrics,
+            recorder.table(),
+            log,
+            world,
+        )
 
-    def _metrics(self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error) -> dict:
+    def _metrics(
+        self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error
+    ) -> dict:
         scn = self.scenario
         live = state.status == ACTIVE
         all_arrived = bool(live.any() and state.arrived[live].all())
@@ -332,8 +475,11 @@ class Simulation:
             "decision_us_mean": float(decisions.mean()) if decisions.size else None,
             "decision_us_p99": float(np.percentile(decisions, 99)) if decisions.size else None,
         }
-        metrics.update(finalize(per_drone, scalars, scn.dt, scn.formation.spacing,
-                                state.path_length, state.energy))
+        metrics.update(
+            finalize(
+                per_drone, scalars, scn.dt, scn.formation.spacing, state.path_length, state.energy
+            )
+        )
         if error is not None:
             metrics["error"] = error
         return metrics
@@ -351,7 +497,9 @@ def _check_commands(commands: Commands, active: np.ndarray, step: int, dt: float
     mode_ok = (commands.mode >= 0) & (commands.mode < len(MODES))
     if not mode_ok[active].all():
         i = int(np.flatnonzero(active & ~mode_ok)[0])
-        raise ControllerFault(f"controller returned mode {commands.mode[i]} for drone {i + 1} at step {step}")
+        raise ControllerFault(
+            f"controller returned mode {commands.mode[i]} for drone {i + 1} at step {step}"
+        )
 
 
 def _drain(events: EventBuffer, dt: float) -> list[dict]:
@@ -367,31 +515,64 @@ def _drain(events: EventBuffer, dt: float) -> list[dict]:
         other = int(events.other[e])
         t = round(int(events.step[e]) * dt, 9)
         if kind == EV_MODE:
-            out.append({"t": t, "event": "mode", "drone": i + 1,
-                        "from": MODES[other] if other >= 0 else None,
-                        "to": MODES[int(events.value[e])]})
+            out.append(
+                {
+                    "t": t,
+                    "event": "mode",
+                    "drone": i + 1,
+                    "from": MODES[other] if other >= 0 else None,
+                    "to": MODES[int(events.value[e])],
+                }
+            )
         elif kind == 1:
-            out.append({"t": t, "event": "fault", "drone": i + 1, "kind": FAULT_KINDS[other],
-                        "duration_s": round(float(events.value[e]) * dt, 9) or None})
+            out.append(
+                {
+                    "t": t,
+                    "event": "fault",
+                    "drone": i + 1,
+                    "kind": FAULT_KINDS[other],
+                    "duration_s": round(float(events.value[e]) * dt, 9) or None,
+                }
+            )
         elif kind == 6:
             out.append({"t": t, "event": "fault_end", "drone": i + 1, "kind": FAULT_KINDS[other]})
         elif kind == 2:
-            out.append({"t": t, "event": "obstacle_collision", "drone": i + 1, "obstacle": other,
-                        "clearance_m": float(events.value[e])})
+            out.append(
+                {
+                    "t": t,
+                    "event": "obstacle_collision",
+                    "drone": i + 1,
+                    "obstacle": other,
+                    "clearance_m": float(events.value[e]),
+                }
+            )
         elif kind == 3:
             out.append({"t": t, "event": "drone_collision", "drone": i + 1, "other": other + 1})
         elif kind == EV_ARRIVAL:
             out.append({"t": t, "event": "arrival", "drone": i + 1})
         elif kind == EV_LEADER:
-            out.append({"t": t, "event": "leader", "drone": i + 1, "leader": other + 1,
-                        "following": bool(events.value[e])})
+            out.append(
+                {
+                    "t": t,
+                    "event": "leader",
+                    "drone": i + 1,
+                    "leader": other + 1,
+                    "following": bool(events.value[e]),
+                }
+            )
     events.count[0] = 0
     return out
 
 
-def simulate(scenario: Scenario | str, controller: Controller | str | None = None,
-             seed: int | None = None, *, record_every: int | None = None,
-             progress: Callable[[int, int], None] | None = None, **params) -> Result:
+def simulate(
+    scenario: Scenario | str,
+    controller: Controller | str | None = None,
+    seed: int | None = None,
+    *,
+    record_every: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    **params,
+) -> Result:
     """Run a scenario and return its :class:`~swarmnav.result.Result`.
 
     Args:

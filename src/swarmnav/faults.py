@@ -41,9 +41,27 @@ def fault_table(scn: Scenario) -> tuple[np.ndarray, ...]:
 
 
 @njit(cache=True)
-def apply_faults(step, f_start, f_drone, f_kind, f_end, f_value, status, link_up, sensor_up,
-                 noise_std, base_noise, vel, speed, ev_step, ev_kind, ev_drone, ev_other,
-                 ev_value, ev_count):
+def apply_faults(
+    step,
+    f_start,
+    f_drone,
+    f_kind,
+    f_end,
+    f_value,
+    status,
+    link_up,
+    sensor_up,
+    noise_std,
+    base_noise,
+    vel,
+    speed,
+    ev_step,
+    ev_kind,
+    ev_drone,
+    ev_other,
+    ev_value,
+    ev_count,
+):
     """Set this step's fault state; returns True when some drone's status changed."""
     changed = False
     link_up[:] = True
@@ -59,7 +77,7 @@ def apply_faults(step, f_start, f_drone, f_kind, f_end, f_value, status, link_up
                 ev_kind[e] = EV_FAULT
                 ev_drone[e] = i
                 ev_other[e] = kind
-                ev_value[e] = (f_end[q] - f_start[q])
+                ev_value[e] = f_end[q] - f_start[q]
             ev_count[0] = e + 1
         if kind == F_LOST and step == f_start[q] and status[i] != LOST:
             status[i] = LOST

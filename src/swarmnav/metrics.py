@@ -44,8 +44,21 @@ def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def accumulate(k, dt, pos, active, metric_leader, spacing, tolerance, per_drone, scalars,
-               min_clear, min_sep, new_obstacle_hits, new_drone_hits):
+def accumulate(
+    k,
+    dt,
+    pos,
+    active,
+    metric_leader,
+    spacing,
+    tolerance,
+    per_drone,
+    scalars,
+    min_clear,
+    min_sep,
+    new_obstacle_hits,
+    new_drone_hits,
+):
     """Fold the state after step ``k`` (time ``k·dt``) into the accumulators."""
     n = pos.shape[0]
     scalars[MIN_CLEAR] = min(scalars[MIN_CLEAR], min_clear)
@@ -134,7 +147,9 @@ def finalize(
         }
     return {
         "formation_time_s": float(scalars[FORMATION_STEP] * dt) if formed else None,
-        "formation_kept_fraction": float(scalars[KEPT] / scalars[WINDOW]) if formed and scalars[WINDOW] else None,
+        "formation_kept_fraction": float(scalars[KEPT] / scalars[WINDOW])
+        if formed and scalars[WINDOW]
+        else None,
         "obstacle_collisions": int(scalars[OBSTACLE_HITS]),
         "drone_collisions": int(scalars[DRONE_HITS]),
         "min_obstacle_clearance_m": _finite(scalars[MIN_CLEAR]),

@@ -36,8 +36,13 @@ MAX_LINES = 60  # pairwise and per-drone plots beyond this many drones show a sa
 
 def series(trajectory) -> dict[int, dict[str, np.ndarray]]:
     """Per drone: arrays of t, x, y, speed, mode and leader from a trajectory table."""
-    cols = {name: trajectory.column(name).to_numpy() for name in ("t", "drone", "x", "y", "speed", "leader")}
-    modes = np.asarray(trajectory.column("mode").combine_chunks().indices.to_numpy(zero_copy_only=False))
+    cols = {
+        name: trajectory.column(name).to_numpy()
+        for name in ("t", "drone", "x", "y", "speed", "leader")
+    }
+    modes = np.asarray(
+        trajectory.column("mode").combine_chunks().indices.to_numpy(zero_copy_only=False)
+    )
     out = {}
     for d in np.unique(cols["drone"]):
         sel = cols["drone"] == d
@@ -45,7 +50,9 @@ def series(trajectory) -> dict[int, dict[str, np.ndarray]]:
     return out
 
 
-def leader_distances(per_drone: dict, scenario: Scenario) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+def leader_distances(
+    per_drone: dict, scenario: Scenario
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """Each follower's distance to the drone ahead of it in the queue, over time."""
     size = scenario.squad_size
     out = {}
@@ -84,7 +91,10 @@ def figure5(per_drone: dict, path: Path, title: str = "") -> None:
     for a_pos, a in enumerate(ids):
         for b in ids[a_pos + 1 :]:
             t, ia, ib = np.intersect1d(per_drone[a]["t"], per_drone[b]["t"], return_indices=True)
-            dist = np.hypot(per_drone[a]["x"][ia] - per_drone[b]["x"][ib], per_drone[a]["y"][ia] - per_drone[b]["y"][ib])
+            dist = np.hypot(
+                per_drone[a]["x"][ia] - per_drone[b]["x"][ib],
+                per_drone[a]["y"][ia] - per_drone[b]["y"][ib],
+            )
             ax.plot(t, dist, lw=0.9, label=f"{a}-{b}")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("distance (m)")

@@ -33,7 +33,9 @@ class Recorder:
             return new
 
         self.t = grow(getattr(self, "t", None), (capacity,), np.float64)
-        self.values = grow(getattr(self, "values", None), (capacity, len(FIELDS), self.n), np.float64)
+        self.values = grow(
+            getattr(self, "values", None), (capacity, len(FIELDS), self.n), np.float64
+        )
         self.mode = grow(getattr(self, "mode", None), (capacity, self.n), np.int8)
         self.leader = grow(getattr(self, "leader", None), (capacity, self.n), np.int32)
         self.present = grow(getattr(self, "present", None), (capacity, self.n), np.bool_)

@@ -67,10 +67,36 @@ def beam_angles(beams: int, fov_deg: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
-               kind, circle, segments, seg_start, seg_end, bound,
-               ox0, oy0, ocell, onx, ony, ostart, oitems,
-               dx0, dy0, dcell, dnx, dny, dstart, ditems, out):
+def cast_beams(
+    i,
+    pos,
+    heading,
+    present,
+    beam_angles,
+    sensor_range,
+    body_radius,
+    kind,
+    circle,
+    segments,
+    seg_start,
+    seg_end,
+    bound,
+    ox0,
+    oy0,
+    ocell,
+    onx,
+    ony,
+    ostart,
+    oitems,
+    dx0,
+    dy0,
+    dcell,
+    dnx,
+    dny,
+    dstart,
+    ditems,
+    out,
+):
     """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit)."""
     px = pos[i, 0]
     py = pos[i, 1]
@@ -105,7 +131,9 @@ def cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
                 continue
             for b in range(nb):
                 a = heading[i] + beam_angles[b]
-                t = ray_obstacle(px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end)
+                t = ray_obstacle(
+                    px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end
+                )
                 if t < out[b]:
                     out[b] = t
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
@@ -122,7 +150,9 @@ def cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
                     continue
                 for b in range(nb):
                     a = heading[i] + beam_angles[b]
-                    t = ray_circle(px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius)
+                    t = ray_circle(
+                        px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius
+                    )
                     if t < out[b]:
                         out[b] = t
     for b in range(nb):
@@ -131,12 +161,49 @@ def cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
 
 
 @njit(cache=True, parallel=False)
-def sense_all(step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-              noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius,
-              kind, circle, segments, seg_start, seg_end, bound,
-              ox0, oy0, ocell, onx, ony, ostart, oitems,
-              dx0, dy0, dcell, dnx, dny, dstart, ditems,
-              ranges, leader_visible, leader_position, leader_velocity, leader_heading):
+def sense_all(
+    step,
+    seed,
+    pos,
+    vel,
+    heading,
+    present,
+    active,
+    followed,
+    link_up,
+    sensor_up,
+    noise_std,
+    dropout,
+    beam_angles,
+    sensor_range,
+    neighbour_range,
+    body_radius,
+    kind,
+    circle,
+    segments,
+    seg_start,
+    seg_end,
+    bound,
+    ox0,
+    oy0,
+    ocell,
+    onx,
+    ony,
+    ostart,
+    oitems,
+    dx0,
+    dy0,
+    dcell,
+    dnx,
+    dny,
+    dstart,
+    ditems,
+    ranges,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+):
     """Fill every active drone's observations: beam returns and the followed drone's state."""
     n = pos.shape[0]
     nb = beam_angles.shape[0]
@@ -152,10 +219,36 @@ def sense_all(step, seed, pos, vel, heading, present, active, followed, link_up,
                 ranges[i, b] = np.inf
             continue
         row = ranges[i]
-        cast_beams(i, pos, heading, present, beam_angles, sensor_range, body_radius,
-                   kind, circle, segments, seg_start, seg_end, bound,
-                   ox0, oy0, ocell, onx, ony, ostart, oitems,
-                   dx0, dy0, dcell, dnx, dny, dstart, ditems, row)
+        cast_beams(
+            i,
+            pos,
+            heading,
+            present,
+            beam_angles,
+            sensor_range,
+            body_radius,
+            kind,
+            circle,
+            segments,
+            seg_start,
+            seg_end,
+            bound,
+            ox0,
+            oy0,
+            ocell,
+            onx,
+            ony,
+            ostart,
+            oitems,
+            dx0,
+            dy0,
+            dcell,
+            dnx,
+            dny,
+            dstart,
+            ditems,
+            row,
+        )
         for b in range(nb):
             if not sensor_up[i]:
                 row[b] = np.inf

@@ -44,7 +44,9 @@ def controller_problems(name: str, params: Mapping[str, Any]) -> list[str]:
     """Problems with a controller name and its parameters, as ``field: message`` lines."""
     _load_builtins()
     if name not in _REGISTRY:
-        return [f"controller.name: unknown controller {name!r} (known: {', '.join(sorted(_REGISTRY))})"]
+        return [
+            f"controller.name: unknown controller {name!r} (known: {', '.join(sorted(_REGISTRY))})"
+        ]
     try:
         _REGISTRY[name].Params(**dict(params))
     except ValidationError as exc:
@@ -75,7 +77,17 @@ def _load_builtins() -> None:
 
 
 __all__ = [
-    "MODES", "Command", "CompiledController", "Controller", "ControllerParams",
-    "DroneObservation", "Observations", "PerDroneController", "register", "controller_names",
-    "controller_class", "controller_problems", "make_controller",
+    "MODES",
+    "Command",
+    "CompiledController",
+    "Controller",
+    "ControllerParams",
+    "DroneObservation",
+    "Observations",
+    "PerDroneController",
+    "register",
+    "controller_names",
+    "controller_class",
+    "controller_problems",
+    "make_controller",
 ]

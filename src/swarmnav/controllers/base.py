@@ -62,10 +62,19 @@ class DroneConfig(NamedTuple):
     def from_scenario(cls, scn: Scenario) -> DroneConfig:
         d = scn.swarm.drone
         return cls(
-            scn.dt, scn.formation.spacing, scn.formation.tolerance, scn.safety.safe_distance,
-            scn.safety.collision_radius, d.width, d.cruise_speed, d.max_speed, d.max_accel,
-            math.radians(d.max_turn_rate), scn.sensors.obstacle.range,
-            math.radians(scn.sensors.obstacle.fov), scn.sensors.neighbour.range,
+            scn.dt,
+            scn.formation.spacing,
+            scn.formation.tolerance,
+            scn.safety.safe_distance,
+            scn.safety.collision_radius,
+            d.width,
+            d.cruise_speed,
+            d.max_speed,
+            d.max_accel,
+            math.radians(d.max_turn_rate),
+            scn.sensors.obstacle.range,
+            math.radians(scn.sensors.obstacle.fov),
+            scn.sensors.neighbour.range,
             scn.arrival_radius,
         )
 
@@ -214,10 +223,24 @@ class CompiledController(Controller):
     def act(self, obs: Observations) -> Commands:
         out = Commands.empty(obs.position.shape[0])
         type(self).kernel(
-            obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
-            obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges,
-            obs.beam_angles, obs.active, obs.config, self.kernel_params, self.memory,
-            out.velocity, out.mode, out.following,
+            obs.t,
+            obs.position,
+            obs.velocity,
+            obs.heading,
+            obs.destination,
+            obs.leader_visible,
+            obs.leader_position,
+            obs.leader_velocity,
+            obs.leader_heading,
+            obs.ranges,
+            obs.beam_angles,
+            obs.active,
+            obs.config,
+            self.kernel_params,
+            self.memory,
+            out.velocity,
+            out.mode,
+            out.following,
         )
         return out
 

@@ -54,64 +54,98 @@ class CoawareParams(ControllerParams):
         0.8, gt=0, description="eq. 1: speed added per metre of distance error to the leader, 1/s"
     )
     angular_tolerance: float = Field(
-        20.0, gt=0, le=180, description="angular part of E_formation: allowed bearing error behind the leader, deg"
+        20.0,
+        gt=0,
+        le=180,
+        description="angular part of E_formation: allowed bearing error behind the leader, deg",
     )
     max_shift: float = Field(
-        6.0, ge=0, description="Algorithm 3: largest sideways shift of the slot, m, reached at D_obstacle = R_c"
+        6.0,
+        ge=0,
+        description="Algorithm 3: largest sideways shift of the slot, m, reached at D_obstacle = R_c",
     )
     aware_slowdown: float = Field(
-        0.3, ge=0, lt=1, description="Algorithm 3: share of speed a drone leading itself gives up at "
-        "D_obstacle = R_c (followers keep Algorithm 2's speed, so the queue does not stretch)"
+        0.3,
+        ge=0,
+        lt=1,
+        description="Algorithm 3: share of speed a drone leading itself gives up at "
+        "D_obstacle = R_c (followers keep Algorithm 2's speed, so the queue does not stretch)",
     )
     avoid_speed: float = Field(
         0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed"
     )
     lead_time: float = Field(
-        1.0, ge=0, description="eq. 2: the bearing is taken to where the slot will be after this "
-        "long at the leader's velocity, which damps the queue's sideways swing, s"
+        1.0,
+        ge=0,
+        description="eq. 2: the bearing is taken to where the slot will be after this "
+        "long at the leader's velocity, which damps the queue's sideways swing, s",
     )
     heading_smoothing: float = Field(
-        0.5, ge=0, description="time constant of the drone's estimate of its leader's heading, "
-        "which places the slot, s"
+        0.5,
+        ge=0,
+        description="time constant of the drone's estimate of its leader's heading, "
+        "which places the slot, s",
     )
     cruise_gain: float = Field(
-        0.3, ge=0, description="cruise: inside the tolerance the drone keeps its leader's velocity "
-        "and drifts back to the slot with this weak gain, 1/s"
+        0.3,
+        ge=0,
+        description="cruise: inside the tolerance the drone keeps its leader's velocity "
+        "and drifts back to the slot with this weak gain, 1/s",
     )
     leader_keepout: float = Field(
-        6.0, ge=0, description="Algorithm 2: a follower whose way to the slot passes closer than this "
-        "to its leader goes round the leader (its own sensor ignores the leader), m"
+        6.0,
+        ge=0,
+        description="Algorithm 2: a follower whose way to the slot passes closer than this "
+        "to its leader goes round the leader (its own sensor ignores the leader), m",
     )
     brake_share: float = Field(
-        0.5, gt=0, le=1, description="share of max_accel assumed for braking: in every mode the speed "
-        "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))"
+        0.5,
+        gt=0,
+        le=1,
+        description="share of max_accel assumed for braking: in every mode the speed "
+        "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))",
     )
     front_angle: float = Field(
-        60.0, gt=0, le=180, description="returns within this angle of the heading count as in front "
-        "for the stopping-distance limit, deg"
+        60.0,
+        gt=0,
+        le=180,
+        description="returns within this angle of the heading count as in front "
+        "for the stopping-distance limit, deg",
     )
     min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
     edge_margin_beams: float = Field(
-        1.0, ge=0, description="extra clearance past a visible edge, in beam spacings (the edge lies "
-        "somewhere between the last return and the first miss)"
+        1.0,
+        ge=0,
+        description="extra clearance past a visible edge, in beam spacings (the edge lies "
+        "somewhere between the last return and the first miss)",
     )
     collinear_tolerance: float = Field(
-        0.5, ge=0, description="detect_edges: a return this close to the line of the two before it "
-        "continues the same surface, m"
+        0.5,
+        ge=0,
+        description="detect_edges: a return this close to the line of the two before it "
+        "continues the same surface, m",
     )
     leader_mask: float = Field(
-        1.0, ge=0, description="returns within width/2 + this of the tracked leader are the leader, m"
+        1.0,
+        ge=0,
+        description="returns within width/2 + this of the tracked leader are the leader, m",
     )
     side_hysteresis: float = Field(
-        45.0, ge=0, description="Algorithm 4: keep the side chosen before unless the other deviates "
-        "this much less, deg"
+        45.0,
+        ge=0,
+        description="Algorithm 4: keep the side chosen before unless the other deviates "
+        "this much less, deg",
     )
     side_memory: float = Field(
-        2.0, ge=0, description="seconds without a blocking obstacle before the chosen side is forgotten"
+        2.0,
+        ge=0,
+        description="seconds without a blocking obstacle before the chosen side is forgotten",
     )
     gap_middle_below: float = Field(
-        60.0, ge=0, description="Algorithm 4: a free gap of headings narrower than this between two "
-        "obstacles is flown through its middle, deg"
+        60.0,
+        ge=0,
+        description="Algorithm 4: a free gap of headings narrower than this between two "
+        "obstacles is flown through its middle, deg",
     )
 
 
@@ -147,8 +181,18 @@ MAX_GROUPS = 64
 
 
 @njit(cache=True)
-def detect_edges(r, beta, valid, sensor_range, link, collinear_tolerance,
-                 g_start, g_end, g_left_visible, g_right_visible):
+def detect_edges(
+    r,
+    beta,
+    valid,
+    sensor_range,
+    link,
+    collinear_tolerance,
+    g_start,
+    g_end,
+    g_left_visible,
+    g_right_visible,
+):
     """Group consecutive returns into obstacles (Algorithm 4, line 2).
 
     Beams ``b`` and ``b + 1`` see the same obstacle when both return and their hit points are
@@ -175,7 +219,11 @@ def detect_edges(r, beta, valid, sensor_range, link, collinear_tolerance,
             b += 1
             continue
         start = b
-        while b + 1 < nb and valid[b + 1] and _same_surface(r, beta, start, b, link, collinear_tolerance):
+        while (
+            b + 1 < nb
+            and valid[b + 1]
+            and _same_surface(r, beta, start, b, link, collinear_tolerance)
+        ):
             b += 1
         if n < g_start.shape[0]:
             g_start[n] = start
@@ -278,9 +326,21 @@ def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
 
 
 @njit(cache=True)
-def merge_close_obstacles(r, beta, n, g_start, g_end, g_left_visible, g_right_visible,
-                          gap_needed, edge_uncertainty, c_first, c_last, c_left_visible,
-                          c_right_visible):
+def merge_close_obstacles(
+    r,
+    beta,
+    n,
+    g_start,
+    g_end,
+    g_left_visible,
+    g_right_visible,
+    gap_needed,
+    edge_uncertainty,
+    c_first,
+    c_last,
+    c_left_visible,
+    c_right_visible,
+):
     """Apply the gap rule to neighbouring obstacles (Algorithm 4, lines 4-10).
 
     ``D_fs`` is the distance between the inner edges of two neighbouring obstacles; below
@@ -380,22 +440,52 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, config, par
     g_end = np.empty(MAX_GROUPS, np.int64)
     g_lv = np.empty(MAX_GROUPS, np.bool_)
     g_rv = np.empty(MAX_GROUPS, np.bool_)
-    n = detect_edges(rr, beta, valid, config.sensor_range, gap_needed, params.collinear_tolerance,
-                     g_start, g_end, g_lv, g_rv)
+    n = detect_edges(
+        rr,
+        beta,
+        valid,
+        config.sensor_range,
+        gap_needed,
+        params.collinear_tolerance,
+        g_start,
+        g_end,
+        g_lv,
+        g_rv,
+    )
     c_first = np.empty(MAX_GROUPS, np.int64)
     c_last = np.empty(MAX_GROUPS, np.int64)
     c_lv = np.empty(MAX_GROUPS, np.bool_)
     c_rv = np.empty(MAX_GROUPS, np.bool_)
-    m = merge_close_obstacles(rr, beta, n, g_start, g_end, g_lv, g_rv, gap_needed,
-                              params.edge_margin_beams * beam_step, c_first, c_last, c_lv, c_rv)
+    m = merge_close_obstacles(
+        rr,
+        beta,
+        n,
+        g_start,
+        g_end,
+        g_lv,
+        g_rv,
+        gap_needed,
+        params.edge_margin_beams * beam_step,
+        c_first,
+        c_last,
+        c_lv,
+        c_rv,
+    )
     # cones of the clusters, joined where they overlap (sweep in order of their right bound)
     lo = np.empty(MAX_GROUPS)
     hi = np.empty(MAX_GROUPS)
     near = np.empty(MAX_GROUPS)
     extra = params.edge_margin_beams * beam_step
     for c in range(m):
-        lo[c], hi[c] = pass_headings(rr, beta, c_first[c], c_last[c], margin,
-                                     extra if c_lv[c] else 0.0, extra if c_rv[c] else 0.0)
+        lo[c], hi[c] = pass_headings(
+            rr,
+            beta,
+            c_first[c],
+            c_last[c],
+            margin,
+            extra if c_lv[c] else 0.0,
+            extra if c_rv[c] else 0.0,
+        )
         d = np.inf
         for b in range(c_first[c], c_last[c] + 1):
             d = min(d, rr[b])
@@ -534,10 +624,24 @@ def mask_leader(r, beta, heading, leader_visible, lx, ly, config, params, valid)
 
 
 @njit(cache=True)
-def formation_collision_coawareness(i, t, position, velocity, heading, destination,
-                                    leader_visible, leader_position, leader_velocity,
-                                    leader_heading, ranges, beam_angles, config, params, memory,
-                                    out_velocity):
+def formation_collision_coawareness(
+    i,
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    config,
+    params,
+    memory,
+    out_velocity,
+):
     """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity."""
     px = position[i, 0]
     py = position[i, 1]
@@ -551,7 +655,9 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
     ly = leader_position[i, 1]
     # Line 4: E_formation, and where the drone is heading for.
     if following:
-        psi_leader = smoothed_leader_heading(mem, leader_heading[i], config.dt, params.heading_smoothing)
+        psi_leader = smoothed_leader_heading(
+            mem, leader_heading[i], config.dt, params.heading_smoothing
+        )
         E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
         lvx = velocity[i, 0] + leader_velocity[i, 0]
         lvy = velocity[i, 1] + leader_velocity[i, 1]
@@ -578,20 +684,64 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
     goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
-    toward_destination = goal if following else wrap_angle(
-        math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
+    toward_destination = (
+        goal
+        if following
+        else wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
+    )
     # Lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
     if E_collision > 0.0:
-        collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
-                            leader_speed, distance_error, goal_x, goal_y, config, params, mem, t,
-                            out_velocity)
+        collision_avoidance(
+            i,
+            px,
+            py,
+            h,
+            r,
+            beta,
+            valid,
+            goal,
+            toward_destination,
+            following,
+            leader_speed,
+            distance_error,
+            goal_x,
+            goal_y,
+            config,
+            params,
+            mem,
+            t,
+            out_velocity,
+        )
         limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
         return AVOIDANCE, following
     if obstacle_probable:
-        collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination,
-                                  following, leader_speed, lvx, lvy, distance_error, lx, ly,
-                                  psi_leader, D_obstacle, goal_x, goal_y, config, params,
-                                  mem, t, out_velocity)
+        collision_aware_formation(
+            i,
+            px,
+            py,
+            h,
+            r,
+            beta,
+            valid,
+            goal,
+            toward_destination,
+            following,
+            leader_speed,
+            lvx,
+            lvy,
+            distance_error,
+            lx,
+            ly,
+            psi_leader,
+            D_obstacle,
+            goal_x,
+            goal_y,
+            config,
+            params,
+            mem,
+            t,
+            out_velocity,
+        )
         limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
         return COLLISION_AWARE, following
     if t - mem[LAST_BLOCKED] > params.side_memory:
@@ -600,7 +750,9 @@ def formation_collision_coawareness(i, t, position, velocity, heading, destinati
         lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
         return SELF_LEAD, False
     if E_formation > 0.0:
-        way_x, way_y = around_leader(px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout)
+        way_x, way_y = around_leader(
+            px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout
+        )
         vx, vy = formation(px, py, way_x, way_y, leader_speed, distance_error, config, params)
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
@@ -641,7 +793,9 @@ def smoothed_leader_heading(mem, measured, dt, time_constant):
         mem[LEADER_HEADING] = measured
     else:
         alpha = min(1.0, dt / time_constant)
-        mem[LEADER_HEADING] = wrap_angle(mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING]))
+        mem[LEADER_HEADING] = wrap_angle(
+            mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING])
+        )
     return mem[LEADER_HEADING]
 
 
@@ -691,22 +845,56 @@ def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, o
 
 
 @njit(cache=True)
-def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destination, following,
-                              leader_speed, lvx, lvy, distance_error, lx, ly, leader_heading,
-                              D_obstacle, goal_x, goal_y, config, params, mem, t, out_velocity):
+def collision_aware_formation(
+    i,
+    px,
+    py,
+    h,
+    r,
+    beta,
+    valid,
+    goal,
+    toward_destination,
+    following,
+    leader_speed,
+    lvx,
+    lvy,
+    distance_error,
+    lx,
+    ly,
+    leader_heading,
+    D_obstacle,
+    goal_x,
+    goal_y,
+    config,
+    params,
+    mem,
+    t,
+    out_velocity,
+):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
     formation toward the side it will be passed on and slow down; the drone's followers follow
     the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
-    course, D_block, side, _ = choose_course(r, beta, valid, goal, toward_destination,
-                                             course_horizon(px, py, goal_x, goal_y, following, config),
-                                             config, params, mem, t)
+    course, D_block, side, _ = choose_course(
+        r,
+        beta,
+        valid,
+        goal,
+        toward_destination,
+        course_horizon(px, py, goal_x, goal_y, following, config),
+        config,
+        params,
+        mem,
+        t,
+    )
     if side == 0.0:
         shift, factor, weight = 0.0, 1.0, 0.0
     else:
         shift, factor, weight = determine_new_formation(D_block, side, config, params)
     if not following:
-        lead_to_destination(i, px, py, goal_x, goal_y, factor, weight * (course - goal), config,
-                            out_velocity)
+        lead_to_destination(
+            i, px, py, goal_x, goal_y, factor, weight * (course - goal), config, out_velocity
+        )
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
@@ -719,14 +907,41 @@ def collision_aware_formation(i, px, py, h, r, beta, valid, goal, toward_destina
 
 
 @njit(cache=True)
-def collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, following,
-                        leader_speed, distance_error, goal_x, goal_y, config, params, mem, t,
-                        out_velocity):
+def collision_avoidance(
+    i,
+    px,
+    py,
+    h,
+    r,
+    beta,
+    valid,
+    goal,
+    toward_destination,
+    following,
+    leader_speed,
+    distance_error,
+    goal_x,
+    goal_y,
+    config,
+    params,
+    mem,
+    t,
+    out_velocity,
+):
     """Algorithm 4: the obstacle is critically close; the formation is ignored. Take the course
     of :func:`choose_course` and brake to the free way along it."""
-    course, _, _, _ = choose_course(r, beta, valid, goal, toward_destination,
-                                    course_horizon(px, py, goal_x, goal_y, following, config),
-                                    config, params, mem, t)
+    course, _, _, _ = choose_course(
+        r,
+        beta,
+        valid,
+        goal,
+        toward_destination,
+        course_horizon(px, py, goal_x, goal_y, following, config),
+        config,
+        params,
+        mem,
+        t,
+    )
     if following:
         speed = leader_speed + params.formation_gain * distance_error
     else:
@@ -743,16 +958,47 @@ def collision_avoidance(i, px, py, h, r, beta, valid, goal, toward_destination, 
 
 
 @njit(cache=True, parallel=False)
-def coaware_kernel(t, position, velocity, heading, destination, leader_visible, leader_position,
-                   leader_velocity, leader_heading, ranges, beam_angles, active, config, params,
-                   memory, out_velocity, out_mode, out_following):
+def coaware_kernel(
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
     for i in prange(position.shape[0]):
         if not active[i]:
             continue
         mode, following = formation_collision_coawareness(
-            i, t, position, velocity, heading, destination, leader_visible, leader_position,
-            leader_velocity, leader_heading, ranges, beam_angles, config, params, memory,
-            out_velocity)
+            i,
+            t,
+            position,
+            velocity,
+            heading,
+            destination,
+            leader_visible,
+            leader_position,
+            leader_velocity,
+            leader_heading,
+            ranges,
+            beam_angles,
+            config,
+            params,
+            memory,
+            out_velocity,
+        )
         out_mode[i] = mode
         out_following[i] = following
 

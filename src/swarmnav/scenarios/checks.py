@@ -99,7 +99,9 @@ def _check_region(field: str, region: Region | None, arena, inside: str) -> list
         return []
     (x0, y0), (x1, y1) = region
     if x1 <= x0 or y1 <= y0:
-        return [f"{field}: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {list(map(list, region))}"]
+        return [
+            f"{field}: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {list(map(list, region))}"
+        ]
     if not arena.covers(box(x0, y0, x1, y1)):
         return [f"{field}: must lie {inside}, got {list(map(list, region))}"]
     return []

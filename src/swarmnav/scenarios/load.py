@@ -136,9 +136,7 @@ def validate(data: Mapping[str, Any]) -> Scenario:
     return scenario
 
 
-def load_scenario(
-    path_or_name: str | Path | Scenario, overrides: Iterable[str] = ()
-) -> Scenario:
+def load_scenario(path_or_name: str | Path | Scenario, overrides: Iterable[str] = ()) -> Scenario:
     """Load, override and validate a scenario.
 
     Args:
@@ -170,13 +168,21 @@ def format_validation_error(exc: ValidationError) -> list[str]:
     lines = []
     for err in exc.errors(include_url=False):
         loc = tuple(p for p in err["loc"] if p not in _UNION_TAGS)
-        field = format_location(loc)
-        lines.append(f"{field}: {_describe(err)}")
+        message = _describe(err)
+        sub, sep, rest = message.partition(": ")
+        if err["type"] == "value_error" and sep and sub.isidentifier():
+            loc, message = (*loc, sub), rest
+        lines.append(f"{format_location(loc)}: {message}")
     return sorted(set(lines), key=lines.index)
 
 
 # pydantic names the branch of a union or an Annotated constraint in the location; drop those.
-_UNION_TAGS = {"tuple[float, float]", "list[tuple[float, float]]", "constrained-int", "function-after[_exactly_one_shape(), Obstacle]"}
+_UNION_TAGS = {
+    "tuple[float, float]",
+    "list[tuple[float, float]]",
+    "constrained-int",
+    "function-after[_exactly_one_shape(), Obstacle]",
+}
 
 
 def _describe(err: Mapping[str, Any]) -> str:
@@ -185,13 +191,13 @@ def _describe(err: Mapping[str, Any]) -> str:
     got = err.get("input")
     shown = _show(got)
     if kind == "greater_than":
-        return f"must be > {ctx['gt']}, got {shown}"
+        return f"must be > {_num(ctx['gt'])}, got {shown}"
     if kind == "greater_than_equal":
-        return f"must be >= {ctx['ge']}, got {shown}"
+        return f"must be >= {_num(ctx['ge'])}, got {shown}"
     if kind == "less_than_equal":
-        return f"must be <= {ctx['le']}, got {shown}"
+        return f"must be <= {_num(ctx['le'])}, got {shown}"
     if kind == "less_than":
-        return f"must be < {ctx['lt']}, got {shown}"
+        return f"must be < {_num(ctx['lt'])}, got {shown}"
     if kind == "finite_number":
         return f"must be a finite number, got {shown}"
     if kind == "extra_forbidden":
@@ -217,6 +223,10 @@ def _describe(err: Mapping[str, Any]) -> str:
     return f"{err['msg']}, got {shown}"
 
 
+def _num(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _show(value: Any) -> str:
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
@@ -225,6 +235,10 @@ def _show(value: Any) -> str:
 
 
 def _kind(value: Any) -> str:
-    return {list: "a list", str: "a string", int: "a number", float: "a number", bool: "a boolean"}.get(
-        type(value), type(value).__name__
-    )
+    return {
+        list: "a list",
+        str: "a string",
+        int: "a number",
+        float: "a number",
+        bool: "a boolean",
+    }.get(type(value), type(value).__name__)

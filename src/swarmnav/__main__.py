@@ -1,0 +1,3 @@
+from swarmnav.cli import main
+
+main()

@@ -1,0 +1,245 @@
+"""The ``swarmnav`` command line (SPEC §1). Exit status: 0 success, 2 bad input, 1 internal
+error; a run stopped by a controller error exits 1, one interrupted by Ctrl-C exits 130, both
+after writing what they had."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from swarmnav.scenarios.load import ScenarioError, builtin_names, load_scenario, read_raw, validate
+from swarmnav.world import WorldError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Simulate drone swarms that keep a formation and avoid collisions, and measure them.",
+)
+out = Console()
+err = Console(stderr=True)
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="override a scenario field: KEY=VALUE, VALUE read as YAML"),
+]
+
+
+class BadInput(Exception):
+    """Reported as ``error: ...`` lines with exit status 2."""
+
+    def __init__(self, lines: list[str]) -> None:
+        self.lines = lines
+
+
+def _load(scenario: str, overrides: list[str] | None):
+    try:
+        return load_scenario(scenario, overrides or [])
+    except ScenarioError as exc:
+        raise BadInput(
+            [f"{scenario}: " + p if not p.startswith(str(scenario)) else p for p in exc.problems]
+        ) from None
+
+
+class LazyProgress:
+    """A progress bar that only appears once a run has taken more than ``delay`` seconds."""
+
+    def __init__(self, label: str, delay: float = 2.0) -> None:
+        self.label = label
+        self.delay = delay
+        self.start = time.perf_counter()
+        self.bar: Progress | None = None
+        self.task = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            if time.perf_counter() - self.start < self.delay or not err.is_terminal:
+                return
+            self.bar = Progress(
+                TextColumn(self.label),
+                BarColumn(),
+                TextColumn("{task.completed}/{task.total} steps"),
+                TimeRemainingColumn(),
+                console=err,
+                transient=True,
+            )
+            self.bar.start()
+            self.task = self.bar.add_task(self.label, total=total)
+        self.bar.update(self.task, completed=done)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _summary(metrics: dict, directory: Path) -> Table:
+    table = Table(
+        title=f"{metrics['scenario']} · {metrics['controller']} · seed {metrics['seed']}",
+        show_header=False,
+    )
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+
+    def fmt(value, unit=""):
+        if value is None:
+            return "—"
+        if isinstance(value, float):
+            return f"{value:.3g}{unit}"
+        return f"{value}{unit}"
+
+    rows = [
+        ("status", metrics["status"]),
+        (
+            "arrived",
+            f"{metrics['arrived']}/{metrics['drones']}"
+            + (" (all live)" if metrics["all_arrived"] else ""),
+        ),
+        ("time to destination", fmt(metrics["time_to_destination_s"], " s")),
+        (
+            "obstacle / drone collisions",
+            f"{metrics['obstacle_collisions']} / {metrics['drone_collisions']}",
+        ),
+        ("min obstacle clearance", fmt(metrics["min_obstacle_clearance_m"], " m")),
+        ("min separation", fmt(metrics["min_separation_m"], " m")),
+        ("formation time", fmt(metrics["formation_time_s"], " s")),
+        ("formation kept", fmt(metrics["formation_kept_fraction"])),
+        ("energy", fmt(metrics["energy_J"] / 1000.0, " kJ")),
+        ("steps (wall time)", f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s)"),
+        (
+            "decision mean / p99",
+            f"{fmt(metrics['decision_us_mean'])} / {fmt(metrics['decision_us_p99'])} µs",
+        ),
+        ("outputs", str(directory)),
+    ]
+    if "error" in metrics:
+        rows.insert(1, ("error", metrics["error"]))
+    for key, value in rows:
+        table.add_row(key, value)
+    return table
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
+    controller: Annotated[
+        str | None, typer.Option(help="controller name (default: the scenario's)")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
+    set_: SetOption = None,
+    record_every: Annotated[int | None, typer.Option(min=1, help="record every N steps")] = None,
+) -> None:
+    """Simulate one scenario and write metrics.json, trajectory.parquet, scenario.yaml, events.jsonl."""
+    from swarmnav.controllers import make_controller
+    from swarmnav.engine import Simulation
+
+    scn = _load(scenario, set_)
+    name = controller or scn.controller.name
+    params = scn.controller.params if name == scn.controller.name else {}
+    try:
+        ctrl = make_controller(name, params)
+    except ScenarioError as exc:
+        raise BadInput(
+            [
+                p.replace("controller.name", "--controller") if controller else p
+                for p in exc.problems
+            ]
+        ) from None
+    run_seed = scn.seed if seed is None else seed
+    directory = out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}"
+    progress = LazyProgress(f"{scn.name} · {name}")
+    try:
+        result = Simulation(scn, ctrl, run_seed, record_every).run(progress)
+    except WorldError as exc:
+        raise BadInput([str(exc)]) from None
+    finally:
+        progress.close()
+    result.save(directory)
+    out.print(_summary(result.metrics, directory))
+    if result.status == "interrupted":
+        err.print("[yellow]interrupted: the outputs hold what ran until then[/yellow]")
+        raise typer.Exit(130)
+    if result.status == "error":
+        err.print(f"[red]error:[/red] {result.metrics.get('error')}")
+        raise typer.Exit(1)
+
+
+@app.command()
+def scenarios() -> None:
+    """List the built-in scenarios."""
+    table = Table(show_header=True)
+    table.add_column("name")
+    table.add_column("description")
+    for name in builtin_names():
+        data = read_raw(name)
+        table.add_row(name, str(data.get("description", "")))
+    out.print(table)
+
+
+@app.command(name="validate")
+def validate_command(
+    file: Annotated[str, typer.Argument(help="scenario YAML file (or built-in name)")],
+) -> None:
+    """Check a scenario file and say what is wrong, field by field."""
+    try:
+        scn = validate(read_raw(file))
+    except ScenarioError as exc:
+        raise BadInput(
+            [f"{file}: {p}" if not p.startswith(file) else p for p in exc.problems]
+        ) from None
+    try:
+        from swarmnav.world import build_world
+
+        build_world(scn, scn.seed)
+    except WorldError as exc:
+        raise BadInput([f"{file}: {exc}"]) from None
+    out.print(
+        f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {len(scn.obstacles)} obstacles)"
+    )
+
+
+@app.command()
+def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")]) -> None:
+    """Draw fig4.png, fig5.png and map.png of a finished run into its folder."""
+    from swarmnav.plots import plot_run
+
+    missing = [
+        f
+        for f in ("metrics.json", "trajectory.parquet", "scenario.yaml", "events.jsonl")
+        if not (directory / f).is_file()
+    ]
+    if missing:
+        raise BadInput([f"{directory}: not a run folder (missing {', '.join(missing)})"])
+    for path in plot_run(directory):
+        out.print(f"wrote {path}")
+
+
+def main() -> None:
+    """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
+    try:
+        app(standalone_mode=False)
+    except BadInput as exc:
+        for line in exc.lines:
+            err.print(f"[red]error:[/red] {line}", highlight=False, soft_wrap=True)
+        sys.exit(2)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        err.print("aborted")
+        sys.exit(130)
+    except KeyboardInterrupt:
+        sys.exit(130)
+    except Exception as exc:  # click usage errors carry their own exit code
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+    sys.exit(0)

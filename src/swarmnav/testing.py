@@ -1,0 +1,209 @@
+"""Test helpers shipped with the library (as PettingZoo does), for swarmnav's own tests and for
+users who test their controllers: build one drone's observation from shapes with the real
+sensor kernels, ask a controller for its decision, and score a constructed trajectory with
+the real metric kernels.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from swarmnav.collisions import SLOTS, check_contacts
+from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, Observations
+from swarmnav.geometry import bin_points
+from swarmnav.metrics import accumulate, finalize, new_accumulators
+from swarmnav.scenarios.model import Scenario
+from swarmnav.sensors import beam_angles, cast_beams
+from swarmnav.world import Obstacles, build_obstacles, rectangle_corners
+
+Circle = tuple[float, float, float]
+PolygonPoints = Sequence[tuple[float, float]]
+
+
+def obstacles_from(
+    circles: Sequence[Circle] = (),
+    polygons: Sequence[PolygonPoints] = (),
+    rectangles: Sequence[tuple[tuple[float, float], tuple[float, float], float]] = (),
+    extent: float = 1000.0,
+    cell: float = 40.0,
+) -> Obstacles:
+    """Kernel-ready obstacles: circles ``(cx, cy, r)``, polygons (vertex lists) and rectangles
+    ``((cx, cy), (w, h), angle_deg)``, in a square world of side ``extent`` around the origin."""
+    polys = [list(map(tuple, p)) for p in polygons]
+    polys += [rectangle_corners(c, s, a) for c, s, a in rectangles]
+    return build_obstacles(list(circles), polys, (-extent, -extent, extent, extent), cell)
+
+
+def scan(
+    position: tuple[float, float],
+    heading_deg: float,
+    obstacles: Obstacles,
+    beams: int = 31,
+    fov: float = 180.0,
+    sensor_range: float = 40.0,
+    others: Sequence[tuple[float, float]] = (),
+    body_width: float = 0.5,
+) -> np.ndarray:
+    """Noise-free beam returns of a drone at ``position`` facing ``heading_deg`` (inf = none);
+    ``others`` are other drones' positions."""
+    pos = np.array([position, *others], dtype=np.float64).reshape(-1, 2)
+    heading = np.zeros(pos.shape[0])
+    heading[0] = math.radians(heading_deg)
+    present = np.ones(pos.shape[0], np.bool_)
+    angles = beam_angles(beams, fov)
+    nx, ny = obstacles.grid_shape
+    d_start = np.zeros(nx * ny + 1, np.int64)
+    d_items = np.zeros(pos.shape[0], np.int64)
+    x0, y0 = obstacles.grid_origin
+    bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+    out = np.full(beams, np.inf)
+    cast_beams(
+        0,
+        pos,
+        heading,
+        present,
+        angles,
+        sensor_range,
+        body_width / 2.0,
+        *obstacles.kernel_args()[:6],
+        x0,
+        y0,
+        obstacles.grid_cell,
+        nx,
+        ny,
+        obstacles.grid_start,
+        obstacles.grid_items,
+        x0,
+        y0,
+        obstacles.grid_cell,
+        nx,
+        ny,
+        d_start,
+        d_items,
+        out,
+    )
+    return out
+
+
+def observation(
+    position: tuple[float, float],
+    heading_deg: float,
+    destination: tuple[float, float],
+    ranges: np.ndarray | None = None,
+    *,
+    leader: tuple[float, float] | None = None,
+    leader_heading_deg: float = 0.0,
+    leader_velocity: tuple[float, float] = (0.0, 0.0),
+    velocity: tuple[float, float] | None = None,
+    config: DroneConfig | None = None,
+    fov: float = 180.0,
+    t: float = 0.0,
+) -> Observations:
+    """A one-drone :class:`Observations`; ``leader`` is the followed drone's absolute position
+    (None: not visible) and ``leader_velocity`` its absolute velocity."""
+    config = config or DroneConfig.from_scenario(Scenario(name="test", destination=destination))
+    if ranges is None:
+        ranges = np.full(31, np.inf)
+    h = math.radians(heading_deg)
+    vel = np.array([velocity if velocity is not None else (0.0, 0.0)], dtype=np.float64)
+    pos = np.array([position], dtype=np.float64)
+    visible = leader is not None
+    rel_pos = np.array([np.subtract(leader, position) if visible else (0.0, 0.0)], dtype=np.float64)
+    rel_vel = np.array(
+        [np.subtract(leader_velocity, vel[0]) if visible else (0.0, 0.0)], dtype=np.float64
+    )
+    return Observations(
+        t,
+        pos,
+        vel,
+        np.array([h]),
+        np.array([destination], dtype=np.float64),
+        np.array([visible]),
+        rel_pos,
+        rel_vel,
+        np.array([math.radians(leader_heading_deg)]),
+        np.asarray(ranges, dtype=np.float64).reshape(1, -1),
+        beam_angles(len(ranges), fov),
+        np.array([True]),
+        config,
+    )
+
+
+def decide(
+    controller: Controller, obs: Observations, steps: int = 1
+) -> tuple[np.ndarray, str, bool]:
+    """The controller's command for drone 0: (velocity, mode name, following). With ``steps``
+    > 1 the same observation is fed repeatedly (for controllers with memory)."""
+    controller.reset(obs.position.shape[0], obs.config)
+    commands: Commands | None = None
+    for _ in range(steps):
+        commands = controller.act(obs)
+    assert commands is not None
+    return commands.velocity[0].copy(), MODES[int(commands.mode[0])], bool(commands.following[0])
+
+
+def score_trajectory(
+    positions: np.ndarray,
+    dt: float,
+    spacing: float,
+    tolerance: float,
+    leaders: Sequence[int],
+    obstacles: Obstacles | None = None,
+    width: float = 0.5,
+) -> dict:
+    """Metrics of a constructed trajectory ``positions`` (T, N, 2), sample ``k`` being the
+    state after step ``k`` (time ``k·dt``), with the engine's own kernels; ``leaders[i]`` is
+    drone ``i``'s leader index (-1 for none)."""
+    steps, n, _ = positions.shape
+    obstacles = obstacles or obstacles_from()
+    per_drone, scalars = new_accumulators(n)
+    leader = np.asarray(leaders, dtype=np.int64)
+    present = np.ones(n, np.bool_)
+    nx, ny = obstacles.grid_shape
+    x0, y0 = obstacles.grid_origin
+    d_start = np.zeros(nx * ny + 1, np.int64)
+    d_items = np.zeros(n, np.int64)
+    o_slots = -np.ones((n, SLOTS), np.int64)
+    d_slots = -np.ones((n, SLOTS), np.int64)
+    clear = np.zeros(n)
+    sep = np.zeros(n)
+    events = (
+        np.zeros(4096, np.int64),
+        np.zeros(4096, np.int64),
+        np.zeros(4096, np.int64),
+        np.zeros(4096, np.int64),
+        np.zeros(4096),
+        np.zeros(1, np.int64),
+    )
+    path = np.zeros(n)
+    for k in range(1, steps):
+        pos = np.ascontiguousarray(positions[k], dtype=np.float64)
+        path += np.hypot(*(positions[k] - positions[k - 1]).T)
+        bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+        mc, ms, ho, hd = check_contacts(
+            k,
+            pos,
+            present,
+            present,
+            width,
+            *obstacles.kernel_args(),
+            x0,
+            y0,
+            obstacles.grid_cell,
+            nx,
+            ny,
+            d_start,
+            d_items,
+            o_slots,
+            d_slots,
+            clear,
+            sep,
+            *events,
+        )
+        accumulate(
+            k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd
+        )
+    return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))

@@ -1,0 +1,62 @@
+"""The kinematic model's limits and the energy model."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmnav.drones import DroneParams, integrate, propulsion_power
+from swarmnav.scenarios.model import DroneSpec
+
+
+def step(command, heading=0.0, speed=0.0, steps=1, dt=0.05, **spec):
+    p = DroneParams.from_spec(DroneSpec(**spec))
+    pos = np.zeros((1, 2))
+    vel = np.array([[speed * math.cos(heading), speed * math.sin(heading)]])
+    h = np.array([heading])
+    v = np.array([speed])
+    energy = np.zeros(1)
+    path = np.zeros(1)
+    for _ in range(steps):
+        integrate(
+            dt, np.array([command], dtype=float), np.array([True]), pos, vel, h, v, energy, path, p
+        )
+    return pos[0], vel[0], h[0], v[0], energy[0], path[0]
+
+
+def test_acceleration_is_limited():
+    _, _, _, speed, _, _ = step((100.0, 0.0), steps=10, max_accel=4.0)
+    assert speed == pytest.approx(4.0 * 0.5)
+
+
+def test_speed_is_capped():
+    _, vel, _, speed, _, _ = step((100.0, 0.0), steps=400, max_speed=14.0)
+    assert speed == pytest.approx(14.0)
+    assert np.hypot(*vel) == pytest.approx(14.0)
+
+
+def test_turn_rate_is_limited_and_reversal_stops_first():
+    _, _, heading, speed, _, _ = step(
+        (0.0, 5.0), heading=0.0, speed=5.0, steps=4, max_turn_rate=90.0
+    )
+    assert heading == pytest.approx(math.radians(4 * 90 * 0.05))
+    # told to go backwards: the drone brakes instead of flying on at speed
+    _, _, _, speed, _, _ = step((-5.0, 0.0), heading=0.0, speed=5.0, steps=1)
+    assert speed == pytest.approx(5.0 - 4.0 * 0.05)
+
+
+def test_hover_power_and_energy():
+    # at V = 0: P0 + Pi (SPEC 6)
+    assert propulsion_power(0.0, 79.86, 88.63, 120, 4.03, 0.6, 1.225, 0.05, 0.503) == pytest.approx(
+        79.86 + 88.63
+    )
+    _, _, _, _, energy, _ = step((0.0, 0.0), steps=20)
+    assert energy == pytest.approx((79.86 + 88.63) * 1.0)
+
+
+def test_energy_includes_work_of_acceleration():
+    _, _, _, speed, energy, path = step(
+        (100.0, 0.0), steps=1, max_accel=4.0, power={"P0": 0, "Pi": 0, "d0": 0, "mass": 2.0}
+    )
+    assert energy == pytest.approx(0.5 * 2.0 * speed**2)
+    assert path == pytest.approx(speed * 0.05)

@@ -1,0 +1,67 @@
+"""Range-sensor noise and dropout statistics, and neighbour sensing."""
+
+import numpy as np
+import pytest
+
+import swarmnav
+from swarmnav.sensors import beam_angles, hash_normal, hash_uniform
+
+
+def test_beam_fan():
+    a = beam_angles(31, 180)
+    assert a[0] == pytest.approx(-np.pi / 2) and a[-1] == pytest.approx(np.pi / 2)
+    assert np.allclose(np.diff(a), np.radians(6))
+
+
+def test_hash_noise_is_standard_normal_and_keyed():
+    samples = np.array(
+        [hash_normal(7, s, d, b) for s in range(100) for d in range(10) for b in range(10)]
+    )
+    assert abs(samples.mean()) < 0.05
+    assert samples.std() == pytest.approx(1.0, abs=0.05)
+    assert hash_uniform(1, 2, 3, 4) == hash_uniform(1, 2, 3, 4)
+    assert hash_uniform(1, 2, 3, 4) != hash_uniform(2, 2, 3, 4)
+
+
+def _sensed(noise_std=0.0, dropout=0.0, steps=200):
+    """Returns of a hovering drone facing a wall 20 m ahead, over many steps."""
+    scn = swarmnav.load_scenario(
+        "open",
+        [
+            "swarm.count=1",
+            "swarm.positions=[[100, 250]]",
+            "destination=[600, 250]",
+            "obstacles=[{rectangle: {center: [125, 250], size: [10, 200]}}]",
+            f"sensors.obstacle.noise_std={noise_std}",
+            f"sensors.obstacle.dropout={dropout}",
+            "sensors.obstacle.beams=5",
+            "sensors.obstacle.fov=20",
+            f"duration={steps * 0.05}",
+        ],
+    )
+
+    class Hover(swarmnav.PerDroneController):
+        name = "hover"
+        seen = []
+
+        def act_one(self, o):
+            Hover.seen.append(o.ranges.copy())
+            return swarmnav.Command((0.0, 0.0), "self_lead")
+
+    Hover.seen = []
+    swarmnav.simulate(scn, controller=Hover())
+    return np.array(Hover.seen)
+
+
+def test_noise_has_the_configured_spread():
+    clean = _sensed()
+    assert np.allclose(clean[:, 2], 20.0)
+    noisy = _sensed(noise_std=0.3)
+    err = noisy[:, 2] - 20.0
+    assert abs(err.mean()) < 0.06
+    assert err.std() == pytest.approx(0.3, rel=0.15)
+
+
+def test_dropout_fraction():
+    dropped = np.isinf(_sensed(dropout=0.25)).mean()
+    assert dropped == pytest.approx(0.25, abs=0.04)
