@@ -18,9 +18,7 @@ def step(command, heading=0.0, speed=0.0, steps=1, dt=0.05, **spec):
     energy = np.zeros(1)
     path = np.zeros(1)
     for _ in range(steps):
-        integrate(
-            dt, np.array([command], dtype=float), np.array([True]), pos, vel, h, v, energy, path, p
-        )
+        integrate(dt, np.array([command], dtype=float), np.array([True]), pos, vel, h, v, energy, path, p)
     return pos[0], vel[0], h[0], v[0], energy[0], path[0]
 
 
@@ -36,9 +34,7 @@ def test_speed_is_capped():
 
 
 def test_turn_rate_is_limited_and_reversal_stops_first():
-    _, _, heading, speed, _, _ = step(
-        (0.0, 5.0), heading=0.0, speed=5.0, steps=4, max_turn_rate=90.0
-    )
+    _, _, heading, speed, _, _ = step((0.0, 5.0), heading=0.0, speed=5.0, steps=4, max_turn_rate=90.0)
     assert heading == pytest.approx(math.radians(4 * 90 * 0.05))
     # told to go backwards: the drone brakes instead of flying on at speed
     _, _, _, speed, _, _ = step((-5.0, 0.0), heading=0.0, speed=5.0, steps=1)
@@ -47,9 +43,7 @@ def test_turn_rate_is_limited_and_reversal_stops_first():
 
 def test_hover_power_and_energy():
     # at V = 0: P0 + Pi (SPEC 6)
-    assert propulsion_power(0.0, 79.86, 88.63, 120, 4.03, 0.6, 1.225, 0.05, 0.503) == pytest.approx(
-        79.86 + 88.63
-    )
+    assert propulsion_power(0.0, 79.86, 88.63, 120, 4.03, 0.6, 1.225, 0.05, 0.503) == pytest.approx(79.86 + 88.63)
     _, _, _, _, energy, _ = step((0.0, 0.0), steps=20)
     assert energy == pytest.approx((79.86 + 88.63) * 1.0)
 

@@ -83,18 +83,14 @@ def test_every_builtin_runs_to_the_end_with_direct(name):
     m = result.metrics
     assert m["status"] == "completed"
     assert m["steps"] > 0 and result.trajectory.num_rows > 0
-    assert all(
-        np.isfinite(result.trajectory.column(c).to_numpy()).all() for c in ("x", "y", "vx", "vy")
-    )
+    assert all(np.isfinite(result.trajectory.column(c).to_numpy()).all() for c in ("x", "y", "vx", "vy"))
 
 
 def test_recording_interval_thins_the_trajectory():
     full = swarmnav.simulate("open", controller="direct", seed=3)
     thin = swarmnav.simulate("open", controller="direct", seed=3, record_every=10)
     assert thin.trajectory.num_rows < full.trajectory.num_rows / 8
-    assert (
-        thin.metrics["formation_time_s"] == full.metrics["formation_time_s"]
-    )  # metrics are per step
+    assert thin.metrics["formation_time_s"] == full.metrics["formation_time_s"]  # metrics are per step
 
 
 class StraightEast(swarmnav.PerDroneController):
@@ -125,10 +121,7 @@ def test_non_finite_command_stops_the_run_and_keeps_what_ran(tmp_path):
     m = result.metrics
     assert m["status"] == "error"
     assert "drone 1" in m["error"] and "step 20" in m["error"] and "nan" in m["error"]
-    assert (
-        result.trajectory.num_rows > 0
-        and np.isfinite(result.trajectory.column("x").to_numpy()).all()
-    )
+    assert result.trajectory.num_rows > 0 and np.isfinite(result.trajectory.column("x").to_numpy()).all()
     result.save(tmp_path / "r")
     assert json.loads((tmp_path / "r" / "metrics.json").read_text())["status"] == "error"
 

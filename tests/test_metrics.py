@@ -15,19 +15,13 @@ def test_obstacle_contact_counted_once_per_entry():
     positions = line(xs)[:, None, :]  # one drone along y = 0
     obstacles = obstacles_from(circles=[(15.0, 0.0, 2.0), (40.0, 0.0, 2.0)])
     m = score_trajectory(positions, 0.1, 12.0, 1.5, [-1], obstacles)
-    assert (
-        m["obstacle_collisions"] == 2
-    )  # two circles, each entered once although touched for many steps
-    assert m["min_obstacle_clearance_m"] == pytest.approx(
-        -2.25
-    )  # centre crosses the centre: -(r + w/2)
+    assert m["obstacle_collisions"] == 2  # two circles, each entered once although touched for many steps
+    assert m["min_obstacle_clearance_m"] == pytest.approx(-2.25)  # centre crosses the centre: -(r + w/2)
 
 
 def test_clearance_of_a_near_miss():
     positions = line(np.arange(0.0, 30.0, 0.5), y=5.0)[:, None, :]
-    m = score_trajectory(
-        positions, 0.1, 12.0, 1.5, [-1], obstacles_from(circles=[(15.0, 0.0, 2.0)])
-    )
+    m = score_trajectory(positions, 0.1, 12.0, 1.5, [-1], obstacles_from(circles=[(15.0, 0.0, 2.0)]))
     assert m["obstacle_collisions"] == 0
     assert m["min_obstacle_clearance_m"] == pytest.approx(5.0 - 2.0 - 0.25)
 

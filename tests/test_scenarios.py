@@ -84,11 +84,7 @@ def problems(**changes):
             "not a simple polygon",
         ),
         (
-            {
-                "obstacles": [
-                    {"circle": {"center": [1, 1], "radius": 1}, "polygon": [[0, 0], [1, 0], [0, 1]]}
-                ]
-            },
+            {"obstacles": [{"circle": {"center": [1, 1], "radius": 1}, "polygon": [[0, 0], [1, 0], [0, 1]]}]},
             "obstacles[0]",
             "exactly one",
         ),
@@ -173,16 +169,12 @@ def test_resolved_scenario_round_trips(open_result):
 
 
 def cli(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "swarmnav", *args], capture_output=True, text=True, cwd=cwd
-    )
+    return subprocess.run([sys.executable, "-m", "swarmnav", *args], capture_output=True, text=True, cwd=cwd)
 
 
 def test_cli_bad_input_exits_2_without_traceback(tmp_path):
     f = tmp_path / "bad.yaml"
-    f.write_text(
-        yaml.safe_dump({**BASE, "obstacles": [{"circle": {"center": [250, 250], "radius": -5}}]})
-    )
+    f.write_text(yaml.safe_dump({**BASE, "obstacles": [{"circle": {"center": [250, 250], "radius": -5}}]}))
     for args in (
         ("validate", str(f)),
         ("run", str(f)),

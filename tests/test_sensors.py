@@ -14,9 +14,7 @@ def test_beam_fan():
 
 
 def test_hash_noise_is_standard_normal_and_keyed():
-    samples = np.array(
-        [hash_normal(7, s, d, b) for s in range(100) for d in range(10) for b in range(10)]
-    )
+    samples = np.array([hash_normal(7, s, d, b) for s in range(100) for d in range(10) for b in range(10)])
     assert abs(samples.mean()) < 0.05
     assert samples.std() == pytest.approx(1.0, abs=0.05)
     assert hash_uniform(1, 2, 3, 4) == hash_uniform(1, 2, 3, 4)

@@ -42,9 +42,7 @@ def _load(scenario: str, overrides: list[str] | None):
     try:
         return load_scenario(scenario, overrides or [])
     except ScenarioError as exc:
-        raise BadInput(
-            [f"{scenario}: " + p if not p.startswith(str(scenario)) else p for p in exc.problems]
-        ) from None
+        raise BadInput([f"{scenario}: " + p if not p.startswith(str(scenario)) else p for p in exc.problems]) from None
 
 
 class LazyProgress:
@@ -97,8 +95,7 @@ def _summary(metrics: dict, directory: Path) -> Table:
         ("status", metrics["status"]),
         (
             "arrived",
-            f"{metrics['arrived']}/{metrics['drones']}"
-            + (" (all live)" if metrics["all_arrived"] else ""),
+            f"{metrics['arrived']}/{metrics['drones']}" + (" (all live)" if metrics["all_arrived"] else ""),
         ),
         ("time to destination", fmt(metrics["time_to_destination_s"], " s")),
         (
@@ -127,9 +124,7 @@ def _summary(metrics: dict, directory: Path) -> Table:
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
-    controller: Annotated[
-        str | None, typer.Option(help="controller name (default: the scenario's)")
-    ] = None,
+    controller: Annotated[str | None, typer.Option(help="controller name (default: the scenario's)")] = None,
     seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
     out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     set_: SetOption = None,
@@ -146,10 +141,7 @@ def run(
         ctrl = make_controller(name, params)
     except ScenarioError as exc:
         raise BadInput(
-            [
-                p.replace("controller.name", "--controller") if controller else p
-                for p in exc.problems
-            ]
+            [p.replace("controller.name", "--controller") if controller else p for p in exc.problems]
         ) from None
     run_seed = scn.seed if seed is None else seed
     directory = out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}"
@@ -190,18 +182,14 @@ def validate_command(
     try:
         scn = validate(read_raw(file))
     except ScenarioError as exc:
-        raise BadInput(
-            [f"{file}: {p}" if not p.startswith(file) else p for p in exc.problems]
-        ) from None
+        raise BadInput([f"{file}: {p}" if not p.startswith(file) else p for p in exc.problems]) from None
     try:
         from swarmnav.world import build_world
 
         build_world(scn, scn.seed)
     except WorldError as exc:
         raise BadInput([f"{file}: {exc}"]) from None
-    out.print(
-        f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {len(scn.obstacles)} obstacles)"
-    )
+    out.print(f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {len(scn.obstacles)} obstacles)")
 
 
 @app.command()

@@ -93,9 +93,7 @@ def integrate(dt, command, active, pos, vel, heading, speed, energy, path_length
         heading[i] = wrap_angle(heading[i] + turn)
         target = wanted * max(0.0, math.cos(error - turn))
         v_old = speed[i]
-        v_new = min(
-            p.max_speed, max(0.0, v_old + min(accel_limit, max(-accel_limit, target - v_old)))
-        )
+        v_new = min(p.max_speed, max(0.0, v_old + min(accel_limit, max(-accel_limit, target - v_old))))
         speed[i] = v_new
         vel[i, 0] = v_new * math.cos(heading[i])
         vel[i, 1] = v_new * math.sin(heading[i])

@@ -227,9 +227,7 @@ class Simulation:
     ) -> None:
         self.scenario = scenario
         self.seed = scenario.seed if seed is None else int(seed)
-        self.controller = controller or make_controller(
-            scenario.controller.name, scenario.controller.params
-        )
+        self.controller = controller or make_controller(scenario.controller.name, scenario.controller.params)
         self.record_every = record_every or scenario.record_every
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> Result:
@@ -438,9 +436,7 @@ class Simulation:
         log += _drain(events, scn.dt)
         if progress is not None:
             progress(steps_done, total)
-        metrics = self._metrics(
-            world, state, per_drone, scalars, steps_done, wall, decision_ns, status, error
-        )
+        metrics = self._metrics(world, state, per_drone, scalars, steps_done, wall, decision_ns, status, error)
         return Result(
             scn.model_copy(update={"seed": self.seed}),
             self.controller.name,
@@ -451,9 +447,7 @@ class Simulation:
             world,
         )
 
-    def _metrics(
-        self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error
-    ) -> dict:
+    def _metrics(self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error) -> dict:
         scn = self.scenario
         live = state.status == ACTIVE
         all_arrived = bool(live.any() and state.arrived[live].all())
@@ -475,11 +469,7 @@ class Simulation:
             "decision_us_mean": float(decisions.mean()) if decisions.size else None,
             "decision_us_p99": float(np.percentile(decisions, 99)) if decisions.size else None,
         }
-        metrics.update(
-            finalize(
-                per_drone, scalars, scn.dt, scn.formation.spacing, state.path_length, state.energy
-            )
-        )
+        metrics.update(finalize(per_drone, scalars, scn.dt, scn.formation.spacing, state.path_length, state.energy))
         if error is not None:
             metrics["error"] = error
         return metrics
@@ -491,15 +481,12 @@ def _check_commands(commands: Commands, active: np.ndarray, step: int, dt: float
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise ControllerFault(
-            f"controller returned velocity {v[i].tolist()} for drone {i + 1} at step {step} "
-            f"(t = {step * dt:g} s)"
+            f"controller returned velocity {v[i].tolist()} for drone {i + 1} at step {step} (t = {step * dt:g} s)"
         )
     mode_ok = (commands.mode >= 0) & (commands.mode < len(MODES))
     if not mode_ok[active].all():
         i = int(np.flatnonzero(active & ~mode_ok)[0])
-        raise ControllerFault(
-            f"controller returned mode {commands.mode[i]} for drone {i + 1} at step {step}"
-        )
+        raise ControllerFault(f"controller returned mode {commands.mode[i]} for drone {i + 1} at step {step}")
 
 
 def _drain(events: EventBuffer, dt: float) -> list[dict]:

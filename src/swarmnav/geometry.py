@@ -94,9 +94,7 @@ def ray_obstacle(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
         return 0.0
     best = INF
     for s in range(seg_start[k], seg_end[k]):
-        t = ray_segment(
-            ox, oy, dx, dy, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
-        )
+        t = ray_segment(ox, oy, dx, dy, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
         if t < best:
             best = t
     return best
@@ -111,9 +109,7 @@ def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
         return math.sqrt(ddx * ddx + ddy * ddy) - circle[k, 2]
     best = INF
     for s in range(seg_start[k], seg_end[k]):
-        d = point_segment_distance(
-            px, py, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
-        )
+        d = point_segment_distance(px, py, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
         if d < best:
             best = d
     if inside_polygon(px, py, segments, seg_start[k], seg_end[k]):

@@ -147,9 +147,7 @@ def finalize(
         }
     return {
         "formation_time_s": float(scalars[FORMATION_STEP] * dt) if formed else None,
-        "formation_kept_fraction": float(scalars[KEPT] / scalars[WINDOW])
-        if formed and scalars[WINDOW]
-        else None,
+        "formation_kept_fraction": float(scalars[KEPT] / scalars[WINDOW]) if formed and scalars[WINDOW] else None,
         "obstacle_collisions": int(scalars[OBSTACLE_HITS]),
         "drone_collisions": int(scalars[DRONE_HITS]),
         "min_obstacle_clearance_m": _finite(scalars[MIN_CLEAR]),

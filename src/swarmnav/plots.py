@@ -36,13 +36,8 @@ MAX_LINES = 60  # pairwise and per-drone plots beyond this many drones show a sa
 
 def series(trajectory) -> dict[int, dict[str, np.ndarray]]:
     """Per drone: arrays of t, x, y, speed, mode and leader from a trajectory table."""
-    cols = {
-        name: trajectory.column(name).to_numpy()
-        for name in ("t", "drone", "x", "y", "speed", "leader")
-    }
-    modes = np.asarray(
-        trajectory.column("mode").combine_chunks().indices.to_numpy(zero_copy_only=False)
-    )
+    cols = {name: trajectory.column(name).to_numpy() for name in ("t", "drone", "x", "y", "speed", "leader")}
+    modes = np.asarray(trajectory.column("mode").combine_chunks().indices.to_numpy(zero_copy_only=False))
     out = {}
     for d in np.unique(cols["drone"]):
         sel = cols["drone"] == d
@@ -50,9 +45,7 @@ def series(trajectory) -> dict[int, dict[str, np.ndarray]]:
     return out
 
 
-def leader_distances(
-    per_drone: dict, scenario: Scenario
-) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+def leader_distances(per_drone: dict, scenario: Scenario) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """Each follower's distance to the drone ahead of it in the queue, over time."""
     size = scenario.squad_size
     out = {}

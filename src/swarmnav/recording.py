@@ -33,9 +33,7 @@ class Recorder:
             return new
 
         self.t = grow(getattr(self, "t", None), (capacity,), np.float64)
-        self.values = grow(
-            getattr(self, "values", None), (capacity, len(FIELDS), self.n), np.float64
-        )
+        self.values = grow(getattr(self, "values", None), (capacity, len(FIELDS), self.n), np.float64)
         self.mode = grow(getattr(self, "mode", None), (capacity, self.n), np.int8)
         self.leader = grow(getattr(self, "leader", None), (capacity, self.n), np.int32)
         self.present = grow(getattr(self, "present", None), (capacity, self.n), np.bool_)
@@ -69,9 +67,7 @@ class Recorder:
         for f, name in enumerate(FIELDS):
             columns[name] = self.values[:k, f, :].ravel()[mask]
         codes = self.mode[:k].ravel()[mask]
-        columns["mode"] = pa.DictionaryArray.from_arrays(
-            pa.array(codes, pa.int8()), pa.array(list(MODES), pa.string())
-        )
+        columns["mode"] = pa.DictionaryArray.from_arrays(pa.array(codes, pa.int8()), pa.array(list(MODES), pa.string()))
         columns["leader"] = self.leader[:k].ravel()[mask]
         columns["speed"] = np.hypot(columns["vx"], columns["vy"])
         return pa.table(columns)

@@ -47,9 +47,7 @@ class Result:
         """Write the four files into ``directory`` (created if needed); returns it."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        _atomic_write(
-            out / "metrics.json", json.dumps(self.metrics, indent=2, allow_nan=False) + "\n"
-        )
+        _atomic_write(out / "metrics.json", json.dumps(self.metrics, indent=2, allow_nan=False) + "\n")
         _atomic_write(
             out / "scenario.yaml",
             yaml.safe_dump(self.scenario.model_dump(mode="json"), sort_keys=False),

@@ -131,9 +131,7 @@ def cast_beams(
                 continue
             for b in range(nb):
                 a = heading[i] + beam_angles[b]
-                t = ray_obstacle(
-                    px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end
-                )
+                t = ray_obstacle(px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end)
                 if t < out[b]:
                     out[b] = t
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
@@ -150,9 +148,7 @@ def cast_beams(
                     continue
                 for b in range(nb):
                     a = heading[i] + beam_angles[b]
-                    t = ray_circle(
-                        px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius
-                    )
+                    t = ray_circle(px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius)
                     if t < out[b]:
                         out[b] = t
     for b in range(nb):

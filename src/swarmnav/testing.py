@@ -112,9 +112,7 @@ def observation(
     pos = np.array([position], dtype=np.float64)
     visible = leader is not None
     rel_pos = np.array([np.subtract(leader, position) if visible else (0.0, 0.0)], dtype=np.float64)
-    rel_vel = np.array(
-        [np.subtract(leader_velocity, vel[0]) if visible else (0.0, 0.0)], dtype=np.float64
-    )
+    rel_vel = np.array([np.subtract(leader_velocity, vel[0]) if visible else (0.0, 0.0)], dtype=np.float64)
     return Observations(
         t,
         pos,
@@ -132,9 +130,7 @@ def observation(
     )
 
 
-def decide(
-    controller: Controller, obs: Observations, steps: int = 1
-) -> tuple[np.ndarray, str, bool]:
+def decide(controller: Controller, obs: Observations, steps: int = 1) -> tuple[np.ndarray, str, bool]:
     """The controller's command for drone 0: (velocity, mode name, following). With ``steps``
     > 1 the same observation is fed repeatedly (for controllers with memory)."""
     controller.reset(obs.position.shape[0], obs.config)
@@ -203,7 +199,5 @@ def score_trajectory(
             sep,
             *events,
         )
-        accumulate(
-            k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd
-        )
+        accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))

@@ -34,11 +34,7 @@ def obstacle_shape(obstacle: Obstacle) -> BaseGeometry:
     if obstacle.circle is not None:
         return ShapelyPoint(obstacle.circle.center).buffer(obstacle.circle.radius, quad_segs=16)
     if obstacle.rectangle is not None:
-        return Polygon(
-            rectangle_corners(
-                obstacle.rectangle.center, obstacle.rectangle.size, obstacle.rectangle.angle
-            )
-        )
+        return Polygon(rectangle_corners(obstacle.rectangle.center, obstacle.rectangle.size, obstacle.rectangle.angle))
     return Polygon(obstacle.polygon)
 
 
@@ -46,10 +42,7 @@ def rectangle_corners(center, size, angle_deg: float) -> list[tuple[float, float
     cx, cy = center
     hw, hh = size[0] / 2.0, size[1] / 2.0
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
-    return [
-        (cx + c * x - s * y, cy + s * x + c * y)
-        for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))
-    ]
+    return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
 
 
 @dataclass(frozen=True)
@@ -130,9 +123,7 @@ def build_obstacles(
     ny = max(1, int(math.ceil((y1 - y0) / cell)))
     start, items = bin_boxes(boxes, x0, y0, cell, nx, ny)
     segments = np.array(segs, dtype=np.float64).reshape(-1, 4)
-    return Obstacles(
-        kind, circle, segments, seg_start, seg_end, bound, (x0, y0), cell, (nx, ny), start, items
-    )
+    return Obstacles(kind, circle, segments, seg_start, seg_end, bound, (x0, y0), cell, (nx, ny), start, items)
 
 
 @dataclass(frozen=True)
@@ -146,9 +137,7 @@ class World:
     spawn: np.ndarray  # (N, 2)
     destination: np.ndarray  # (N, 2): each drone's squad destination
     squad: np.ndarray  # (N,) int64
-    designated_leader: (
-        np.ndarray
-    )  # (N,) int64 index of the drone ahead in the queue, -1 for a squad head
+    designated_leader: np.ndarray  # (N,) int64 index of the drone ahead in the queue, -1 for a squad head
 
 
 def grid_bounds(scn: Scenario, margin: float) -> tuple[float, float, float, float]:
@@ -195,12 +184,8 @@ def build_world(scn: Scenario, seed: int) -> World:
     field: list[tuple[float, float, float]] = []
     if scn.obstacle_field is not None and scn.obstacle_field.count > 0:
         field = _draw_field(scn, seed, spawn, np.unique(destination, axis=0), body_clearance)
-    obstacles = (
-        build_obstacles(explicit_circles + field, polygons, bounds, cell) if field else explicit
-    )
-    return World(
-        scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated
-    )
+    obstacles = build_obstacles(explicit_circles + field, polygons, bounds, cell) if field else explicit
+    return World(scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated)
 
 
 def _counter_clockwise(vertices: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -242,15 +227,11 @@ def _draw_destinations(scn: Scenario, seed: int, explicit: Obstacles) -> np.ndar
     if chosen.shape[0] < squads:
         chosen = _dart_throw(candidates[keep], squads, 0.0)
     if chosen.shape[0] < squads:
-        raise WorldError(
-            "destinations.region", "no room clear of obstacles for the squads' destinations"
-        )
+        raise WorldError("destinations.region", "no room clear of obstacles for the squads' destinations")
     return chosen
 
 
-def _draw_field(
-    scn: Scenario, seed: int, spawn: np.ndarray, destinations: np.ndarray, body_clearance: float
-):
+def _draw_field(scn: Scenario, seed: int, spawn: np.ndarray, destinations: np.ndarray, body_clearance: float):
     field = scn.obstacle_field
     assert field is not None
     rng = np.random.default_rng([field.seed if field.seed is not None else seed, 3])
@@ -260,9 +241,7 @@ def _draw_field(
         low, high = np.array([0.0, 0.0]), np.array([scn.arena.width, scn.arena.height])
     tries = max(256, 30 * field.count)
     radii = rng.uniform(field.radius[0], field.radius[1], size=tries)
-    centres = rng.uniform(
-        low + radii[:, None], np.maximum(low + radii[:, None], high - radii[:, None])
-    )
+    centres = rng.uniform(low + radii[:, None], np.maximum(low + radii[:, None], high - radii[:, None]))
     keep_points = np.concatenate([spawn, destinations])
     ok = _clear_of_points(centres, radii + max(field.clearance, body_clearance), keep_points)
     chosen = np.flatnonzero(ok)[: field.count]
@@ -294,12 +273,7 @@ def _clear_of_obstacles(points, clearance, kind, circle, segments, seg_start, se
     ok = np.ones(points.shape[0], dtype=np.bool_)
     for i in range(points.shape[0]):
         for k in range(kind.shape[0]):
-            if (
-                signed_distance(
-                    points[i, 0], points[i, 1], k, kind, circle, segments, seg_start, seg_end
-                )
-                < clearance
-            ):
+            if signed_distance(points[i, 0], points[i, 1], k, kind, circle, segments, seg_start, seg_end) < clearance:
                 ok[i] = False
                 break
     return ok
@@ -322,11 +296,7 @@ def _dart_throw(candidates, n, separation):
         # separation tiny compared with the region: fall back to a coarser grid
         cell = max(
             cell,
-            math.sqrt(
-                (candidates[:, 0].max() - xmin + 1)
-                * (candidates[:, 1].max() - ymin + 1)
-                / candidates.shape[0]
-            ),
+            math.sqrt((candidates[:, 0].max() - xmin + 1) * (candidates[:, 1].max() - ymin + 1) / candidates.shape[0]),
         )
         nx = int((candidates[:, 0].max() - xmin) / cell) + 1
         ny = int((candidates[:, 1].max() - ymin) / cell) + 1

@@ -44,9 +44,7 @@ def controller_problems(name: str, params: Mapping[str, Any]) -> list[str]:
     """Problems with a controller name and its parameters, as ``field: message`` lines."""
     _load_builtins()
     if name not in _REGISTRY:
-        return [
-            f"controller.name: unknown controller {name!r} (known: {', '.join(sorted(_REGISTRY))})"
-        ]
+        return [f"controller.name: unknown controller {name!r} (known: {', '.join(sorted(_REGISTRY))})"]
     try:
         _REGISTRY[name].Params(**dict(params))
     except ValidationError as exc:

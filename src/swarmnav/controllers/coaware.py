@@ -71,9 +71,7 @@ class CoawareParams(ControllerParams):
         description="Algorithm 3: share of speed a drone leading itself gives up at "
         "D_obstacle = R_c (followers keep Algorithm 2's speed, so the queue does not stretch)",
     )
-    avoid_speed: float = Field(
-        0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed"
-    )
+    avoid_speed: float = Field(0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed")
     lead_time: float = Field(
         1.0,
         ge=0,
@@ -83,8 +81,7 @@ class CoawareParams(ControllerParams):
     heading_smoothing: float = Field(
         0.5,
         ge=0,
-        description="time constant of the drone's estimate of its leader's heading, "
-        "which places the slot, s",
+        description="time constant of the drone's estimate of its leader's heading, which places the slot, s",
     )
     cruise_gain: float = Field(
         0.3,
@@ -109,8 +106,7 @@ class CoawareParams(ControllerParams):
         60.0,
         gt=0,
         le=180,
-        description="returns within this angle of the heading count as in front "
-        "for the stopping-distance limit, deg",
+        description="returns within this angle of the heading count as in front for the stopping-distance limit, deg",
     )
     min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
     edge_margin_beams: float = Field(
@@ -122,8 +118,7 @@ class CoawareParams(ControllerParams):
     collinear_tolerance: float = Field(
         0.5,
         ge=0,
-        description="detect_edges: a return this close to the line of the two before it "
-        "continues the same surface, m",
+        description="detect_edges: a return this close to the line of the two before it continues the same surface, m",
     )
     leader_mask: float = Field(
         1.0,
@@ -133,8 +128,7 @@ class CoawareParams(ControllerParams):
     side_hysteresis: float = Field(
         45.0,
         ge=0,
-        description="Algorithm 4: keep the side chosen before unless the other deviates "
-        "this much less, deg",
+        description="Algorithm 4: keep the side chosen before unless the other deviates this much less, deg",
     )
     side_memory: float = Field(
         2.0,
@@ -219,11 +213,7 @@ def detect_edges(
             b += 1
             continue
         start = b
-        while (
-            b + 1 < nb
-            and valid[b + 1]
-            and _same_surface(r, beta, start, b, link, collinear_tolerance)
-        ):
+        while b + 1 < nb and valid[b + 1] and _same_surface(r, beta, start, b, link, collinear_tolerance):
             b += 1
         if n < g_start.shape[0]:
             g_start[n] = start
@@ -655,9 +645,7 @@ def formation_collision_coawareness(
     ly = leader_position[i, 1]
     # Line 4: E_formation, and where the drone is heading for.
     if following:
-        psi_leader = smoothed_leader_heading(
-            mem, leader_heading[i], config.dt, params.heading_smoothing
-        )
+        psi_leader = smoothed_leader_heading(mem, leader_heading[i], config.dt, params.heading_smoothing)
         E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
         lvx = velocity[i, 0] + leader_velocity[i, 0]
         lvy = velocity[i, 1] + leader_velocity[i, 1]
@@ -685,9 +673,7 @@ def formation_collision_coawareness(
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
     toward_destination = (
-        goal
-        if following
-        else wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
+        goal if following else wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
     )
     # Lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
     if E_collision > 0.0:
@@ -750,9 +736,7 @@ def formation_collision_coawareness(
         lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
         return SELF_LEAD, False
     if E_formation > 0.0:
-        way_x, way_y = around_leader(
-            px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout
-        )
+        way_x, way_y = around_leader(px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout)
         vx, vy = formation(px, py, way_x, way_y, leader_speed, distance_error, config, params)
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
@@ -793,9 +777,7 @@ def smoothed_leader_heading(mem, measured, dt, time_constant):
         mem[LEADER_HEADING] = measured
     else:
         alpha = min(1.0, dt / time_constant)
-        mem[LEADER_HEADING] = wrap_angle(
-            mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING])
-        )
+        mem[LEADER_HEADING] = wrap_angle(mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING]))
     return mem[LEADER_HEADING]
 
 
@@ -892,9 +874,7 @@ def collision_aware_formation(
     else:
         shift, factor, weight = determine_new_formation(D_block, side, config, params)
     if not following:
-        lead_to_destination(
-            i, px, py, goal_x, goal_y, factor, weight * (course - goal), config, out_velocity
-        )
+        lead_to_destination(i, px, py, goal_x, goal_y, factor, weight * (course - goal), config, out_velocity)
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)

@@ -58,15 +58,9 @@ def direct_kernel(
             dy = sy - position[i, 1]
             lvx = velocity[i, 0] + leader_velocity[i, 0]
             lvy = velocity[i, 1] + leader_velocity[i, 1]
-            error = (
-                math.sqrt(leader_position[i, 0] ** 2 + leader_position[i, 1] ** 2) - config.spacing
-            )
-            speed = max(
-                0.0, min(config.max_speed, math.sqrt(lvx * lvx + lvy * lvy) + params.gain * error)
-            )
-            speed = min(
-                speed, params.gain * math.sqrt(dx * dx + dy * dy) + math.sqrt(lvx * lvx + lvy * lvy)
-            )
+            error = math.sqrt(leader_position[i, 0] ** 2 + leader_position[i, 1] ** 2) - config.spacing
+            speed = max(0.0, min(config.max_speed, math.sqrt(lvx * lvx + lvy * lvy) + params.gain * error))
+            speed = min(speed, params.gain * math.sqrt(dx * dx + dy * dy) + math.sqrt(lvx * lvx + lvy * lvy))
             ux, uy = unit(dx, dy)
             out_velocity[i, 0] = speed * ux
             out_velocity[i, 1] = speed * uy

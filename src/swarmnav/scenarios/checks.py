@@ -46,10 +46,7 @@ def check_scenario(scn: Scenario) -> list[str]:
     swarm = scn.swarm
     if swarm.positions is not None:
         if len(swarm.positions) != swarm.count:
-            problems.append(
-                f"swarm.positions: {len(swarm.positions)} positions given for "
-                f"swarm.count = {swarm.count}"
-            )
+            problems.append(f"swarm.positions: {len(swarm.positions)} positions given for swarm.count = {swarm.count}")
         for i, p in enumerate(swarm.positions):
             problems += _check_point(f"swarm.positions[{i}]", p, arena, blocked, inside)
     else:
@@ -72,14 +69,9 @@ def check_scenario(scn: Scenario) -> list[str]:
 
     for i, fault in enumerate(scn.faults):
         if fault.drone > swarm.count:
-            problems.append(
-                f"faults[{i}].drone: no drone {fault.drone} (the swarm has drones 1..{swarm.count})"
-            )
+            problems.append(f"faults[{i}].drone: no drone {fault.drone} (the swarm has drones 1..{swarm.count})")
         if fault.time > scn.duration:
-            problems.append(
-                f"faults[{i}].time: {fault.time:g} is after the end of the run "
-                f"(duration {scn.duration:g})"
-            )
+            problems.append(f"faults[{i}].time: {fault.time:g} is after the end of the run (duration {scn.duration:g})")
 
     from swarmnav.controllers import controller_problems
 
@@ -99,9 +91,7 @@ def _check_region(field: str, region: Region | None, arena, inside: str) -> list
         return []
     (x0, y0), (x1, y1) = region
     if x1 <= x0 or y1 <= y0:
-        return [
-            f"{field}: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {list(map(list, region))}"
-        ]
+        return [f"{field}: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {list(map(list, region))}"]
     if not arena.covers(box(x0, y0, x1, y1)):
         return [f"{field}: must lie {inside}, got {list(map(list, region))}"]
     return []
