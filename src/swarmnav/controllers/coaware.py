@@ -221,8 +221,8 @@ def detect_edges(
             n += 1
         b += 1
     for g in range(n):
-        g_left_visible[g] = _edge_visible(r, beta, valid, g_start[g], g_end[g], 1, sensor_range)
-        g_right_visible[g] = _edge_visible(r, beta, valid, g_end[g], g_start[g], -1, sensor_range)
+        g_left_visible[g] = _edge_visible(r, beta, valid, g_end[g], g_start[g], 1, sensor_range)
+        g_right_visible[g] = _edge_visible(r, beta, valid, g_start[g], g_end[g], -1, sensor_range)
     return n
 
 
