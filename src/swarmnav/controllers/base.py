@@ -176,10 +176,6 @@ class ControllerParams(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
-    def as_tuple(self) -> tuple[float, ...]:
-        """The parameters as floats, in declaration order, for a kernel's named tuple."""
-        return tuple(float(v) for v in self.model_dump().values())
-
 
 class Controller(ABC):
     """A controller: parameters in the constructor (no work done there), state in ``reset``.
@@ -208,17 +204,22 @@ class CompiledController(Controller):
     out_velocity, out_mode, out_following)``, which must write row ``i`` of the outputs from row
     ``i`` of the inputs and ``memory[i]`` only.
 
-    Subclasses set ``kernel``, ``ParamsTuple`` (a NamedTuple type matching ``Params``) and
-    ``memory_width`` (floats of per-drone memory).
+    Subclasses set ``kernel`` and ``memory_width`` (floats of per-drone memory); the kernel
+    receives the parameters as a named tuple with the fields of ``Params``, by name.
     """
 
     kernel: ClassVar[Any]
     ParamsTuple: ClassVar[Any]
     memory_width: ClassVar[int] = 1
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        fields = [(name, float) for name in cls.Params.model_fields]
+        cls.ParamsTuple = NamedTuple(f"{cls.Params.__name__}Tuple", fields)  # type: ignore[misc]
+
     def reset(self, n_drones: int, config: DroneConfig) -> None:
         self.memory = np.zeros((n_drones, self.memory_width))
-        self.kernel_params = self.ParamsTuple(*self.params.as_tuple())
+        self.kernel_params = self.ParamsTuple(**{k: float(v) for k, v in self.params.model_dump().items()})
 
     def act(self, obs: Observations) -> Commands:
         out = Commands.empty(obs.position.shape[0])

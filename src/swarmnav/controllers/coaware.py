@@ -27,8 +27,6 @@ Choices the paper leaves open are parameters (:class:`CoawareParams`).
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 import numpy as np
 from numba import njit, prange
 from pydantic import Field
@@ -102,11 +100,10 @@ class CoawareParams(ControllerParams):
         description="share of max_accel assumed for braking: in every mode the speed "
         "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))",
     )
-    front_angle: float = Field(
-        60.0,
-        gt=0,
-        le=180,
-        description="returns within this angle of the heading count as in front for the stopping-distance limit, deg",
+    corridor_extra: float = Field(
+        0.5,
+        ge=0,
+        description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
     min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
     edge_margin_beams: float = Field(
@@ -141,27 +138,6 @@ class CoawareParams(ControllerParams):
         description="Algorithm 4: a free gap of headings narrower than this between two "
         "obstacles is flown through its middle, deg",
     )
-
-
-class CoawareTuple(NamedTuple):
-    formation_gain: float
-    angular_tolerance: float
-    max_shift: float
-    aware_slowdown: float
-    avoid_speed: float
-    lead_time: float
-    heading_smoothing: float
-    cruise_gain: float
-    leader_keepout: float
-    brake_share: float
-    front_angle: float
-    min_speed: float
-    edge_margin_beams: float
-    collinear_tolerance: float
-    leader_mask: float
-    side_hysteresis: float
-    side_memory: float
-    gap_middle_below: float
 
 
 # per-drone memory
@@ -793,22 +769,21 @@ def course_horizon(px, py, goal_x, goal_y, following, config):
 @njit(cache=True)
 def limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
-    nearest return in front of the commanded direction (the paper's "starts to decelerate" as
-    D_obstacle falls). A command away from every return is left alone, so a drone that has
-    come too close can still leave."""
+    first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
+    is a corridor a little wider than the safety margin along the current heading and along
+    the commanded direction (the drone sweeps between them while it turns); a command leading
+    away from every return is left alone, so a drone that came too close can still leave."""
     speed = math.hypot(out_velocity[i, 0], out_velocity[i, 1])
     if speed < 1e-12:
         return
-    direction = math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h
-    front = math.radians(params.front_angle)
-    nearest = np.inf
-    for b in range(r.shape[0]):
-        if valid[b] and abs(wrap_angle(beta[b] - direction)) <= front:
-            nearest = min(nearest, r[b])
-    if nearest == np.inf:
-        return
+    direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h)
     margin = config.safe_distance + config.width / 2.0
-    limit = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, nearest - margin))
+    rr = np.where(valid, r, np.inf)
+    half_width = margin + params.corridor_extra
+    ahead = min(free_way(rr, beta, 0.0, half_width), free_way(rr, beta, direction, half_width))
+    if ahead == np.inf:
+        return
+    limit = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, ahead - margin))
     limit = max(limit, min(params.min_speed, speed))
     if speed > limit:
         out_velocity[i, 0] *= limit / speed
@@ -989,7 +964,6 @@ class Coaware(CompiledController):
 
     name = "coaware"
     Params = CoawareParams
-    ParamsTuple = CoawareTuple
     kernel = coaware_kernel
     memory_width = 4
 

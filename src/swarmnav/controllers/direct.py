@@ -8,8 +8,6 @@ leader's speed plus ``gain`` times the distance error. For tests and benchmarks.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 from numba import njit, prange
 from pydantic import Field
 
@@ -20,10 +18,6 @@ from swarmnav.controllers.common import approach_speed, slot_behind, unit
 
 class DirectParams(ControllerParams):
     gain: float = Field(0.8, gt=0, description="speed added per metre of distance error, 1/s")
-
-
-class DirectTuple(NamedTuple):
-    gain: float
 
 
 @njit(cache=True, parallel=False)
@@ -84,5 +78,4 @@ class Direct(CompiledController):
 
     name = "direct"
     Params = DirectParams
-    ParamsTuple = DirectTuple
     kernel = direct_kernel
