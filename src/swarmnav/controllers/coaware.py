@@ -27,6 +27,7 @@ Choices the paper leaves open are parameters (:class:`CoawareParams`).
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from numba import njit, prange
 from pydantic import Field

@@ -8,6 +8,7 @@ leader's speed plus ``gain`` times the distance error. For tests and benchmarks.
 from __future__ import annotations
 
 import math
+
 from numba import njit, prange
 from pydantic import Field
 
