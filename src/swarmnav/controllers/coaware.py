@@ -113,6 +113,12 @@ class CoawareParams(ControllerParams):
         description="extra clearance past a visible edge, in beam spacings (the edge lies "
         "somewhere between the last return and the first miss)",
     )
+    gap_edge_uncertainty: float = Field(
+        0.5,
+        ge=0,
+        description="the gap rule measures D_fs less this many beam spacings of arc at each inner edge "
+        "(a true edge lies between the last return and the first miss; 0 is the paper's rule as written)",
+    )
     collinear_tolerance: float = Field(
         0.5,
         ge=0,
@@ -432,7 +438,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, config, par
         g_lv,
         g_rv,
         gap_needed,
-        params.edge_margin_beams * beam_step,
+        params.gap_edge_uncertainty * beam_step,
         c_first,
         c_last,
         c_lv,
