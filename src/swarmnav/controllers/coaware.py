@@ -139,6 +139,12 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="seconds without a blocking obstacle before the chosen side is forgotten",
     )
+    unblock_margin: float = Field(
+        10.0,
+        ge=0,
+        description="Algorithm 4: while passing an obstacle, the goal counts as clear only this far "
+        "outside its cone, deg",
+    )
     gap_middle_below: float = Field(
         60.0,
         ge=0,
@@ -384,7 +390,7 @@ def free_way(r, beta, course, half_width):
 
 
 @njit(cache=True)
-def choose_course(r, beta, valid, goal, toward_destination, horizon, config, params, memory, t):
+def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, config, params, memory, t):
     """Algorithm 4's choice of course, relative to the heading.
 
     Obstacles (after the gap rule) become cones of headings that would pass within
@@ -396,6 +402,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, config, par
     obstacle shows no edge, on the side of the tangent line to the destination
     (``toward_destination``, relative to the heading), following its boundary.
 
+    ``commit`` is set in collision avoidance: the side chosen then is kept.
     Only returns nearer than ``horizon`` can block: a follower's way leads to its slot, and
     what lies well beyond the slot is its leader's to avoid.
 
@@ -485,8 +492,11 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, config, par
         i_lv[k], i_rv[k], i_beam[k] = c_lv[c], c_rv[c], c_first[c]
         k += 1
     blocker = -1
+    # a drone already going round something needs the goal clear by a margin before it turns
+    # back to it, or it chatters on the cone's boundary
+    hold = math.radians(params.unblock_margin) if memory[SIDE] != 0.0 else 0.0
     for q in range(k):
-        if i_lo[q] < goal < i_hi[q]:
+        if i_lo[q] - hold < goal < i_hi[q] + hold:
             blocker = q
     if blocker < 0:
         if t - memory[LAST_BLOCKED] > params.side_memory:
@@ -524,10 +534,11 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, config, par
         hysteresis = math.radians(params.side_hysteresis)
         if side == 0.0:
             side = LEFT if dev_left <= dev_right else RIGHT
-        elif i_lv[q] and i_rv[q]:
-            # the side taken is kept while the obstacle blocks (a drone that changes its mind
-            # halfway ends up in front of the obstacle's middle), unless, with the whole
-            # obstacle in view, the other side has become much shorter
+        elif not commit or (i_lv[q] and i_rv[q]):
+            # close to the obstacle (``commit``) the side taken is kept while it blocks (a drone
+            # that changes its mind halfway ends up in front of the obstacle's middle), unless,
+            # with the whole obstacle in view, the other side has become much shorter; farther
+            # away the choice is revised as more of the obstacle comes into view
             if side == LEFT and dev_left > dev_right + hysteresis:
                 side = RIGHT
             elif side == RIGHT and dev_right > dev_left + hysteresis:
@@ -846,6 +857,7 @@ def collision_aware_formation(
         goal,
         toward_destination,
         course_horizon(px, py, goal_x, goal_y, following, config),
+        False,
         config,
         params,
         mem,
@@ -899,6 +911,7 @@ def collision_avoidance(
         goal,
         toward_destination,
         course_horizon(px, py, goal_x, goal_y, following, config),
+        True,
         config,
         params,
         mem,

@@ -1,0 +1,239 @@
+"""The paper's controller on constructed observations (every case of Algorithms 1-4) and on
+the built-in scenarios."""
+
+import math
+
+import numpy as np
+import pytest
+
+import swarmnav
+from swarmnav.controllers.coaware import Coaware, a1_a2, choose_course, detect_edges, merge_close_obstacles
+from swarmnav.sensors import beam_angles
+from swarmnav.testing import decide, obstacles_from, observation, scan
+
+DEST = (600.0, 100.0)  # far east of every constructed scene at (100, 100)
+
+
+def course_of(velocity, heading_deg=0.0):
+    return math.degrees(math.atan2(velocity[1], velocity[0])) - heading_deg
+
+
+# --- Algorithm 1: the state machine and the fail-safe -----------------------------------
+
+
+def test_follower_far_from_its_slot_is_in_formation():
+    obs = observation((100, 100), 0, DEST, leader=(130, 100), leader_velocity=(8, 0))
+    v, mode, following = decide(Coaware(), obs)
+    assert (mode, following) == ("formation", True)
+    assert np.hypot(*v) > 8.0  # E_f > 0 and too far: speed up (eq. 1)
+
+
+def test_follower_too_close_slows_down():
+    obs = observation((100, 100), 0, DEST, leader=(106, 100), leader_velocity=(8, 0), velocity=(8, 0))
+    v, mode, _ = decide(Coaware(), obs)
+    assert mode == "formation" and np.hypot(*v) < 8.0
+
+
+def test_follower_within_tolerance_cruises_with_its_leader():
+    obs = observation((100, 100), 0, DEST, leader=(112.5, 100), leader_velocity=(8, 0), velocity=(8, 0))
+    v, mode, following = decide(Coaware(), obs)
+    assert (mode, following) == ("cruise", True)
+    assert v == pytest.approx([8.0 + 0.3 * 0.5, 0.0])
+
+
+def test_angular_error_alone_triggers_formation():
+    # at the right distance but 45° off the leader's tail
+    obs = observation((100, 100), 0, DEST, leader=(100 + 12 / math.sqrt(2), 100 + 12 / math.sqrt(2)), leader_heading_deg=0)
+    _, mode, _ = decide(Coaware(), obs)
+    assert mode == "formation"
+
+
+def test_obstacle_sensed_beyond_collision_radius_is_collision_aware():
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(130, 100, 3)]))
+    _, mode, _ = decide(Coaware(), observation((100, 100), 0, DEST, ranges))
+    assert mode == "collision_aware"
+
+
+def test_obstacle_inside_collision_radius_is_avoidance():
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 100, 3)]))
+    _, mode, _ = decide(Coaware(), observation((100, 100), 0, DEST, ranges))
+    assert mode == "avoidance"
+
+
+def test_followed_leader_is_not_an_obstacle():
+    ranges = scan((100, 100), 0, obstacles_from(), others=[(112, 100)])
+    assert np.isfinite(ranges).any()
+    obs = observation((100, 100), 0, DEST, ranges, leader=(112, 100), leader_velocity=(8, 0), velocity=(8, 0))
+    _, mode, _ = decide(Coaware(), obs)
+    assert mode == "cruise"
+
+
+def test_fail_safe_leads_itself_and_rejoins():
+    lost = observation((100, 100), 90, DEST)
+    v, mode, following = decide(Coaware(), lost)
+    assert (mode, following) == ("self_lead", False)
+    assert course_of(v) == pytest.approx(math.degrees(math.atan2(0, 500)), abs=1e-6)  # toward the destination
+    seen = observation((100, 100), 90, DEST, leader=(100, 130), leader_heading_deg=90, leader_velocity=(0, 8))
+    _, mode, following = decide(Coaware(), seen)
+    assert following and mode == "formation"
+
+
+# --- Algorithm 4: edges, gaps, sides ------------------------------------------------------
+
+
+def single_beam_pair(distance, beams=(14, 16)):
+    """Two one-beam obstacles at ``distance`` either side of straight ahead (beam 15)."""
+    r = np.full(31, np.inf)
+    r[list(beams)] = distance
+    return r
+
+
+@pytest.mark.parametrize(("gap", "clusters"), [(4.4, 1), (4.6, 2)])
+def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
+    beta = beam_angles(31, 180)
+    distance = gap / (2 * math.sin(math.radians(6)))  # beams 14 and 16 are 12° apart
+    r = single_beam_pair(distance)
+    valid = np.isfinite(r)
+    gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
+    lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
+    n = detect_edges(r, beta, valid, 40.0, 4.5, 0.5, gs, ge, lv, rv)
+    assert n == 2 and lv[0] and rv[1]  # both inner edges seen end
+    cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
+    clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
+    # the paper's rule as written: D_fs >= 2 f_s + d_u = 4.5 passes
+    assert merge_close_obstacles(r, beta, n, gs, ge, lv, rv, 4.5, 0.0, cf, cl, clv, crv) == clusters
+
+
+def scene(obstacles, heading=0.0, destination=DEST, **params):
+    ranges = scan((100, 100), heading, obstacles)
+    obs = observation((100, 100), heading, destination, ranges)
+    controller = Coaware(**params)
+    v, mode, _ = decide(controller, obs)
+    return course_of(v, heading), mode
+
+
+def test_passable_gap_is_flown_through():
+    # two long walls 10 m ahead with an 8 m gap straight ahead
+    course, mode = scene(obstacles_from(rectangles=[((112, 90), (4, 12), 0), ((112, 110), (4, 12), 0)]))
+    assert mode == "avoidance"
+    assert abs(course) < 10  # through the gap
+
+
+def test_too_narrow_gap_is_merged_and_bypassed():
+    course, _ = scene(obstacles_from(rectangles=[((112, 93.5), (4, 12), 0), ((112, 106.5), (4, 12), 0)]))
+    assert abs(course) > 30  # 1 m gap: around the pair
+
+
+@pytest.mark.parametrize(("offset", "sign"), [(-2.0, 1), (2.0, -1)])
+def test_single_obstacle_passed_on_the_side_of_least_deviation(offset, sign):
+    # a circle just right of the way (offset < 0): pass it on the left, and vice versa
+    course, _ = scene(obstacles_from(circles=[(110, 100 + offset, 3)]))
+    assert np.sign(course) == sign
+
+
+@pytest.mark.parametrize(("a2", "blocked"), [(2.4, False), (2.1, True)])
+def test_a2_rule(a2, blocked):
+    # a wall parallel to the way on the right, a2 from the drone's line of flight
+    wall = obstacles_from(rectangles=[((120, 100 - a2 - 1), (30, 2), 0)])
+    r = scan((100, 100), 0, wall)
+    beta = beam_angles(31, 180)
+    near_a1, near_a2 = a1_a2(r, beta, 0, 30, 0.0, 2.25)
+    assert near_a2 == pytest.approx(a2, abs=0.05) and near_a1 == math.inf
+    controller = Coaware(edge_margin_beams=0.0)
+    obs = observation((100, 100), 0, DEST, r)
+    controller.reset(1, obs.config)
+    memory = np.array([0.0, 0.0, -np.inf, np.nan])
+    course, _, side, _ = choose_course(r, beta, np.isfinite(r), 0.0, 0.0, np.inf, True, obs.config, controller.kernel_params, memory, 0.0)
+    assert (side != 0.0) == blocked
+    assert (course > 0) == blocked  # a2 < d_u/2 + f_s: divert left; otherwise keep the course
+
+
+@pytest.mark.parametrize(("destination", "sign"), [((300.0, 300.0), 1), ((300.0, -100.0), -1)])
+def test_no_visible_edge_takes_the_tangent_side_toward_the_destination(destination, sign):
+    wall = obstacles_from(rectangles=[((110, 100), (4, 400), 0)])  # far wider than the view
+    course, mode = scene(wall, destination=destination)
+    assert mode == "avoidance"
+    assert np.sign(course) == sign
+
+
+def test_decision_is_per_drone():
+    """Each drone's command depends on its own row only: shuffling the others changes nothing."""
+    obs = swarmnav.testing.observation((100, 100), 0, DEST, leader=(130, 100))
+    alone, _, _ = decide(Coaware(), obs)
+    import dataclasses
+
+    two = dataclasses.replace(
+        obs,
+        position=np.vstack([obs.position, [[5.0, 5.0]]]),
+        velocity=np.vstack([obs.velocity, [[3.0, 1.0]]]),
+        heading=np.append(obs.heading, 2.0),
+        destination=np.vstack([obs.destination, [[0.0, 0.0]]]),
+        leader_visible=np.append(obs.leader_visible, False),
+        leader_position=np.vstack([obs.leader_position, [[0.0, 0.0]]]),
+        leader_velocity=np.vstack([obs.leader_velocity, [[0.0, 0.0]]]),
+        leader_heading=np.append(obs.leader_heading, 0.0),
+        ranges=np.vstack([obs.ranges, np.full((1, 31), 3.0)]),
+        active=np.array([True, True]),
+    )
+    controller = Coaware()
+    controller.reset(2, obs.config)
+    assert controller.act(two).velocity[0] == pytest.approx(alone)
+
+
+# --- behaviour on the built-in scenarios ---------------------------------------------------
+
+
+def crossings(result, x_line):
+    """Each drone's y where its path first crosses x = x_line."""
+    t = result.trajectory
+    drone, x, y = (t.column(c).to_numpy() for c in ("drone", "x", "y"))
+    out = {}
+    for d in np.unique(drone):
+        xs, ys = x[drone == d], y[drone == d]
+        k = np.flatnonzero((xs[:-1] < x_line) & (xs[1:] >= x_line))
+        out[int(d)] = float(ys[k[0]]) if k.size else None
+    return out
+
+
+def assert_clean(m):
+    assert m["status"] == "completed"
+    assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    assert m["all_arrived"]
+
+
+def test_gap_scenario_flies_through_the_gap():
+    result = swarmnav.simulate("gap", seed=1)
+    assert_clean(result.metrics)
+    assert all(240 < y < 260 for y in crossings(result, 350).values())
+
+
+def test_narrow_scenario_goes_around_both():
+    result = swarmnav.simulate("narrow", seed=1)
+    assert_clean(result.metrics)
+    assert all(y < 225.5 or y > 274.5 for y in crossings(result, 350).values())
+
+
+def test_wall_scenario_passes_on_the_side_toward_the_destination():
+    result = swarmnav.simulate("wall", seed=1)
+    assert_clean(result.metrics)
+    assert all(y > 380 for y in crossings(result, 402).values())  # destination at y = 330 > spawn
+
+
+def test_leader_loss_the_others_still_arrive():
+    result = swarmnav.simulate("leader-loss", seed=1)
+    m = result.metrics
+    assert_clean(m)
+    assert m["arrived"] == 4
+    assert any(e["event"] == "fault" and e["kind"] == "lost" for e in result.events)
+    assert any(e["event"] == "mode" and e["drone"] == 2 and e["to"] == "self_lead" and e["t"] >= 30 for e in result.events)
+
+
+@pytest.mark.parametrize("name", ["paper", "forest"])
+def test_ten_seeds_clean_and_in_formation(name):
+    kept = []
+    for seed in range(10):
+        m = swarmnav.simulate(name, seed=seed).metrics
+        assert_clean(m)
+        assert m["formation_time_s"] is not None, seed
+        kept.append(m["formation_kept_fraction"])
+    assert np.mean(kept) > 0.2
