@@ -43,7 +43,9 @@ def test_follower_within_tolerance_cruises_with_its_leader():
 
 def test_angular_error_alone_triggers_formation():
     # at the right distance but 45° off the leader's tail
-    obs = observation((100, 100), 0, DEST, leader=(100 + 12 / math.sqrt(2), 100 + 12 / math.sqrt(2)), leader_heading_deg=0)
+    obs = observation(
+        (100, 100), 0, DEST, leader=(100 + 12 / math.sqrt(2), 100 + 12 / math.sqrt(2)), leader_heading_deg=0
+    )
     _, mode, _ = decide(Coaware(), obs)
     assert mode == "formation"
 
@@ -143,7 +145,9 @@ def test_a2_rule(a2, blocked):
     obs = observation((100, 100), 0, DEST, r)
     controller.reset(1, obs.config)
     memory = np.array([0.0, 0.0, -np.inf, np.nan])
-    course, _, side, _ = choose_course(r, beta, np.isfinite(r), 0.0, 0.0, np.inf, True, obs.config, controller.kernel_params, memory, 0.0)
+    course, _, side, _ = choose_course(
+        r, beta, np.isfinite(r), 0.0, 0.0, np.inf, True, obs.config, controller.kernel_params, memory, 0.0
+    )
     assert (side != 0.0) == blocked
     assert (course > 0) == blocked  # a2 < d_u/2 + f_s: divert left; otherwise keep the course
 
@@ -225,7 +229,9 @@ def test_leader_loss_the_others_still_arrive():
     assert_clean(m)
     assert m["arrived"] == 4
     assert any(e["event"] == "fault" and e["kind"] == "lost" for e in result.events)
-    assert any(e["event"] == "mode" and e["drone"] == 2 and e["to"] == "self_lead" and e["t"] >= 30 for e in result.events)
+    assert any(
+        e["event"] == "mode" and e["drone"] == 2 and e["to"] == "self_lead" and e["t"] >= 30 for e in result.events
+    )
 
 
 @pytest.mark.parametrize("name", ["paper", "forest"])

@@ -16,6 +16,7 @@ Two ways to write one:
 from __future__ import annotations
 
 import math
+import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any, ClassVar, NamedTuple
@@ -215,7 +216,12 @@ class CompiledController(Controller):
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         fields = [(name, float) for name in cls.Params.model_fields]
-        cls.ParamsTuple = NamedTuple(f"{cls.Params.__name__}Tuple", fields)  # type: ignore[misc]
+        name = f"{cls.Params.__name__}Tuple"
+        tuple_type = NamedTuple(name, fields)  # type: ignore[misc]
+        # numba's on-disk cache pickles the type by reference: give it an importable home
+        tuple_type.__module__ = cls.__module__
+        setattr(sys.modules[cls.__module__], name, tuple_type)
+        cls.ParamsTuple = tuple_type
 
     def reset(self, n_drones: int, config: DroneConfig) -> None:
         self.memory = np.zeros((n_drones, self.memory_width))

@@ -498,6 +498,15 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     for q in range(k):
         if i_lo[q] - hold < goal < i_hi[q] + hold:
             blocker = q
+    # a goal beyond the edge of the view, past an obstacle that runs out of view on that side,
+    # is taken as blocked by it: nothing says the obstacle ends before the goal's bearing
+    if blocker < 0 and k > 0:
+        top = np.argmax(i_hi[:k])
+        bottom = np.argmin(i_lo[:k])
+        if goal > i_hi[top] and c_last[m - 1] == nb - 1 and not c_lv[m - 1] and goal > beta[nb - 1]:
+            blocker = top
+        elif goal < i_lo[bottom] and c_first[0] == 0 and not c_rv[0] and goal < beta[0]:
+            blocker = bottom
     if blocker < 0:
         if t - memory[LAST_BLOCKED] > params.side_memory:
             memory[SIDE] = 0.0
@@ -528,6 +537,10 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
                     best = rr[b]
                     b_near = b
             side = LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
+    elif i_lv[q] != i_rv[q]:
+        # one edge seen, the other out of view: how far the unseen side reaches is unknown,
+        # so the drone passes on the side whose edge it sees
+        side = LEFT if i_lv[q] else RIGHT
     else:
         dev_left = abs(left - goal)
         dev_right = abs(right - goal)
@@ -645,8 +658,7 @@ def formation_collision_coawareness(
         lvy = velocity[i, 1] + leader_velocity[i, 1]
         leader_speed = math.hypot(lvx, lvy)
         slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
-        goal_x = slot_x + params.lead_time * lvx
-        goal_y = slot_y + params.lead_time * lvy
+        goal_x, goal_y = head_for(px, py, px + lx, py + ly, slot_x, slot_y, lvx, lvy, params)
     else:
         mem[LEADER_HEADING] = np.nan
         psi_leader = 0.0
@@ -730,14 +742,24 @@ def formation_collision_coawareness(
         lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
         return SELF_LEAD, False
     if E_formation > 0.0:
-        way_x, way_y = around_leader(px, py, px + lx, py + ly, goal_x, goal_y, params.leader_keepout)
-        vx, vy = formation(px, py, way_x, way_y, leader_speed, distance_error, config, params)
+        vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
         return FORMATION, True
     out_velocity[i, 0] = lvx + params.cruise_gain * (slot_x - px)
     out_velocity[i, 1] = lvy + params.cruise_gain * (slot_y - py)
     return CRUISE, True
+
+
+@njit(cache=True)
+def head_for(px, py, leader_x, leader_y, slot_x, slot_y, lvx, lvy, params):
+    """The point whose bearing Algorithm 2 follows: where the slot will be ``lead_time`` from
+    now, or, when the straight way to the slot passes closer than ``leader_keepout`` to the
+    leader (a drone joining from ahead or from the side), a waypoint beside the leader."""
+    way_x, way_y = around_leader(px, py, leader_x, leader_y, slot_x, slot_y, params.leader_keepout)
+    if way_x != slot_x or way_y != slot_y:
+        return way_x, way_y
+    return slot_x + params.lead_time * lvx, slot_y + params.lead_time * lvy
 
 
 @njit(cache=True)
@@ -872,9 +894,7 @@ def collision_aware_formation(
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
-    slot_x += params.lead_time * lvx
-    slot_y += params.lead_time * lvy
-    slot_x, slot_y = around_leader(px, py, px + lx, py + ly, slot_x, slot_y, params.leader_keepout)
+    slot_x, slot_y = head_for(px, py, px + lx, py + ly, slot_x, slot_y, lvx, lvy, params)
     vx, vy = formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params)
     out_velocity[i, 0] = vx
     out_velocity[i, 1] = vy
