@@ -9,7 +9,7 @@ import pytest
 import swarmnav
 from swarmnav.controllers.coaware import Coaware, a1_a2, choose_course, detect_edges, merge_close_obstacles
 from swarmnav.sensors import beam_angles
-from swarmnav.testing import decide, obstacles_from, observation, scan
+from swarmnav.testing import decide, observation, obstacles_from, scan
 
 DEST = (600.0, 100.0)  # far east of every constructed scene at (100, 100)
 

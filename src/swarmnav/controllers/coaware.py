@@ -102,7 +102,7 @@ class CoawareParams(ControllerParams):
         "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))",
     )
     corridor_extra: float = Field(
-        0.5,
+        0.0,
         ge=0,
         description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
@@ -477,6 +477,8 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     i_lv = np.empty(MAX_GROUPS, np.bool_)
     i_rv = np.empty(MAX_GROUPS, np.bool_)
     i_beam = np.empty(MAX_GROUPS, np.int64)
+    i_first = np.empty(MAX_GROUPS, np.int64)
+    i_last = np.empty(MAX_GROUPS, np.int64)
     k = 0
     for q in range(m):
         c = order[q]
@@ -487,9 +489,12 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
             if near[c] < i_near[k - 1]:
                 i_near[k - 1] = near[c]
                 i_beam[k - 1] = c_first[c]
+            i_first[k - 1] = min(i_first[k - 1], c_first[c])
+            i_last[k - 1] = max(i_last[k - 1], c_last[c])
             continue
         i_lo[k], i_hi[k], i_near[k] = lo[c], hi[c], near[c]
         i_lv[k], i_rv[k], i_beam[k] = c_lv[c], c_rv[c], c_first[c]
+        i_first[k], i_last[k] = c_first[c], c_last[c]
         k += 1
     blocker = -1
     # a drone already going round something needs the goal clear by a margin before it turns
@@ -537,10 +542,11 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
                     best = rr[b]
                     b_near = b
             side = LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
-    elif i_lv[q] != i_rv[q]:
-        # one edge seen, the other out of view: how far the unseen side reaches is unknown,
-        # so the drone passes on the side whose edge it sees
-        side = LEFT if i_lv[q] else RIGHT
+    elif (i_last[q] == nb - 1) != (i_first[q] == 0):
+        # the obstacle runs out of the field of view on one side only: how far it reaches there
+        # is unknown (its cone ends at the edge of the view, not at the obstacle's), so the
+        # drone passes on the other side
+        side = RIGHT if i_last[q] == nb - 1 else LEFT
     else:
         dev_left = abs(left - goal)
         dev_right = abs(right - goal)
