@@ -69,8 +69,7 @@ def make_controller(name: str, params: Mapping[str, Any] | None = None) -> Contr
 
 
 def _load_builtins() -> None:
-    if _REGISTRY:
-        return
+    # importing registers them; repeated imports are free
     from swarmnav.controllers import coaware, direct  # noqa: F401
 
 
