@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.controllers.coaware import Coaware, a1_a2, choose_course, detect_edges, merge_close_obstacles
+from swarmnav.controllers.coaware import Coaware, choose_course
+from swarmnav.controllers.edges import a1_a2, detect_edges, merge_close_obstacles
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 

@@ -1,0 +1,254 @@
+"""Reading obstacles out of beam returns, for Algorithm 4 (and the force-field baseline):
+group returns into obstacles and find their visible edges, merge neighbours whose gap is too
+narrow, and turn an obstacle into the cone of headings that would pass too close to it.
+
+All functions work on one drone's returns ``r`` (inf = none) and beam angles ``beta``
+(relative to the heading, rightmost first), as numba kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def detect_edges(
+    r,
+    beta,
+    valid,
+    sensor_range,
+    link,
+    collinear_tolerance,
+    g_start,
+    g_end,
+    g_left_visible,
+    g_right_visible,
+):
+    """Group consecutive returns into obstacles (Algorithm 4, line 2).
+
+    Beams ``b`` and ``b + 1`` see the same obstacle when both return and their hit points are
+    closer than ``link`` (a gap narrower than that cannot be flown through anyway), or the hit
+    of ``b + 1`` continues the line through the two hits before it (an oblique wall). An edge
+    is *visible* when the sensor saw the surface end: the next beam misses although the
+    surface, extended, would have been within range; or the next beam sees something farther
+    (this obstacle occludes it). An edge at the end of the field of view, or next to a nearer
+    obstacle, is not visible.
+
+    Args:
+        r: returns of one drone, inf for none. beta: beam angles relative to the heading.
+        valid: returns to use (False for masked ones).
+
+    Returns:
+        The number of groups; ``g_*`` hold first and last beam and edge visibility (the
+        left edge is the group's last beam, angles growing counter-clockwise).
+    """
+    nb = r.shape[0]
+    n = 0
+    b = 0
+    while b < nb:
+        if not valid[b]:
+            b += 1
+            continue
+        start = b
+        while b + 1 < nb and valid[b + 1] and _same_surface(r, beta, start, b, link, collinear_tolerance):
+            b += 1
+        if n < g_start.shape[0]:
+            g_start[n] = start
+            g_end[n] = b
+            n += 1
+        b += 1
+    for g in range(n):
+        g_left_visible[g] = _edge_visible(r, beta, valid, g_end[g], g_start[g], 1, sensor_range)
+        g_right_visible[g] = _edge_visible(r, beta, valid, g_start[g], g_end[g], -1, sensor_range)
+    return n
+
+
+@njit(cache=True)
+def _point(r, beta, b):
+    return r[b] * math.cos(beta[b]), r[b] * math.sin(beta[b])
+
+
+@njit(cache=True)
+def _same_surface(r, beta, start, b, link, collinear_tolerance):
+    """Whether the hits of beams b and b + 1 lie on one surface: closer together than
+    ``link``, or at a range step below ``2 link`` (nothing seen between them), or in line with
+    the two hits before or after them (an oblique wall)."""
+    x1, y1 = _point(r, beta, b)
+    x2, y2 = _point(r, beta, b + 1)
+    if math.hypot(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
+        return True
+    nb = r.shape[0]
+    if b - 1 >= start and _in_line(r, beta, b - 1, b, b + 1, collinear_tolerance):
+        return True
+    if b + 2 < nb and r[b + 2] < np.inf and _in_line(r, beta, b + 2, b + 1, b, collinear_tolerance):
+        return True
+    return False
+
+
+@njit(cache=True)
+def _in_line(r, beta, a, b, c, tolerance):
+    """Whether hit c continues the line from hit a through hit b."""
+    x0, y0 = _point(r, beta, a)
+    x1, y1 = _point(r, beta, b)
+    x2, y2 = _point(r, beta, c)
+    ex = x1 - x0
+    ey = y1 - y0
+    length = math.hypot(ex, ey)
+    if length < 1e-9:
+        return False
+    off = abs((x2 - x0) * ey - (y2 - y0) * ex) / length
+    ahead = (x2 - x1) * ex + (y2 - y1) * ey > 0.0
+    return ahead and off < tolerance + 0.05 * math.hypot(x2 - x1, y2 - y1)
+
+
+@njit(cache=True)
+def _edge_visible(r, beta, valid, edge, inner, step, sensor_range):
+    """Whether the group's edge at beam ``edge`` (``inner`` is its other end, ``step`` the
+    outward direction) is where the obstacle really ends."""
+    nxt = edge + step
+    if nxt < 0 or nxt >= r.shape[0]:
+        return False
+    if valid[nxt] and r[nxt] < np.inf:
+        return r[nxt] > r[edge]
+    if r[nxt] < np.inf:
+        return False  # masked return (the leader) next to it: cannot tell
+    if edge == inner:
+        return True
+    xa, ya = _point(r, beta, edge - step)
+    xb, yb = _point(r, beta, edge)
+    # where would the surface through the last two hits cross the next beam?
+    dx = math.cos(beta[nxt])
+    dy = math.sin(beta[nxt])
+    ex = xb - xa
+    ey = yb - ya
+    denom = dx * ey - dy * ex
+    if abs(denom) < 1e-12:
+        return False
+    t = (xa * ey - ya * ex) / denom
+    return 0.0 < t < sensor_range
+
+
+@njit(cache=True)
+def clearance_angle(distance, margin):
+    """Angle that clears a point at ``distance`` by ``margin``; past 90° when closer than
+    ``margin``, so that the drone turns away."""
+    if distance > margin:
+        return math.asin(margin / distance)
+    return 0.5 * math.pi * (1.0 + min(1.0, (margin - distance) / margin))
+
+
+@njit(cache=True)
+def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
+    """Headings (relative to the drone's) that pass the obstacle made of beams first..last on
+    its right (ψ_R) and on its left (ψ_L), clearing every return by ``margin``."""
+    psi_left = -np.inf
+    psi_right = np.inf
+    for b in range(first, last + 1):
+        if r[b] == np.inf:
+            continue
+        c = clearance_angle(r[b], margin)
+        psi_left = max(psi_left, beta[b] + c)
+        psi_right = min(psi_right, beta[b] - c)
+    return psi_right - right_extra, psi_left + left_extra
+
+
+@njit(cache=True)
+def merge_close_obstacles(
+    r,
+    beta,
+    n,
+    g_start,
+    g_end,
+    g_left_visible,
+    g_right_visible,
+    gap_needed,
+    edge_uncertainty,
+    c_first,
+    c_last,
+    c_left_visible,
+    c_right_visible,
+):
+    """Apply the gap rule to neighbouring obstacles (Algorithm 4, lines 4-10).
+
+    ``D_fs`` is the distance between the inner edges of two neighbouring obstacles; below
+    ``gap_needed = 2 f_s + d_u`` they become one obstacle, bypassed by its outer edges (θ11,
+    θ22). A true edge lies up to one beam spacing beyond the last return, so ``D_fs`` is
+    measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge.
+
+    Returns:
+        The number of clusters.
+    """
+    m = 0
+    for g in range(n):
+        if m > 0:
+            a = c_last[m - 1]
+            b = g_start[g]
+            xa, ya = _point(r, beta, a)
+            xb, yb = _point(r, beta, b)
+            D_fs = math.hypot(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
+            # a gap is measured only between edges the sensor saw end; an occluded inner edge
+            # hides how wide the gap is, so the two are taken as one obstacle
+            seen = c_left_visible[m - 1] and g_right_visible[g]
+            if D_fs < gap_needed or not seen:
+                c_last[m - 1] = g_end[g]
+                c_left_visible[m - 1] = g_left_visible[g]
+                continue
+        c_first[m] = g_start[g]
+        c_last[m] = g_end[g]
+        c_right_visible[m] = g_right_visible[g]
+        c_left_visible[m] = g_left_visible[g]
+        m += 1
+    return m
+
+
+@njit(cache=True)
+def a1_a2(r, beta, first, last, course, margin):
+    """The paper's a1/a2: the smallest sideways distance of the obstacle's returns from the
+    line of flight ``course`` (relative to the heading), on the left (a1) and the right (a2),
+    counting only returns ahead; inf when there are none on that side."""
+    a1 = np.inf
+    a2 = np.inf
+    for b in range(first, last + 1):
+        if r[b] == np.inf:
+            continue
+        along = r[b] * math.cos(beta[b] - course)
+        side = r[b] * math.sin(beta[b] - course)
+        if along < -margin:
+            continue
+        if side >= 0.0:
+            a1 = min(a1, side)
+        else:
+            a2 = min(a2, -side)
+    return a1, a2
+
+
+@njit(cache=True)
+def free_way(r, beta, course, half_width):
+    """Distance ahead along ``course`` to the first return inside a corridor of
+    ``half_width`` (inf if clear)."""
+    best = np.inf
+    for b in range(r.shape[0]):
+        if r[b] == np.inf:
+            continue
+        along = r[b] * math.cos(beta[b] - course)
+        side = r[b] * math.sin(beta[b] - course)
+        if along > 0.0 and abs(side) < half_width:
+            best = min(best, along)
+    return best
+
+
+@njit(cache=True)
+def mask_leader(r, beta, heading, leader_visible, lx, ly, reach, valid):
+    """Mark every return as usable except those within ``reach`` of the tracked leader (at
+    ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid."""
+    for b in range(r.shape[0]):
+        valid[b] = r[b] < np.inf
+        if valid[b] and leader_visible:
+            a = heading + beta[b]
+            hx = r[b] * math.cos(a) - lx
+            hy = r[b] * math.sin(a) - ly
+            if hx * hx + hy * hy < reach * reach:
+                valid[b] = False
