@@ -70,7 +70,7 @@ def make_controller(name: str, params: Mapping[str, Any] | None = None) -> Contr
 
 def _load_builtins() -> None:
     # importing registers them; repeated imports are free
-    from swarmnav.controllers import coaware, direct  # noqa: F401
+    from swarmnav.controllers import coaware, direct, forcefield  # noqa: F401
 
 
 __all__ = [

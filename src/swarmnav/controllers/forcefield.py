@@ -1,0 +1,226 @@
+"""``forcefield``: the artificial-potential-field baseline standing for the paper's reference [9].
+
+Each drone sums, from its own observation only:
+
+- attraction ``k_a · (goal - p)``: to its slot ``spacing`` behind its leader (plus the leader's
+  velocity as feed-forward), or, leading itself, to the destination;
+- Khatib repulsion ``k_r (1/ρ - 1/ρ0) / ρ²`` away from every sensed point closer than ``ρ0``
+  (ρ is the gap from the body's edge; other drones are sensed points too);
+- a tangential term, ``k_t`` times the repulsion turned 90° toward the goal's side, which slides
+  the drone along an obstacle instead of stalling in a local minimum.
+
+It behaves as the paper describes [9]: it reacts to an obstacle only once *both* of that
+obstacle's edges are in view (``require_both_edges``; the reaction then lasts while obstacles
+are sensed, ``engaged_memory``), and it always treats neighbouring
+obstacles closer than ``merge_distance`` as one, filling the gap between them with repulsive
+points even where a drone could pass. Our one addition: anything closer than ``always_within``
+repels, so that the baseline is not flown into walls it touches. The command is limited to
+``max_speed`` (a drone leading
+itself to ``cruise_speed``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+from pydantic import Field
+
+from swarmnav.controllers import register
+from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
+from swarmnav.controllers.common import approach_speed, slot_behind
+from swarmnav.controllers.edges import _point, detect_edges, mask_leader
+
+MAX_GROUPS = 64
+
+
+class ForcefieldParams(ControllerParams):
+    """Gains of the force-field baseline."""
+
+    k_attract: float = Field(0.8, gt=0, description="attraction gain toward the slot or destination, 1/s")
+    k_repulse: float = Field(150.0, ge=0, description="Khatib repulsion gain k_r, m^3/s")
+    influence: float = Field(10.0, gt=0, description="repulsion range ρ0 from the body's edge, m")
+    k_tangent: float = Field(1.0, ge=0, description="tangential share of the repulsion, toward the goal's side")
+    require_both_edges: bool = Field(True, description="react to an obstacle only once both its edges are seen")
+    merge_distance: float = Field(12.0, ge=0, description="neighbouring obstacles closer than this are one, m")
+    fill_spacing: float = Field(1.0, gt=0, description="spacing of the repulsive points filling a merged gap, m")
+    leader_mask: float = Field(1.0, ge=0, description="returns within width/2 + this of the leader are the leader, m")
+    always_within: float = Field(
+        6.0,
+        ge=0,
+        description="returns closer than this (from the body's edge) repel even before both edges were seen: "
+        "no potential-field drone flies into a wall it is touching; 0 is [9] to the letter, m",
+    )
+    engaged_memory: float = Field(
+        2.0, ge=0, description="seconds an obstacle stays engaged once both its edges were seen, s"
+    )
+
+
+@njit(cache=True)
+def _repulsion(px, py, qx, qy, rho0, k_r, half_width):
+    """Khatib's repulsion from point q on the drone at p (relative coordinates: p = 0)."""
+    d = math.hypot(qx - px, qy - py)
+    rho = max(0.05, d - half_width)
+    if rho >= rho0 or d < 1e-9:
+        return 0.0, 0.0
+    magnitude = k_r * (1.0 / rho - 1.0 / rho0) / (rho * rho)
+    return magnitude * (px - qx) / d, magnitude * (py - qy) / d
+
+
+@njit(cache=True)
+def repulsive_field(r, beta, valid, config, params, engaged):
+    """Sum of the repulsion from the obstacles the baseline reacts to, in the drone's frame:
+    every obstacle while ``engaged`` (both edges of one were seen lately), otherwise only those
+    with both edges in view, and any return closer than ``always_within``. Returns the force
+    and whether an obstacle with both edges in view was seen."""
+    g_start = np.empty(MAX_GROUPS, np.int64)
+    g_end = np.empty(MAX_GROUPS, np.int64)
+    g_lv = np.empty(MAX_GROUPS, np.bool_)
+    g_rv = np.empty(MAX_GROUPS, np.bool_)
+    rr = np.where(valid, r, np.inf)
+    gap_link = 2.0 * config.safe_distance + config.width
+    n = detect_edges(rr, beta, valid, config.sensor_range, gap_link, 0.5, g_start, g_end, g_lv, g_rv)
+    # merge neighbours closer than merge_distance, whatever the gap between them
+    c_first = np.empty(MAX_GROUPS, np.int64)
+    c_last = np.empty(MAX_GROUPS, np.int64)
+    c_lv = np.empty(MAX_GROUPS, np.bool_)
+    c_rv = np.empty(MAX_GROUPS, np.bool_)
+    m = 0
+    for g in range(n):
+        if m > 0:
+            xa, ya = _point(rr, beta, c_last[m - 1])
+            xb, yb = _point(rr, beta, g_start[g])
+            if math.hypot(xb - xa, yb - ya) < params.merge_distance:
+                c_last[m - 1] = g_end[g]
+                c_lv[m - 1] = g_lv[g]
+                continue
+        c_first[m] = g_start[g]
+        c_last[m] = g_end[g]
+        c_lv[m] = g_lv[g]
+        c_rv[m] = g_rv[g]
+        m += 1
+    fx = 0.0
+    fy = 0.0
+    half = config.width / 2.0
+    both_seen = False
+    for c in range(m):
+        both = c_lv[c] and c_rv[c]
+        both_seen = both_seen or both
+        react = engaged or both or params.require_both_edges < 0.5
+        previous = -1
+        for b in range(c_first[c], c_last[c] + 1):
+            if rr[b] == np.inf:
+                continue
+            if not react and rr[b] - half >= params.always_within:
+                continue
+            qx, qy = _point(rr, beta, b)
+            if previous >= 0 and b > previous + 1:
+                # a merged gap: fill it with repulsive points
+                ax, ay = _point(rr, beta, previous)
+                length = math.hypot(qx - ax, qy - ay)
+                count = int(length / params.fill_spacing)
+                for k in range(1, count):
+                    u = k / count
+                    ex, ey = _repulsion(
+                        0.0, 0.0, ax + u * (qx - ax), ay + u * (qy - ay), params.influence, params.k_repulse, half
+                    )
+                    fx += ex
+                    fy += ey
+            ex, ey = _repulsion(0.0, 0.0, qx, qy, params.influence, params.k_repulse, half)
+            fx += ex
+            fy += ey
+            previous = b
+    return fx, fy, both_seen
+
+
+@njit(cache=True, parallel=False)
+def forcefield_kernel(
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
+    for i in prange(position.shape[0]):
+        if not active[i]:
+            continue
+        px = position[i, 0]
+        py = position[i, 1]
+        h = heading[i]
+        following = leader_visible[i]
+        lx = leader_position[i, 0]
+        ly = leader_position[i, 1]
+        if following:
+            lvx = velocity[i, 0] + leader_velocity[i, 0]
+            lvy = velocity[i, 1] + leader_velocity[i, 1]
+            sx, sy = slot_behind(px + lx, py + ly, leader_heading[i], config.spacing, 0.0)
+            ax = lvx + params.k_attract * (sx - px)
+            ay = lvy + params.k_attract * (sy - py)
+            top = config.max_speed
+        else:
+            dx = destination[i, 0] - px
+            dy = destination[i, 1] - py
+            dist = math.hypot(dx, dy)
+            speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+            ax = speed * dx / dist if dist > 1e-9 else 0.0
+            ay = speed * dy / dist if dist > 1e-9 else 0.0
+            top = config.cruise_speed
+        valid = np.empty(ranges.shape[1], np.bool_)
+        mask_leader(ranges[i], beam_angles, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
+        engaged = t - memory[i, 0] <= params.engaged_memory
+        rx, ry, both_seen = repulsive_field(ranges[i], beam_angles, valid, config, params, engaged)
+        if both_seen:
+            memory[i, 0] = t
+        # into the world frame
+        c = math.cos(h)
+        s = math.sin(h)
+        wx = c * rx - s * ry
+        wy = s * rx + c * ry
+        if wx != 0.0 or wy != 0.0:
+            # tangential term: the repulsion turned 90° toward the side the goal lay on when the
+            # drone met the obstacle; the side is kept until it is clear, so it slides round
+            if memory[i, 1] == 0.0:
+                memory[i, 1] = 1.0 if ax * wy - ay * wx < 0.0 else -1.0
+            side = memory[i, 1]
+            wx, wy = wx - side * params.k_tangent * wy, wy + side * params.k_tangent * wx
+            out_mode[i] = AVOIDANCE
+        else:
+            memory[i, 1] = 0.0
+            out_mode[i] = FORMATION if following else SELF_LEAD
+        vx = ax + wx
+        vy = ay + wy
+        norm = math.hypot(vx, vy)
+        if norm > top:
+            vx *= top / norm
+            vy *= top / norm
+        out_velocity[i, 0] = vx
+        out_velocity[i, 1] = vy
+        out_following[i] = following
+
+
+@register
+class Forcefield(CompiledController):
+    """Attraction to the slot, Khatib repulsion from what is sensed, as [9] does."""
+
+    name = "forcefield"
+    Params = ForcefieldParams
+    kernel = forcefield_kernel
+    memory_width = 2  # when both edges of an obstacle were last seen; the tangential side
+
+    def reset(self, n_drones, config) -> None:
+        super().reset(n_drones, config)
+        self.memory[:, 0] = -np.inf
