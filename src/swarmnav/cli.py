@@ -208,6 +208,90 @@ def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")
         out.print(f"wrote {path}")
 
 
+def _comparison_console(rows, controllers, title: str) -> Table:
+    table = Table(title=title)
+    table.add_column("measure")
+    table.add_column("unit")
+    for c in controllers:
+        table.add_column(c, justify="right")
+    for row in rows:
+        table.add_row(str(row["measure"]), str(row["unit"]), *[row[c].text() for c in controllers])
+    return table
+
+
+def _check_controllers(names: list[str]) -> None:
+    from swarmnav.controllers import controller_names
+
+    unknown = [n for n in names if n not in controller_names()]
+    if unknown or not names:
+        raise BadInput(
+            [f"--controllers: unknown controller {n!r} (known: {', '.join(controller_names())})" for n in unknown]
+            or ["--controllers: give at least one controller"]
+        )
+
+
+@app.command()
+def compare(
+    scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
+    controllers: Annotated[str, typer.Option(help="comma-separated controller names")] = "coaware,forcefield",
+    seeds: Annotated[int, typer.Option(min=1, help="number of seeds (0 .. K-1)")] = 10,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
+    set_: SetOption = None,
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+) -> None:
+    """Run each controller on the same seeds; print and write compare.csv and compare.md."""
+    from swarmnav.experiments import comparison_table, run_batch, write_comparison
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    _check_controllers(names)
+    scn = _load(scenario, set_)
+    directory = out_dir or Path("runs") / f"compare-{scn.name}"
+    with err.status(f"running {len(names)} controllers × {seeds} seeds"):
+        results = run_batch(scn, names, list(range(seeds)), workers)
+    rows = comparison_table(results)
+    paths = write_comparison(rows, names, directory, "compare")
+    out.print(_comparison_console(rows, names, f"{scn.name}: {', '.join(names)} on seeds 0..{seeds - 1}"))
+    for path in paths:
+        out.print(f"wrote {path}")
+
+
+@app.command()
+def paper(
+    out_dir: Annotated[Path, typer.Option("--out", help="output folder")] = Path("runs/paper"),
+    seeds: Annotated[int, typer.Option(min=2, help="number of seeds (0 .. K-1)")] = 10,
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+) -> None:
+    """Reproduce the paper's experiment: Table 2, Figures 4-7 and report.md."""
+    from swarmnav.experiments import (
+        comparison_table,
+        paper_figures,
+        paper_report,
+        run_batch,
+        table2,
+        write_comparison,
+        write_table2,
+    )
+
+    scn = _load("paper", [])
+    names = ["coaware", "forcefield"]
+    t0 = time.perf_counter()
+    with err.status(f"running the paper scenario: {len(names)} controllers × {seeds} seeds"):
+        results = run_batch(scn, names, list(range(seeds)), workers)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows2 = table2(results)
+    comparison = comparison_table(results)
+    paths = write_table2(rows2, names, out_dir) + write_comparison(comparison, names, out_dir, "compare")
+    paths += paper_figures(results, out_dir)
+    report = out_dir / "report.md"
+    report.write_text(paper_report(results, rows2, comparison))
+    paths.append(report)
+    out.print((out_dir / "table2.md").read_text())
+    out.print(_comparison_console(comparison, names, f"paper: {', '.join(names)} on seeds 0..{seeds - 1}"))
+    for path in paths:
+        out.print(f"wrote {path}")
+    out.print(f"done in {time.perf_counter() - t0:.1f} s")
+
+
 def main() -> None:
     """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
     try:
