@@ -2,8 +2,9 @@
 record. A controller only ever receives :class:`~swarmnav.controllers.base.Observations`.
 
 The state lives in numpy arrays (one per field, all drones). Each phase of a step is a numba
-kernel; the Python loop here strings them together around the controller call and the
-recorder, and handles interruption, errors and progress.
+kernel (:mod:`swarmnav.stepping`); for the built-in controllers whole chunks of steps run in
+compiled code, for any other controller a Python loop strings the phases together around its
+``act``. This module handles interruption, errors, progress and the metrics.
 """
 
 from __future__ import annotations
@@ -13,37 +14,34 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
-from swarmnav.collisions import SLOTS, check_contacts
-from swarmnav.controllers import make_controller
-from swarmnav.controllers.base import (
-    LOST_MODE,
-    MODES,
-    STUCK_MODE,
-    Commands,
-    Controller,
-    DroneConfig,
-    Observations,
-)
-from swarmnav.drones import ACTIVE, LOST, DroneParams, initial_headings, integrate
-from swarmnav.faults import apply_faults, fault_table, queue_links
-from swarmnav.geometry import bin_points
-from swarmnav.metrics import accumulate, finalize, new_accumulators
+from swarmnav.collisions import SLOTS
+from swarmnav.controllers import controller_class, controller_names, make_controller
+from swarmnav.controllers.base import MODES, Commands, CompiledController, Controller, DroneConfig, Observations
+from swarmnav.drones import ACTIVE, DroneParams, initial_headings
+from swarmnav.faults import fault_table
+from swarmnav.metrics import finalize, new_accumulators
 from swarmnav.recording import Recorder
 from swarmnav.result import Result
 from swarmnav.scenarios.load import load_scenario
-from swarmnav.scenarios.model import Scenario
-from swarmnav.sensors import beam_angles, sense_all
+from swarmnav.scenarios.model import ControllerSpec, Scenario
+from swarmnav.sensors import beam_angles
+from swarmnav.stepping import (
+    ALL_ARRIVED,
+    BAD_COMMAND,
+    COMPILED_IDS,
+    EV_ARRIVAL,
+    EV_LEADER,
+    EV_MODE,
+    advance,
+    bad_command,
+    begin_step,
+    finish_step,
+    record,
+)
 from swarmnav.world import World, build_world
 
-EV_MODE = 0
-EV_ARRIVAL = 4
-EV_LEADER = 5
 EVENT_BUFFER = 65536
-
-# Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
-ABSURD_SPEED = 1e6
 
 
 class ControllerFault(RuntimeError):
@@ -71,6 +69,30 @@ class SwarmState:
     sensor_up: np.ndarray
     noise_std: np.ndarray
 
+    base_noise: np.ndarray | None = None
+
+    def as_tuple(self) -> tuple:
+        """The state as the compiled phases take it (see :mod:`swarmnav.stepping`)."""
+        return (
+            self.position,
+            self.velocity,
+            self.heading,
+            self.speed,
+            self.status,
+            self.energy,
+            self.path_length,
+            self.arrived,
+            self.arrival_step,
+            self.mode,
+            self.following,
+            self.followed,
+            self.metric_leader,
+            self.link_up,
+            self.sensor_up,
+            self.noise_std,
+            self.base_noise,
+        )
+
     @classmethod
     def initial(cls, world: World, noise_std: float) -> SwarmState:
         n = world.spawn.shape[0]
@@ -91,6 +113,7 @@ class SwarmState:
             link_up=np.ones(n, np.bool_),
             sensor_up=np.ones(n, np.bool_),
             noise_std=np.full(n, noise_std),
+            base_noise=np.full(n, noise_std),
         )
 
 
@@ -109,103 +132,26 @@ class EventBuffer:
         return self.step, self.kind, self.drone, self.other, self.value, self.count
 
 
-@njit(cache=True)
-def _settle_modes(
-    step,
-    status,
-    cmd_mode,
-    cmd_following,
-    mode,
-    following,
-    followed,
-    ev_step,
-    ev_kind,
-    ev_drone,
-    ev_other,
-    ev_value,
-    ev_count,
-):
-    """Adopt the step's decided modes, raising an event for every switch."""
-    for i in range(status.shape[0]):
-        if status[i] == ACTIVE:
-            new_mode = cmd_mode[i]
-            new_following = cmd_following[i] and followed[i] >= 0
-        else:
-            new_mode = LOST_MODE if status[i] == LOST else STUCK_MODE
-            new_following = False
-        if new_mode != mode[i]:
-            e = ev_count[0]
-            if e < ev_step.shape[0]:
-                ev_step[e] = step
-                ev_kind[e] = EV_MODE
-                ev_drone[e] = i
-                ev_other[e] = mode[i]
-                ev_value[e] = new_mode
-            ev_count[0] = e + 1
-            mode[i] = new_mode
-        if new_following != following[i] and status[i] == ACTIVE:
-            e = ev_count[0]
-            if e < ev_step.shape[0]:
-                ev_step[e] = step
-                ev_kind[e] = EV_LEADER
-                ev_drone[e] = i
-                ev_other[e] = followed[i] if new_following else i
-                ev_value[e] = 1.0 if new_following else 0.0
-            ev_count[0] = e + 1
-        following[i] = new_following
+def _compiled_id(controller: Controller) -> int | None:
+    """The built-in's number in advance(), or None when the controller must be called from
+    Python (not a built-in, or a subclass that changes how it acts)."""
+    cls = type(controller)
+    if not isinstance(controller, CompiledController) or cls.act is not CompiledController.act:
+        return None
+    builtin = controller_class(controller.name) if controller.name in COMPILED_IDS else None
+    if builtin is None or cls.kernel is not builtin.kernel:
+        return None
+    return COMPILED_IDS[controller.name]
 
 
-@njit(cache=True)
-def _arrivals(
-    step,
-    pos,
-    status,
-    destination,
-    metric_leader,
-    following,
-    arrived,
-    arrival_step,
-    arrival_radius,
-    hold_distance,
-    ev_step,
-    ev_kind,
-    ev_drone,
-    ev_other,
-    ev_value,
-    ev_count,
-):
-    """Mark arrivals (SPEC §3) in queue order; return whether every active drone has arrived."""
-    n = pos.shape[0]
-    everyone = True
-    any_active = False
-    for i in range(n):
-        if status[i] != ACTIVE:
-            continue
-        any_active = True
-        if not arrived[i]:
-            dx = destination[i, 0] - pos[i, 0]
-            dy = destination[i, 1] - pos[i, 1]
-            near_goal = dx * dx + dy * dy <= arrival_radius * arrival_radius
-            j = metric_leader[i]
-            if j < 0 or not following[i]:
-                reached = near_goal
-            else:
-                lx = pos[j, 0] - pos[i, 0]
-                ly = pos[j, 1] - pos[i, 1]
-                reached = arrived[j] and lx * lx + ly * ly <= hold_distance * hold_distance
-            if reached:
-                arrived[i] = True
-                arrival_step[i] = step
-                e = ev_count[0]
-                if e < ev_step.shape[0]:
-                    ev_step[e] = step
-                    ev_kind[e] = EV_ARRIVAL
-                    ev_drone[e] = i
-                    ev_other[e] = j
-                    ev_value[e] = 0.0
-                ev_count[0] = e + 1
-        everyone = everyone and arrived[i]
-    return everyone and any_active
+def _default_params(config: DroneConfig) -> list:
+    """Parameter tuples of the three built-ins (advance() takes one of each)."""
+    tuples = [None, None, None]
+    for name, index in COMPILED_IDS.items():
+        c = make_controller(name, {})
+        c.reset(1, config)
+        tuples[index] = c.kernel_params
+    return tuples
 
 
 class Simulation:
@@ -235,6 +181,8 @@ class Simulation:
 
         A controller error or Ctrl-C ends the run early; what was recorded is kept and the
         result's ``status`` says how it ended (``completed``, ``error``, ``interrupted``).
+        Built-in compiled controllers run in :func:`~swarmnav.stepping.advance` (chunks of
+        steps in compiled code); any other controller is called from Python every step.
         """
         scn = self.scenario
         world = build_world(scn, self.seed)
@@ -243,29 +191,45 @@ class Simulation:
         drone = DroneParams.from_spec(scn.swarm.drone)
         sensor = scn.sensors.obstacle
         angles = beam_angles(sensor.beams, sensor.fov)
+        self._angles = angles
         state = SwarmState.initial(world, sensor.noise_std)
-        base_noise = state.noise_std.copy()
-        faults = fault_table(scn)
-        events = EventBuffer()
-        obstacle_args = world.obstacles.kernel_args()
         nx, ny = world.obstacles.grid_shape
-        (gx0, gy0), cell = world.obstacles.grid_origin, world.obstacles.grid_cell
-        d_start = np.zeros(nx * ny + 1, np.int64)
-        d_items = np.zeros(n, np.int64)
-        drone_grid = (gx0, gy0, cell, nx, ny, d_start, d_items)
-        ranges = np.full((n, angles.shape[0]), np.inf)
-        leader_visible = np.zeros(n, np.bool_)
-        leader_position = np.zeros((n, 2))
-        leader_velocity = np.zeros((n, 2))
-        leader_heading = np.zeros(n)
-        obstacle_slots = -np.ones((n, SLOTS), np.int64)
-        drone_slots = -np.ones((n, SLOTS), np.int64)
-        clearance = np.zeros(n)
-        separation = np.zeros(n)
-        per_drone, scalars = new_accumulators(n)
+        S = state.as_tuple()
+        O = world.obstacles.kernel_args()
+        G = (np.zeros(nx * ny + 1, np.int64), np.zeros(n, np.int64))
+        F = fault_table(scn)
+        events = EventBuffer()
+        E = events.args()
+        X = (
+            np.full((n, angles.shape[0]), np.inf),
+            np.zeros(n, np.bool_),
+            np.zeros((n, 2)),
+            np.zeros((n, 2)),
+            np.zeros(n),
+        )
+        K = (-np.ones((n, SLOTS), np.int64), -np.ones((n, SLOTS), np.int64), np.zeros(n), np.zeros(n))
+        M = new_accumulators(n)
         recorder = Recorder(n, scn.steps // self.record_every + 2)
-        hold = scn.formation.spacing + scn.formation.tolerance
+        sensing = (
+            world.designated_leader,
+            scn.formation.reattach,
+            angles,
+            sensor.dropout,
+            sensor.range,
+            scn.sensors.neighbour.range,
+            scn.swarm.drone.width / 2.0,
+        )
+        finishing = (
+            drone,
+            world.destination,
+            scn.arrival_radius,
+            scn.formation.spacing + scn.formation.tolerance,
+            scn.formation.spacing,
+            scn.formation.tolerance,
+            scn.swarm.drone.width,
+        )
         self.controller.reset(n, config)
+        compiled = _compiled_id(self.controller)
         decision_ns: list[float] = []
         log: list[dict] = []
         status, error = "completed", None
@@ -273,179 +237,239 @@ class Simulation:
         total = scn.steps
         t_start = time.perf_counter()
         last_progress = t_start
+        if compiled is not None:
+            self._warm_up(compiled, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
+            t_start = last_progress = time.perf_counter()
         try:
-            for step in range(total):
-                if apply_faults(
-                    step,
-                    *faults,
-                    state.status,
-                    state.link_up,
-                    state.sensor_up,
-                    state.noise_std,
-                    base_noise,
-                    state.velocity,
-                    state.speed,
-                    *events.args(),
-                ):
-                    queue_links(
-                        state.status,
-                        world.designated_leader,
-                        scn.formation.reattach,
-                        state.followed,
-                        state.metric_leader,
-                    )
-                present = state.status != LOST
-                active = state.status == ACTIVE
-                bin_points(state.position, present, *drone_grid[:5], d_start, d_items)
-                sense_all(
-                    step,
-                    self.seed,
-                    state.position,
-                    state.velocity,
-                    state.heading,
-                    present,
-                    active,
-                    state.followed,
-                    state.link_up,
-                    state.sensor_up,
-                    state.noise_std,
-                    sensor.dropout,
-                    angles,
-                    sensor.range,
-                    scn.sensors.neighbour.range,
-                    scn.swarm.drone.width / 2.0,
-                    *obstacle_args,
-                    *drone_grid,
-                    ranges,
-                    leader_visible,
-                    leader_position,
-                    leader_velocity,
-                    leader_heading,
-                )
-                obs = Observations(
-                    step * scn.dt,
-                    state.position,
-                    state.velocity,
-                    state.heading,
-                    world.destination,
-                    leader_visible,
-                    leader_position,
-                    leader_velocity,
-                    leader_heading,
-                    ranges,
-                    angles,
-                    active,
+            if compiled is not None:
+                steps_done = self._run_compiled(
+                    compiled,
+                    S,
+                    O,
+                    G,
+                    F,
+                    E,
+                    X,
+                    K,
+                    M,
+                    recorder,
+                    sensing,
+                    finishing,
                     config,
+                    events,
+                    log,
+                    decision_ns,
+                    progress,
                 )
-                tick = time.perf_counter_ns()
-                try:
-                    commands = self.controller.act(obs)
-                except (KeyboardInterrupt, ControllerFault):
-                    raise
-                except Exception as exc:
-                    raise ControllerFault(
-                        f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
-                        f"at step {step} (t = {step * scn.dt:g} s)"
-                    ) from exc
-                elapsed = time.perf_counter_ns() - tick
-                n_active = int(active.sum())
-                if n_active:
-                    decision_ns.append(elapsed / n_active)
-                _check_commands(commands, active, step, scn.dt)
-                _settle_modes(
-                    step,
-                    state.status,
-                    commands.mode,
-                    commands.following,
-                    state.mode,
-                    state.following,
-                    state.followed,
-                    *events.args(),
-                )
-                if step % self.record_every == 0:
-                    recorder.record(step * scn.dt, state, world)
-                integrate(
-                    scn.dt,
-                    commands.velocity,
-                    active,
-                    state.position,
-                    state.velocity,
-                    state.heading,
-                    state.speed,
-                    state.energy,
-                    state.path_length,
-                    drone,
-                )
-                bin_points(state.position, present, *drone_grid[:5], d_start, d_items)
-                min_clear, min_sep, hits_o, hits_d = check_contacts(
-                    step + 1,
-                    state.position,
-                    present,
-                    active,
-                    scn.swarm.drone.width,
-                    *obstacle_args,
-                    *drone_grid,
-                    obstacle_slots,
-                    drone_slots,
-                    clearance,
-                    separation,
-                    *events.args(),
-                )
-                done = _arrivals(
-                    step + 1,
-                    state.position,
-                    state.status,
-                    world.destination,
-                    state.metric_leader,
-                    state.following,
-                    state.arrived,
-                    state.arrival_step,
-                    scn.arrival_radius,
-                    hold,
-                    *events.args(),
-                )
-                accumulate(
-                    step + 1,
-                    scn.dt,
-                    state.position,
-                    active,
-                    state.metric_leader,
-                    scn.formation.spacing,
-                    scn.formation.tolerance,
-                    per_drone,
-                    scalars,
-                    min_clear,
-                    min_sep,
-                    hits_o,
-                    hits_d,
-                )
-                steps_done = step + 1
-                if events.count[0] > EVENT_BUFFER // 2:
-                    log += _drain(events, scn.dt)
-                if done or not active.any():
-                    break
-                if progress is not None and time.perf_counter() - last_progress > 0.2:
-                    last_progress = time.perf_counter()
-                    progress(steps_done, total)
+            else:
+                for step in range(total):
+                    active = begin_step(step, self.seed, S, O, G, F, E, X, *sensing)
+                    ranges, lvis, lpos, lvel, lhead = X
+                    obs = Observations(
+                        step * scn.dt,
+                        state.position,
+                        state.velocity,
+                        state.heading,
+                        world.destination,
+                        lvis,
+                        lpos,
+                        lvel,
+                        lhead,
+                        ranges,
+                        angles,
+                        active,
+                        config,
+                    )
+                    tick = time.perf_counter_ns()
+                    try:
+                        commands = self.controller.act(obs)
+                    except (KeyboardInterrupt, ControllerFault):
+                        raise
+                    except Exception as exc:
+                        raise ControllerFault(
+                            f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
+                            f"at step {step} (t = {step * scn.dt:g} s)"
+                        ) from exc
+                    elapsed = time.perf_counter_ns() - tick
+                    n_active = int(active.sum())
+                    if n_active:
+                        decision_ns.append(elapsed / n_active)
+                    self._check(commands.velocity, commands.mode, active, step)
+                    done = finish_step(
+                        step,
+                        scn.dt,
+                        self.record_every,
+                        S,
+                        O,
+                        G,
+                        E,
+                        K,
+                        M,
+                        recorder.buffers(),
+                        commands.velocity,
+                        commands.mode,
+                        commands.following,
+                        *finishing,
+                    )
+                    steps_done = step + 1
+                    if events.count[0] > EVENT_BUFFER // 2:
+                        log += _drain(events, scn.dt)
+                    if recorder.full:
+                        recorder.grow()
+                    if done:
+                        break
+                    if progress is not None and time.perf_counter() - last_progress > 0.2:
+                        last_progress = time.perf_counter()
+                        progress(steps_done, total)
         except KeyboardInterrupt:
             status = "interrupted"
+            steps_done = max(steps_done, self._steps_so_far)
         except ControllerFault as exc:
             status, error = "error", str(exc)
+            steps_done = max(steps_done, self._steps_so_far)
         wall = time.perf_counter() - t_start
-        recorder.record(steps_done * scn.dt, state, world)
+        if recorder.full:
+            recorder.grow()
+        record(steps_done * scn.dt, S, recorder.buffers())
         log += _drain(events, scn.dt)
         if progress is not None:
             progress(steps_done, total)
-        metrics = self._metrics(world, state, per_drone, scalars, steps_done, wall, decision_ns, status, error)
-        return Result(
-            scn.model_copy(update={"seed": self.seed}),
-            self.controller.name,
-            self.seed,
-            metrics,
-            recorder.table(),
-            log,
-            world,
+        metrics = self._metrics(world, state, *M, steps_done, wall, decision_ns, status, error)
+        ran = scn.model_copy(update={"seed": self.seed}, deep=True)
+        if self.controller.name in controller_names():
+            ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump())
+        return Result(ran, self.controller.name, self.seed, metrics, recorder.table(), log, world)
+
+    _steps_so_far = 0
+
+    def _check(self, velocity: np.ndarray, mode: np.ndarray, active: np.ndarray, step: int) -> None:
+        i = bad_command(velocity, mode, active)
+        if i >= 0:
+            self._steps_so_far = step
+            raise ControllerFault(
+                f"controller returned velocity {velocity[i].tolist()} (mode {int(mode[i])}) for drone {i + 1} "
+                f"at step {step} (t = {step * self.scenario.dt:g} s)"
+            )
+
+    def _run_compiled(
+        self,
+        controller_id,
+        S,
+        O,
+        G,
+        F,
+        E,
+        X,
+        K,
+        M,
+        recorder,
+        sensing,
+        finishing,
+        config,
+        events,
+        log,
+        decision_ns,
+        progress,
+    ) -> int:
+        """Chunks of steps in compiled code; between chunks: events, progress, a timing sample."""
+        scn = self.scenario
+        n = S[0].shape[0]
+        ctrl = self.controller
+        tuples = _default_params(config)
+        tuples[controller_id] = ctrl.kernel_params
+        out = Commands.empty(n)
+        chunk = int(min(2048, max(16, 400_000 // max(1, n))))
+        step = 0
+        total = scn.steps
+        while step < total:
+            self._steps_so_far = step
+            done, why = advance(
+                step,
+                min(total, step + chunk),
+                controller_id,
+                *tuples,
+                ctrl.memory,
+                out.velocity,
+                out.mode,
+                out.following,
+                self.seed,
+                scn.dt,
+                self.record_every,
+                S,
+                O,
+                G,
+                F,
+                E,
+                X,
+                K,
+                M,
+                recorder.buffers(),
+                *sensing,
+                finishing[1],
+                config,
+                finishing[0],
+                *finishing[2:],
+                EVENT_BUFFER // 2,
+            )
+            step += done
+            self._steps_so_far = step
+            if why == BAD_COMMAND:
+                self._check(out.velocity, out.mode, S[4] == ACTIVE, step)
+            if events.count[0] > EVENT_BUFFER // 2:
+                log += _drain(events, scn.dt)
+            if recorder.full:
+                recorder.grow()
+            decision_ns.append(self._time_decision(X, S, config, finishing[1]))
+            if why == ALL_ARRIVED:
+                break
+            if progress is not None:
+                progress(step, total)
+        return step
+
+    def _warm_up(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
+        """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
+        measures simulation, not compilation."""
+        scn = self.scenario
+        tuples = _default_params(config)
+        tuples[controller_id] = self.controller.kernel_params
+        out = Commands.empty(S[0].shape[0])
+        advance(0, 0, controller_id, *tuples, self.controller.memory, out.velocity, out.mode, out.following,
+                self.seed, scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing,
+                finishing[1], config, finishing[0], *finishing[2:], EVENT_BUFFER // 2)
+
+    def _time_decision(self, X, S, config, destination) -> float:
+        """Wall time of one decision per active drone, sampled on the current observations
+        (a copy of the controller's memory, so the run is not disturbed)."""
+        active = S[4] == ACTIVE
+        count = int(active.sum())
+        if count == 0:
+            return float("nan")
+        memory = self.controller.memory.copy()
+        scratch = Commands.empty(active.shape[0])
+        kernel = type(self.controller).kernel
+        tick = time.perf_counter_ns()
+        ranges, lvis, lpos, lvel, lhead = X
+        kernel(
+            0.0,
+            S[0],
+            S[1],
+            S[2],
+            destination,
+            lvis,
+            lpos,
+            lvel,
+            lhead,
+            ranges,
+            self._angles,
+            active,
+            config,
+            self.controller.kernel_params,
+            memory,
+            scratch.velocity,
+            scratch.mode,
+            scratch.following,
         )
+        return (time.perf_counter_ns() - tick) / count
 
     def _metrics(self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error) -> dict:
         scn = self.scenario
@@ -473,20 +497,6 @@ class Simulation:
         if error is not None:
             metrics["error"] = error
         return metrics
-
-
-def _check_commands(commands: Commands, active: np.ndarray, step: int, dt: float) -> None:
-    v = commands.velocity
-    bad = active & ~(np.isfinite(v).all(axis=1) & (np.abs(v).max(axis=1) < ABSURD_SPEED))
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ControllerFault(
-            f"controller returned velocity {v[i].tolist()} for drone {i + 1} at step {step} (t = {step * dt:g} s)"
-        )
-    mode_ok = (commands.mode >= 0) & (commands.mode < len(MODES))
-    if not mode_ok[active].all():
-        i = int(np.flatnonzero(active & ~mode_ok)[0])
-        raise ControllerFault(f"controller returned mode {commands.mode[i]} for drone {i + 1} at step {step}")
 
 
 def _drain(events: EventBuffer, dt: float) -> list[dict]:

@@ -1,5 +1,6 @@
-"""Recording the trajectory: preallocated arrays filled every ``record_every`` steps (Mesa's
-``DataCollector`` role), turned into one Arrow table at the end."""
+"""Recording the trajectory: preallocated arrays filled every ``record_every`` steps by the
+compiled :func:`swarmnav.stepping.record` (Mesa's ``DataCollector`` role), turned into one
+Arrow table at the end."""
 
 from __future__ import annotations
 
@@ -7,59 +8,47 @@ import numpy as np
 import pyarrow as pa
 
 from swarmnav.controllers.base import MODES
-from swarmnav.drones import LOST
 
 FIELDS = ("x", "y", "vx", "vy", "heading")
 
 
 class Recorder:
-    """Collects snapshots of every present drone.
+    """Buffers for ``capacity`` snapshots of ``n_drones`` drones.
 
     Args:
         n_drones: swarm size.
-        capacity: snapshots to preallocate (grown by doubling if exceeded).
+        capacity: snapshots to hold (:meth:`grow` doubles it).
     """
 
     def __init__(self, n_drones: int, capacity: int) -> None:
         self.n = n_drones
-        self.count = 0
-        self._alloc(max(2, capacity))
+        capacity = max(2, capacity)
+        self.t = np.zeros(capacity)
+        self.values = np.zeros((capacity, len(FIELDS), n_drones))
+        self.mode = np.zeros((capacity, n_drones), np.int64)
+        self.leader = np.zeros((capacity, n_drones), np.int64)
+        self.present = np.zeros((capacity, n_drones), np.bool_)
+        self.count = np.zeros(1, np.int64)
 
-    def _alloc(self, capacity: int) -> None:
-        def grow(old, shape, dtype):
-            new = np.zeros(shape, dtype)
-            if old is not None:
-                new[: old.shape[0]] = old
-            return new
+    def buffers(self) -> tuple:
+        """The tuple the compiled recorder writes into."""
+        return self.t, self.values, self.mode, self.leader, self.present, self.count
 
-        self.t = grow(getattr(self, "t", None), (capacity,), np.float64)
-        self.values = grow(getattr(self, "values", None), (capacity, len(FIELDS), self.n), np.float64)
-        self.mode = grow(getattr(self, "mode", None), (capacity, self.n), np.int8)
-        self.leader = grow(getattr(self, "leader", None), (capacity, self.n), np.int32)
-        self.present = grow(getattr(self, "present", None), (capacity, self.n), np.bool_)
-        self.capacity = capacity
+    @property
+    def full(self) -> bool:
+        return int(self.count[0]) >= self.t.shape[0]
 
-    def record(self, t: float, state, world) -> None:
-        """Snapshot the state at time ``t``."""
-        if self.count == self.capacity:
-            self._alloc(2 * self.capacity)
-        k = self.count
-        self.t[k] = t
-        v = self.values[k]
-        v[0] = state.position[:, 0]
-        v[1] = state.position[:, 1]
-        v[2] = state.velocity[:, 0]
-        v[3] = state.velocity[:, 1]
-        v[4] = np.degrees(state.heading)
-        self.mode[k] = np.maximum(state.mode, 0)
-        own = np.arange(1, self.n + 1, dtype=np.int32)
-        self.leader[k] = np.where(state.following, state.followed + 1, own)
-        self.present[k] = state.status != LOST
-        self.count += 1
+    def grow(self) -> None:
+        capacity = 2 * self.t.shape[0]
+        for name in ("t", "values", "mode", "leader", "present"):
+            old = getattr(self, name)
+            new = np.zeros((capacity, *old.shape[1:]), old.dtype)
+            new[: old.shape[0]] = old
+            setattr(self, name, new)
 
     def table(self) -> pa.Table:
         """One row per present drone per snapshot, ordered by time then drone."""
-        k = self.count
+        k = min(int(self.count[0]), self.t.shape[0])
         mask = self.present[:k].ravel()
         drone = np.tile(np.arange(1, self.n + 1, dtype=np.int32), k)[mask]
         t = np.repeat(self.t[:k], self.n)[mask]
@@ -67,7 +56,9 @@ class Recorder:
         for f, name in enumerate(FIELDS):
             columns[name] = self.values[:k, f, :].ravel()[mask]
         codes = self.mode[:k].ravel()[mask]
-        columns["mode"] = pa.DictionaryArray.from_arrays(pa.array(codes, pa.int8()), pa.array(list(MODES), pa.string()))
-        columns["leader"] = self.leader[:k].ravel()[mask]
+        columns["mode"] = pa.DictionaryArray.from_arrays(
+            pa.array(codes.astype(np.int8), pa.int8()), pa.array(list(MODES), pa.string())
+        )
+        columns["leader"] = self.leader[:k].ravel()[mask].astype(np.int32)
         columns["speed"] = np.hypot(columns["vx"], columns["vy"])
         return pa.table(columns)

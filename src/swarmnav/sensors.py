@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from swarmnav.geometry import cell_span, ray_circle, ray_obstacle
+from swarmnav.geometry import POLYGON, cell_span, inside_polygon, ray_circle, ray_outside
 
 _MASK32 = 0xFFFFFFFF
 
@@ -101,8 +101,13 @@ def cast_beams(
     px = pos[i, 0]
     py = pos[i, 1]
     nb = beam_angles.shape[0]
+    ux = np.empty(nb)
+    uy = np.empty(nb)
     for b in range(nb):
         out[b] = np.inf
+        a = heading[i] + beam_angles[b]
+        ux[b] = math.cos(a)
+        uy[b] = math.sin(a)
     if kind.shape[0] > 0:
         ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
         total = 0
@@ -127,13 +132,23 @@ def cast_beams(
             last = k
             ddx = bound[k, 0] - px
             ddy = bound[k, 1] - py
-            if math.sqrt(ddx * ddx + ddy * ddy) - bound[k, 2] > sensor_range:
+            d2 = ddx * ddx + ddy * ddy
+            reach = bound[k, 2]
+            if math.sqrt(d2) - reach > sensor_range:
+                continue
+            if kind[k] == POLYGON and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+                for b in range(nb):
+                    out[b] = 0.0
                 continue
             for b in range(nb):
-                a = heading[i] + beam_angles[b]
-                t = ray_obstacle(px, py, math.cos(a), math.sin(a), k, kind, circle, segments, seg_start, seg_end)
+                # skip beams that miss the obstacle's enclosing circle
+                along = ddx * ux[b] + ddy * uy[b]
+                if along < -reach or d2 - along * along > reach * reach:
+                    continue
+                t = ray_outside(px, py, ux[b], uy[b], k, kind, circle, segments, seg_start, seg_end)
                 if t < out[b]:
                     out[b] = t
+    reach = body_radius
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
@@ -144,11 +159,14 @@ def cast_beams(
                     continue
                 ddx = pos[j, 0] - px
                 ddy = pos[j, 1] - py
-                if ddx * ddx + ddy * ddy > (sensor_range + body_radius) ** 2:
+                d2 = ddx * ddx + ddy * ddy
+                if d2 > (sensor_range + body_radius) ** 2:
                     continue
                 for b in range(nb):
-                    a = heading[i] + beam_angles[b]
-                    t = ray_circle(px, py, math.cos(a), math.sin(a), pos[j, 0], pos[j, 1], body_radius)
+                    along = ddx * ux[b] + ddy * uy[b]
+                    if along < -reach or d2 - along * along > reach * reach:
+                        continue
+                    t = ray_circle(px, py, ux[b], uy[b], pos[j, 0], pos[j, 1], body_radius)
                     if t < out[b]:
                         out[b] = t
     for b in range(nb):

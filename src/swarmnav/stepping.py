@@ -1,0 +1,471 @@
+"""One simulation step as compiled phases, and the compiled loop that strings many together.
+
+A step is: faults, then observe (:func:`begin_step`); decide (the controller); then check the
+commands, adopt modes, record, integrate, check contacts, arrivals and metrics
+(:func:`finish_step`). The engine either calls the phases from Python around any controller,
+or, for the built-in compiled controllers, runs :func:`advance`, which does whole chunks of
+steps in compiled code with the controller kernel inlined. Both paths call the very same
+phase functions, so they give the same trajectory.
+
+Arguments travel in tuples: ``S`` the swarm state, ``O`` the obstacles (as
+:meth:`~swarmnav.world.Obstacles.kernel_args`), ``G`` the drone grid's arrays, ``F`` the fault
+table, ``E`` the event buffer, ``X`` the observation arrays, ``K`` the contact memory, ``M``
+the metric accumulators and ``R`` the recording buffers.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from swarmnav.collisions import check_contacts
+from swarmnav.controllers.base import LOST_MODE, MODES, STUCK_MODE
+from swarmnav.controllers.coaware import coaware_kernel
+from swarmnav.controllers.direct import direct_kernel
+from swarmnav.controllers.forcefield import forcefield_kernel
+from swarmnav.drones import ACTIVE, LOST, integrate
+from swarmnav.faults import apply_faults, queue_links
+from swarmnav.geometry import bin_points
+from swarmnav.metrics import accumulate
+from swarmnav.sensors import sense_all
+
+EV_MODE = 0
+EV_ARRIVAL = 4
+EV_LEADER = 5
+
+# Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
+ABSURD_SPEED = 1e6
+
+# the controllers advance() runs in compiled code
+COMPILED_IDS = {"direct": 0, "coaware": 1, "forcefield": 2}
+
+# why advance() stopped
+CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
+
+
+@njit(cache=True)
+def _event(E, step, kind, drone, other, value):
+    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
+    e = ev_count[0]
+    if e < ev_step.shape[0]:
+        ev_step[e] = step
+        ev_kind[e] = kind
+        ev_drone[e] = drone
+        ev_other[e] = other
+        ev_value[e] = value
+    ev_count[0] = e + 1
+
+
+@njit(cache=True)
+def begin_step(
+    step, seed, S, O, G, F, E, X, designated, reattach, beam_angles, dropout, sensor_range, neighbour_range, half_width
+):
+    """Apply the step's faults and fill the observation arrays ``X``."""
+    (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
+     metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
+    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
+    f_start, f_drone, f_kind, f_end, f_value = F
+    if apply_faults(
+        step,
+        f_start,
+        f_drone,
+        f_kind,
+        f_end,
+        f_value,
+        status,
+        link_up,
+        sensor_up,
+        noise_std,
+        base_noise,
+        vel,
+        speed,
+        ev_step,
+        ev_kind,
+        ev_drone,
+        ev_other,
+        ev_value,
+        ev_count,
+    ):
+        queue_links(status, designated, reattach, followed, metric_leader)
+    present = status != LOST
+    active = status == ACTIVE
+    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
+    d_start, d_items = G
+    bin_points(pos, present, ox0, oy0, ocell, onx, ony, d_start, d_items)
+    ranges, lvis, lpos, lvel, lhead = X
+    sense_all(
+        step,
+        seed,
+        pos,
+        vel,
+        heading,
+        present,
+        active,
+        followed,
+        link_up,
+        sensor_up,
+        noise_std,
+        dropout,
+        beam_angles,
+        sensor_range,
+        neighbour_range,
+        half_width,
+        kind,
+        circle,
+        segments,
+        seg_start,
+        seg_end,
+        bound,
+        ox0,
+        oy0,
+        ocell,
+        onx,
+        ony,
+        ostart,
+        oitems,
+        ox0,
+        oy0,
+        ocell,
+        onx,
+        ony,
+        d_start,
+        d_items,
+        ranges,
+        lvis,
+        lpos,
+        lvel,
+        lhead,
+    )
+    return active
+
+
+@njit(cache=True)
+def bad_command(velocity, mode, active):
+    """The first active drone whose command cannot be flown (non-finite, absurd speed or an
+    unknown mode), or -1."""
+    for i in range(velocity.shape[0]):
+        if not active[i]:
+            continue
+        vx = velocity[i, 0]
+        vy = velocity[i, 1]
+        if not (math.isfinite(vx) and math.isfinite(vy)) or abs(vx) >= ABSURD_SPEED or abs(vy) >= ABSURD_SPEED:
+            return i
+        if mode[i] < 0 or mode[i] >= len(MODES):
+            return i
+    return -1
+
+
+@njit(cache=True)
+def finish_step(
+    step,
+    dt,
+    record_every,
+    S,
+    O,
+    G,
+    E,
+    K,
+    M,
+    R,
+    cmd_velocity,
+    cmd_mode,
+    cmd_following,
+    drone,
+    destination,
+    arrival_radius,
+    hold,
+    spacing,
+    tolerance,
+    width,
+):
+    """Everything after the decision; returns whether every active drone has arrived (or none
+    is left)."""
+    (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
+     metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
+    n = pos.shape[0]
+    # adopt the decided modes, an event for every switch
+    for i in range(n):
+        if status[i] == ACTIVE:
+            new_mode = cmd_mode[i]
+            new_following = cmd_following[i] and followed[i] >= 0
+        else:
+            new_mode = LOST_MODE if status[i] == LOST else STUCK_MODE
+            new_following = False
+        if new_mode != mode[i]:
+            _event(E, step, EV_MODE, i, mode[i], new_mode)
+            mode[i] = new_mode
+        if new_following != following[i] and status[i] == ACTIVE:
+            _event(E, step, EV_LEADER, i, followed[i] if new_following else i, 1.0 if new_following else 0.0)
+        following[i] = new_following
+    if step % record_every == 0:
+        record(step * dt, S, R)
+    active = status == ACTIVE
+    present = status != LOST
+    integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
+    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
+    d_start, d_items = G
+    bin_points(pos, present, ox0, oy0, ocell, onx, ony, d_start, d_items)
+    obstacle_slots, drone_slots, clearance, separation = K
+    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
+    min_clear, min_sep, hits_o, hits_d = check_contacts(
+        step + 1,
+        pos,
+        present,
+        active,
+        width,
+        kind,
+        circle,
+        segments,
+        seg_start,
+        seg_end,
+        bound,
+        ox0,
+        oy0,
+        ocell,
+        onx,
+        ony,
+        ostart,
+        oitems,
+        ox0,
+        oy0,
+        ocell,
+        onx,
+        ony,
+        d_start,
+        d_items,
+        obstacle_slots,
+        drone_slots,
+        clearance,
+        separation,
+        ev_step,
+        ev_kind,
+        ev_drone,
+        ev_other,
+        ev_value,
+        ev_count,
+    )
+    # arrivals (SPEC §3), in queue order so that a whole queue can arrive in one step
+    everyone = True
+    any_active = False
+    for i in range(n):
+        if status[i] != ACTIVE:
+            continue
+        any_active = True
+        if not arrived[i]:
+            dx = destination[i, 0] - pos[i, 0]
+            dy = destination[i, 1] - pos[i, 1]
+            j = metric_leader[i]
+            if j < 0 or not following[i]:
+                reached = dx * dx + dy * dy <= arrival_radius * arrival_radius
+            else:
+                lx = pos[j, 0] - pos[i, 0]
+                ly = pos[j, 1] - pos[i, 1]
+                reached = arrived[j] and lx * lx + ly * ly <= hold * hold
+            if reached:
+                arrived[i] = True
+                arrival_step[i] = step + 1
+                _event(E, step + 1, EV_ARRIVAL, i, j, 0.0)
+        everyone = everyone and arrived[i]
+    per_drone, scalars = M
+    accumulate(
+        step + 1,
+        dt,
+        pos,
+        active,
+        metric_leader,
+        spacing,
+        tolerance,
+        per_drone,
+        scalars,
+        min_clear,
+        min_sep,
+        hits_o,
+        hits_d,
+    )
+    return everyone or not any_active
+
+
+@njit(cache=True)
+def record(t, S, R):
+    """Snapshot every drone into the recording buffers (grown by the caller when full)."""
+    (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
+     metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
+    rec_t, rec_values, rec_mode, rec_leader, rec_present, rec_count = R
+    k = rec_count[0]
+    if k >= rec_t.shape[0]:
+        rec_count[0] = k + 1  # overflow: the caller sees count > capacity
+        return
+    rec_t[k] = t
+    for i in range(pos.shape[0]):
+        rec_values[k, 0, i] = pos[i, 0]
+        rec_values[k, 1, i] = pos[i, 1]
+        rec_values[k, 2, i] = vel[i, 0]
+        rec_values[k, 3, i] = vel[i, 1]
+        rec_values[k, 4, i] = math.degrees(heading[i])
+        rec_mode[k, i] = max(mode[i], 0)
+        rec_leader[k, i] = followed[i] + 1 if following[i] else i + 1
+        rec_present[k, i] = status[i] != LOST
+    rec_count[0] = k + 1
+
+
+@njit(cache=True)
+def advance(
+    first,
+    last,
+    controller_id,
+    direct_params,
+    coaware_params,
+    forcefield_params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+    seed,
+    dt,
+    record_every,
+    S,
+    O,
+    G,
+    F,
+    E,
+    X,
+    K,
+    M,
+    R,
+    designated,
+    reattach,
+    beam_angles,
+    dropout,
+    sensor_range,
+    neighbour_range,
+    half_width,
+    destination,
+    config,
+    drone,
+    arrival_radius,
+    hold,
+    spacing,
+    tolerance,
+    width,
+    event_limit,
+):
+    """Steps ``first`` .. ``last - 1`` in compiled code with a built-in controller.
+
+    Returns:
+        (steps done, why it stopped): :data:`CHUNK_DONE`, :data:`ALL_ARRIVED`,
+        :data:`BAD_COMMAND` (the step was not taken) or :data:`EVENTS_FULL`.
+    """
+    ranges, lvis, lpos, lvel, lhead = X
+    pos, vel, heading = S[0], S[1], S[2]
+    for step in range(first, last):
+        active = begin_step(
+            step,
+            seed,
+            S,
+            O,
+            G,
+            F,
+            E,
+            X,
+            designated,
+            reattach,
+            beam_angles,
+            dropout,
+            sensor_range,
+            neighbour_range,
+            half_width,
+        )
+        t = step * dt
+        if controller_id == 0:
+            direct_kernel(
+                t,
+                pos,
+                vel,
+                heading,
+                destination,
+                lvis,
+                lpos,
+                lvel,
+                lhead,
+                ranges,
+                beam_angles,
+                active,
+                config,
+                direct_params,
+                memory,
+                out_velocity,
+                out_mode,
+                out_following,
+            )
+        elif controller_id == 1:
+            coaware_kernel(
+                t,
+                pos,
+                vel,
+                heading,
+                destination,
+                lvis,
+                lpos,
+                lvel,
+                lhead,
+                ranges,
+                beam_angles,
+                active,
+                config,
+                coaware_params,
+                memory,
+                out_velocity,
+                out_mode,
+                out_following,
+            )
+        else:
+            forcefield_kernel(
+                t,
+                pos,
+                vel,
+                heading,
+                destination,
+                lvis,
+                lpos,
+                lvel,
+                lhead,
+                ranges,
+                beam_angles,
+                active,
+                config,
+                forcefield_params,
+                memory,
+                out_velocity,
+                out_mode,
+                out_following,
+            )
+        if bad_command(out_velocity, out_mode, active) >= 0:
+            return step - first, BAD_COMMAND
+        done = finish_step(
+            step,
+            dt,
+            record_every,
+            S,
+            O,
+            G,
+            E,
+            K,
+            M,
+            R,
+            out_velocity,
+            out_mode,
+            out_following,
+            drone,
+            destination,
+            arrival_radius,
+            hold,
+            spacing,
+            tolerance,
+            width,
+        )
+        if done:
+            return step + 1 - first, ALL_ARRIVED
+        if E[5][0] > event_limit or R[5][0] >= R[0].shape[0]:
+            return step + 1 - first, EVENTS_FULL
+    return last - first, CHUNK_DONE
