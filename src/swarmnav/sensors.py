@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from swarmnav.geometry import POLYGON, cell_span, inside_polygon, ray_circle, ray_outside
+from swarmnav.geometry import POLYGON, cell_span, inside_polygon, ray_circle, ray_outside, wrap_angle
 
 _MASK32 = 0xFFFFFFFF
 
@@ -64,6 +64,27 @@ def beam_angles(beams: int, fov_deg: float) -> np.ndarray:
     if fov_deg >= 360.0:
         return np.linspace(-math.pi, math.pi, beams, endpoint=False)
     return np.linspace(-half, half, beams)
+
+
+@njit(cache=True)
+def beams_toward(dx, dy, radius, heading, beam_angles):
+    """Index bounds (lo, hi; take them modulo the beam count) of the evenly spaced beams that
+    can meet a circle of ``radius`` at (dx, dy) from the drone: a few beams instead of all."""
+    nb = beam_angles.shape[0]
+    d = math.sqrt(dx * dx + dy * dy)
+    if nb == 1 or d <= radius:
+        return 0, nb - 1
+    step = (beam_angles[nb - 1] - beam_angles[0]) / (nb - 1)
+    full_circle = beam_angles[nb - 1] + step - beam_angles[0] >= 2.0 * math.pi - 1e-9
+    half = math.asin(radius / d)
+    centre = wrap_angle(math.atan2(dy, dx) - heading)
+    lo = int(math.floor((centre - half - beam_angles[0]) / step))
+    hi = int(math.ceil((centre + half - beam_angles[0]) / step))
+    if full_circle:
+        if hi - lo >= nb:
+            return 0, nb - 1
+        return lo % nb, lo % nb + (hi - lo)
+    return max(0, lo), min(nb - 1, hi)
 
 
 @njit(cache=True)
@@ -140,11 +161,10 @@ def cast_beams(
                 for b in range(nb):
                     out[b] = 0.0
                 continue
-            for b in range(nb):
-                # skip beams that miss the obstacle's enclosing circle
-                along = ddx * ux[b] + ddy * uy[b]
-                if along < -reach or d2 - along * along > reach * reach:
-                    continue
+            # only the beams that can meet the obstacle's enclosing circle
+            lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+            for bb in range(lo, hi + 1):
+                b = bb % nb
                 t = ray_outside(px, py, ux[b], uy[b], k, kind, circle, segments, seg_start, seg_end)
                 if t < out[b]:
                     out[b] = t
@@ -162,10 +182,9 @@ def cast_beams(
                 d2 = ddx * ddx + ddy * ddy
                 if d2 > (sensor_range + body_radius) ** 2:
                     continue
-                for b in range(nb):
-                    along = ddx * ux[b] + ddy * uy[b]
-                    if along < -reach or d2 - along * along > reach * reach:
-                        continue
+                lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+                for bb in range(lo, hi + 1):
+                    b = bb % nb
                     t = ray_circle(px, py, ux[b], uy[b], pos[j, 0], pos[j, 1], body_radius)
                     if t < out[b]:
                         out[b] = t
