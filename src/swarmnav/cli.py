@@ -292,6 +292,33 @@ def paper(
     out.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 
+@app.command()
+def stress(
+    trials: Annotated[int, typer.Option(min=1, help="number of random worlds")] = 50,
+    noise: Annotated[float, typer.Option(min=0.0, help="range-sensor noise_std, m")] = 0.0,
+    controller: Annotated[str, typer.Option(help="controller name")] = "coaware",
+    first_seed: Annotated[int, typer.Option(help="seed of the first world")] = 0,
+    out_dir: Annotated[Path, typer.Option("--out", help="where failing worlds are written")] = Path("runs/stress"),
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+) -> None:
+    """Run random worlds in parallel and summarise; failing worlds are written out to replay."""
+    import json
+
+    from swarmnav.stress import run_stress
+
+    _check_controllers([controller])
+    with err.status(f"{trials} random worlds with {controller}"):
+        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir)
+    table = Table(title=f"stress: {controller}, noise_std {noise:g}, {trials} worlds", show_header=False)
+    for key, value in summary.items():
+        table.add_row(key, json.dumps(value) if isinstance(value, list) else str(value))
+    out.print(table)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if summary["failing_seeds"]:
+        out.print(f"failing worlds written to {out_dir / 'failing'}; replay one with swarmnav run <file>")
+
+
 def main() -> None:
     """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
     try:

@@ -302,6 +302,7 @@ class Simulation:
                         S,
                         O,
                         G,
+                        F,
                         E,
                         K,
                         M,
@@ -433,9 +434,34 @@ class Simulation:
         tuples = _default_params(config)
         tuples[controller_id] = self.controller.kernel_params
         out = Commands.empty(S[0].shape[0])
-        advance(0, 0, controller_id, *tuples, self.controller.memory, out.velocity, out.mode, out.following,
-                self.seed, scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing,
-                finishing[1], config, finishing[0], *finishing[2:], EVENT_BUFFER // 2)
+        advance(
+            0,
+            0,
+            controller_id,
+            *tuples,
+            self.controller.memory,
+            out.velocity,
+            out.mode,
+            out.following,
+            self.seed,
+            scn.dt,
+            self.record_every,
+            S,
+            O,
+            G,
+            F,
+            E,
+            X,
+            K,
+            M,
+            recorder.buffers(),
+            *sensing,
+            finishing[1],
+            config,
+            finishing[0],
+            *finishing[2:],
+            EVENT_BUFFER // 2,
+        )
 
     def _time_decision(self, X, S, config, destination) -> float:
         """Wall time of one decision per active drone, sampled on the current observations

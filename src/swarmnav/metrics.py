@@ -14,6 +14,9 @@ Definitions (where SPEC leaves room, the choice is written here):
   followers at all.
 - ``formation_kept_fraction``: the share of steps from ``formation_time_s`` to the end in which
   every follower is within ``spacing ± tolerance``.
+- ``formation_recovery_s``: after each fault (of any kind), the time until every follower is
+  back within tolerance for a second; the worst over the run's faults (null without faults or
+  if the last one never recovered: ``formation_recovered`` is then false).
 - ``mean_spacing_error_m`` per drone: mean ``|d − spacing|`` over the run; ``*_after_m`` from
   ``formation_time_s`` on.
 """
@@ -29,8 +32,9 @@ from numba import njit
 D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR = range(8)
 PER_DRONE_COLUMNS = 8
 # cells of the scalar accumulator
-STREAK_START, FORMATION_STEP, KEPT, WINDOW, MIN_CLEAR, MIN_SEP, OBSTACLE_HITS, DRONE_HITS = range(8)
-SCALARS = 8
+(STREAK_START, FORMATION_STEP, KEPT, WINDOW, MIN_CLEAR, MIN_SEP, OBSTACLE_HITS, DRONE_HITS, LAST_FAULT,
+ RECOVERY_STREAK, WORST_RECOVERY, UNRECOVERED) = range(12)  # fmt: skip
+SCALARS = 12
 
 
 def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +44,18 @@ def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
     scalars[FORMATION_STEP] = -1
     scalars[MIN_CLEAR] = np.inf
     scalars[MIN_SEP] = np.inf
+    scalars[LAST_FAULT] = -1
+    scalars[RECOVERY_STREAK] = -1
+    scalars[WORST_RECOVERY] = -1
     return per_drone, scalars
+
+
+@njit(cache=True)
+def note_fault(step, scalars):
+    """A fault began at ``step``: from now on, time how long the formation takes to recover."""
+    scalars[LAST_FAULT] = step
+    scalars[RECOVERY_STREAK] = -1
+    scalars[UNRECOVERED] = 1
 
 
 @njit(cache=True)
@@ -81,6 +96,17 @@ def accumulate(
         per_drone[i, D_ERR] += abs(e)
         if abs(e) > tolerance:
             all_in = False
+    if scalars[UNRECOVERED] > 0:
+        # recovery: every follower back within tolerance, held for a second
+        if all_in and any_follower:
+            if scalars[RECOVERY_STREAK] < 0:
+                scalars[RECOVERY_STREAK] = k
+            if (k - scalars[RECOVERY_STREAK]) * dt >= 1.0 - 1e-9:
+                recovery = (scalars[RECOVERY_STREAK] - scalars[LAST_FAULT]) * dt
+                scalars[WORST_RECOVERY] = max(scalars[WORST_RECOVERY], recovery)
+                scalars[UNRECOVERED] = 0
+        else:
+            scalars[RECOVERY_STREAK] = -1
     if not any_follower:
         return
     formed = scalars[FORMATION_STEP] >= 0
@@ -152,6 +178,8 @@ def finalize(
         "drone_collisions": int(scalars[DRONE_HITS]),
         "min_obstacle_clearance_m": _finite(scalars[MIN_CLEAR]),
         "min_separation_m": _finite(scalars[MIN_SEP]),
+        "formation_recovery_s": float(scalars[WORST_RECOVERY]) if scalars[WORST_RECOVERY] >= 0 else None,
+        "formation_recovered": None if scalars[LAST_FAULT] < 0 else bool(scalars[UNRECOVERED] == 0),
         "per_drone": drones,
         "energy_J": float(energy.sum()),
     }

@@ -27,7 +27,7 @@ from swarmnav.controllers.forcefield import forcefield_kernel
 from swarmnav.drones import ACTIVE, LOST, integrate
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import bin_points
-from swarmnav.metrics import accumulate
+from swarmnav.metrics import accumulate, note_fault
 from swarmnav.sensors import sense_all
 
 EV_MODE = 0
@@ -164,6 +164,7 @@ def finish_step(
     S,
     O,
     G,
+    F,
     E,
     K,
     M,
@@ -268,6 +269,10 @@ def finish_step(
                 _event(E, step + 1, EV_ARRIVAL, i, j, 0.0)
         everyone = everyone and arrived[i]
     per_drone, scalars = M
+    f_start = F[0]
+    for q in range(f_start.shape[0]):
+        if f_start[q] == step:
+            note_fault(step, scalars)
     accumulate(
         step + 1,
         dt,
@@ -449,6 +454,7 @@ def advance(
             S,
             O,
             G,
+            F,
             E,
             K,
             M,

@@ -1,0 +1,179 @@
+"""``swarmnav stress``: many random worlds, run in parallel, summarised; the failing ones are
+written out as scenario files to replay.
+
+A random world is a 700 × 500 m arena with a spawn box in the west, a destination in the east,
+and an obstacle field of circles, rotated rectangles and concave star polygons that leaves an
+open corridor (``CORRIDOR`` m either side of the straight line from spawn to destination) so
+that a way always exists. Half the worlds also schedule one random fault.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from shapely.geometry import LineString, Point, Polygon, box
+
+from swarmnav.scenarios.load import validate
+from swarmnav.scenarios.model import Scenario
+from swarmnav.world import rectangle_corners
+
+CORRIDOR = 12.0
+FAULT_CHOICES = ("lost", "stuck", "comm_loss", "sensor_dropout", "sensor_noise")
+
+
+def random_world(seed: int, noise_std: float = 0.0, controller: str = "coaware") -> Scenario:
+    """A random, valid world fixed by ``seed``."""
+    rng = np.random.default_rng([seed, 77])
+    w, h = 700.0, 500.0
+    sx0 = rng.uniform(20, 60)
+    sy0 = rng.uniform(60, h - 260)
+    spawn = ((sx0, sy0), (sx0 + rng.uniform(100, 140), sy0 + rng.uniform(140, 200)))
+    dest = (float(rng.uniform(600, 670)), float(rng.uniform(60, h - 60)))
+    centre = ((spawn[0][0] + spawn[1][0]) / 2, (spawn[0][1] + spawn[1][1]) / 2)
+    keep_out = (
+        LineString([centre, dest])
+        .buffer(CORRIDOR)
+        .union(box(spawn[0][0], spawn[0][1], spawn[1][0], spawn[1][1]).buffer(15))
+        .union(Point(dest).buffer(35))
+    )
+    arena = box(1, 1, w - 1, h - 1)
+    obstacles: list[dict] = []
+    shapes = []
+    target = int(rng.integers(6, 26))
+    for _ in range(400):
+        if len(obstacles) >= target:
+            break
+        cx, cy = float(rng.uniform(spawn[1][0] + 25, dest[0] - 30)), float(rng.uniform(10, h - 10))
+        kind = rng.choice(["circle", "rectangle", "polygon"])
+        if kind == "circle":
+            r = float(rng.uniform(3, 20))
+            shape, spec = Point(cx, cy).buffer(r, quad_segs=16), {"circle": {"center": [cx, cy], "radius": r}}
+        elif kind == "rectangle":
+            size = [float(rng.uniform(5, 40)), float(rng.uniform(5, 40))]
+            angle = float(rng.uniform(0, 180))
+            shape = Polygon(rectangle_corners((cx, cy), size, angle))
+            spec = {"rectangle": {"center": [cx, cy], "size": size, "angle": angle}}
+        else:
+            k = int(rng.integers(5, 9))
+            outer = float(rng.uniform(8, 22))
+            angles = np.sort(rng.uniform(0, 2 * math.pi, k))
+            radii = np.where(np.arange(k) % 2 == 0, outer, outer * rng.uniform(0.35, 0.7))
+            points = [
+                [float(cx + r * math.cos(a)), float(cy + r * math.sin(a))] for a, r in zip(angles, radii, strict=True)
+            ]
+            shape = Polygon(points)
+            spec = {"polygon": points}
+        if not shape.is_valid or shape.area < 1 or not arena.contains(shape) or shape.intersects(keep_out):
+            continue
+        obstacles.append(spec)
+        shapes.append(shape)
+    data = {
+        "name": f"stress-{seed}",
+        "seed": int(seed),
+        "arena": {"width": w, "height": h},
+        "duration": 600,
+        "destination": list(dest),
+        "swarm": {
+            "count": int(rng.integers(3, 8)),
+            "spawn": {"region": [list(spawn[0]), list(spawn[1])], "min_separation": 8},
+        },
+        "sensors": {"obstacle": {"noise_std": float(noise_std)}},
+        "obstacles": obstacles,
+        "controller": {"name": controller},
+    }
+    if rng.random() < 0.5:
+        kind = str(rng.choice(FAULT_CHOICES))
+        fault = {
+            "time": float(rng.uniform(10, 60)),
+            "drone": int(rng.integers(1, data["swarm"]["count"] + 1)),
+            "kind": kind,
+        }
+        if kind in ("comm_loss", "sensor_dropout", "sensor_noise"):
+            fault["duration"] = float(rng.uniform(2, 10))
+        if kind == "sensor_noise":
+            fault["noise_std"] = 0.5
+        data["faults"] = [fault]
+    return validate(data)
+
+
+@dataclass(frozen=True)
+class Trial:
+    seed: int
+    clean: bool
+    collisions: int
+    not_arrived: int
+    min_clearance: float | None
+    recovery: float | None
+    status: str
+    scenario: dict
+
+
+def _trial(job: tuple[int, float, str]) -> Trial:
+    from swarmnav.engine import simulate
+
+    seed, noise, controller = job
+    scn = random_world(seed, noise, controller)
+    m = simulate(scn, seed=seed).metrics
+    collisions = m["obstacle_collisions"] + m["drone_collisions"]
+    not_arrived = 0 if m["all_arrived"] else _live(scn) - m["arrived"]
+    clean = m["status"] == "completed" and collisions == 0 and not_arrived == 0
+    return Trial(
+        seed,
+        clean,
+        collisions,
+        not_arrived,
+        m["min_obstacle_clearance_m"],
+        m.get("formation_recovery_s"),
+        m["status"],
+        scn.model_dump(mode="json"),
+    )
+
+
+def _live(scn: Scenario) -> int:
+    gone = {f.drone for f in scn.faults if f.kind in ("lost", "stuck")}
+    return scn.swarm.count - len(gone)
+
+
+def run_stress(
+    trials: int,
+    noise: float = 0.0,
+    controller: str = "coaware",
+    first_seed: int = 0,
+    workers: int | None = None,
+    out: Path | None = None,
+) -> tuple[dict, list[Trial]]:
+    """Run ``trials`` random worlds; returns the summary and every trial. Failing worlds are
+    written to ``out/failing/`` as scenario files."""
+    jobs = [(first_seed + k, noise, controller) for k in range(trials)]
+    workers = workers or os.cpu_count() or 1
+    if workers <= 1:
+        results = [_trial(j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(_trial, jobs, chunksize=4))
+    failing = [t for t in results if not t.clean]
+    if out is not None and failing:
+        folder = out / "failing"
+        folder.mkdir(parents=True, exist_ok=True)
+        for t in failing:
+            (folder / f"{t.scenario['name']}.yaml").write_text(yaml.safe_dump(t.scenario, sort_keys=False))
+    clearances = [t.min_clearance for t in results if t.min_clearance is not None]
+    recoveries = [t.recovery for t in results if t.recovery is not None]
+    summary = {
+        "controller": controller,
+        "noise_std": noise,
+        "trials": trials,
+        "runs_clean": sum(t.clean for t in results),
+        "collisions": sum(t.collisions for t in results),
+        "drones_not_arrived": sum(t.not_arrived for t in results),
+        "min_clearance_m": min(clearances) if clearances else None,
+        "worst_formation_recovery_s": max(recoveries) if recoveries else None,
+        "failing_seeds": [t.seed for t in failing],
+    }
+    return summary, results
