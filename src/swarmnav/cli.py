@@ -322,7 +322,7 @@ def stress(
 def main() -> None:
     """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
     try:
-        app(standalone_mode=False)
+        code = app(standalone_mode=False)  # click returns typer.Exit's code here
     except BadInput as exc:
         for line in exc.lines:
             err.print(f"[red]error:[/red] {line}", highlight=False, soft_wrap=True)
@@ -341,4 +341,4 @@ def main() -> None:
             exc.show()
             sys.exit(exc.exit_code)
         raise
-    sys.exit(0)
+    sys.exit(code if isinstance(code, int) else 0)

@@ -3,7 +3,8 @@
 A contact is counted once when it begins: each drone remembers up to :data:`SLOTS` obstacles and
 drones it currently touches, and a new event is raised only for a pair not touching the step
 before. The smallest clearance (body edge to obstacle, body edge to body edge) is tracked every
-step with an exact nearest search that widens ring by ring over the uniform grids.
+step with an exact nearest search that widens ring by ring over the uniform grids, up to
+:data:`SEARCH_RINGS` cells (twice the sensor range) away.
 """
 
 from __future__ import annotations
@@ -16,6 +17,10 @@ from numba import njit
 from swarmnav.geometry import cell_of, signed_distance
 
 SLOTS = 4
+
+# The nearest search widens at most this many grid cells (a cell is the sensor range): larger
+# gaps are not "seen" and leave the minimum untouched (null if nothing ever came that close).
+SEARCH_RINGS = 2
 
 # event kinds raised here (the engine owns the full list)
 EV_OBSTACLE_COLLISION = 2
@@ -77,7 +82,7 @@ def nearest_obstacle(
         return best, count
     cx, cy = cell_of(px, py, ox0, oy0, ocell, onx, ony)
     ring = 0
-    max_ring = max(onx, ony)
+    max_ring = min(max(onx, ony), SEARCH_RINGS)
     while ring <= max_ring:
         for iy in range(cy - ring, cy + ring + 1):
             if iy < 0 or iy >= ony:
@@ -205,7 +210,7 @@ def check_contacts(
         best = np.inf
         n_touch = 0
         ring = 0
-        max_ring = max(dnx, dny)
+        max_ring = min(max(dnx, dny), SEARCH_RINGS)
         while ring <= max_ring:
             for iy in range(cy - ring, cy + ring + 1):
                 if iy < 0 or iy >= dny:

@@ -333,7 +333,7 @@ class Simulation:
             recorder.grow()
         record(steps_done * scn.dt, S, recorder.buffers())
         log += _drain(events, scn.dt)
-        if progress is not None:
+        if progress is not None and status == "completed":
             progress(steps_done, total)
         metrics = self._metrics(world, state, *M, steps_done, wall, decision_ns, status, error)
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
@@ -502,7 +502,7 @@ class Simulation:
         live = state.status == ACTIVE
         all_arrived = bool(live.any() and state.arrived[live].all())
         last = state.arrival_step[live].max() if all_arrived else -1
-        decisions = np.array(decision_ns) / 1000.0
+        decisions = np.array([d for d in decision_ns if np.isfinite(d)]) / 1000.0
         metrics = {
             "scenario": scn.name,
             "controller": self.controller.name,

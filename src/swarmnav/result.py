@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -47,7 +48,7 @@ class Result:
         """Write the four files into ``directory`` (created if needed); returns it."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        _atomic_write(out / "metrics.json", json.dumps(self.metrics, indent=2, allow_nan=False) + "\n")
+        _atomic_write(out / "metrics.json", json.dumps(_json_safe(self.metrics), indent=2, allow_nan=False) + "\n")
         _atomic_write(
             out / "scenario.yaml",
             yaml.safe_dump(self.scenario.model_dump(mode="json"), sort_keys=False),
@@ -62,6 +63,18 @@ class Result:
             if os.path.exists(tmp):
                 os.unlink(tmp)
         return out
+
+
+def _json_safe(value):
+    """The metrics with any non-finite number as null, so that writing them cannot fail and
+    lose a run (NaN is not JSON)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _atomic_write(path: Path, text: str) -> None:

@@ -1,0 +1,257 @@
+"""Fuzzed validation, faults, numerical guards, interruption and the stress command."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import swarmnav
+from swarmnav.scenarios.load import ScenarioError, validate
+from swarmnav.stress import random_world, run_stress
+
+finite = st.floats(allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def valid_scenarios(draw):
+    width = draw(st.floats(300, 900))
+    height = draw(st.floats(300, 700))
+    count = draw(st.integers(1, 6))
+    obstacles = []
+    for _ in range(draw(st.integers(0, 4))):
+        cx = draw(st.floats(0.35 * width, 0.65 * width))
+        cy = draw(st.floats(40, height - 40))
+        kind = draw(st.sampled_from(["circle", "rectangle", "polygon"]))
+        if kind == "circle":
+            obstacles.append({"circle": {"center": [cx, cy], "radius": draw(st.floats(1, 25))}})
+        elif kind == "rectangle":
+            size = [draw(st.floats(2, 40)), draw(st.floats(2, 40))]
+            obstacles.append({"rectangle": {"center": [cx, cy], "size": size, "angle": draw(st.floats(0, 180))}})
+        else:
+            r = draw(st.floats(3, 20))
+            obstacles.append(
+                {"polygon": [[cx - r, cy - r], [cx + r, cy - r], [cx, cy], [cx + r, cy + r], [cx - r, cy + r]]}
+            )
+    faults = []
+    if draw(st.booleans()):
+        kind = draw(st.sampled_from(["lost", "stuck", "comm_loss", "sensor_dropout", "sensor_noise"]))
+        fault = {"time": draw(st.floats(0, 8)), "drone": draw(st.integers(1, count)), "kind": kind}
+        if kind in ("comm_loss", "sensor_dropout", "sensor_noise"):
+            fault["duration"] = draw(st.floats(0.1, 5))
+        if kind == "sensor_noise":
+            fault["noise_std"] = draw(st.floats(0, 2))
+        faults.append(fault)
+    return {
+        "name": "fuzz",
+        "seed": draw(st.integers(0, 2**31 - 1)),
+        "arena": {"width": width, "height": height},
+        "duration": 10,
+        "destination": [0.9 * width, height / 2],
+        "swarm": {"count": count, "spawn": {"region": [[10, 10], [0.2 * width, height - 10]], "min_separation": 8}},
+        "sensors": {
+            "obstacle": {
+                "noise_std": draw(st.floats(0, 1)),
+                "beams": draw(st.integers(1, 41)),
+                "fov": draw(st.floats(10, 360)),
+                "dropout": draw(st.floats(0, 0.5)),
+            }
+        },
+        "obstacles": obstacles,
+        "faults": faults,
+        "controller": {"name": draw(st.sampled_from(["coaware", "forcefield", "direct"]))},
+    }
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(valid_scenarios())
+def test_fuzzed_valid_scenarios_run_and_stay_finite(data):
+    try:
+        scn = validate(data)
+    except ScenarioError as exc:  # only geometry clashes (an obstacle on the destination) may refuse
+        assert all("inside an obstacle" in p or "spawn" in p for p in exc.problems), exc.problems
+        return
+    try:
+        result = swarmnav.simulate(scn)
+    except swarmnav.world.WorldError:
+        return  # a spawn too crowded around the obstacles: reported to the user as bad input
+    m = result.metrics
+    assert m["status"] == "completed"
+    for column in ("x", "y", "vx", "vy", "heading"):
+        assert np.isfinite(result.trajectory.column(column).to_numpy()).all()
+    json.dumps(m, allow_nan=False)  # no NaN or inf anywhere in metrics.json
+
+
+MUTATIONS = [
+    (("arena", "width"), st.floats(max_value=0), "arena.width"),
+    (("dt",), st.floats(max_value=0), "dt"),
+    (("swarm", "count"), st.integers(max_value=0), "swarm.count"),
+    (("formation", "spacing"), st.floats(max_value=0), "formation.spacing"),
+    (("sensors", "obstacle", "range"), st.floats(max_value=0), "sensors.obstacle.range"),
+    (("destination",), st.just([float("nan"), 3.0]), "destination[0]"),
+    (("safety", "safe_distance"), st.sampled_from([float("inf"), -1.0, "far"]), "safety.safe_distance"),
+    (("swarm", "drone", "max_speed"), st.floats(max_value=0), "swarm.drone.max_speed"),
+    (("sensors", "obstacle", "dropout"), st.floats(min_value=1.01, max_value=1e9), "sensors.obstacle.dropout"),
+    (("bogus_key",), finite, "bogus_key"),
+]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(range(len(MUTATIONS))).flatmap(lambda k: st.tuples(st.just(k), MUTATIONS[k][1])))
+def test_fuzzed_invalid_scenarios_name_the_field(case):
+    k, value = case
+    path, _, field = MUTATIONS[k]
+    data = {
+        "name": "fuzz",
+        "destination": [650, 250],
+        "swarm": {"drone": {}},
+        "sensors": {"obstacle": {}},
+        "arena": {"width": 700, "height": 500},
+        "formation": {},
+        "safety": {},
+    }
+    node = data
+    for part in path[:-1]:
+        node = node.setdefault(part, {})
+    node[path[-1]] = value
+    with pytest.raises(ScenarioError) as info:
+        validate(data)
+    assert any(p.startswith(field) for p in info.value.problems), info.value.problems
+
+
+def test_cli_fuzzed_bad_files_exit_2(tmp_path):
+    for k, text in enumerate(
+        ["name: x\ndt: -1\ndestination: [1, 1]\n", "name: x\narena: {width: .nan}\n", "{{{", "[]"]
+    ):
+        f = tmp_path / f"b{k}.yaml"
+        f.write_text(text)
+        done = subprocess.run([sys.executable, "-m", "swarmnav", "validate", str(f)], capture_output=True, text=True)
+        assert done.returncode == 2 and "Traceback" not in done.stderr and "error:" in done.stderr
+
+
+# --- faults ------------------------------------------------------------------------------
+
+
+def run_with(fault, **params):
+    scn = swarmnav.load_scenario("forest", [f"faults=[{fault}]"])
+    return swarmnav.simulate(scn, seed=3, **params)
+
+
+@pytest.mark.parametrize(
+    "fault",
+    [
+        "{time: 20, drone: 1, kind: lost}",
+        "{time: 20, drone: 3, kind: stuck}",
+        "{time: 20, drone: 2, kind: comm_loss, duration: 5}",
+        "{time: 20, drone: 2, kind: sensor_dropout, duration: 5}",
+        "{time: 20, drone: 2, kind: sensor_noise, duration: 10, noise_std: 0.5}",
+    ],
+)
+def test_every_fault_kind_is_survived(fault):
+    m = run_with(fault).metrics
+    assert m["status"] == "completed"
+    assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    assert m["all_arrived"]
+    assert m["formation_recovered"] is not None
+
+
+def test_comm_loss_makes_the_drone_lead_itself_for_the_duration():
+    result = run_with("{time: 20, drone: 2, kind: comm_loss, duration: 5}")
+    t = result.trajectory
+    drone, time_, leader = (t.column(c).to_numpy() for c in ("drone", "t", "leader"))
+    during = (drone == 2) & (time_ > 20.05) & (time_ < 24.9)
+    assert (leader[during] == 2).all()  # leads itself while the link is down
+    after = (drone == 2) & (time_ > 26)
+    assert (leader[after] == 1).any()  # and rejoins
+
+
+def test_sensor_faults_change_what_is_sensed():
+    seen = {}
+
+    class Spy(swarmnav.PerDroneController):
+        name = "spy"
+
+        def act_one(self, o):
+            seen.setdefault(round(o.t, 2), []).append(o.ranges.copy())
+            return swarmnav.Command((0.0, 0.0), "self_lead")
+
+    scn = swarmnav.load_scenario(
+        "open",
+        [
+            "swarm.count=1",
+            "swarm.positions=[[100, 250]]",
+            "obstacles=[{rectangle: {center: [125, 250], size: [10, 200]}}]",
+            "faults=[{time: 1, drone: 1, kind: sensor_dropout, duration: 1},"
+        " {time: 3, drone: 1, kind: sensor_noise, duration: 1, noise_std: 1.0}]",
+            "duration=5",
+        ],
+    )
+    swarmnav.simulate(scn, controller=Spy())
+    assert np.isfinite(seen[0.5][0]).any()
+    assert np.isinf(seen[1.5][0]).all()  # dropout: nothing returns
+    clean, noisy = seen[2.5][0], seen[3.5][0]
+    assert np.allclose(clean[np.isfinite(clean)], np.round(clean[np.isfinite(clean)], 6))
+    assert np.nanstd(noisy[np.isfinite(noisy)] - clean[np.isfinite(noisy)]) > 0.3
+
+
+def test_reattach_option_recovers_the_queue_after_a_middle_drone_is_lost():
+    fault = "{time: 30, drone: 3, kind: lost}"
+    failsafe = swarmnav.simulate(swarmnav.load_scenario("open", [f"faults=[{fault}]"]), seed=1).metrics
+    reattach = swarmnav.simulate(
+        swarmnav.load_scenario("open", [f"faults=[{fault}]", "formation.reattach=true"]), seed=1
+    ).metrics
+    assert reattach["formation_recovered"]
+    assert failsafe["all_arrived"] and reattach["all_arrived"]
+    if failsafe["formation_recovered"]:
+        assert reattach["formation_recovery_s"] <= failsafe["formation_recovery_s"]
+
+
+# --- guards, interruption, stress ---------------------------------------------------------
+
+
+class Absurd(swarmnav.PerDroneController):
+    name = "absurd"
+
+    def act_one(self, o):
+        return swarmnav.Command((1e9, 0.0), "self_lead")
+
+
+def test_absurd_command_is_an_error_naming_drone_step_and_value():
+    m = swarmnav.simulate("open", controller=Absurd(), seed=1).metrics
+    assert m["status"] == "error" and "drone 1" in m["error"] and "step 0" in m["error"] and "1000000000" in m["error"]
+
+
+def test_ctrl_c_during_a_compiled_run_writes_what_it_has(tmp_path):
+    """Ctrl-C lands between compiled chunks, where the progress callback runs: raise it there."""
+
+    def interrupt_after_a_while(done, total):
+        if done >= 100:
+            raise KeyboardInterrupt
+
+    scn = swarmnav.load_scenario("fleet", ["swarm.count=50"])
+    result = swarmnav.engine.Simulation(scn, seed=1).run(progress=interrupt_after_a_while)
+    assert result.metrics["status"] == "interrupted"
+    assert 100 <= result.metrics["steps"] < scn.steps
+    out = result.save(tmp_path / "r")
+    assert json.loads((out / "metrics.json").read_text())["status"] == "interrupted"
+    assert result.trajectory.column("t").to_numpy().max() == pytest.approx(result.metrics["steps"] * scn.dt)
+
+
+def test_random_worlds_are_valid_and_keep_a_corridor():
+    for seed in range(5):
+        scn = random_world(seed)
+        assert scn.obstacles and math.isfinite(scn.destination[0])
+
+
+def test_stress_summary_and_failing_worlds(tmp_path):
+    summary, trials = run_stress(4, controller="direct", workers=1, out=tmp_path)
+    assert summary["trials"] == 4 and len(trials) == 4
+    assert summary["runs_clean"] + len(summary["failing_seeds"]) == 4
+    written = sorted(p.name for p in (tmp_path / "failing").glob("*.yaml")) if summary["failing_seeds"] else []
+    assert len(written) == len(summary["failing_seeds"])
+    for name in written:  # a failing world replays as a scenario file
+        assert swarmnav.load_scenario(tmp_path / "failing" / name).name.startswith("stress-")
