@@ -207,3 +207,10 @@ def bin_boxes(boxes: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny:
     counts = np.bincount(cells, minlength=nx * ny)
     start[1:] = np.cumsum(counts)
     return start, ids[order].astype(np.int64)
+
+
+# Whether the per-drone loops (sensing, decisions) run on all cores. Results do not depend on
+# it: every drone's row is written by one iteration only, and noise is keyed, not drawn.
+# Off: on the 2-core machine this was measured on, numba's thread launch per call cost more
+# than it saved (N = 10,000 fleet: 120k against 135k agent-steps/s; paper: 3x slower).
+PARALLEL = False

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from swarmnav.geometry import POLYGON, cell_span, inside_polygon, ray_circle, ray_outside, wrap_angle
+from swarmnav.geometry import PARALLEL, POLYGON, cell_span, inside_polygon, ray_circle, ray_outside, wrap_angle
 
 _MASK32 = 0xFFFFFFFF
 
@@ -193,7 +193,7 @@ def cast_beams(
             out[b] = np.inf
 
 
-@njit(cache=True, parallel=False)
+@njit(cache=True, parallel=PARALLEL)
 def sense_all(
     step,
     seed,

@@ -50,7 +50,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.geometry import wrap_angle
+from swarmnav.geometry import PARALLEL, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -722,7 +722,7 @@ def collision_avoidance(
     out_velocity[i, 1] = speed * math.sin(h + course)
 
 
-@njit(cache=True, parallel=False)
+@njit(cache=True, parallel=PARALLEL)
 def coaware_kernel(
     t,
     position,
