@@ -186,7 +186,7 @@ def test_sensor_faults_change_what_is_sensed():
             "swarm.positions=[[100, 250]]",
             "obstacles=[{rectangle: {center: [125, 250], size: [10, 200]}}]",
             "faults=[{time: 1, drone: 1, kind: sensor_dropout, duration: 1},"
-        " {time: 3, drone: 1, kind: sensor_noise, duration: 1, noise_std: 1.0}]",
+            " {time: 3, drone: 1, kind: sensor_noise, duration: 1, noise_std: 1.0}]",
             "duration=5",
         ],
     )
