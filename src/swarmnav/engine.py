@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from swarmnav.collisions import SLOTS
 from swarmnav.controllers import controller_class, controller_names, make_controller
-from swarmnav.controllers.base import MODES, Commands, CompiledController, Controller, DroneConfig, Observations
+from swarmnav.controllers.base import Commands, CompiledController, Controller, DroneConfig, Observations
 from swarmnav.drones import ACTIVE, DroneParams, initial_headings
+from swarmnav.events import EventLog
 from swarmnav.faults import fault_table
 from swarmnav.metrics import finalize, new_accumulators
 from swarmnav.recording import Recorder
@@ -30,9 +31,6 @@ from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
     COMPILED_IDS,
-    EV_ARRIVAL,
-    EV_LEADER,
-    EV_MODE,
     advance,
     bad_command,
     begin_step,
@@ -42,6 +40,7 @@ from swarmnav.stepping import (
 from swarmnav.world import World, build_world
 
 EVENT_BUFFER = 65536
+EVENTS_PER_DRONE_STEP = 3 + 2 * SLOTS
 
 
 class ControllerFault(RuntimeError):
@@ -117,16 +116,24 @@ class SwarmState:
         )
 
 
-@dataclass
 class EventBuffer:
-    """Events raised inside kernels, drained into dictionaries between steps."""
+    """Events raised inside kernels, drained into dictionaries whenever it is half full.
 
-    step: np.ndarray = field(default_factory=lambda: np.zeros(EVENT_BUFFER, np.int64))
-    kind: np.ndarray = field(default_factory=lambda: np.zeros(EVENT_BUFFER, np.int64))
-    drone: np.ndarray = field(default_factory=lambda: np.zeros(EVENT_BUFFER, np.int64))
-    other: np.ndarray = field(default_factory=lambda: np.zeros(EVENT_BUFFER, np.int64))
-    value: np.ndarray = field(default_factory=lambda: np.zeros(EVENT_BUFFER))
-    count: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
+    Sized so that one step's events always fit in the half left free: a drone raises at most
+    ``EVENTS_PER_DRONE_STEP`` events a step (mode, leader, arrival, contacts)."""
+
+    def __init__(self, n_drones: int) -> None:
+        self.capacity = EVENT_BUFFER + 2 * EVENTS_PER_DRONE_STEP * n_drones
+        self.step = np.zeros(self.capacity, np.int64)
+        self.kind = np.zeros(self.capacity, np.int64)
+        self.drone = np.zeros(self.capacity, np.int64)
+        self.other = np.zeros(self.capacity, np.int64)
+        self.value = np.zeros(self.capacity)
+        self.count = np.zeros(1, np.int64)
+
+    @property
+    def limit(self) -> int:
+        return self.capacity // 2
 
     def args(self) -> tuple:
         return self.step, self.kind, self.drone, self.other, self.value, self.count
@@ -198,7 +205,7 @@ class Simulation:
         O = world.obstacles.kernel_args()
         G = (np.zeros(nx * ny + 1, np.int64), np.zeros(n, np.int64))
         F = fault_table(scn)
-        events = EventBuffer()
+        events = EventBuffer(n)
         E = events.args()
         X = (
             np.full((n, angles.shape[0]), np.inf),
@@ -231,7 +238,7 @@ class Simulation:
         self.controller.reset(n, config)
         compiled = _compiled_id(self.controller)
         decision_ns: list[float] = []
-        log: list[dict] = []
+        log = EventLog(scn.dt)
         status, error = "completed", None
         steps_done = 0
         total = scn.steps
@@ -313,8 +320,8 @@ class Simulation:
                         *finishing,
                     )
                     steps_done = step + 1
-                    if events.count[0] > EVENT_BUFFER // 2:
-                        log += _drain(events, scn.dt)
+                    if events.count[0] > events.limit:
+                        _drain(events, log)
                     if recorder.full:
                         recorder.grow()
                     if done:
@@ -332,7 +339,7 @@ class Simulation:
         if recorder.full:
             recorder.grow()
         record(steps_done * scn.dt, S, recorder.buffers())
-        log += _drain(events, scn.dt)
+        _drain(events, log)
         if progress is not None and status == "completed":
             progress(steps_done, total)
         metrics = self._metrics(world, state, *M, steps_done, wall, decision_ns, status, error)
@@ -410,14 +417,14 @@ class Simulation:
                 config,
                 finishing[0],
                 *finishing[2:],
-                EVENT_BUFFER // 2,
+                E[0].shape[0] // 2,
             )
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
                 self._check(out.velocity, out.mode, S[4] == ACTIVE, step)
-            if events.count[0] > EVENT_BUFFER // 2:
-                log += _drain(events, scn.dt)
+            if events.count[0] > events.limit:
+                _drain(events, log)
             if recorder.full:
                 recorder.grow()
             decision_ns.append(self._time_decision(X, S, config, finishing[1]))
@@ -460,7 +467,7 @@ class Simulation:
             config,
             finishing[0],
             *finishing[2:],
-            EVENT_BUFFER // 2,
+            E[0].shape[0] // 2,
         )
 
     def _time_decision(self, X, S, config, destination) -> float:
@@ -525,66 +532,12 @@ class Simulation:
         return metrics
 
 
-def _drain(events: EventBuffer, dt: float) -> list[dict]:
-    from swarmnav.faults import FAULT_KINDS
-
+def _drain(events: EventBuffer, log: EventLog) -> None:
     count = int(events.count[0])
-    if count > EVENT_BUFFER:
+    if count > events.capacity:
         raise RuntimeError("event buffer overflowed between drains")
-    out = []
-    for e in range(count):
-        kind = int(events.kind[e])
-        i = int(events.drone[e])
-        other = int(events.other[e])
-        t = round(int(events.step[e]) * dt, 9)
-        if kind == EV_MODE:
-            out.append(
-                {
-                    "t": t,
-                    "event": "mode",
-                    "drone": i + 1,
-                    "from": MODES[other] if other >= 0 else None,
-                    "to": MODES[int(events.value[e])],
-                }
-            )
-        elif kind == 1:
-            out.append(
-                {
-                    "t": t,
-                    "event": "fault",
-                    "drone": i + 1,
-                    "kind": FAULT_KINDS[other],
-                    "duration_s": round(float(events.value[e]) * dt, 9) or None,
-                }
-            )
-        elif kind == 6:
-            out.append({"t": t, "event": "fault_end", "drone": i + 1, "kind": FAULT_KINDS[other]})
-        elif kind == 2:
-            out.append(
-                {
-                    "t": t,
-                    "event": "obstacle_collision",
-                    "drone": i + 1,
-                    "obstacle": other,
-                    "clearance_m": float(events.value[e]),
-                }
-            )
-        elif kind == 3:
-            out.append({"t": t, "event": "drone_collision", "drone": i + 1, "other": other + 1})
-        elif kind == EV_ARRIVAL:
-            out.append({"t": t, "event": "arrival", "drone": i + 1})
-        elif kind == EV_LEADER:
-            out.append(
-                {
-                    "t": t,
-                    "event": "leader",
-                    "drone": i + 1,
-                    "leader": other + 1,
-                    "following": bool(events.value[e]),
-                }
-            )
+    log.append(events.args(), count)
     events.count[0] = 0
-    return out
 
 
 def simulate(

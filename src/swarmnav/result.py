@@ -14,6 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import yaml
 
+from swarmnav.events import EventLog
 from swarmnav.scenarios.model import Scenario
 from swarmnav.world import World
 
@@ -28,7 +29,7 @@ class Result:
         seed: the run's seed.
         metrics: the ``metrics.json`` mapping.
         trajectory: one row per drone per recorded step (``pyarrow.Table``).
-        events: mode switches, faults, collisions, arrivals, in order.
+        event_log: mode switches, faults, collisions, arrivals, in order (compact).
         world: the resolved world (obstacles, spawn, destinations), for plots.
     """
 
@@ -37,8 +38,13 @@ class Result:
     seed: int
     metrics: dict
     trajectory: pa.Table
-    events: list[dict]
+    event_log: EventLog
     world: World
+
+    @property
+    def events(self) -> list[dict]:
+        """The events as dictionaries (as in ``events.jsonl``)."""
+        return self.event_log.as_list()
 
     @property
     def status(self) -> str:
@@ -53,7 +59,14 @@ class Result:
             out / "scenario.yaml",
             yaml.safe_dump(self.scenario.model_dump(mode="json"), sort_keys=False),
         )
-        _atomic_write(out / "events.jsonl", "".join(json.dumps(e) + "\n" for e in self.events))
+        fd, tmp = tempfile.mkstemp(dir=out, prefix=".events.")
+        try:
+            with os.fdopen(fd, "w") as handle:
+                self.event_log.write_jsonl(handle)
+            os.replace(tmp, out / "events.jsonl")
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
         fd, tmp = tempfile.mkstemp(dir=out, prefix=".trajectory.", suffix=".parquet")
         os.close(fd)
         try:
