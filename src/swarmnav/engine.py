@@ -382,43 +382,14 @@ class Simulation:
         """Chunks of steps in compiled code; between chunks: events, progress, a timing sample."""
         scn = self.scenario
         n = S[0].shape[0]
-        ctrl = self.controller
-        tuples = _default_params(config)
-        tuples[controller_id] = ctrl.kernel_params
         out = Commands.empty(n)
         chunk = int(min(2048, max(16, 400_000 // max(1, n))))
         step = 0
         total = scn.steps
         while step < total:
             self._steps_so_far = step
-            done, why = advance(
-                step,
-                min(total, step + chunk),
-                controller_id,
-                *tuples,
-                ctrl.memory,
-                out.velocity,
-                out.mode,
-                out.following,
-                self.seed,
-                scn.dt,
-                self.record_every,
-                S,
-                O,
-                G,
-                F,
-                E,
-                X,
-                K,
-                M,
-                recorder.buffers(),
-                *sensing,
-                finishing[1],
-                config,
-                finishing[0],
-                *finishing[2:],
-                E[0].shape[0] // 2,
-            )
+            args = self._advance_args(controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
+            done, why = advance(step, min(total, step + chunk), *args)
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
@@ -437,38 +408,19 @@ class Simulation:
     def _warm_up(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
+        out = Commands.empty(S[0].shape[0])
+        advance(
+            0, 0, *self._advance_args(controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
+        )
+
+    def _advance_args(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:
+        """advance()'s arguments after the step range (the recorder's buffers may have grown)."""
         scn = self.scenario
         tuples = _default_params(config)
         tuples[controller_id] = self.controller.kernel_params
-        out = Commands.empty(S[0].shape[0])
-        advance(
-            0,
-            0,
-            controller_id,
-            *tuples,
-            self.controller.memory,
-            out.velocity,
-            out.mode,
-            out.following,
-            self.seed,
-            scn.dt,
-            self.record_every,
-            S,
-            O,
-            G,
-            F,
-            E,
-            X,
-            K,
-            M,
-            recorder.buffers(),
-            *sensing,
-            finishing[1],
-            config,
-            finishing[0],
-            *finishing[2:],
-            E[0].shape[0] // 2,
-        )
+        return (controller_id, *tuples, self.controller.memory, out.velocity, out.mode, out.following, self.seed,
+                scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing, finishing[1], config,
+                finishing[0], *finishing[2:], E[0].shape[0] // 2)  # fmt: skip
 
     def _time_decision(self, X, S, config, destination) -> float:
         """Wall time of one decision per active drone, sampled on the current observations
