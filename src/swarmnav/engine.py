@@ -383,7 +383,7 @@ class Simulation:
         scn = self.scenario
         n = S[0].shape[0]
         out = Commands.empty(n)
-        chunk = int(min(2048, max(16, 400_000 // max(1, n))))
+        chunk = int(min(256, max(16, 400_000 // max(1, n))))
         step = 0
         total = scn.steps
         while step < total:
@@ -412,12 +412,15 @@ class Simulation:
         advance(
             0, 0, *self._advance_args(controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
         )
+        self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
 
     def _advance_args(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:
         """advance()'s arguments after the step range (the recorder's buffers may have grown)."""
         scn = self.scenario
-        tuples = _default_params(config)
-        tuples[controller_id] = self.controller.kernel_params
+        if getattr(self, "_tuples", None) is None:
+            self._tuples = _default_params(config)
+            self._tuples[controller_id] = self.controller.kernel_params
+        tuples = self._tuples
         return (controller_id, *tuples, self.controller.memory, out.velocity, out.mode, out.following, self.seed,
                 scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing, finishing[1], config,
                 finishing[0], *finishing[2:], E[0].shape[0] // 2)  # fmt: skip
