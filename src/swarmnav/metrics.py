@@ -82,6 +82,7 @@ def accumulate(
     scalars[DRONE_HITS] += new_drone_hits
     all_in = True
     any_follower = False
+    error = np.full(n, np.nan)  # each follower's distance error this step, reused below
     for i in range(n):
         j = metric_leader[i]
         if not active[i] or j < 0:
@@ -90,6 +91,7 @@ def accumulate(
         ddx = pos[j, 0] - pos[i, 0]
         ddy = pos[j, 1] - pos[i, 1]
         e = math.sqrt(ddx * ddx + ddy * ddy) - spacing
+        error[i] = e
         per_drone[i, D_SUM] += e
         per_drone[i, D_SQ] += e * e
         per_drone[i, D_N] += 1.0
@@ -125,12 +127,9 @@ def accumulate(
     if all_in:
         scalars[KEPT] += 1
     for i in range(n):
-        j = metric_leader[i]
-        if not active[i] or j < 0:
+        e = error[i]
+        if math.isnan(e):
             continue
-        ddx = pos[j, 0] - pos[i, 0]
-        ddy = pos[j, 1] - pos[i, 1]
-        e = math.sqrt(ddx * ddx + ddy * ddy) - spacing
         per_drone[i, A_SUM] += e
         per_drone[i, A_SQ] += e * e
         per_drone[i, A_N] += 1.0
