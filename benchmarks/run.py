@@ -38,7 +38,8 @@ scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.coun
                                        f"arena.height={side}", f"duration={steps * 0.05}", f"record_every={every}"])
 r = swarmnav.simulate(scn, seed=1)
 m_ = r.metrics
-print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss}))
 """
 
 
@@ -140,7 +141,7 @@ def main() -> None:
     )
     for r in rows:
 
-        def f(key, fmt):
+        def f(key, fmt, r=r):
             return format(r[key], fmt) if key in r else ""
 
         print(

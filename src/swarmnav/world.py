@@ -171,6 +171,10 @@ def build_world(scn: Scenario, seed: int) -> World:
         spawn = np.array(scn.swarm.positions, dtype=np.float64)
     else:
         spawn = _draw_spawn(scn, seed, explicit, body_clearance)
+        if scn.squad_count > 1:
+            # several squads: number the drones along a Z-order curve so that each squad (a run of
+            # consecutive ids) starts together instead of scattered over the whole spawn region
+            spawn = spawn[np.argsort(_z_order(spawn), kind="stable")]
 
     squad = np.arange(n, dtype=np.int64) // scn.squad_size
     designated = np.arange(n, dtype=np.int64) - 1
@@ -186,6 +190,21 @@ def build_world(scn: Scenario, seed: int) -> World:
         field = _draw_field(scn, seed, spawn, np.unique(destination, axis=0), body_clearance)
     obstacles = build_obstacles(explicit_circles + field, polygons, bounds, cell) if field else explicit
     return World(scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated)
+
+
+def _z_order(points: np.ndarray) -> np.ndarray:
+    """Morton codes of points (16 bits a coordinate over their bounding box)."""
+    low = points.min(axis=0)
+    span = np.maximum(points.max(axis=0) - low, 1e-9)
+    q = np.minimum(((points - low) / span * 65535).astype(np.uint64), 65535)
+
+    def spread(v):
+        v = (v | (v << np.uint64(8))) & np.uint64(0x00FF00FF)
+        v = (v | (v << np.uint64(4))) & np.uint64(0x0F0F0F0F)
+        v = (v | (v << np.uint64(2))) & np.uint64(0x33333333)
+        return (v | (v << np.uint64(1))) & np.uint64(0x55555555)
+
+    return spread(q[:, 0]) | (spread(q[:, 1]) << np.uint64(1))
 
 
 def _counter_clockwise(vertices: list[tuple[float, float]]) -> list[tuple[float, float]]:
