@@ -58,24 +58,13 @@ def _forget_absent(slots, i, touching, n_touching):
 def nearest_obstacle(
     px,
     py,
-    kind,
-    circle,
-    segments,
-    seg_start,
-    seg_end,
-    bound,
-    ox0,
-    oy0,
-    ocell,
-    onx,
-    ony,
-    ostart,
-    oitems,
+    O,
     touch,
     touching,
 ):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
     ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count)."""
+    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
     best = np.inf
     count = 0
     if kind.shape[0] == 0:
@@ -124,39 +113,18 @@ def check_contacts(
     present,
     active,
     body_width,
-    kind,
-    circle,
-    segments,
-    seg_start,
-    seg_end,
-    bound,
-    ox0,
-    oy0,
-    ocell,
-    onx,
-    ony,
-    ostart,
-    oitems,
-    dx0,
-    dy0,
-    dcell,
-    dnx,
-    dny,
-    dstart,
-    ditems,
+    O,
+    D,
     obstacle_slots,
     drone_slots,
     clearance_out,
     separation_out,
-    ev_step,
-    ev_kind,
-    ev_drone,
-    ev_other,
-    ev_value,
-    ev_count,
+    E,
 ):
     """Count new contacts as events; return the step's (min obstacle clearance, min separation)
     and the counts of new obstacle and drone collisions."""
+    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
+    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     n = pos.shape[0]
     radius = body_width / 2.0
     touching = np.empty(SLOTS, np.int64)
@@ -175,19 +143,7 @@ def check_contacts(
             d, count = nearest_obstacle(
                 px,
                 py,
-                kind,
-                circle,
-                segments,
-                seg_start,
-                seg_end,
-                bound,
-                ox0,
-                oy0,
-                ocell,
-                onx,
-                ony,
-                ostart,
-                oitems,
+                O,
                 radius,
                 touching,
             )

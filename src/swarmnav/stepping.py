@@ -58,6 +58,12 @@ def _event(E, step, kind, drone, other, value):
 
 
 @njit(cache=True)
+def drone_grid(O, G):
+    """The drones' grid: the obstacles' cells, re-filled with drones every step (``G``)."""
+    return O[6], O[7], O[8], O[9], O[10], G[0], G[1]
+
+
+@njit(cache=True)
 def begin_step(
     step, seed, S, O, G, F, E, X, designated, reattach, beam_angles, dropout, sensor_range, neighbour_range, half_width
 ):
@@ -90,53 +96,12 @@ def begin_step(
         queue_links(status, designated, reattach, followed, metric_leader)
     present = status != LOST
     active = status == ACTIVE
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
-    d_start, d_items = G
-    bin_points(pos, present, ox0, oy0, ocell, onx, ony, d_start, d_items)
+    D = drone_grid(O, G)
+    bin_points(pos, present, *D)
     ranges, lvis, lpos, lvel, lhead = X
-    sense_all(
-        step,
-        seed,
-        pos,
-        vel,
-        heading,
-        present,
-        active,
-        followed,
-        link_up,
-        sensor_up,
-        noise_std,
-        dropout,
-        beam_angles,
-        sensor_range,
-        neighbour_range,
-        half_width,
-        kind,
-        circle,
-        segments,
-        seg_start,
-        seg_end,
-        bound,
-        ox0,
-        oy0,
-        ocell,
-        onx,
-        ony,
-        ostart,
-        oitems,
-        ox0,
-        oy0,
-        ocell,
-        onx,
-        ony,
-        d_start,
-        d_items,
-        ranges,
-        lvis,
-        lpos,
-        lvel,
-        lhead,
-    )
+    sense_all(step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
+              beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos, lvel,
+              lhead)  # fmt: skip
     return active
 
 
@@ -204,47 +169,11 @@ def finish_step(
     active = status == ACTIVE
     present = status != LOST
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
-    d_start, d_items = G
-    bin_points(pos, present, ox0, oy0, ocell, onx, ony, d_start, d_items)
+    D = drone_grid(O, G)
+    bin_points(pos, present, *D)
     obstacle_slots, drone_slots, clearance, separation = K
-    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     min_clear, min_sep, hits_o, hits_d = check_contacts(
-        step + 1,
-        pos,
-        present,
-        active,
-        width,
-        kind,
-        circle,
-        segments,
-        seg_start,
-        seg_end,
-        bound,
-        ox0,
-        oy0,
-        ocell,
-        onx,
-        ony,
-        ostart,
-        oitems,
-        ox0,
-        oy0,
-        ocell,
-        onx,
-        ony,
-        d_start,
-        d_items,
-        obstacle_slots,
-        drone_slots,
-        clearance,
-        separation,
-        ev_step,
-        ev_kind,
-        ev_drone,
-        ev_other,
-        ev_value,
-        ev_count,
+        step + 1, pos, present, active, width, O, D, obstacle_slots, drone_slots, clearance, separation, E
     )
     # arrivals (SPEC §3), in queue order so that a whole queue can arrive in one step
     everyone = True

@@ -60,31 +60,8 @@ def scan(
     x0, y0 = obstacles.grid_origin
     bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     out = np.full(beams, np.inf)
-    cast_beams(
-        0,
-        pos,
-        heading,
-        present,
-        angles,
-        sensor_range,
-        body_width / 2.0,
-        *obstacles.kernel_args()[:6],
-        x0,
-        y0,
-        obstacles.grid_cell,
-        nx,
-        ny,
-        obstacles.grid_start,
-        obstacles.grid_items,
-        x0,
-        y0,
-        obstacles.grid_cell,
-        nx,
-        ny,
-        d_start,
-        d_items,
-        out,
-    )
+    grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, obstacles.kernel_args(), grid, out)
     return out
 
 
@@ -179,25 +156,9 @@ def score_trajectory(
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
         bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+        grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
         mc, ms, ho, hd = check_contacts(
-            k,
-            pos,
-            present,
-            present,
-            width,
-            *obstacles.kernel_args(),
-            x0,
-            y0,
-            obstacles.grid_cell,
-            nx,
-            ny,
-            d_start,
-            d_items,
-            o_slots,
-            d_slots,
-            clear,
-            sep,
-            *events,
+            k, pos, present, present, width, obstacles.kernel_args(), grid, o_slots, d_slots, clear, sep, events
         )
         accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
