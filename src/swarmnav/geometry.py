@@ -99,21 +99,6 @@ def ray_outside(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
 
 
 @njit(cache=True)
-def ray_obstacle(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
-    """Distance along the unit ray to obstacle ``k`` (0 when starting inside it)."""
-    if kind[k] == CIRCLE:
-        return ray_circle(ox, oy, dx, dy, circle[k, 0], circle[k, 1], circle[k, 2])
-    if inside_polygon(ox, oy, segments, seg_start[k], seg_end[k]):
-        return 0.0
-    best = INF
-    for s in range(seg_start[k], seg_end[k]):
-        t = ray_segment(ox, oy, dx, dy, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
-        if t < best:
-            best = t
-    return best
-
-
-@njit(cache=True)
 def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
     """Distance from the point to obstacle ``k``'s boundary, negative inside it."""
     if kind[k] == CIRCLE:
