@@ -104,7 +104,7 @@ def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
     cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
     clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
     # the paper's rule as written: D_fs >= 2 f_s + d_u = 4.5 passes
-    assert merge_close_obstacles(r, beta, n, gs, ge, lv, rv, 4.5, 0.0, cf, cl, clv, crv) == clusters
+    assert merge_close_obstacles(r, beta, n, gs, ge, lv, rv, 4.5, 0.0, True, cf, cl, clv, crv) == clusters
 
 
 def scene(obstacles, heading=0.0, destination=DEST, **params):

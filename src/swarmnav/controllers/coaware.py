@@ -224,6 +224,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         g_rv,
         gap_needed,
         params.gap_edge_uncertainty * beam_step,
+        True,
         c_first,
         c_last,
         c_lv,

@@ -166,6 +166,7 @@ def merge_close_obstacles(
     g_right_visible,
     gap_needed,
     edge_uncertainty,
+    merge_unseen,
     c_first,
     c_last,
     c_left_visible,
@@ -176,7 +177,8 @@ def merge_close_obstacles(
     ``D_fs`` is the distance between the inner edges of two neighbouring obstacles; below
     ``gap_needed = 2 f_s + d_u`` they become one obstacle, bypassed by its outer edges (θ11,
     θ22). A true edge lies up to one beam spacing beyond the last return, so ``D_fs`` is
-    measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge.
+    measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge. With
+    ``merge_unseen`` a gap whose inner edges were not both seen to end is closed too.
 
     Returns:
         The number of clusters.
@@ -192,7 +194,7 @@ def merge_close_obstacles(
             # a gap is measured only between edges the sensor saw end; an occluded inner edge
             # hides how wide the gap is, so the two are taken as one obstacle
             seen = c_left_visible[m - 1] and g_right_visible[g]
-            if D_fs < gap_needed or not seen:
+            if D_fs < gap_needed or (merge_unseen and not seen):
                 c_last[m - 1] = g_end[g]
                 c_left_visible[m - 1] = g_left_visible[g]
                 continue

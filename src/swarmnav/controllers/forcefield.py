@@ -30,7 +30,7 @@ from pydantic import Field
 from swarmnav.controllers import register
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import approach_speed, slot_behind
-from swarmnav.controllers.edges import _point, detect_edges, mask_leader
+from swarmnav.controllers.edges import _point, detect_edges, mask_leader, merge_close_obstacles
 
 MAX_GROUPS = 64
 
@@ -86,20 +86,9 @@ def repulsive_field(r, beta, valid, config, params, engaged):
     c_last = np.empty(MAX_GROUPS, np.int64)
     c_lv = np.empty(MAX_GROUPS, np.bool_)
     c_rv = np.empty(MAX_GROUPS, np.bool_)
-    m = 0
-    for g in range(n):
-        if m > 0:
-            xa, ya = _point(rr, beta, c_last[m - 1])
-            xb, yb = _point(rr, beta, g_start[g])
-            if math.hypot(xb - xa, yb - ya) < params.merge_distance:
-                c_last[m - 1] = g_end[g]
-                c_lv[m - 1] = g_lv[g]
-                continue
-        c_first[m] = g_start[g]
-        c_last[m] = g_end[g]
-        c_lv[m] = g_lv[g]
-        c_rv[m] = g_rv[g]
-        m += 1
+    m = merge_close_obstacles(
+        rr, beta, n, g_start, g_end, g_lv, g_rv, params.merge_distance, 0.0, False, c_first, c_last, c_lv, c_rv
+    )
     fx = 0.0
     fy = 0.0
     half = config.width / 2.0
