@@ -71,6 +71,22 @@ def test_followed_leader_is_not_an_obstacle():
     assert mode == "cruise"
 
 
+@pytest.mark.parametrize("gap", [0.0, 3.0])
+def test_follower_closing_on_its_leader_brakes_in_time(gap):
+    # joining fast, 20 m behind a leader that hovers: its sensor ignores the leader, so only
+    # leader_gap keeps it from flying into it
+    obs = observation((100, 100), 0, DEST, leader=(120, 100), leader_velocity=(0, 0), velocity=(14, 0))
+    controller = Coaware(leader_gap=gap, formation_gain=5.0)  # eq. 1 alone asks for max_speed
+    v, mode, _ = decide(controller, obs)
+    assert mode == "formation"
+    brake = controller.params.brake_share * obs.config.max_accel
+    allowed = math.sqrt(2 * brake * (20 - gap))
+    if gap:
+        assert v[0] == pytest.approx(allowed)
+    else:
+        assert v[0] > allowed + 1.0
+
+
 def test_fail_safe_leads_itself_and_rejoins():
     lost = observation((100, 100), 90, DEST)
     v, mode, following = decide(Coaware(), lost)
@@ -105,6 +121,31 @@ def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
     clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
     # the paper's rule as written: D_fs >= 2 f_s + d_u = 4.5 passes
     assert merge_close_obstacles(r, beta, n, gs, ge, lv, rv, 4.5, 0.0, True, cf, cl, clv, crv) == clusters
+
+
+def clusters_of(r, beta, link=4.5):
+    valid = np.isfinite(r)
+    gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
+    lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
+    n = detect_edges(r, beta, valid, 40.0, link, 0.5, gs, ge, lv, rv)
+    cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
+    clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
+    m = merge_close_obstacles(r, beta, n, gs, ge, lv, rv, link, 0.0, True, cf, cl, clv, crv)
+    return [(int(cf[c]), int(cl[c])) for c in range(m)]
+
+
+def test_unseen_inner_edge_closes_only_a_gap_the_free_beams_do_not_open():
+    beta = beam_angles(31, 180)
+    # a far wall whose right end is out of range (its edge toward the gap is not seen) ...
+    r = np.full(31, np.inf)
+    r[28:31] = [37.3, 33.4, 30.5]
+    # ... and a post 11.7 m away on the other side of 25 free beams: two obstacles, not one
+    r[1] = 11.7
+    assert clusters_of(r, beta) == [(1, 1), (28, 30)]
+    # a near wall reaching to the one beam left free before the far one: the gap's width is
+    # unknown, so the two are taken as one obstacle
+    r[:27] = 11.7
+    assert clusters_of(r, beta) == [(0, 30)]
 
 
 def scene(obstacles, heading=0.0, destination=DEST, **params):

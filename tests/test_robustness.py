@@ -4,6 +4,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -255,3 +256,16 @@ def test_stress_summary_and_failing_worlds(tmp_path):
     assert len(written) == len(summary["failing_seeds"])
     for name in written:  # a failing world replays as a scenario file
         assert swarmnav.load_scenario(tmp_path / "failing" / name).name.startswith("stress-")
+
+
+WORLDS = Path(__file__).parent / "worlds"
+
+
+def test_replayed_stress_world_no_longer_deadlocks():
+    # stress-1272 (written by `swarmnav stress`): the queue stopped in front of a wall and,
+    # after its second drone got stuck, drone 3 turned back and forth on the spot for 550 s: a
+    # post beside it and a far wall 150° away were merged into one obstacle because the far
+    # wall's end was out of range (edges.merge_close_obstacles now keeps them apart)
+    result = swarmnav.simulate(swarmnav.load_scenario(WORLDS / "stress-1272.yaml"))
+    m = result.metrics
+    assert m["arrived"] == 6 and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0

@@ -12,6 +12,8 @@ Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its ow
   with nothing sensed keeps its leader's velocity ("the algorithm does not change the
   formation", mode ``cruise``). A drone that does not see its leader leads itself to the
   destination (fail-safe, mode ``self_lead``) and follows again the step it sees it.
+- Its sensor ignores the leader's body, so a follower caps its speed of approach to the leader
+  (:func:`keep_off_leader`): it could always brake to a stop ``leader_gap`` short of it.
 
 Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
 obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
@@ -100,6 +102,12 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="Algorithm 2: a follower whose way to the slot passes closer than this "
         "to its leader goes round the leader (its own sensor ignores the leader), m",
+    )
+    leader_gap: float = Field(
+        3.0,
+        ge=0,
+        description="a follower approaches its leader no faster than it could brake to a stop this far "
+        "from it (centre to centre; 0 turns the guard off), m",
     )
     brake_share: float = Field(
         0.5,
@@ -476,8 +484,8 @@ def formation_collision_coawareness(
             out_velocity,
         )
         limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
-        return AVOIDANCE, following
-    if obstacle_probable:
+        mode = AVOIDANCE
+    elif obstacle_probable:
         collision_aware_formation(
             i,
             px,
@@ -506,20 +514,43 @@ def formation_collision_coawareness(
             out_velocity,
         )
         limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
-        return COLLISION_AWARE, following
-    if t - mem[LAST_BLOCKED] > params.side_memory:
-        mem[SIDE] = 0.0
-    if not following:
-        lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
-        return SELF_LEAD, False
-    if E_formation > 0.0:
-        vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
-        out_velocity[i, 0] = vx
-        out_velocity[i, 1] = vy
-        return FORMATION, True
-    out_velocity[i, 0] = lvx + params.cruise_gain * (slot_x - px)
-    out_velocity[i, 1] = lvy + params.cruise_gain * (slot_y - py)
-    return CRUISE, True
+        mode = COLLISION_AWARE
+    else:
+        if t - mem[LAST_BLOCKED] > params.side_memory:
+            mem[SIDE] = 0.0
+        if not following:
+            lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
+            return SELF_LEAD, False
+        if E_formation > 0.0:
+            vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
+            out_velocity[i, 0] = vx
+            out_velocity[i, 1] = vy
+            mode = FORMATION
+        else:
+            out_velocity[i, 0] = lvx + params.cruise_gain * (slot_x - px)
+            out_velocity[i, 1] = lvy + params.cruise_gain * (slot_y - py)
+            mode = CRUISE
+    if following:
+        keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity)
+    return mode, following
+
+
+@njit(cache=True)
+def keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity):
+    """The follower's sensor ignores its leader's body, so nothing else keeps it off the
+    leader: cap the speed of approach to it (relative to the leader's velocity) so that the
+    follower could brake to a stop ``leader_gap`` from it, the stopping-distance rule applied to
+    the one drone whose position it knows."""
+    d = math.hypot(lx, ly)
+    if d < 1e-9 or params.leader_gap <= 0.0:
+        return
+    ux = lx / d
+    uy = ly / d
+    closing = (out_velocity[i, 0] - lvx) * ux + (out_velocity[i, 1] - lvy) * uy
+    allowed = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, d - params.leader_gap))
+    if closing > allowed:
+        out_velocity[i, 0] -= (closing - allowed) * ux
+        out_velocity[i, 1] -= (closing - allowed) * uy
 
 
 @njit(cache=True)

@@ -178,7 +178,8 @@ def merge_close_obstacles(
     ``gap_needed = 2 f_s + d_u`` they become one obstacle, bypassed by its outer edges (θ11,
     θ22). A true edge lies up to one beam spacing beyond the last return, so ``D_fs`` is
     measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge. With
-    ``merge_unseen`` a gap whose inner edges were not both seen to end is closed too.
+    ``merge_unseen`` a gap whose inner edges were not both seen to end is closed too, unless the
+    free beams between them span at least ``gap_needed`` at the obstacles' distance.
 
     Returns:
         The number of clusters.
@@ -192,9 +193,12 @@ def merge_close_obstacles(
             xb, yb = _point(r, beta, b)
             D_fs = math.hypot(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
             # a gap is measured only between edges the sensor saw end; an occluded inner edge
-            # hides how wide the gap is, so the two are taken as one obstacle
+            # hides how wide the gap is, so the two are taken as one obstacle, unless the beams
+            # between them, all free to the sensor's range, already leave the gap open where
+            # the obstacles are (a hidden surface lies beyond those beams' range)
             seen = c_left_visible[m - 1] and g_right_visible[g]
-            if D_fs < gap_needed or (merge_unseen and not seen):
+            free_arc = (beta[b - 1] - beta[a + 1]) * min(r[a], r[b]) if b - a >= 2 else -np.inf
+            if D_fs < gap_needed or (merge_unseen and not seen and free_arc < gap_needed):
                 c_last[m - 1] = g_end[g]
                 c_left_visible[m - 1] = g_left_visible[g]
                 continue
