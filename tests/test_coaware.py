@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.controllers.coaware import Coaware, choose_course
-from swarmnav.controllers.edges import a1_a2, detect_edges, merge_close_obstacles
+from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace
+from swarmnav.controllers.edges import a1_a2, beam_directions, detect_edges, hit_points, merge_close_obstacles
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 
@@ -115,22 +115,24 @@ def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
     valid = np.isfinite(r)
     gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
     lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    n = detect_edges(r, beta, valid, 40.0, 4.5, 0.5, gs, ge, lv, rv)
+    P = hit_points(r, beam_directions(beta), np.empty((2, len(r))))
+    n = detect_edges(r, beta, P, valid, 40.0, 4.5, 0.5, gs, ge, lv, rv)
     assert n == 2 and lv[0] and rv[1]  # both inner edges seen end
     cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
     clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
     # the paper's rule as written: D_fs >= 2 f_s + d_u = 4.5 passes
-    assert merge_close_obstacles(r, beta, n, gs, ge, lv, rv, 4.5, 0.0, True, cf, cl, clv, crv) == clusters
+    assert merge_close_obstacles(r, beta, P, n, gs, ge, lv, rv, 4.5, 0.0, True, cf, cl, clv, crv) == clusters
 
 
 def clusters_of(r, beta, link=4.5):
     valid = np.isfinite(r)
     gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
     lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    n = detect_edges(r, beta, valid, 40.0, link, 0.5, gs, ge, lv, rv)
+    P = hit_points(r, beam_directions(beta), np.empty((2, len(r))))
+    n = detect_edges(r, beta, P, valid, 40.0, link, 0.5, gs, ge, lv, rv)
     cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
     clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    m = merge_close_obstacles(r, beta, n, gs, ge, lv, rv, link, 0.0, True, cf, cl, clv, crv)
+    m = merge_close_obstacles(r, beta, P, n, gs, ge, lv, rv, link, 0.0, True, cf, cl, clv, crv)
     return [(int(cf[c]), int(cl[c])) for c in range(m)]
 
 
@@ -188,7 +190,18 @@ def test_a2_rule(a2, blocked):
     controller.reset(1, obs.config)
     memory = np.array([0.0, 0.0, -np.inf, np.nan])
     course, _, side, _ = choose_course(
-        r, beta, np.isfinite(r), 0.0, 0.0, np.inf, True, obs.config, controller.kernel_params, memory, 0.0
+        r,
+        beta,
+        np.isfinite(r),
+        0.0,
+        0.0,
+        np.inf,
+        True,
+        obs.config,
+        controller.kernel_params,
+        memory,
+        0.0,
+        new_workspace(beta),
     )
     assert (side != 0.0) == blocked
     assert (course > 0) == blocked  # a2 < d_u/2 + f_s: divert left; otherwise keep the course

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from swarmnav.controllers.base import DroneConfig
+from swarmnav.controllers.edges import beam_directions
 from swarmnav.controllers.forcefield import Forcefield, _repulsion, repulsive_field
 from swarmnav.scenarios.model import Scenario
 from swarmnav.testing import decide, observation, obstacles_from, scan
@@ -32,11 +33,12 @@ def test_reacts_only_once_both_edges_are_seen():
     small = scan((100, 100), 0, obstacles_from(circles=[(108, 100, 2)]))  # both edges in view
     wall = scan((100, 100), 0, obstacles_from(rectangles=[((108, 100), (2, 400), 0)]))  # fills the view
     p = params(always_within=0.0)
-    fx, _, both = repulsive_field(small, beta, np.isfinite(small), CONFIG, p, False)
+    fx, _, both = repulsive_field(small, beta, beam_directions(beta), np.isfinite(small), CONFIG, p, False)
     assert both and fx < 0
-    fx, fy, both = repulsive_field(wall, beta, np.isfinite(wall), CONFIG, p, False)
+    fx, fy, both = repulsive_field(wall, beta, beam_directions(beta), np.isfinite(wall), CONFIG, p, False)
     assert not both and (fx, fy) == (0.0, 0.0)
-    fx, _, _ = repulsive_field(wall, beta, np.isfinite(wall), CONFIG, p, True)  # engaged earlier: reacts
+    # engaged earlier: reacts
+    fx, _, _ = repulsive_field(wall, beta, beam_directions(beta), np.isfinite(wall), CONFIG, p, True)
     assert fx < 0
 
 
@@ -45,8 +47,9 @@ def test_close_obstacles_are_merged_even_with_a_gap():
     posts = obstacles_from(circles=[(108, 95, 1), (108, 105, 1)])
     r = scan((100, 100), 0, posts)
     beta = np.linspace(-math.pi / 2, math.pi / 2, 31)
-    merged, _, _ = repulsive_field(r, beta, np.isfinite(r), CONFIG, params(), False)
-    apart, _, _ = repulsive_field(r, beta, np.isfinite(r), CONFIG, params(merge_distance=0.0), False)
+    directions = beam_directions(beta)
+    merged, _, _ = repulsive_field(r, beta, directions, np.isfinite(r), CONFIG, params(), False)
+    apart, _, _ = repulsive_field(r, beta, directions, np.isfinite(r), CONFIG, params(merge_distance=0.0), False)
     assert merged < apart <= 0.0  # more push back with the gap filled
 
 

@@ -29,9 +29,10 @@ Choices the paper leaves open are parameters (:class:`CoawareParams`).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 from pydantic import Field
 
 from swarmnav.controllers import register
@@ -46,8 +47,10 @@ from swarmnav.controllers.base import (
 )
 from swarmnav.controllers.common import approach_speed, slot_behind, unit
 from swarmnav.controllers.edges import (
+    beam_directions,
     detect_edges,
     free_way,
+    hit_points,
     mask_leader,
     merge_close_obstacles,
     pass_headings,
@@ -175,8 +178,76 @@ LEFT, RIGHT = 1.0, -1.0
 MAX_GROUPS = 64
 
 
+class Workspace(NamedTuple):
+    """Scratch arrays for one drone's decision, made once per kernel call and reused for every
+    drone (allocating them per drone and step cost more than the decision itself)."""
+
+    valid: np.ndarray  # returns not masked as the leader
+    returns: np.ndarray  # the valid returns, inf elsewhere
+    course_returns: np.ndarray  # those nearer than the course horizon
+    course_valid: np.ndarray
+    points: np.ndarray  # float (2, beams): the hits relative to the drone (edges.hit_points)
+    directions: np.ndarray  # float (2, beams): cos and sin of the beam angles
+    groups: np.ndarray  # int (2, MAX_GROUPS): first and last beam of each group of returns
+    group_edges: np.ndarray  # bool (2, MAX_GROUPS): left and right edge seen
+    clusters: np.ndarray  # int (2, MAX_GROUPS): the groups after the gap rule
+    cluster_edges: np.ndarray
+    cones: np.ndarray  # float (3, MAX_GROUPS): right bound, left bound, nearest return
+    order: np.ndarray  # int (MAX_GROUPS): the cones by right bound
+    joined: np.ndarray  # float (3, MAX_GROUPS): the joined cones
+    joined_beams: np.ndarray  # int (3, MAX_GROUPS): nearest, first and last beam
+    joined_edges: np.ndarray  # bool (2, MAX_GROUPS)
+
+
 @njit(cache=True)
-def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, config, params, memory, t):
+def new_workspace(beam_angles):
+    """A :class:`Workspace` for a sensor with these beam angles."""
+    beams = beam_angles.shape[0]
+    return Workspace(
+        np.empty(beams, np.bool_),
+        np.empty(beams),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty((2, beams)),
+        beam_directions(beam_angles),
+        np.empty((2, MAX_GROUPS), np.int64),
+        np.empty((2, MAX_GROUPS), np.bool_),
+        np.empty((2, MAX_GROUPS), np.int64),
+        np.empty((2, MAX_GROUPS), np.bool_),
+        np.empty((3, MAX_GROUPS)),
+        np.empty(MAX_GROUPS, np.int64),
+        np.empty((3, MAX_GROUPS)),
+        np.empty((3, MAX_GROUPS), np.int64),
+        np.empty((2, MAX_GROUPS), np.bool_),
+    )
+
+
+@njit(cache=True)
+def usable_returns(r, valid, limit, out, out_valid):
+    """``out`` = the returns that are valid and nearer than ``limit``, inf elsewhere;
+    ``out_valid`` marks them."""
+    for b in range(r.shape[0]):
+        out_valid[b] = valid[b] and r[b] < limit
+        out[b] = r[b] if out_valid[b] else np.inf
+    return out
+
+
+@njit(cache=True)
+def sort_by(keys, m, order):
+    """``order[:m]`` = the indices of ``keys[:m]`` in increasing order (insertion sort: m is a
+    handful of cones)."""
+    for a in range(m):
+        order[a] = a
+        b = a
+        while b > 0 and keys[order[b - 1]] > keys[a]:
+            order[b] = order[b - 1]
+            b -= 1
+        order[b] = a
+    return order
+
+
+@njit(cache=True)
+def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, config, params, memory, t, W):
     """Algorithm 4's choice of course, relative to the heading.
 
     Obstacles (after the gap rule) become cones of headings that would pass within
@@ -192,6 +263,8 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     Only returns nearer than ``horizon`` can block: a follower's way leads to its slot, and
     what lies well beyond the slot is its leader's to avoid.
 
+    ``W`` is the drone's scratch :class:`Workspace`.
+
     Returns:
         (course, distance of the blocking obstacle, side, no visible edge); side is 0 when
         nothing blocks.
@@ -200,16 +273,15 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     margin = config.safe_distance + config.width / 2.0
     gap_needed = 2.0 * config.safe_distance + config.width
     beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
-    valid = valid & (r < horizon)
-    rr = np.where(valid, r, np.inf)
-    g_start = np.empty(MAX_GROUPS, np.int64)
-    g_end = np.empty(MAX_GROUPS, np.int64)
-    g_lv = np.empty(MAX_GROUPS, np.bool_)
-    g_rv = np.empty(MAX_GROUPS, np.bool_)
+    rr = usable_returns(r, valid, horizon, W.course_returns, W.course_valid)
+    P = hit_points(rr, W.directions, W.points)
+    g_start, g_end = W.groups[0], W.groups[1]
+    g_lv, g_rv = W.group_edges[0], W.group_edges[1]
     n = detect_edges(
         rr,
         beta,
-        valid,
+        P,
+        W.course_valid,
         config.sensor_range,
         gap_needed,
         params.collinear_tolerance,
@@ -218,13 +290,12 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         g_lv,
         g_rv,
     )
-    c_first = np.empty(MAX_GROUPS, np.int64)
-    c_last = np.empty(MAX_GROUPS, np.int64)
-    c_lv = np.empty(MAX_GROUPS, np.bool_)
-    c_rv = np.empty(MAX_GROUPS, np.bool_)
+    c_first, c_last = W.clusters[0], W.clusters[1]
+    c_lv, c_rv = W.cluster_edges[0], W.cluster_edges[1]
     m = merge_close_obstacles(
         rr,
         beta,
+        P,
         n,
         g_start,
         g_end,
@@ -239,9 +310,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         c_rv,
     )
     # cones of the clusters, joined where they overlap (sweep in order of their right bound)
-    lo = np.empty(MAX_GROUPS)
-    hi = np.empty(MAX_GROUPS)
-    near = np.empty(MAX_GROUPS)
+    lo, hi, near = W.cones[0], W.cones[1], W.cones[2]
     extra = params.edge_margin_beams * beam_step
     for c in range(m):
         lo[c], hi[c] = pass_headings(
@@ -257,15 +326,10 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         for b in range(c_first[c], c_last[c] + 1):
             d = min(d, rr[b])
         near[c] = d
-    order = np.argsort(lo[:m])
-    i_lo = np.empty(MAX_GROUPS)
-    i_hi = np.empty(MAX_GROUPS)
-    i_near = np.empty(MAX_GROUPS)
-    i_lv = np.empty(MAX_GROUPS, np.bool_)
-    i_rv = np.empty(MAX_GROUPS, np.bool_)
-    i_beam = np.empty(MAX_GROUPS, np.int64)
-    i_first = np.empty(MAX_GROUPS, np.int64)
-    i_last = np.empty(MAX_GROUPS, np.int64)
+    order = sort_by(lo, m, W.order)
+    i_lo, i_hi, i_near = W.joined[0], W.joined[1], W.joined[2]
+    i_lv, i_rv = W.joined_edges[0], W.joined_edges[1]
+    i_beam, i_first, i_last = W.joined_beams[0], W.joined_beams[1], W.joined_beams[2]
     k = 0
     for q in range(m):
         c = order[q]
@@ -416,6 +480,7 @@ def formation_collision_coawareness(
     config,
     params,
     memory,
+    W,
     out_velocity,
 ):
     """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity."""
@@ -446,8 +511,9 @@ def formation_collision_coawareness(
         lvx = lvy = leader_speed = 0.0
         goal_x, goal_y = destination[i, 0], destination[i, 1]
     # Line 5: D_obstacle and E_collision.
-    valid = np.empty(r.shape[0], np.bool_)
+    valid = W.valid
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
+    rr = usable_returns(r, valid, np.inf, W.returns, valid)
     D_obstacle = np.inf
     for b in range(r.shape[0]):
         if valid[b]:
@@ -481,9 +547,10 @@ def formation_collision_coawareness(
             params,
             mem,
             t,
+            W,
             out_velocity,
         )
-        limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
+        limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity)
         mode = AVOIDANCE
     elif obstacle_probable:
         collision_aware_formation(
@@ -511,9 +578,10 @@ def formation_collision_coawareness(
             params,
             mem,
             t,
+            W,
             out_velocity,
         )
-        limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity)
+        limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity)
         mode = COLLISION_AWARE
     else:
         if t - mem[LAST_BLOCKED] > params.side_memory:
@@ -609,7 +677,7 @@ def course_horizon(px, py, goal_x, goal_y, following, config):
 
 
 @njit(cache=True)
-def limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocity):
+def limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
     first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
     is a corridor a little wider than the safety margin along the current heading and along
@@ -620,7 +688,6 @@ def limit_to_stopping_distance(i, h, r, beta, valid, config, params, out_velocit
         return
     direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h)
     margin = config.safe_distance + config.width / 2.0
-    rr = np.where(valid, r, np.inf)
     half_width = margin + params.corridor_extra
     ahead = min(free_way(rr, beta, 0.0, half_width), free_way(rr, beta, direction, half_width))
     if ahead == np.inf:
@@ -669,6 +736,7 @@ def collision_aware_formation(
     params,
     mem,
     t,
+    W,
     out_velocity,
 ):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
@@ -686,6 +754,7 @@ def collision_aware_formation(
         params,
         mem,
         t,
+        W,
     )
     if side == 0.0:
         shift, factor, weight = 0.0, 1.0, 0.0
@@ -722,6 +791,7 @@ def collision_avoidance(
     params,
     mem,
     t,
+    W,
     out_velocity,
 ):
     """Algorithm 4: the obstacle is critically close; the formation is ignored. Take the course
@@ -738,6 +808,7 @@ def collision_avoidance(
         params,
         mem,
         t,
+        W,
     )
     if following:
         speed = leader_speed + params.formation_gain * distance_error
@@ -745,7 +816,7 @@ def collision_avoidance(
         dist = math.hypot(goal_x - px, goal_y - py)
         speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
-    rr = np.where(valid, r, np.inf)
+    rr = W.returns
     ahead = free_way(rr, beta, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0
     brake = params.brake_share * config.max_accel
@@ -775,29 +846,35 @@ def coaware_kernel(
     out_mode,
     out_following,
 ):
-    for i in prange(position.shape[0]):
-        if not active[i]:
-            continue
-        mode, following = formation_collision_coawareness(
-            i,
-            t,
-            position,
-            velocity,
-            heading,
-            destination,
-            leader_visible,
-            leader_position,
-            leader_velocity,
-            leader_heading,
-            ranges,
-            beam_angles,
-            config,
-            params,
-            memory,
-            out_velocity,
-        )
-        out_mode[i] = mode
-        out_following[i] = following
+    n = position.shape[0]
+    # one workspace per chunk of drones (and thread, when parallel)
+    chunks = max(1, min(n, get_num_threads())) if PARALLEL else 1
+    for c in prange(chunks):
+        W = new_workspace(beam_angles)
+        for i in range(c * n // chunks, (c + 1) * n // chunks):
+            if not active[i]:
+                continue
+            mode, following = formation_collision_coawareness(
+                i,
+                t,
+                position,
+                velocity,
+                heading,
+                destination,
+                leader_visible,
+                leader_position,
+                leader_velocity,
+                leader_heading,
+                ranges,
+                beam_angles,
+                config,
+                params,
+                memory,
+                W,
+                out_velocity,
+            )
+            out_mode[i] = mode
+            out_following[i] = following
 
 
 @register

@@ -18,6 +18,7 @@ from numba import njit
 def detect_edges(
     r,
     beta,
+    P,
     valid,
     sensor_range,
     link,
@@ -39,6 +40,7 @@ def detect_edges(
 
     Args:
         r: returns of one drone, inf for none. beta: beam angles relative to the heading.
+        P: the hits as points relative to the drone, heading along x (:func:`hit_points`).
         valid: returns to use (False for masked ones).
 
     Returns:
@@ -53,7 +55,7 @@ def detect_edges(
             b += 1
             continue
         start = b
-        while b + 1 < nb and valid[b + 1] and _same_surface(r, beta, start, b, link, collinear_tolerance):
+        while b + 1 < nb and valid[b + 1] and _same_surface(r, P, start, b, link, collinear_tolerance):
             b += 1
         if n < g_start.shape[0]:
             g_start[n] = start
@@ -61,39 +63,59 @@ def detect_edges(
             n += 1
         b += 1
     for g in range(n):
-        g_left_visible[g] = _edge_visible(r, beta, valid, g_end[g], g_start[g], 1, sensor_range)
-        g_right_visible[g] = _edge_visible(r, beta, valid, g_start[g], g_end[g], -1, sensor_range)
+        g_left_visible[g] = _edge_visible(r, beta, P, valid, g_end[g], g_start[g], 1, sensor_range)
+        g_right_visible[g] = _edge_visible(r, beta, P, valid, g_start[g], g_end[g], -1, sensor_range)
     return n
 
 
 @njit(cache=True)
-def _point(r, beta, b):
-    return r[b] * math.cos(beta[b]), r[b] * math.sin(beta[b])
+def beam_directions(beta):
+    """cos and sin of every beam angle, (2, beams): computed once per step, not per drone."""
+    out = np.empty((2, beta.shape[0]))
+    for b in range(beta.shape[0]):
+        out[0, b] = math.cos(beta[b])
+        out[1, b] = math.sin(beta[b])
+    return out
 
 
 @njit(cache=True)
-def _same_surface(r, beta, start, b, link, collinear_tolerance):
+def hit_points(r, directions, out):
+    """``out`` (2, beams) = each beam's hit relative to the drone, heading along x (inf or nan
+    where nothing is hit: only finite returns are ever read)."""
+    for b in range(r.shape[0]):
+        out[0, b] = r[b] * directions[0, b]
+        out[1, b] = r[b] * directions[1, b]
+    return out
+
+
+@njit(cache=True)
+def _point(P, b):
+    return P[0, b], P[1, b]
+
+
+@njit(cache=True)
+def _same_surface(r, P, start, b, link, collinear_tolerance):
     """Whether the hits of beams b and b + 1 lie on one surface: closer together than
     ``link``, or at a range step below ``2 link`` (nothing seen between them), or in line with
     the two hits before or after them (an oblique wall)."""
-    x1, y1 = _point(r, beta, b)
-    x2, y2 = _point(r, beta, b + 1)
+    x1, y1 = _point(P, b)
+    x2, y2 = _point(P, b + 1)
     if math.hypot(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
         return True
     nb = r.shape[0]
-    if b - 1 >= start and _in_line(r, beta, b - 1, b, b + 1, collinear_tolerance):
+    if b - 1 >= start and _in_line(P, b - 1, b, b + 1, collinear_tolerance):
         return True
-    if b + 2 < nb and r[b + 2] < np.inf and _in_line(r, beta, b + 2, b + 1, b, collinear_tolerance):
+    if b + 2 < nb and r[b + 2] < np.inf and _in_line(P, b + 2, b + 1, b, collinear_tolerance):
         return True
     return False
 
 
 @njit(cache=True)
-def _in_line(r, beta, a, b, c, tolerance):
+def _in_line(P, a, b, c, tolerance):
     """Whether hit c continues the line from hit a through hit b."""
-    x0, y0 = _point(r, beta, a)
-    x1, y1 = _point(r, beta, b)
-    x2, y2 = _point(r, beta, c)
+    x0, y0 = _point(P, a)
+    x1, y1 = _point(P, b)
+    x2, y2 = _point(P, c)
     ex = x1 - x0
     ey = y1 - y0
     length = math.hypot(ex, ey)
@@ -105,7 +127,7 @@ def _in_line(r, beta, a, b, c, tolerance):
 
 
 @njit(cache=True)
-def _edge_visible(r, beta, valid, edge, inner, step, sensor_range):
+def _edge_visible(r, beta, P, valid, edge, inner, step, sensor_range):
     """Whether the group's edge at beam ``edge`` (``inner`` is its other end, ``step`` the
     outward direction) is where the obstacle really ends."""
     nxt = edge + step
@@ -117,8 +139,8 @@ def _edge_visible(r, beta, valid, edge, inner, step, sensor_range):
         return False  # masked return (the leader) next to it: cannot tell
     if edge == inner:
         return True
-    xa, ya = _point(r, beta, edge - step)
-    xb, yb = _point(r, beta, edge)
+    xa, ya = _point(P, edge - step)
+    xb, yb = _point(P, edge)
     # where would the surface through the last two hits cross the next beam?
     dx = math.cos(beta[nxt])
     dy = math.sin(beta[nxt])
@@ -159,6 +181,7 @@ def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
 def merge_close_obstacles(
     r,
     beta,
+    P,
     n,
     g_start,
     g_end,
@@ -189,8 +212,8 @@ def merge_close_obstacles(
         if m > 0:
             a = c_last[m - 1]
             b = g_start[g]
-            xa, ya = _point(r, beta, a)
-            xb, yb = _point(r, beta, b)
+            xa, ya = _point(P, a)
+            xb, yb = _point(P, b)
             D_fs = math.hypot(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
             # a gap is measured only between edges the sensor saw end; an occluded inner edge
             # hides how wide the gap is, so the two are taken as one obstacle, unless the beams

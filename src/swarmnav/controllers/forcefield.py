@@ -30,7 +30,14 @@ from pydantic import Field
 from swarmnav.controllers import register
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import approach_speed, slot_behind
-from swarmnav.controllers.edges import _point, detect_edges, mask_leader, merge_close_obstacles
+from swarmnav.controllers.edges import (
+    _point,
+    beam_directions,
+    detect_edges,
+    hit_points,
+    mask_leader,
+    merge_close_obstacles,
+)
 
 MAX_GROUPS = 64
 
@@ -69,7 +76,7 @@ def _repulsion(px, py, qx, qy, rho0, k_r, half_width):
 
 
 @njit(cache=True)
-def repulsive_field(r, beta, valid, config, params, engaged):
+def repulsive_field(r, beta, directions, valid, config, params, engaged):
     """Sum of the repulsion from the obstacles the baseline reacts to, in the drone's frame:
     every obstacle while ``engaged`` (both edges of one were seen lately), otherwise only those
     with both edges in view, and any return closer than ``always_within``. Returns the force
@@ -79,15 +86,16 @@ def repulsive_field(r, beta, valid, config, params, engaged):
     g_lv = np.empty(MAX_GROUPS, np.bool_)
     g_rv = np.empty(MAX_GROUPS, np.bool_)
     rr = np.where(valid, r, np.inf)
+    P = hit_points(rr, directions, np.empty((2, rr.shape[0])))
     gap_link = 2.0 * config.safe_distance + config.width
-    n = detect_edges(rr, beta, valid, config.sensor_range, gap_link, 0.5, g_start, g_end, g_lv, g_rv)
+    n = detect_edges(rr, beta, P, valid, config.sensor_range, gap_link, 0.5, g_start, g_end, g_lv, g_rv)
     # merge neighbours closer than merge_distance, whatever the gap between them
     c_first = np.empty(MAX_GROUPS, np.int64)
     c_last = np.empty(MAX_GROUPS, np.int64)
     c_lv = np.empty(MAX_GROUPS, np.bool_)
     c_rv = np.empty(MAX_GROUPS, np.bool_)
     m = merge_close_obstacles(
-        rr, beta, n, g_start, g_end, g_lv, g_rv, params.merge_distance, 0.0, False, c_first, c_last, c_lv, c_rv
+        rr, beta, P, n, g_start, g_end, g_lv, g_rv, params.merge_distance, 0.0, False, c_first, c_last, c_lv, c_rv
     )
     fx = 0.0
     fy = 0.0
@@ -103,10 +111,10 @@ def repulsive_field(r, beta, valid, config, params, engaged):
                 continue
             if not react and rr[b] - half >= params.always_within:
                 continue
-            qx, qy = _point(rr, beta, b)
+            qx, qy = _point(P, b)
             if previous >= 0 and b > previous + 1:
                 # a merged gap: fill it with repulsive points
-                ax, ay = _point(rr, beta, previous)
+                ax, ay = _point(P, previous)
                 length = math.hypot(qx - ax, qy - ay)
                 count = int(length / params.fill_spacing)
                 for k in range(1, count):
@@ -144,6 +152,7 @@ def forcefield_kernel(
     out_mode,
     out_following,
 ):
+    directions = beam_directions(beam_angles)
     for i in prange(position.shape[0]):
         if not active[i]:
             continue
@@ -171,7 +180,7 @@ def forcefield_kernel(
         valid = np.empty(ranges.shape[1], np.bool_)
         mask_leader(ranges[i], beam_angles, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
         engaged = t - memory[i, 0] <= params.engaged_memory
-        rx, ry, both_seen = repulsive_field(ranges[i], beam_angles, valid, config, params, engaged)
+        rx, ry, both_seen = repulsive_field(ranges[i], beam_angles, directions, valid, config, params, engaged)
         if both_seen:
             memory[i, 0] = t
         # into the world frame
