@@ -29,8 +29,9 @@ def _njit_uncached(*args, **kwargs):
 
 numba.njit = _njit_uncached  # before swarmnav is imported
 
-import swarmnav  # noqa: E402
 from numba.core.registry import CPUDispatcher  # noqa: E402
+
+import swarmnav  # noqa: E402
 
 
 def write_perf_map() -> int:
