@@ -14,6 +14,9 @@ Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its ow
   destination (fail-safe, mode ``self_lead``) and follows again the step it sees it.
 - Its sensor ignores the leader's body, so a follower caps its speed of approach to the leader
   (:func:`keep_off_leader`): it could always brake to a stop ``leader_gap`` short of it.
+- Other drones move, which one scan does not show: a drone-sized nearest return is followed
+  from step to step, and where it will be at the closest approach is added to the scan
+  (:func:`predict_mover`), so Algorithm 4 goes round that point.
 
 Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
 obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
@@ -106,6 +109,16 @@ class CoawareParams(ControllerParams):
         description="Algorithm 2: a follower whose way to the slot passes closer than this "
         "to its leader goes round the leader (its own sensor ignores the leader), m",
     )
+    predict_horizon: float = Field(
+        2.0,
+        ge=0,
+        description="a moving return (another drone) that will pass within twice the safety margin sooner "
+        "than this is avoided where it will be, not where it is (0: off), s",
+    )
+    mover_size: float = Field(
+        1.5, gt=0, description="only a return no wider than this (m) is followed as a possible moving drone"
+    )
+    moving_speed: float = Field(1.0, ge=0, description="a return whose estimated speed is below this stands still, m/s")
     leader_gap: float = Field(
         3.0,
         ge=0,
@@ -172,7 +185,7 @@ class CoawareParams(ControllerParams):
 
 
 # per-drone memory
-SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING = range(4)
+SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, NEAR_X, NEAR_Y, NEAR_T = range(7)
 LEFT, RIGHT = 1.0, -1.0
 
 MAX_GROUPS = 64
@@ -182,6 +195,7 @@ class Workspace(NamedTuple):
     """Scratch arrays for one drone's decision, made once per kernel call and reused for every
     drone (allocating them per drone and step cost more than the decision itself)."""
 
+    scan: np.ndarray  # the drone's returns, with where a moving drone will be (predict_mover)
     valid: np.ndarray  # returns not masked as the leader
     returns: np.ndarray  # the valid returns, inf elsewhere
     course_returns: np.ndarray  # those nearer than the course horizon
@@ -204,6 +218,7 @@ def new_workspace(beam_angles):
     """A :class:`Workspace` for a sensor with these beam angles."""
     beams = beam_angles.shape[0]
     return Workspace(
+        np.empty(beams),
         np.empty(beams, np.bool_),
         np.empty(beams),
         np.empty(beams),
@@ -513,6 +528,7 @@ def formation_collision_coawareness(
     # Line 5: D_obstacle and E_collision.
     valid = W.valid
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
+    r = predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
     rr = usable_returns(r, valid, np.inf, W.returns, valid)
     D_obstacle = np.inf
     for b in range(r.shape[0]):
@@ -601,6 +617,91 @@ def formation_collision_coawareness(
     if following:
         keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity)
     return mode, following
+
+
+@njit(cache=True)
+def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, scan):
+    """Algorithm 4 reasons on one scan, so another drone crossing the way from the side is
+    not "in the way" until it is too late. The drone follows its nearest return from step to
+    step; when that return moves (faster than ``moving_speed``) and will pass within twice the
+    safety margin in less than ``predict_horizon``, where it will be at the closest approach is
+    added to the scan as one more return, and Algorithm 4 goes round that.
+
+    Known weakness: the velocity is the difference of two hit points, and beams hit a thin
+    body at a different point every step, so a post standing still can seem to move by up to
+    its width per step and a phantom return is then added near it (within a few metres);
+    following the return over several steps would remove that.
+
+    Returns:
+        ``scan``: a copy of ``r`` with the predicted return added (``valid`` marks it).
+    """
+    nb = r.shape[0]
+    b_near = -1
+    for b in range(nb):
+        scan[b] = r[b]
+        if valid[b] and (b_near < 0 or r[b] < r[b_near]):
+            b_near = b
+    if b_near < 0:
+        mem[NEAR_T] = -np.inf
+        return scan
+    a = h + beta[b_near]
+    qx = px + r[b_near] * math.cos(a)
+    qy = py + r[b_near] * math.sin(a)
+    tracked = abs(t - config.dt - mem[NEAR_T]) < 1e-6 * config.dt
+    ox = (qx - mem[NEAR_X]) / config.dt
+    oy = (qy - mem[NEAR_Y]) / config.dt
+    mem[NEAR_X] = qx
+    mem[NEAR_Y] = qy
+    mem[NEAR_T] = t
+    if params.predict_horizon <= 0.0 or not tracked:
+        return scan
+    speed = math.hypot(ox, oy)
+    if speed < params.moving_speed or speed > 2.0 * config.max_speed:  # still, or a jump to another obstacle
+        return scan
+    if not drone_sized(r, beta, valid, b_near, params.mover_size):
+        return scan  # the nearest point of a wall slides along it as the drone flies by
+    rx = qx - px
+    ry = qy - py
+    wx = ox - vx
+    wy = oy - vy
+    w2 = wx * wx + wy * wy
+    tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
+    if tau <= 0.0 or tau > params.predict_horizon:
+        return scan
+    margin = config.safe_distance + config.width / 2.0
+    if math.hypot(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
+        return scan
+    ex = rx + tau * ox
+    ey = ry + tau * oy
+    bearing = wrap_angle(math.atan2(ey, ex) - h)
+    step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
+    b = int(round((bearing - beta[0]) / step))
+    if 0 <= b < nb:
+        d = math.hypot(ex, ey)
+        if not valid[b] or d < scan[b]:
+            scan[b] = d
+            valid[b] = True
+    return scan
+
+
+@njit(cache=True)
+def drone_sized(r, beta, valid, b, size):
+    """Whether the surface seen by beam ``b`` is no wider than ``size`` (m) and ends on both
+    sides: neighbouring returns within ``size`` in range are followed out until one misses."""
+    nb = r.shape[0]
+    first = b
+    while first > 0 and valid[first - 1] and abs(r[first - 1] - r[first]) < size:
+        first -= 1
+    last = b
+    while last + 1 < nb and valid[last + 1] and abs(r[last + 1] - r[last]) < size:
+        last += 1
+    if first == 0 or last == nb - 1:
+        return False  # it runs out of the view
+    a0 = beta[first]
+    a1 = beta[last]
+    dx = r[last] * math.cos(a1) - r[first] * math.cos(a0)
+    dy = r[last] * math.sin(a1) - r[first] * math.sin(a0)
+    return math.hypot(dx, dy) <= size
 
 
 @njit(cache=True)
@@ -884,12 +985,13 @@ class Coaware(CompiledController):
     name = "coaware"
     Params = CoawareParams
     kernel = coaware_kernel
-    memory_width = 4
+    memory_width = 7
 
     def reset(self, n_drones, config) -> None:
         super().reset(n_drones, config)
         self.memory[:, LAST_BLOCKED] = -np.inf
         self.memory[:, LEADER_HEADING] = np.nan
+        self.memory[:, NEAR_T] = -np.inf
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]
