@@ -530,10 +530,7 @@ def formation_collision_coawareness(
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
     r = predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
     rr = usable_returns(r, valid, np.inf, W.returns, valid)
-    D_obstacle = np.inf
-    for b in range(r.shape[0]):
-        if valid[b]:
-            D_obstacle = min(D_obstacle, r[b])
+    D_obstacle = rr.min()  # rr is inf wherever a return is not valid
     obstacle_probable = D_obstacle < np.inf
     E_collision = config.collision_radius - D_obstacle
     goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
