@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swarmnav.collisions import SLOTS
-from swarmnav.controllers import controller_class, controller_names, make_controller
+from swarmnav.controllers import controller_names, make_controller
 from swarmnav.controllers.base import Commands, CompiledController, Controller, DroneConfig, Observations
 from swarmnav.drones import ACTIVE, DroneParams, initial_headings
 from swarmnav.events import EventLog
@@ -30,7 +30,7 @@ from swarmnav.sensors import beam_angles
 from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
-    COMPILED_IDS,
+    COMPILED,
     advance,
     bad_command,
     begin_step,
@@ -139,26 +139,14 @@ class EventBuffer:
         return self.step, self.kind, self.drone, self.other, self.value, self.count
 
 
-def _compiled_id(controller: Controller) -> int | None:
-    """The built-in's number in advance(), or None when the controller must be called from
-    Python (not a built-in, or a subclass that changes how it acts)."""
+def _runs_compiled(controller: Controller) -> bool:
+    """Whether :func:`~swarmnav.stepping.advance` can run ``controller``: a built-in, not a
+    subclass that changes its kernel or how it acts."""
     cls = type(controller)
     if not isinstance(controller, CompiledController) or cls.act is not CompiledController.act:
-        return None
-    builtin = controller_class(controller.name) if controller.name in COMPILED_IDS else None
-    if builtin is None or cls.kernel is not builtin.kernel:
-        return None
-    return COMPILED_IDS[controller.name]
-
-
-def _default_params(config: DroneConfig) -> list:
-    """Parameter tuples of the three built-ins (advance() takes one of each)."""
-    tuples = [None, None, None]
-    for name, index in COMPILED_IDS.items():
-        c = make_controller(name, {})
-        c.reset(1, config)
-        tuples[index] = c.kernel_params
-    return tuples
+        return False
+    builtin = COMPILED.get(controller.name)
+    return builtin is not None and cls.kernel is builtin.kernel and cls.ParamsTuple is builtin.ParamsTuple
 
 
 class Simulation:
@@ -236,7 +224,7 @@ class Simulation:
             scn.swarm.drone.width,
         )
         self.controller.reset(n, config)
-        compiled = _compiled_id(self.controller)
+        compiled = _runs_compiled(self.controller)
         decision_ns: list[float] = []
         log = EventLog(scn.dt)
         status, error = "completed", None
@@ -244,13 +232,12 @@ class Simulation:
         total = scn.steps
         t_start = time.perf_counter()
         last_progress = t_start
-        if compiled is not None:
-            self._warm_up(compiled, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
+        if compiled:
+            self._warm_up(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
             t_start = last_progress = time.perf_counter()
         try:
-            if compiled is not None:
+            if compiled:
                 steps_done = self._run_compiled(
-                    compiled,
                     S,
                     O,
                     G,
@@ -361,7 +348,6 @@ class Simulation:
 
     def _run_compiled(
         self,
-        controller_id,
         S,
         O,
         G,
@@ -388,7 +374,7 @@ class Simulation:
         total = scn.steps
         while step < total:
             self._steps_so_far = step
-            args = self._advance_args(controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
+            args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
             done, why = advance(step, min(total, step + chunk), *args)
             step += done
             self._steps_so_far = step
@@ -405,23 +391,19 @@ class Simulation:
                 progress(step, total)
         return step
 
-    def _warm_up(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
+    def _warm_up(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
         out = Commands.empty(S[0].shape[0])
         advance(
-            0, 0, *self._advance_args(controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
+            0, 0, *self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
         )
         self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
 
-    def _advance_args(self, controller_id, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:
+    def _advance_args(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:
         """advance()'s arguments after the step range (the recorder's buffers may have grown)."""
         scn = self.scenario
-        if getattr(self, "_tuples", None) is None:
-            self._tuples = _default_params(config)
-            self._tuples[controller_id] = self.controller.kernel_params
-        tuples = self._tuples
-        return (controller_id, *tuples, self.controller.memory, out.velocity, out.mode, out.following, self.seed,
+        return (self.controller.kernel_params, self.controller.memory, out.velocity, out.mode, out.following, self.seed,
                 scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing, finishing[1], config,
                 finishing[0], *finishing[2:], E[0].shape[0] // 2)  # fmt: skip
 

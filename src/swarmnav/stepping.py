@@ -18,12 +18,13 @@ from __future__ import annotations
 import math
 
 from numba import njit
+from numba.extending import overload
 
 from swarmnav.collisions import check_contacts
 from swarmnav.controllers.base import LOST_MODE, MODES, STUCK_MODE
-from swarmnav.controllers.coaware import coaware_kernel
-from swarmnav.controllers.direct import direct_kernel
-from swarmnav.controllers.forcefield import forcefield_kernel
+from swarmnav.controllers.coaware import Coaware
+from swarmnav.controllers.direct import Direct
+from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import ACTIVE, LOST, integrate
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import bin_points
@@ -37,8 +38,11 @@ EV_LEADER = 5
 # Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
 ABSURD_SPEED = 1e6
 
-# the controllers advance() runs in compiled code
-COMPILED_IDS = {"direct": 0, "coaware": 1, "forcefield": 2}
+# the controllers advance() runs in compiled code, by name
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, Forcefield)}
+# advance() is compiled once per controller: the class of the parameter tuple picks the kernel
+# (see `decide`), so that a run compiles only the controller it uses, not all three
+_KERNEL_OF_PARAMS = {cls.ParamsTuple: cls.kernel for cls in COMPILED.values()}
 
 # why advance() stopped
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
@@ -55,6 +59,117 @@ def _event(E, step, kind, drone, other, value):
         ev_other[e] = other
         ev_value[e] = value
     ev_count[0] = e + 1
+
+
+def decide(
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
+    """The decisions of the built-in controller whose parameter tuple ``params`` is (its
+    kernel, see :class:`~swarmnav.controllers.base.CompiledController`)."""
+    _KERNEL_OF_PARAMS[type(params)](
+        t,
+        position,
+        velocity,
+        heading,
+        destination,
+        leader_visible,
+        leader_position,
+        leader_velocity,
+        leader_heading,
+        ranges,
+        beam_angles,
+        active,
+        config,
+        params,
+        memory,
+        out_velocity,
+        out_mode,
+        out_following,
+    )
+
+
+@overload(decide)
+def _decide_compiled(
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
+    kernel = _KERNEL_OF_PARAMS[params.instance_class]
+
+    def impl(
+        t,
+        position,
+        velocity,
+        heading,
+        destination,
+        leader_visible,
+        leader_position,
+        leader_velocity,
+        leader_heading,
+        ranges,
+        beam_angles,
+        active,
+        config,
+        params,
+        memory,
+        out_velocity,
+        out_mode,
+        out_following,
+    ):
+        kernel(
+            t,
+            position,
+            velocity,
+            heading,
+            destination,
+            leader_visible,
+            leader_position,
+            leader_velocity,
+            leader_heading,
+            ranges,
+            beam_angles,
+            active,
+            config,
+            params,
+            memory,
+            out_velocity,
+            out_mode,
+            out_following,
+        )
+
+    return impl
 
 
 @njit(cache=True)
@@ -247,10 +362,7 @@ def record(t, S, R):
 def advance(
     first,
     last,
-    controller_id,
-    direct_params,
-    coaware_params,
-    forcefield_params,
+    params,
     memory,
     out_velocity,
     out_mode,
@@ -284,7 +396,8 @@ def advance(
     width,
     event_limit,
 ):
-    """Steps ``first`` .. ``last - 1`` in compiled code with a built-in controller.
+    """Steps ``first`` .. ``last - 1`` in compiled code with the built-in controller whose
+    parameter tuple ``params`` is (compiled once per controller).
 
     Returns:
         (steps done, why it stopped): :data:`CHUNK_DONE`, :data:`ALL_ARRIVED`,
@@ -311,69 +424,26 @@ def advance(
             half_width,
         )
         t = step * dt
-        if controller_id == 0:
-            direct_kernel(
-                t,
-                pos,
-                vel,
-                heading,
-                destination,
-                lvis,
-                lpos,
-                lvel,
-                lhead,
-                ranges,
-                beam_angles,
-                active,
-                config,
-                direct_params,
-                memory,
-                out_velocity,
-                out_mode,
-                out_following,
-            )
-        elif controller_id == 1:
-            coaware_kernel(
-                t,
-                pos,
-                vel,
-                heading,
-                destination,
-                lvis,
-                lpos,
-                lvel,
-                lhead,
-                ranges,
-                beam_angles,
-                active,
-                config,
-                coaware_params,
-                memory,
-                out_velocity,
-                out_mode,
-                out_following,
-            )
-        else:
-            forcefield_kernel(
-                t,
-                pos,
-                vel,
-                heading,
-                destination,
-                lvis,
-                lpos,
-                lvel,
-                lhead,
-                ranges,
-                beam_angles,
-                active,
-                config,
-                forcefield_params,
-                memory,
-                out_velocity,
-                out_mode,
-                out_following,
-            )
+        decide(
+            t,
+            pos,
+            vel,
+            heading,
+            destination,
+            lvis,
+            lpos,
+            lvel,
+            lhead,
+            ranges,
+            beam_angles,
+            active,
+            config,
+            params,
+            memory,
+            out_velocity,
+            out_mode,
+            out_following,
+        )
         if bad_command(out_velocity, out_mode, active) >= 0:
             return step - first, BAD_COMMAND
         done = finish_step(

@@ -847,7 +847,7 @@ def collision_aware_formation(
         goal,
         toward_destination,
         course_horizon(px, py, goal_x, goal_y, following, config),
-        False,
+        np.bool_(False),  # not a literal: numba would compile choose_course once per literal value
         config,
         params,
         mem,
@@ -901,7 +901,7 @@ def collision_avoidance(
         goal,
         toward_destination,
         course_horizon(px, py, goal_x, goal_y, following, config),
-        True,
+        np.bool_(True),  # not a literal: numba would compile choose_course once per literal value
         config,
         params,
         mem,
