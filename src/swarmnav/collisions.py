@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from swarmnav.geometry import cell_of, signed_distance
+from swarmnav.geometry import borrowing, cell_of, signed_distance
 
 SLOTS = 4
 
@@ -27,7 +27,7 @@ EV_OBSTACLE_COLLISION = 2
 EV_DRONE_COLLISION = 3
 
 
-@njit(cache=True)
+@borrowing
 def _remember(slots, i, other):
     """Whether ``other`` was already among drone ``i``'s contacts; adds it if not."""
     for s in range(SLOTS):
@@ -41,7 +41,7 @@ def _remember(slots, i, other):
     return False
 
 
-@njit(cache=True)
+@borrowing
 def _forget_absent(slots, i, touching, n_touching):
     for s in range(SLOTS):
         if slots[i, s] < 0:
@@ -54,7 +54,7 @@ def _forget_absent(slots, i, touching, n_touching):
             slots[i, s] = -1
 
 
-@njit(cache=True)
+@borrowing
 def nearest_obstacle(
     px,
     py,

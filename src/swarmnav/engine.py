@@ -395,9 +395,7 @@ class Simulation:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
         out = Commands.empty(S[0].shape[0])
-        advance(
-            0, 0, *self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
-        )
+        advance(0, 0, *self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out))
         self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
 
     def _advance_args(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:

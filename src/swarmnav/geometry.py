@@ -20,6 +20,13 @@ CIRCLE = 0
 POLYGON = 1
 INF = np.inf
 
+# The decorator of the hot path's functions that only read and write arrays they are handed:
+# they never allocate an array and never return one (numba refuses the first at compile time;
+# the second would free an array its caller still holds, so keep to it). Compiled without
+# numba's reference counting, which otherwise increments and decrements the count of every
+# array argument on each call: that was a third of `paper`'s run time (benchmarks/RESULTS.md).
+borrowing = njit(cache=True, _nrt=False)
+
 
 @njit(cache=True)
 def ray_circle(ox, oy, dx, dy, cx, cy, r):
@@ -69,7 +76,7 @@ def point_segment_distance(px, py, x1, y1, x2, y2):
     return math.sqrt(qx * qx + qy * qy)
 
 
-@njit(cache=True)
+@borrowing
 def inside_polygon(px, py, segments, start, end):
     """Crossing-number test against the closed polygon made of ``segments[start:end]``."""
     inside = False
@@ -85,7 +92,7 @@ def inside_polygon(px, py, segments, start, end):
     return inside
 
 
-@njit(cache=True)
+@borrowing
 def ray_outside(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
     """Distance along the unit ray to obstacle ``k`` from a point known to be outside it."""
     if kind[k] == CIRCLE:
@@ -98,7 +105,7 @@ def ray_outside(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
     return best
 
 
-@njit(cache=True)
+@borrowing
 def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
     """Distance from the point to obstacle ``k``'s boundary, negative inside it."""
     if kind[k] == CIRCLE:

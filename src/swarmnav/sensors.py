@@ -20,7 +20,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from swarmnav.geometry import PARALLEL, POLYGON, cell_span, inside_polygon, ray_circle, ray_outside, wrap_angle
+from swarmnav.geometry import (
+    PARALLEL,
+    POLYGON,
+    borrowing,
+    cell_span,
+    inside_polygon,
+    ray_circle,
+    ray_outside,
+    wrap_angle,
+)
 
 _MASK32 = 0xFFFFFFFF
 
@@ -66,7 +75,7 @@ def beam_angles(beams: int, fov_deg: float) -> np.ndarray:
     return np.linspace(-half, half, beams)
 
 
-@njit(cache=True)
+@borrowing
 def beams_toward(dx, dy, radius, heading, beam_angles):
     """Index bounds (lo, hi; take them modulo the beam count) of the evenly spaced beams that
     can meet a circle of ``radius`` at (dx, dy) from the drone: a few beams instead of all."""
@@ -87,7 +96,7 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
     return max(0, lo), min(nb - 1, hi)
 
 
-@njit(cache=True)
+@borrowing
 def cast_beams(
     i,
     pos,
@@ -99,59 +108,38 @@ def cast_beams(
     O,
     D,
     out,
+    ux,
+    uy,
+    seen,
 ):
-    """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit)."""
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
+    """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit).
+
+    ``ux``, ``uy`` (beams) and ``seen`` (obstacles) are scratch; ``seen[k] == i`` marks an
+    obstacle already cast against (it may sit in several cells), so ``seen`` must not hold
+    ``i`` for any obstacle when the call starts (fresh: -1).
+    """
+    ox0, oy0, ocell, onx, ony, ostart, oitems = O[6], O[7], O[8], O[9], O[10], O[11], O[12]
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
     px = pos[i, 0]
     py = pos[i, 1]
     nb = beam_angles.shape[0]
-    ux = np.empty(nb)
-    uy = np.empty(nb)
     for b in range(nb):
         out[b] = np.inf
         a = heading[i] + beam_angles[b]
         ux[b] = math.cos(a)
         uy[b] = math.sin(a)
-    if kind.shape[0] > 0:
-        ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
-        total = 0
-        for iy in range(iy0, iy1 + 1):
-            for ix in range(ix0, ix1 + 1):
-                c = iy * onx + ix
-                total += ostart[c + 1] - ostart[c]
-        candidates = np.empty(total, np.int64)
-        n = 0
-        for iy in range(iy0, iy1 + 1):
-            for ix in range(ix0, ix1 + 1):
-                c = iy * onx + ix
-                for q in range(ostart[c], ostart[c + 1]):
-                    candidates[n] = oitems[q]
-                    n += 1
-        candidates.sort()
-        last = -1
-        for q in range(n):
-            k = candidates[q]
-            if k == last:
-                continue
-            last = k
-            ddx = bound[k, 0] - px
-            ddy = bound[k, 1] - py
-            d2 = ddx * ddx + ddy * ddy
-            reach = bound[k, 2]
-            if math.sqrt(d2) - reach > sensor_range:
-                continue
-            if kind[k] == POLYGON and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
-                for b in range(nb):
-                    out[b] = 0.0
-                continue
-            # only the beams that can meet the obstacle's enclosing circle
-            lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
-            for bb in range(lo, hi + 1):
-                b = bb % nb
-                t = ray_outside(px, py, ux[b], uy[b], k, kind, circle, segments, seg_start, seg_end)
-                if t < out[b]:
-                    out[b] = t
+    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
+    if O[0].shape[0] == 0:
+        iy1 = iy0 - 1  # no obstacles: the grid only holds drones
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            c = iy * onx + ix
+            for q in range(ostart[c], ostart[c + 1]):
+                k = oitems[q]
+                if seen[k] == i:
+                    continue
+                seen[k] = i
+                _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy)
     reach = body_radius
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
     for iy in range(iy0, iy1 + 1):
@@ -175,6 +163,29 @@ def cast_beams(
     for b in range(nb):
         if out[b] > sensor_range:
             out[b] = np.inf
+
+
+@borrowing
+def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy):
+    """Lower drone ``i``'s returns ``out`` to where its beams meet obstacle ``k``."""
+    kind, circle, segments, seg_start, seg_end, bound = O[0], O[1], O[2], O[3], O[4], O[5]
+    nb = beam_angles.shape[0]
+    ddx = bound[k, 0] - px
+    ddy = bound[k, 1] - py
+    reach = bound[k, 2]
+    if math.sqrt(ddx * ddx + ddy * ddy) - reach > sensor_range:
+        return
+    if kind[k] == POLYGON and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+        for b in range(nb):
+            out[b] = 0.0
+        return
+    # only the beams that can meet the obstacle's enclosing circle
+    lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+    for bb in range(lo, hi + 1):
+        b = bb % nb
+        t = ray_outside(px, py, ux[b], uy[b], k, kind, circle, segments, seg_start, seg_end)
+        if t < out[b]:
+            out[b] = t
 
 
 @njit(cache=True, parallel=PARALLEL)
@@ -206,6 +217,10 @@ def sense_all(
     """Fill every active drone's observations: beam returns and the followed drone's state."""
     n = pos.shape[0]
     nb = beam_angles.shape[0]
+    # cast_beams' scratch (one set: with PARALLEL, it would take one per thread)
+    ux = np.empty(nb)
+    uy = np.empty(nb)
+    seen = np.full(O[0].shape[0], -1, np.int64)
     for i in prange(n):
         leader_visible[i] = False
         leader_position[i, 0] = 0.0
@@ -229,6 +244,9 @@ def sense_all(
             O,
             D,
             row,
+            ux,
+            uy,
+            seen,
         )
         for b in range(nb):
             if not sensor_up[i]:

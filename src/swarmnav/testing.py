@@ -61,7 +61,9 @@ def scan(
     bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     out = np.full(beams, np.inf)
     grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
-    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, obstacles.kernel_args(), grid, out)
+    O = obstacles.kernel_args()
+    scratch = (np.empty(beams), np.empty(beams), np.full(O[0].shape[0], -1, np.int64))
+    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch)
     return out
 
 
