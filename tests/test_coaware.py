@@ -115,7 +115,8 @@ def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
     valid = np.isfinite(r)
     gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
     lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    P = hit_points(r, beam_directions(beta), np.empty((2, len(r))))
+    P = np.empty((2, len(r)))
+    hit_points(r, beam_directions(beta), P)
     n = detect_edges(r, beta, P, valid, 40.0, 4.5, 0.5, gs, ge, lv, rv)
     assert n == 2 and lv[0] and rv[1]  # both inner edges seen end
     cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
@@ -128,7 +129,8 @@ def clusters_of(r, beta, link=4.5):
     valid = np.isfinite(r)
     gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
     lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    P = hit_points(r, beam_directions(beta), np.empty((2, len(r))))
+    P = np.empty((2, len(r)))
+    hit_points(r, beam_directions(beta), P)
     n = detect_edges(r, beta, P, valid, 40.0, link, 0.5, gs, ge, lv, rv)
     cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
     clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
@@ -315,9 +317,9 @@ def predicted_scan(other_before, other_after, own_velocity=(8.0, 0.0)):
         r = scan(tuple(position), 0, obstacles_from(), others=[other])
         valid = np.isfinite(r)
         t = k * config.dt
-        scanned = predict_mover(*position, 0.0, *own_velocity, r, beta, valid, config, params, memory, t, out)
+        predict_mover(*position, 0.0, *own_velocity, r, beta, valid, config, params, memory, t, out)
         position = position + config.dt * np.array(own_velocity)
-    return r, scanned.copy()
+    return r, out.copy()
 
 
 def test_a_drone_crossing_ahead_is_avoided_where_it_will_be():

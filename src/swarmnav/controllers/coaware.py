@@ -58,7 +58,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.geometry import PARALLEL, wrap_angle
+from swarmnav.geometry import PARALLEL, borrowing, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -237,17 +237,16 @@ def new_workspace(beam_angles):
     )
 
 
-@njit(cache=True)
+@borrowing
 def usable_returns(r, valid, limit, out, out_valid):
     """``out`` = the returns that are valid and nearer than ``limit``, inf elsewhere;
     ``out_valid`` marks them."""
     for b in range(r.shape[0]):
         out_valid[b] = valid[b] and r[b] < limit
         out[b] = r[b] if out_valid[b] else np.inf
-    return out
 
 
-@njit(cache=True)
+@borrowing
 def sort_by(keys, m, order):
     """``order[:m]`` = the indices of ``keys[:m]`` in increasing order (insertion sort: m is a
     handful of cones)."""
@@ -258,10 +257,9 @@ def sort_by(keys, m, order):
             order[b] = order[b - 1]
             b -= 1
         order[b] = a
-    return order
 
 
-@njit(cache=True)
+@borrowing
 def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, config, params, memory, t, W):
     """Algorithm 4's choice of course, relative to the heading.
 
@@ -288,8 +286,10 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     margin = config.safe_distance + config.width / 2.0
     gap_needed = 2.0 * config.safe_distance + config.width
     beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
-    rr = usable_returns(r, valid, horizon, W.course_returns, W.course_valid)
-    P = hit_points(rr, W.directions, W.points)
+    usable_returns(r, valid, horizon, W.course_returns, W.course_valid)
+    rr = W.course_returns
+    hit_points(rr, W.directions, W.points)
+    P = W.points
     g_start, g_end = W.groups[0], W.groups[1]
     g_lv, g_rv = W.group_edges[0], W.group_edges[1]
     n = detect_edges(
@@ -341,7 +341,8 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         for b in range(c_first[c], c_last[c] + 1):
             d = min(d, rr[b])
         near[c] = d
-    order = sort_by(lo, m, W.order)
+    sort_by(lo, m, W.order)
+    order = W.order
     i_lo, i_hi, i_near = W.joined[0], W.joined[1], W.joined[2]
     i_lv, i_rv = W.joined_edges[0], W.joined_edges[1]
     i_beam, i_first, i_last = W.joined_beams[0], W.joined_beams[1], W.joined_beams[2]
@@ -441,7 +442,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
 # --- the paper's algorithms -----------------------------------------------------------------
 
 
-@njit(cache=True)
+@borrowing
 def formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params):
     """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
     the bearing to the slot (eq. 2, atan2), as the unit vector of eq. 3."""
@@ -456,7 +457,7 @@ def formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, para
     return speed * dx, speed * dy
 
 
-@njit(cache=True)
+@borrowing
 def determine_new_formation(D_obstacle, side, config, params):
     """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
     side the obstacle will be passed on (away from it), more as it gets closer, and a speed
@@ -466,7 +467,7 @@ def determine_new_formation(D_obstacle, side, config, params):
     return side * params.max_shift * weight, 1.0 - params.aware_slowdown * weight, weight
 
 
-@njit(cache=True)
+@borrowing
 def calculate_formation_error(lx, ly, leader_heading, config, params):
     """E_formation: distance error beyond tolerance, or the angular error beyond its
     tolerance expressed along the arc at the spacing, whichever is larger (m)."""
@@ -478,7 +479,7 @@ def calculate_formation_error(lx, ly, leader_heading, config, params):
     return max(E_distance, E_angular), distance_error
 
 
-@njit(cache=True)
+@borrowing
 def formation_collision_coawareness(
     i,
     t,
@@ -528,8 +529,10 @@ def formation_collision_coawareness(
     # Line 5: D_obstacle and E_collision.
     valid = W.valid
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
-    r = predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
-    rr = usable_returns(r, valid, np.inf, W.returns, valid)
+    predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
+    r = W.scan
+    usable_returns(r, valid, np.inf, W.returns, valid)
+    rr = W.returns
     D_obstacle = rr.min()  # rr is inf wherever a return is not valid
     obstacle_probable = D_obstacle < np.inf
     E_collision = config.collision_radius - D_obstacle
@@ -616,7 +619,7 @@ def formation_collision_coawareness(
     return mode, following
 
 
-@njit(cache=True)
+@borrowing
 def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, scan):
     """Algorithm 4 reasons on one scan, so another drone crossing the way from the side is
     not "in the way" until it is too late. The drone follows its nearest return from step to
@@ -629,8 +632,7 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
     its width per step and a phantom return is then added near it (within a few metres);
     following the return over several steps would remove that.
 
-    Returns:
-        ``scan``: a copy of ``r`` with the predicted return added (``valid`` marks it).
+    Writes ``scan``: a copy of ``r`` with the predicted return added (``valid`` marks it).
     """
     nb = r.shape[0]
     b_near = -1
@@ -640,7 +642,7 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
             b_near = b
     if b_near < 0:
         mem[NEAR_T] = -np.inf
-        return scan
+        return
     a = h + beta[b_near]
     qx = px + r[b_near] * math.cos(a)
     qy = py + r[b_near] * math.sin(a)
@@ -651,12 +653,12 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
     mem[NEAR_Y] = qy
     mem[NEAR_T] = t
     if params.predict_horizon <= 0.0 or not tracked:
-        return scan
+        return
     speed = math.hypot(ox, oy)
     if speed < params.moving_speed or speed > 2.0 * config.max_speed:  # still, or a jump to another obstacle
-        return scan
+        return
     if not drone_sized(r, beta, valid, b_near, params.mover_size):
-        return scan  # the nearest point of a wall slides along it as the drone flies by
+        return  # the nearest point of a wall slides along it as the drone flies by
     rx = qx - px
     ry = qy - py
     wx = ox - vx
@@ -664,10 +666,10 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
     w2 = wx * wx + wy * wy
     tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
     if tau <= 0.0 or tau > params.predict_horizon:
-        return scan
+        return
     margin = config.safe_distance + config.width / 2.0
     if math.hypot(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
-        return scan
+        return
     ex = rx + tau * ox
     ey = ry + tau * oy
     bearing = wrap_angle(math.atan2(ey, ex) - h)
@@ -678,10 +680,9 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
         if not valid[b] or d < scan[b]:
             scan[b] = d
             valid[b] = True
-    return scan
 
 
-@njit(cache=True)
+@borrowing
 def drone_sized(r, beta, valid, b, size):
     """Whether the surface seen by beam ``b`` is no wider than ``size`` (m) and ends on both
     sides: neighbouring returns within ``size`` in range are followed out until one misses."""
@@ -701,7 +702,7 @@ def drone_sized(r, beta, valid, b, size):
     return math.hypot(dx, dy) <= size
 
 
-@njit(cache=True)
+@borrowing
 def keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity):
     """The follower's sensor ignores its leader's body, so nothing else keeps it off the
     leader: cap the speed of approach to it (relative to the leader's velocity) so that the
@@ -719,7 +720,7 @@ def keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity):
         out_velocity[i, 1] -= (closing - allowed) * uy
 
 
-@njit(cache=True)
+@borrowing
 def head_for(px, py, leader_x, leader_y, slot_x, slot_y, lvx, lvy, params):
     """The point whose bearing Algorithm 2 follows: where the slot will be ``lead_time`` from
     now, or, when the straight way to the slot passes closer than ``leader_keepout`` to the
@@ -730,7 +731,7 @@ def head_for(px, py, leader_x, leader_y, slot_x, slot_y, lvx, lvy, params):
     return slot_x + params.lead_time * lvx, slot_y + params.lead_time * lvy
 
 
-@njit(cache=True)
+@borrowing
 def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
     """Where to head for ``goal`` without passing closer than ``keepout`` to the leader: the
     goal itself, or a waypoint beside the leader on the drone's side of the straight line."""
@@ -754,7 +755,7 @@ def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
     return leader_x + 1.5 * keepout * nx, leader_y + 1.5 * keepout * ny
 
 
-@njit(cache=True)
+@borrowing
 def smoothed_leader_heading(mem, measured, dt, time_constant):
     """The drone's low-pass estimate of its leader's heading (first order, on the circle)."""
     if math.isnan(mem[LEADER_HEADING]) or time_constant <= 0.0:
@@ -765,7 +766,7 @@ def smoothed_leader_heading(mem, measured, dt, time_constant):
     return mem[LEADER_HEADING]
 
 
-@njit(cache=True)
+@borrowing
 def course_horizon(px, py, goal_x, goal_y, following, config):
     """How far ahead obstacles matter for the course: the whole sensor range for a drone
     leading itself; for a follower, the way to its slot plus the collision radius."""
@@ -774,7 +775,7 @@ def course_horizon(px, py, goal_x, goal_y, following, config):
     return math.hypot(goal_x - px, goal_y - py) + config.collision_radius
 
 
-@njit(cache=True)
+@borrowing
 def limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
     first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
@@ -797,7 +798,7 @@ def limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity):
         out_velocity[i, 1] *= limit / speed
 
 
-@njit(cache=True)
+@borrowing
 def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, out_velocity):
     """Fly to the destination at cruise speed (scaled), stopping on it, the course turned by
     ``turn`` rad."""
@@ -808,7 +809,7 @@ def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, o
     out_velocity[i, 1] = speed * math.sin(angle)
 
 
-@njit(cache=True)
+@borrowing
 def collision_aware_formation(
     i,
     px,
@@ -869,7 +870,7 @@ def collision_aware_formation(
     out_velocity[i, 1] = vy
 
 
-@njit(cache=True)
+@borrowing
 def collision_avoidance(
     i,
     px,

@@ -13,8 +13,10 @@ import math
 import numpy as np
 from numba import njit
 
+from swarmnav.geometry import borrowing
 
-@njit(cache=True)
+
+@borrowing
 def detect_edges(
     r,
     beta,
@@ -78,22 +80,21 @@ def beam_directions(beta):
     return out
 
 
-@njit(cache=True)
+@borrowing
 def hit_points(r, directions, out):
     """``out`` (2, beams) = each beam's hit relative to the drone, heading along x (inf or nan
     where nothing is hit: only finite returns are ever read)."""
     for b in range(r.shape[0]):
         out[0, b] = r[b] * directions[0, b]
         out[1, b] = r[b] * directions[1, b]
-    return out
 
 
-@njit(cache=True)
+@borrowing
 def _point(P, b):
     return P[0, b], P[1, b]
 
 
-@njit(cache=True)
+@borrowing
 def _same_surface(r, P, start, b, link, collinear_tolerance):
     """Whether the hits of beams b and b + 1 lie on one surface: closer together than
     ``link``, or at a range step below ``2 link`` (nothing seen between them), or in line with
@@ -110,7 +111,7 @@ def _same_surface(r, P, start, b, link, collinear_tolerance):
     return False
 
 
-@njit(cache=True)
+@borrowing
 def _in_line(P, a, b, c, tolerance):
     """Whether hit c continues the line from hit a through hit b."""
     x0, y0 = _point(P, a)
@@ -126,7 +127,7 @@ def _in_line(P, a, b, c, tolerance):
     return ahead and off < tolerance + 0.05 * math.hypot(x2 - x1, y2 - y1)
 
 
-@njit(cache=True)
+@borrowing
 def _edge_visible(r, beta, P, valid, edge, inner, step, sensor_range):
     """Whether the group's edge at beam ``edge`` (``inner`` is its other end, ``step`` the
     outward direction) is where the obstacle really ends."""
@@ -162,7 +163,7 @@ def clearance_angle(distance, margin):
     return 0.5 * math.pi * (1.0 + min(1.0, (margin - distance) / margin))
 
 
-@njit(cache=True)
+@borrowing
 def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
     """Headings (relative to the drone's) that pass the obstacle made of beams first..last on
     its right (ψ_R) and on its left (ψ_L), clearing every return by ``margin``."""
@@ -177,7 +178,7 @@ def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
     return psi_right - right_extra, psi_left + left_extra
 
 
-@njit(cache=True)
+@borrowing
 def merge_close_obstacles(
     r,
     beta,
@@ -233,7 +234,7 @@ def merge_close_obstacles(
     return m
 
 
-@njit(cache=True)
+@borrowing
 def a1_a2(r, beta, first, last, course, margin):
     """The paper's a1/a2: the smallest sideways distance of the obstacle's returns from the
     line of flight ``course`` (relative to the heading), on the left (a1) and the right (a2),
@@ -254,7 +255,7 @@ def a1_a2(r, beta, first, last, course, margin):
     return a1, a2
 
 
-@njit(cache=True)
+@borrowing
 def free_way(r, beta, course, half_width):
     """Distance ahead along ``course`` to the first return inside a corridor of
     ``half_width`` (inf if clear)."""
@@ -269,7 +270,7 @@ def free_way(r, beta, course, half_width):
     return best
 
 
-@njit(cache=True)
+@borrowing
 def mask_leader(r, beta, heading, leader_visible, lx, ly, reach, valid):
     """Mark every return as usable except those within ``reach`` of the tracked leader (at
     ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid."""

@@ -86,7 +86,8 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
     g_lv = np.empty(MAX_GROUPS, np.bool_)
     g_rv = np.empty(MAX_GROUPS, np.bool_)
     rr = np.where(valid, r, np.inf)
-    P = hit_points(rr, directions, np.empty((2, rr.shape[0])))
+    P = np.empty((2, rr.shape[0]))
+    hit_points(rr, directions, P)
     gap_link = 2.0 * config.safe_distance + config.width
     n = detect_edges(rr, beta, P, valid, config.sensor_range, gap_link, 0.5, g_start, g_end, g_lv, g_rv)
     # merge neighbours closer than merge_distance, whatever the gap between them
