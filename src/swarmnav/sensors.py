@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from swarmnav.geometry import (
     PARALLEL,
@@ -217,55 +217,120 @@ def sense_all(
     """Fill every active drone's observations: beam returns and the followed drone's state."""
     n = pos.shape[0]
     nb = beam_angles.shape[0]
-    # cast_beams' scratch (one set: with PARALLEL, it would take one per thread)
-    ux = np.empty(nb)
-    uy = np.empty(nb)
-    seen = np.full(O[0].shape[0], -1, np.int64)
-    for i in prange(n):
-        leader_visible[i] = False
-        leader_position[i, 0] = 0.0
-        leader_position[i, 1] = 0.0
-        leader_velocity[i, 0] = 0.0
-        leader_velocity[i, 1] = 0.0
-        leader_heading[i] = 0.0
-        if not active[i]:
-            for b in range(nb):
-                ranges[i, b] = np.inf
-            continue
-        row = ranges[i]
-        cast_beams(
-            i,
-            pos,
-            heading,
-            present,
-            beam_angles,
-            sensor_range,
-            body_radius,
-            O,
-            D,
-            row,
-            ux,
-            uy,
-            seen,
-        )
+    # cast_beams' scratch, one set per chunk of drones (and thread, when parallel)
+    chunks = max(1, min(n, get_num_threads())) if PARALLEL else 1
+    for c in prange(chunks):
+        ux = np.empty(nb)
+        uy = np.empty(nb)
+        seen = np.full(O[0].shape[0], -1, np.int64)
+        for i in range(c * n // chunks, (c + 1) * n // chunks):
+            sense_one(
+                i,
+                step,
+                seed,
+                pos,
+                vel,
+                heading,
+                present,
+                active,
+                followed,
+                link_up,
+                sensor_up,
+                noise_std,
+                dropout,
+                beam_angles,
+                sensor_range,
+                neighbour_range,
+                body_radius,
+                O,
+                D,
+                ranges,
+                leader_visible,
+                leader_position,
+                leader_velocity,
+                leader_heading,
+                ux,
+                uy,
+                seen,
+            )
+
+
+@borrowing
+def sense_one(
+    i,
+    step,
+    seed,
+    pos,
+    vel,
+    heading,
+    present,
+    active,
+    followed,
+    link_up,
+    sensor_up,
+    noise_std,
+    dropout,
+    beam_angles,
+    sensor_range,
+    neighbour_range,
+    body_radius,
+    O,
+    D,
+    ranges,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ux,
+    uy,
+    seen,
+):
+    """Drone ``i``'s observations (``ux``, ``uy``, ``seen``: :func:`cast_beams`' scratch)."""
+    nb = beam_angles.shape[0]
+    leader_visible[i] = False
+    leader_position[i, 0] = 0.0
+    leader_position[i, 1] = 0.0
+    leader_velocity[i, 0] = 0.0
+    leader_velocity[i, 1] = 0.0
+    leader_heading[i] = 0.0
+    if not active[i]:
         for b in range(nb):
-            if not sensor_up[i]:
-                row[b] = np.inf
-                continue
-            if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
-                row[b] = np.inf
-                continue
-            if noise_std[i] > 0.0 and row[b] < np.inf:
-                r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
-                row[b] = np.inf if r > sensor_range else max(0.0, r)
-        j = followed[i]
-        if j >= 0 and active[j] and link_up[i]:
-            ddx = pos[j, 0] - pos[i, 0]
-            ddy = pos[j, 1] - pos[i, 1]
-            if ddx * ddx + ddy * ddy <= neighbour_range * neighbour_range:
-                leader_visible[i] = True
-                leader_position[i, 0] = ddx
-                leader_position[i, 1] = ddy
-                leader_velocity[i, 0] = vel[j, 0] - vel[i, 0]
-                leader_velocity[i, 1] = vel[j, 1] - vel[i, 1]
-                leader_heading[i] = heading[j]
+            ranges[i, b] = np.inf
+        return
+    row = ranges[i]
+    cast_beams(
+        i,
+        pos,
+        heading,
+        present,
+        beam_angles,
+        sensor_range,
+        body_radius,
+        O,
+        D,
+        row,
+        ux,
+        uy,
+        seen,
+    )
+    for b in range(nb):
+        if not sensor_up[i]:
+            row[b] = np.inf
+            continue
+        if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
+            row[b] = np.inf
+            continue
+        if noise_std[i] > 0.0 and row[b] < np.inf:
+            r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
+            row[b] = np.inf if r > sensor_range else max(0.0, r)
+    j = followed[i]
+    if j >= 0 and active[j] and link_up[i]:
+        ddx = pos[j, 0] - pos[i, 0]
+        ddy = pos[j, 1] - pos[i, 1]
+        if ddx * ddx + ddy * ddy <= neighbour_range * neighbour_range:
+            leader_visible[i] = True
+            leader_position[i, 0] = ddx
+            leader_position[i, 1] = ddy
+            leader_velocity[i, 0] = vel[j, 0] - vel[i, 0]
+            leader_velocity[i, 1] = vel[j, 1] - vel[i, 1]
+            leader_heading[i] = heading[j]
