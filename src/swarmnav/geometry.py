@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -203,6 +204,19 @@ def bin_boxes(boxes: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny:
 
 # Whether the per-drone loops (sensing, decisions) run on all cores. Results do not depend on
 # it: every drone's row is written by one iteration only, and noise is keyed, not drawn.
-# Off: on the 2-core machine this was measured on, numba's thread launch per call cost more
-# than it saved (N = 10,000 fleet: 120k against 135k agent-steps/s; paper: 3x slower).
-PARALLEL = False
+PARALLEL = True
+# Swarms smaller than this stay on one thread: starting numba's threads costs some
+# microseconds per loop, more than a few drones' work (`paper` ran 36k steps/s on one thread,
+# 26k on two; fleet N = 10,000 208k agent-steps/s on one, 352k on two).
+PARALLEL_FROM = 256
+# numba's thread count, frozen into the compiled code (numba.get_num_threads() inside a kernel
+# makes it uncacheable); it only decides how the drones are split, never a result
+THREADS = numba.config.NUMBA_NUM_THREADS
+
+
+@njit(cache=True)
+def chunk_count(n):
+    """Into how many chunks the per-drone loops split ``n`` drones (one chunk per thread)."""
+    if not PARALLEL or n < PARALLEL_FROM:
+        return 1
+    return min(n, THREADS)

@@ -18,13 +18,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import get_num_threads, njit, prange
+from numba import njit, prange
 
 from swarmnav.geometry import (
     PARALLEL,
     POLYGON,
     borrowing,
     cell_span,
+    chunk_count,
     inside_polygon,
     ray_circle,
     ray_outside,
@@ -216,48 +217,44 @@ def sense_all(
 ):
     """Fill every active drone's observations: beam returns and the followed drone's state."""
     n = pos.shape[0]
-    nb = beam_angles.shape[0]
-    # cast_beams' scratch, one set per chunk of drones (and thread, when parallel)
-    chunks = max(1, min(n, get_num_threads())) if PARALLEL else 1
+    chunks = chunk_count(n)
+    if chunks == 1:
+        _sense_chunk(0, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
+                     dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
+                     leader_position, leader_velocity, leader_heading)  # fmt: skip
+        return
+    # numba's parallel loops cannot take tuples of arrays in: the obstacles' and grid's arrays
+    # go in one by one and are tupled again inside
+    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
+    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
     for c in prange(chunks):
-        ux = np.empty(nb)
-        uy = np.empty(nb)
-        seen = np.full(O[0].shape[0], -1, np.int64)
-        for i in range(c * n // chunks, (c + 1) * n // chunks):
-            sense_one(
-                i,
-                step,
-                seed,
-                pos,
-                vel,
-                heading,
-                present,
-                active,
-                followed,
-                link_up,
-                sensor_up,
-                noise_std,
-                dropout,
-                beam_angles,
-                sensor_range,
-                neighbour_range,
-                body_radius,
-                O,
-                D,
-                ranges,
-                leader_visible,
-                leader_position,
-                leader_velocity,
-                leader_heading,
-                ux,
-                uy,
-                seen,
-            )
+        _sense_chunk(c * n // chunks, (c + 1) * n // chunks, step, seed, pos, vel, heading, present, active, followed,
+                     link_up, sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius,
+                     (kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems),
+                     (dx0, dy0, dcell, dnx, dny, dstart, ditems), ranges, leader_visible, leader_position,
+                     leader_velocity, leader_heading)  # fmt: skip
+
+
+@njit(cache=True)
+def _sense_chunk(first, last, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
+                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
+                 leader_position, leader_velocity, leader_heading):  # fmt: skip
+    """Drones ``first`` .. ``last - 1``, with one set of :func:`cast_beams`' scratch (per thread)."""
+    ux = np.empty(beam_angles.shape[0])
+    uy = np.empty(beam_angles.shape[0])
+    seen = np.full(O[0].shape[0], -1, np.int64)
+    for i in range(first, last):
+        sense_one(i, ux, uy, seen, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                  noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                  leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
 
 @borrowing
 def sense_one(
     i,
+    ux,
+    uy,
+    seen,
     step,
     seed,
     pos,
@@ -281,9 +278,6 @@ def sense_one(
     leader_position,
     leader_velocity,
     leader_heading,
-    ux,
-    uy,
-    seen,
 ):
     """Drone ``i``'s observations (``ux``, ``uy``, ``seen``: :func:`cast_beams`' scratch)."""
     nb = beam_angles.shape[0]

@@ -35,7 +35,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import get_num_threads, njit, prange
+from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers import register
@@ -58,7 +58,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.geometry import PARALLEL, borrowing, wrap_angle
+from swarmnav.geometry import PARALLEL, borrowing, chunk_count, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -946,34 +946,48 @@ def coaware_kernel(
     out_following,
 ):
     n = position.shape[0]
-    # one workspace per chunk of drones (and thread, when parallel)
-    chunks = max(1, min(n, get_num_threads())) if PARALLEL else 1
+    chunks = chunk_count(n)
+    if chunks == 1:
+        _decide_chunk(0, n, t, position, velocity, heading, destination, leader_visible, leader_position,
+                      leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                      out_velocity, out_mode, out_following)  # fmt: skip
+        return
     for c in prange(chunks):
-        W = new_workspace(beam_angles)
-        for i in range(c * n // chunks, (c + 1) * n // chunks):
-            if not active[i]:
-                continue
-            mode, following = formation_collision_coawareness(
-                i,
-                t,
-                position,
-                velocity,
-                heading,
-                destination,
-                leader_visible,
-                leader_position,
-                leader_velocity,
-                leader_heading,
-                ranges,
-                beam_angles,
-                config,
-                params,
-                memory,
-                W,
-                out_velocity,
-            )
-            out_mode[i] = mode
-            out_following[i] = following
+        _decide_chunk(c * n // chunks, (c + 1) * n // chunks, t, position, velocity, heading, destination,
+                      leader_visible, leader_position, leader_velocity, leader_heading, ranges, beam_angles, active,
+                      config, params, memory, out_velocity, out_mode, out_following)  # fmt: skip
+
+
+@njit(cache=True)
+def _decide_chunk(first, last, t, position, velocity, heading, destination, leader_visible, leader_position,
+                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
+                  out_mode, out_following):  # fmt: skip
+    """Algorithm 1 for drones ``first`` .. ``last - 1``, with one :class:`Workspace` (per thread)."""
+    W = new_workspace(beam_angles)
+    for i in range(first, last):
+        if not active[i]:
+            continue
+        mode, following = formation_collision_coawareness(
+            i,
+            t,
+            position,
+            velocity,
+            heading,
+            destination,
+            leader_visible,
+            leader_position,
+            leader_velocity,
+            leader_heading,
+            ranges,
+            beam_angles,
+            config,
+            params,
+            memory,
+            W,
+            out_velocity,
+        )
+        out_mode[i] = mode
+        out_following[i] = following
 
 
 @register
