@@ -8,7 +8,8 @@ import pytest
 
 import swarmnav
 from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, predict_mover
-from swarmnav.controllers.edges import a1_a2, beam_directions, detect_edges, hit_points, merge_close_obstacles
+from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles
+from swarmnav.geometry import beam_directions
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 

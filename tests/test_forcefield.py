@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from swarmnav.controllers.base import DroneConfig
-from swarmnav.controllers.edges import beam_directions
 from swarmnav.controllers.forcefield import Forcefield, _repulsion, repulsive_field
+from swarmnav.geometry import beam_directions
 from swarmnav.scenarios.model import Scenario
 from swarmnav.testing import decide, observation, obstacles_from, scan
 

@@ -124,6 +124,16 @@ def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
 
 
 @njit(cache=True)
+def beam_directions(beta):
+    """cos and sin of every beam angle, (2, beams): computed once, not per drone and step."""
+    out = np.empty((2, beta.shape[0]))
+    for b in range(beta.shape[0]):
+        out[0, b] = math.cos(beta[b])
+        out[1, b] = math.sin(beta[b])
+    return out
+
+
+@njit(cache=True)
 def wrap_angle(a):
     """The angle in [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi

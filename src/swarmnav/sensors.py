@@ -23,6 +23,7 @@ from numba import njit, prange
 from swarmnav.geometry import (
     PARALLEL,
     POLYGON,
+    beam_directions,
     borrowing,
     cell_span,
     chunk_count,
@@ -109,13 +110,16 @@ def cast_beams(
     O,
     D,
     out,
+    directions,
     ux,
     uy,
     seen,
 ):
     """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit).
 
-    ``ux``, ``uy`` (beams) and ``seen`` (obstacles) are scratch; ``seen[k] == i`` marks an
+    ``directions`` (2, beams) holds the cos and sin of every beam angle
+    (:func:`~swarmnav.controllers.edges.beam_directions`); ``ux``, ``uy`` (beams) and ``seen``
+    (obstacles) are scratch; ``seen[k] == i`` marks an
     obstacle already cast against (it may sit in several cells), so ``seen`` must not hold
     ``i`` for any obstacle when the call starts (fresh: -1).
     """
@@ -124,11 +128,14 @@ def cast_beams(
     px = pos[i, 0]
     py = pos[i, 1]
     nb = beam_angles.shape[0]
+    # beam b's direction is the heading turned by beam_angles[b]: a rotation of the beam's
+    # (cos, sin), computed once, instead of two trigonometric calls per beam and drone
+    ch = math.cos(heading[i])
+    sh = math.sin(heading[i])
     for b in range(nb):
         out[b] = np.inf
-        a = heading[i] + beam_angles[b]
-        ux[b] = math.cos(a)
-        uy[b] = math.sin(a)
+        ux[b] = ch * directions[0, b] - sh * directions[1, b]
+        uy[b] = sh * directions[0, b] + ch * directions[1, b]
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
     if O[0].shape[0] == 0:
         iy1 = iy0 - 1  # no obstacles: the grid only holds drones
@@ -218,8 +225,8 @@ def sense_all(
     """Fill every active drone's observations: beam returns and the followed drone's state."""
     n = pos.shape[0]
     chunks = chunk_count(n)
-    if chunks == 1:
-        _sense_chunk(0, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
+    if chunks == 1:  # no threads to start (0 * n: numba would compile _sense_chunk again for a literal 0)
+        _sense_chunk(0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
                      dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
                      leader_position, leader_velocity, leader_heading)  # fmt: skip
         return
@@ -240,18 +247,20 @@ def _sense_chunk(first, last, step, seed, pos, vel, heading, present, active, fo
                  dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
                  leader_position, leader_velocity, leader_heading):  # fmt: skip
     """Drones ``first`` .. ``last - 1``, with one set of :func:`cast_beams`' scratch (per thread)."""
+    directions = beam_directions(beam_angles)
     ux = np.empty(beam_angles.shape[0])
     uy = np.empty(beam_angles.shape[0])
     seen = np.full(O[0].shape[0], -1, np.int64)
     for i in range(first, last):
-        sense_one(i, ux, uy, seen, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                  noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+        sense_one(i, directions, ux, uy, seen, step, seed, pos, vel, heading, present, active, followed, link_up,
+                  sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
                   leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
 
 @borrowing
 def sense_one(
     i,
+    directions,
     ux,
     uy,
     seen,
@@ -279,7 +288,7 @@ def sense_one(
     leader_velocity,
     leader_heading,
 ):
-    """Drone ``i``'s observations (``ux``, ``uy``, ``seen``: :func:`cast_beams`' scratch)."""
+    """Drone ``i``'s observations (``directions``, ``ux``, ``uy``, ``seen``: as :func:`cast_beams`)."""
     nb = beam_angles.shape[0]
     leader_visible[i] = False
     leader_position[i, 0] = 0.0
@@ -303,6 +312,7 @@ def sense_one(
         O,
         D,
         row,
+        directions,
         ux,
         uy,
         seen,

@@ -50,7 +50,6 @@ from swarmnav.controllers.base import (
 )
 from swarmnav.controllers.common import approach_speed, slot_behind, unit
 from swarmnav.controllers.edges import (
-    beam_directions,
     detect_edges,
     free_way,
     hit_points,
@@ -58,7 +57,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.geometry import PARALLEL, borrowing, chunk_count, wrap_angle
+from swarmnav.geometry import PARALLEL, beam_directions, borrowing, chunk_count, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -947,8 +946,8 @@ def coaware_kernel(
 ):
     n = position.shape[0]
     chunks = chunk_count(n)
-    if chunks == 1:
-        _decide_chunk(0, n, t, position, velocity, heading, destination, leader_visible, leader_position,
+    if chunks == 1:  # no threads to start (0 * n: numba would compile _decide_chunk again for a literal 0)
+        _decide_chunk(0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
                       leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
                       out_velocity, out_mode, out_following)  # fmt: skip
         return

@@ -70,16 +70,6 @@ def detect_edges(
     return n
 
 
-@njit(cache=True)
-def beam_directions(beta):
-    """cos and sin of every beam angle, (2, beams): computed once per step, not per drone."""
-    out = np.empty((2, beta.shape[0]))
-    for b in range(beta.shape[0]):
-        out[0, b] = math.cos(beta[b])
-        out[1, b] = math.sin(beta[b])
-    return out
-
-
 @borrowing
 def hit_points(r, directions, out):
     """``out`` (2, beams) = each beam's hit relative to the drone, heading along x (inf or nan

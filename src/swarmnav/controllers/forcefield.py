@@ -32,12 +32,12 @@ from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledC
 from swarmnav.controllers.common import approach_speed, slot_behind
 from swarmnav.controllers.edges import (
     _point,
-    beam_directions,
     detect_edges,
     hit_points,
     mask_leader,
     merge_close_obstacles,
 )
+from swarmnav.geometry import beam_directions
 
 MAX_GROUPS = 64
 
