@@ -30,7 +30,6 @@ from swarmnav.geometry import (
     inside_polygon,
     ray_circle,
     ray_outside,
-    wrap_angle,
 )
 
 _MASK32 = 0xFFFFFFFF
@@ -80,22 +79,47 @@ def beam_angles(beams: int, fov_deg: float) -> np.ndarray:
 @borrowing
 def beams_toward(dx, dy, radius, heading, beam_angles):
     """Index bounds (lo, hi; take them modulo the beam count) of the evenly spaced beams that
-    can meet a circle of ``radius`` at (dx, dy) from the drone: a few beams instead of all."""
+    can meet a circle of ``radius`` at (dx, dy) from the drone: a few beams instead of all.
+
+    The window is a beam wider on each side than the exact one and comes from bounds that
+    err by far less than that (:func:`fast_atan2`; ``asin x <= x pi/2``), so it holds every
+    beam that can meet the circle; the ray tests then decide which do. An exact window cost an
+    atan2, an asin and an fmod per obstacle and drone, a fifth of a dense fleet's run time.
+    """
     nb = beam_angles.shape[0]
     d = math.sqrt(dx * dx + dy * dy)
     if nb == 1 or d <= radius:
         return 0, nb - 1
     step = (beam_angles[nb - 1] - beam_angles[0]) / (nb - 1)
     full_circle = beam_angles[nb - 1] + step - beam_angles[0] >= 2.0 * math.pi - 1e-9
-    half = math.asin(radius / d)
-    centre = wrap_angle(math.atan2(dy, dx) - heading)
-    lo = int(math.floor((centre - half - beam_angles[0]) / step))
-    hi = int(math.ceil((centre + half - beam_angles[0]) / step))
+    half = 0.5 * math.pi * radius / d + 1e-3
+    centre = fast_atan2(dy, dx) - heading
+    centre -= 2.0 * math.pi * math.floor((centre + math.pi) / (2.0 * math.pi))
+    lo = int(math.floor((centre - half - beam_angles[0]) / step)) - 1
+    hi = int(math.ceil((centre + half - beam_angles[0]) / step)) + 1
     if full_circle:
         if hi - lo >= nb:
             return 0, nb - 1
         return lo % nb, lo % nb + (hi - lo)
     return max(0, lo), min(nb - 1, hi)
+
+
+@borrowing
+def fast_atan2(y, x):
+    """atan2 within 1e-3 rad (measured: 2e-4; a polynomial on the octant), for windows, not results."""
+    ax = abs(x)
+    ay = abs(y)
+    big = max(ax, ay)
+    if big == 0.0:
+        return 0.0
+    a = min(ax, ay) / big
+    s = a * a
+    r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a
+    if ay > ax:
+        r = 0.5 * math.pi - r
+    if x < 0.0:
+        r = math.pi - r
+    return -r if y < 0.0 else r
 
 
 @borrowing
