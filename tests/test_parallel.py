@@ -1,0 +1,85 @@
+"""Splitting the drones into chunks, one per thread, changes nothing: the parallel kernels
+give, bit for bit, what a single chunk gives (on a fleet large enough to be split)."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import swarmnav
+from swarmnav import engine
+from swarmnav.controllers.coaware import _decide_chunk, coaware_kernel
+from swarmnav.drones import ACTIVE, LOST
+from swarmnav.geometry import THREADS, bin_points, chunk_count
+from swarmnav.sensors import _sense_chunk, sense_all
+
+N = 400
+
+pytestmark = pytest.mark.skipif(THREADS < 2, reason="one thread: the drones are never split")
+
+
+@pytest.fixture(scope="module")
+def fleet_state():
+    """advance()'s arguments at the start of its second chunk of steps (the queues forming)."""
+    captured = []
+    real = engine.advance
+
+    def spy(first, last, *args):
+        if first > 0 and not captured:
+            captured.append(copy.deepcopy(args))
+        return real(first, last, *args)
+
+    scn = swarmnav.load_scenario("fleet", [f"swarm.count={N}", "obstacle_field.count=300", "duration=20"])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(engine, "advance", spy)
+        swarmnav.simulate(scn, seed=3)
+    assert captured, "the run ended within one chunk of steps"
+    return captured[0]
+
+
+def test_the_fleet_is_split(fleet_state):
+    assert chunk_count(N) > 1
+
+
+def test_sensing_does_not_depend_on_the_split(fleet_state):
+    params, memory, _, _, _, seed, dt, _, S, O, G, _, _, X, *_ = fleet_state
+    designated, reattach, beam_angles, dropout, sensor_range, neighbour_range, half_width = fleet_state[17:24]
+    pos, vel, heading, status = S[0], S[1], S[2], S[4]
+    followed, link_up, sensor_up, noise_std = S[11], S[13], S[14], S[15]
+    present = status != LOST
+    active = status == ACTIVE
+    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
+    bin_points(pos, present, *D)
+    args = (7, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, 0.1, beam_angles,
+            sensor_range, neighbour_range, half_width, O, D)  # fmt: skip
+    split = [np.full_like(a, -1) for a in X]
+    whole = [np.full_like(a, -1) for a in X]
+    sense_all(*args, *split)
+    _sense_chunk(0, N, *args, *whole)
+    assert np.isfinite(whole[0]).any()
+    for a, b in zip(split, whole, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_decisions_do_not_depend_on_the_split(fleet_state):
+    params, memory, out_v, out_m, out_f, _, dt, _, S, _, _, _, _, X, *_ = fleet_state
+    beam_angles = fleet_state[19]
+    destination, config = fleet_state[24], fleet_state[25]
+    ranges, lvis, lpos, lvel, lhead = X
+    active = S[4] == ACTIVE
+    inputs = (300 * dt, S[0], S[1], S[2], destination, lvis, lpos, lvel, lhead, ranges, beam_angles, active, config,
+              params)  # fmt: skip
+    results = []
+    for decide in ("split", "whole"):
+        mem = memory.copy()
+        outs = (np.zeros_like(out_v), np.zeros_like(out_m), np.zeros_like(out_f))
+        if decide == "split":
+            coaware_kernel(*inputs, mem, *outs)
+        else:
+            _decide_chunk(0, N, *inputs, mem, *outs)
+        results.append((mem, *outs))
+    assert np.abs(results[1][1]).sum() > 0
+    for a, b in zip(*results, strict=True):
+        assert np.array_equal(a, b, equal_nan=True)
