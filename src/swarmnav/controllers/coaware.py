@@ -118,6 +118,12 @@ class CoawareParams(ControllerParams):
         1.5, gt=0, description="only a return no wider than this (m) is followed as a possible moving drone"
     )
     moving_speed: float = Field(1.0, ge=0, description="a return whose estimated speed is below this stands still, m/s")
+    body_memory: float = Field(
+        0.0,
+        ge=0,
+        description="a drone-sized return that drops out of the scan (it fell between two beams) is put back "
+        "where it was last seen, moved on at its estimated velocity, for this long (0: off), s",
+    )
     leader_gap: float = Field(
         3.0,
         ge=0,
@@ -185,6 +191,7 @@ class CoawareParams(ControllerParams):
 
 # per-drone memory
 SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, NEAR_X, NEAR_Y, NEAR_T = range(7)
+BODY_X, BODY_Y, BODY_VX, BODY_VY, BODY_T = range(7, 12)
 LEFT, RIGHT = 1.0, -1.0
 
 MAX_GROUPS = 64
@@ -243,6 +250,17 @@ def usable_returns(r, valid, limit, out, out_valid):
     for b in range(r.shape[0]):
         out_valid[b] = valid[b] and r[b] < limit
         out[b] = r[b] if out_valid[b] else np.inf
+
+
+@borrowing
+def first_extreme(values, n, sign):
+    """Index of the first largest (``sign`` 1) or smallest (-1) of ``values[:n]``, as
+    ``np.argmax``/``np.argmin`` (which are not for functions compiled without reference counting)."""
+    best = 0
+    for q in range(1, n):
+        if sign * values[q] > sign * values[best]:
+            best = q
+    return best
 
 
 @borrowing
@@ -372,8 +390,8 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     # a goal beyond the edge of the view, past an obstacle that runs out of view on that side,
     # is taken as blocked by it: nothing says the obstacle ends before the goal's bearing
     if blocker < 0 and k > 0:
-        top = np.argmax(i_hi[:k])
-        bottom = np.argmin(i_lo[:k])
+        top = first_extreme(i_hi, k, 1.0)
+        bottom = first_extreme(i_lo, k, -1.0)
         if goal > i_hi[top] and c_last[m - 1] == nb - 1 and not c_lv[m - 1] and goal > beta[nb - 1]:
             blocker = top
         elif goal < i_lo[bottom] and c_first[0] == 0 and not c_rv[0] and goal < beta[0]:
@@ -386,7 +404,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     q = blocker
     if i_lo[q] <= -math.pi and i_hi[q] >= math.pi:
         # surrounded: back away from the nearest return
-        b_near = np.argmin(rr)
+        b_near = first_extreme(rr, rr.shape[0], -1.0)
         return wrap_angle(beta[b_near] + math.pi), i_near[q], memory[SIDE], True
     left = i_hi[q]
     right = i_lo[q]
@@ -529,10 +547,11 @@ def formation_collision_coawareness(
     valid = W.valid
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
     predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
+    remember_body(px, py, h, r, beta, valid, config, params, mem, t, W.scan)
     r = W.scan
     usable_returns(r, valid, np.inf, W.returns, valid)
     rr = W.returns
-    D_obstacle = rr.min()  # rr is inf wherever a return is not valid
+    D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
     obstacle_probable = D_obstacle < np.inf
     E_collision = config.collision_radius - D_obstacle
     goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
@@ -679,6 +698,52 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
         if not valid[b] or d < scan[b]:
             scan[b] = d
             valid[b] = True
+
+
+@borrowing
+def remember_body(px, py, h, r, beta, valid, config, params, mem, t, scan):
+    """A drone's body falls between two beams beyond a few metres (0.5 m between 31 beams over
+    180 degrees: beyond 4.8 m), so it flickers in and out of the scan from step to step, and
+    the stopping-distance limit with it. The nearest return, when drone-sized, is remembered
+    where it was seen (with its velocity when seen the step before); while no drone-sized
+    return is nearest, it is put back into ``scan`` at the beam nearest to where it will be
+    now, for ``body_memory`` seconds."""
+    if params.body_memory <= 0.0:
+        return
+    nb = r.shape[0]
+    b_near = -1
+    for b in range(nb):
+        if valid[b] and r[b] < np.inf and (b_near < 0 or r[b] < r[b_near]):
+            b_near = b
+    if b_near >= 0 and drone_sized(r, beta, valid, b_near, params.mover_size):
+        a = h + beta[b_near]
+        qx = px + r[b_near] * math.cos(a)
+        qy = py + r[b_near] * math.sin(a)
+        vx = vy = 0.0
+        if abs(t - config.dt - mem[BODY_T]) < 1e-6 * config.dt:
+            vx = (qx - mem[BODY_X]) / config.dt
+            vy = (qy - mem[BODY_Y]) / config.dt
+            if math.hypot(vx, vy) > 2.0 * config.max_speed:  # another body: its velocity is unknown
+                vx = vy = 0.0
+        mem[BODY_X] = qx
+        mem[BODY_Y] = qy
+        mem[BODY_VX] = vx
+        mem[BODY_VY] = vy
+        mem[BODY_T] = t
+        return
+    age = t - mem[BODY_T]
+    if age > params.body_memory:
+        return
+    ex = mem[BODY_X] + age * mem[BODY_VX] - px
+    ey = mem[BODY_Y] + age * mem[BODY_VY] - py
+    d = math.hypot(ex, ey)
+    if d > config.sensor_range:
+        return
+    step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
+    b = int(round((wrap_angle(math.atan2(ey, ex) - h) - beta[0]) / step))
+    if 0 <= b < nb and (not valid[b] or d < scan[b]):
+        scan[b] = d
+        valid[b] = True
 
 
 @borrowing
@@ -996,13 +1061,14 @@ class Coaware(CompiledController):
     name = "coaware"
     Params = CoawareParams
     kernel = coaware_kernel
-    memory_width = 7
+    memory_width = 12
 
     def reset(self, n_drones, config) -> None:
         super().reset(n_drones, config)
         self.memory[:, LAST_BLOCKED] = -np.inf
         self.memory[:, LEADER_HEADING] = np.nan
         self.memory[:, NEAR_T] = -np.inf
+        self.memory[:, BODY_T] = -np.inf
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]
