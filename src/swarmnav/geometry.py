@@ -23,7 +23,9 @@ INF = np.inf
 
 # The decorator of the hot path's functions that only read and write arrays they are handed:
 # they never allocate an array and never return one (numba refuses the first at compile time;
-# the second would free an array its caller still holds, so keep to it). Compiled without
+# the second would free an array its caller still holds, so keep to it), and call no numpy
+# function or method (numba compiles those with the caller's settings, and some, such as
+# ``a.min()``, then fail to compile, depending on what was compiled first). Compiled without
 # numba's reference counting, which otherwise increments and decrements the count of every
 # array argument on each call: that was a third of `paper`'s run time (benchmarks/RESULTS.md).
 borrowing = njit(cache=True, _nrt=False)

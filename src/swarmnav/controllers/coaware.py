@@ -118,12 +118,6 @@ class CoawareParams(ControllerParams):
         1.5, gt=0, description="only a return no wider than this (m) is followed as a possible moving drone"
     )
     moving_speed: float = Field(1.0, ge=0, description="a return whose estimated speed is below this stands still, m/s")
-    body_memory: float = Field(
-        0.0,
-        ge=0,
-        description="a drone-sized return that drops out of the scan (it fell between two beams) is put back "
-        "where it was last seen, moved on at its estimated velocity, for this long (0: off), s",
-    )
     leader_gap: float = Field(
         3.0,
         ge=0,
@@ -191,7 +185,6 @@ class CoawareParams(ControllerParams):
 
 # per-drone memory
 SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, NEAR_X, NEAR_Y, NEAR_T = range(7)
-BODY_X, BODY_Y, BODY_VX, BODY_VY, BODY_T = range(7, 12)
 LEFT, RIGHT = 1.0, -1.0
 
 MAX_GROUPS = 64
@@ -547,7 +540,6 @@ def formation_collision_coawareness(
     valid = W.valid
     mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
     predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
-    remember_body(px, py, h, r, beta, valid, config, params, mem, t, W.scan)
     r = W.scan
     usable_returns(r, valid, np.inf, W.returns, valid)
     rr = W.returns
@@ -698,52 +690,6 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
         if not valid[b] or d < scan[b]:
             scan[b] = d
             valid[b] = True
-
-
-@borrowing
-def remember_body(px, py, h, r, beta, valid, config, params, mem, t, scan):
-    """A drone's body falls between two beams beyond a few metres (0.5 m between 31 beams over
-    180 degrees: beyond 4.8 m), so it flickers in and out of the scan from step to step, and
-    the stopping-distance limit with it. The nearest return, when drone-sized, is remembered
-    where it was seen (with its velocity when seen the step before); while no drone-sized
-    return is nearest, it is put back into ``scan`` at the beam nearest to where it will be
-    now, for ``body_memory`` seconds."""
-    if params.body_memory <= 0.0:
-        return
-    nb = r.shape[0]
-    b_near = -1
-    for b in range(nb):
-        if valid[b] and r[b] < np.inf and (b_near < 0 or r[b] < r[b_near]):
-            b_near = b
-    if b_near >= 0 and drone_sized(r, beta, valid, b_near, params.mover_size):
-        a = h + beta[b_near]
-        qx = px + r[b_near] * math.cos(a)
-        qy = py + r[b_near] * math.sin(a)
-        vx = vy = 0.0
-        if abs(t - config.dt - mem[BODY_T]) < 1e-6 * config.dt:
-            vx = (qx - mem[BODY_X]) / config.dt
-            vy = (qy - mem[BODY_Y]) / config.dt
-            if math.hypot(vx, vy) > 2.0 * config.max_speed:  # another body: its velocity is unknown
-                vx = vy = 0.0
-        mem[BODY_X] = qx
-        mem[BODY_Y] = qy
-        mem[BODY_VX] = vx
-        mem[BODY_VY] = vy
-        mem[BODY_T] = t
-        return
-    age = t - mem[BODY_T]
-    if age > params.body_memory:
-        return
-    ex = mem[BODY_X] + age * mem[BODY_VX] - px
-    ey = mem[BODY_Y] + age * mem[BODY_VY] - py
-    d = math.hypot(ex, ey)
-    if d > config.sensor_range:
-        return
-    step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
-    b = int(round((wrap_angle(math.atan2(ey, ex) - h) - beta[0]) / step))
-    if 0 <= b < nb and (not valid[b] or d < scan[b]):
-        scan[b] = d
-        valid[b] = True
 
 
 @borrowing
@@ -1061,14 +1007,13 @@ class Coaware(CompiledController):
     name = "coaware"
     Params = CoawareParams
     kernel = coaware_kernel
-    memory_width = 12
+    memory_width = 7
 
     def reset(self, n_drones, config) -> None:
         super().reset(n_drones, config)
         self.memory[:, LAST_BLOCKED] = -np.inf
         self.memory[:, LEADER_HEADING] = np.nan
         self.memory[:, NEAR_T] = -np.inf
-        self.memory[:, BODY_T] = -np.inf
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]
