@@ -38,7 +38,9 @@ scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.coun
                                        f"arena.height={side}", f"duration={steps * 0.05}", f"record_every={every}"])
 r = swarmnav.simulate(scn, seed=1)
 m_ = r.metrics
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+# VmHWM is this process's own peak; getrusage's ru_maxrss also counts the parent's at the fork
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM")]
+rss = int(hwm[0].split()[1]) / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss}))
 """
 
