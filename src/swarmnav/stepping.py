@@ -43,6 +43,7 @@ COMPILED = {cls.name: cls for cls in (Direct, Coaware, Forcefield)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all three
 _KERNEL_OF_PARAMS = {cls.ParamsTuple: cls.kernel for cls in COMPILED.values()}
+PARAMS_ARG = 13  # where a kernel takes its parameter tuple
 
 # why advance() stopped
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
@@ -61,113 +62,19 @@ def _event(E, step, kind, drone, other, value):
     ev_count[0] = e + 1
 
 
-def decide(
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
-    """The decisions of the built-in controller whose parameter tuple ``params`` is (its
-    kernel, see :class:`~swarmnav.controllers.base.CompiledController`)."""
-    _KERNEL_OF_PARAMS[type(params)](
-        t,
-        position,
-        velocity,
-        heading,
-        destination,
-        leader_visible,
-        leader_position,
-        leader_velocity,
-        leader_heading,
-        ranges,
-        beam_angles,
-        active,
-        config,
-        params,
-        memory,
-        out_velocity,
-        out_mode,
-        out_following,
-    )
+def decide(*kernel_args):
+    """The decisions of the built-in controller whose parameter tuple ``params`` is, given the
+    arguments of its kernel (``t, position, ..., config, params, memory, out_velocity,
+    out_mode, out_following``; see :class:`~swarmnav.controllers.base.CompiledController`)."""
+    _KERNEL_OF_PARAMS[type(kernel_args[PARAMS_ARG])](*kernel_args)
 
 
 @overload(decide)
-def _decide_compiled(
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
-    kernel = _KERNEL_OF_PARAMS[params.instance_class]
+def _decide_compiled(*kernel_args):
+    kernel = _KERNEL_OF_PARAMS[kernel_args[PARAMS_ARG].instance_class]
 
-    def impl(
-        t,
-        position,
-        velocity,
-        heading,
-        destination,
-        leader_visible,
-        leader_position,
-        leader_velocity,
-        leader_heading,
-        ranges,
-        beam_angles,
-        active,
-        config,
-        params,
-        memory,
-        out_velocity,
-        out_mode,
-        out_following,
-    ):
-        kernel(
-            t,
-            position,
-            velocity,
-            heading,
-            destination,
-            leader_visible,
-            leader_position,
-            leader_velocity,
-            leader_heading,
-            ranges,
-            beam_angles,
-            active,
-            config,
-            params,
-            memory,
-            out_velocity,
-            out_mode,
-            out_following,
-        )
+    def impl(*kernel_args):
+        kernel(*kernel_args)
 
     return impl
 
