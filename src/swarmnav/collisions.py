@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from swarmnav.geometry import borrowing, cell_of, signed_distance
 
@@ -106,7 +105,7 @@ def nearest_obstacle(
     return best, count
 
 
-@njit(cache=True)
+@borrowing
 def check_contacts(
     step,
     pos,
@@ -120,14 +119,14 @@ def check_contacts(
     clearance_out,
     separation_out,
     E,
+    touching,
 ):
     """Count new contacts as events; return the step's (min obstacle clearance, min separation)
-    and the counts of new obstacle and drone collisions."""
+    and the counts of new obstacle and drone collisions (``touching``: scratch of ``SLOTS``)."""
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     n = pos.shape[0]
     radius = body_width / 2.0
-    touching = np.empty(SLOTS, np.int64)
     min_clear = np.inf
     min_sep = np.inf
     new_obstacle = 0

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from swarmnav.geometry import wrap_angle
+from swarmnav.geometry import borrowing, wrap_angle
 from swarmnav.scenarios.model import DroneSpec
 
 # drone status codes
@@ -76,7 +76,7 @@ def propulsion_power(v, P0, Pi, U_tip, v0, d0, rho, s, A):
     return blade + induced + parasite
 
 
-@njit(cache=True, parallel=False)
+@borrowing
 def integrate(dt, command, active, pos, vel, heading, speed, energy, path_length, p):
     """Advance every active drone by one step toward its commanded velocity."""
     n = pos.shape[0]

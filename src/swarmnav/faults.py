@@ -11,9 +11,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from swarmnav.drones import ACTIVE, LOST, STUCK
+from swarmnav.geometry import borrowing
 from swarmnav.scenarios.model import Scenario
 
 FAULT_KINDS = ("lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck")
@@ -40,7 +40,7 @@ def fault_table(scn: Scenario) -> tuple[np.ndarray, ...]:
     return start, drone, kind, end, value
 
 
-@njit(cache=True)
+@borrowing
 def apply_faults(
     step,
     f_start,
@@ -64,9 +64,10 @@ def apply_faults(
 ):
     """Set this step's fault state; returns True when some drone's status changed."""
     changed = False
-    link_up[:] = True
-    sensor_up[:] = True
-    noise_std[:] = base_noise
+    for i in range(status.shape[0]):
+        link_up[i] = True
+        sensor_up[i] = True
+        noise_std[i] = base_noise[i]
     for q in range(f_start.shape[0]):
         i = f_drone[q]
         kind = f_kind[q]
@@ -107,7 +108,7 @@ def apply_faults(
     return changed
 
 
-@njit(cache=True)
+@borrowing
 def queue_links(status, designated, reattach, followed, metric_leader):
     """Recompute, after a status change, whom each drone tracks and whom the metrics measure
     it against: the nearest active drone ahead in its queue. Without ``reattach`` (the paper's

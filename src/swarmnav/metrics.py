@@ -28,6 +28,8 @@ import math
 import numpy as np
 from numba import njit
 
+from swarmnav.geometry import borrowing
+
 # columns of the per-drone accumulator
 D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR = range(8)
 PER_DRONE_COLUMNS = 8
@@ -50,7 +52,7 @@ def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
     return per_drone, scalars
 
 
-@njit(cache=True)
+@borrowing
 def note_fault(step, scalars):
     """A fault began at ``step``: from now on, time how long the formation takes to recover."""
     scalars[LAST_FAULT] = step

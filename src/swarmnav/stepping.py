@@ -17,17 +17,18 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 from numba.extending import overload
 
-from swarmnav.collisions import check_contacts
+from swarmnav.collisions import SLOTS, check_contacts
 from swarmnav.controllers.base import LOST_MODE, MODES, STUCK_MODE
 from swarmnav.controllers.coaware import Coaware
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import ACTIVE, LOST, integrate
 from swarmnav.faults import apply_faults, queue_links
-from swarmnav.geometry import bin_points
+from swarmnav.geometry import bin_points, borrowing
 from swarmnav.metrics import accumulate, note_fault
 from swarmnav.sensors import sense_all
 
@@ -49,7 +50,7 @@ PARAMS_ARG = 13  # where a kernel takes its parameter tuple
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
 
 
-@njit(cache=True)
+@borrowing
 def _event(E, step, kind, drone, other, value):
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     e = ev_count[0]
@@ -195,7 +196,19 @@ def finish_step(
     bin_points(pos, present, *D)
     obstacle_slots, drone_slots, clearance, separation = K
     min_clear, min_sep, hits_o, hits_d = check_contacts(
-        step + 1, pos, present, active, width, O, D, obstacle_slots, drone_slots, clearance, separation, E
+        step + 1,
+        pos,
+        present,
+        active,
+        width,
+        O,
+        D,
+        obstacle_slots,
+        drone_slots,
+        clearance,
+        separation,
+        E,
+        np.empty(SLOTS, np.int64),
     )
     # arrivals (SPEC §3), in queue order so that a whole queue can arrive in one step
     everyone = True
@@ -242,7 +255,7 @@ def finish_step(
     return everyone or not any_active
 
 
-@njit(cache=True)
+@borrowing
 def record(t, S, R):
     """Snapshot every drone into the recording buffers (grown by the caller when full)."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,

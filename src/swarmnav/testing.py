@@ -160,7 +160,19 @@ def score_trajectory(
         bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
         grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
         mc, ms, ho, hd = check_contacts(
-            k, pos, present, present, width, obstacles.kernel_args(), grid, o_slots, d_slots, clear, sep, events
+            k,
+            pos,
+            present,
+            present,
+            width,
+            obstacles.kernel_args(),
+            grid,
+            o_slots,
+            d_slots,
+            clear,
+            sep,
+            events,
+            np.empty(SLOTS, np.int64),
         )
         accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
