@@ -142,10 +142,10 @@ def cast_beams(
     """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit).
 
     ``directions`` (2, beams) holds the cos and sin of every beam angle
-    (:func:`~swarmnav.controllers.edges.beam_directions`); ``ux``, ``uy`` (beams) and ``seen``
-    (obstacles) are scratch; ``seen[k] == i`` marks an
-    obstacle already cast against (it may sit in several cells), so ``seen`` must not hold
-    ``i`` for any obstacle when the call starts (fresh: -1).
+    (:func:`~swarmnav.geometry.beam_directions`); ``ux``, ``uy`` (beams) and ``seen``
+    (obstacles) are scratch; ``seen[k] == i`` marks an obstacle already cast against (it may
+    sit in several cells), so ``seen`` must not hold ``i`` for any obstacle when the call
+    starts (fresh: -1).
     """
     ox0, oy0, ocell, onx, ony, ostart, oitems = O[6], O[7], O[8], O[9], O[10], O[11], O[12]
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
