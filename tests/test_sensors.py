@@ -1,10 +1,15 @@
 """Range-sensor noise and dropout statistics, and neighbour sensing."""
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import swarmnav
-from swarmnav.sensors import beam_angles, hash_normal, hash_uniform
+from swarmnav.geometry import ray_circle
+from swarmnav.sensors import beam_angles, beams_toward, fast_atan2, hash_normal, hash_uniform
 
 
 def test_beam_fan():
@@ -63,3 +68,30 @@ def test_noise_has_the_configured_spread():
 def test_dropout_fraction():
     dropped = np.isinf(_sensed(dropout=0.25)).mean()
     assert dropped == pytest.approx(0.25, abs=0.04)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    dx=st.floats(-60, 60),
+    dy=st.floats(-60, 60),
+    radius=st.floats(0.05, 20),
+    heading=st.floats(-10, 10),
+    beams=st.sampled_from([1, 2, 7, 31, 64, 360]),
+    fov=st.sampled_from([90.0, 180.0, 270.0, 360.0]),
+)
+def test_beam_window_holds_every_beam_that_meets_the_circle(dx, dy, radius, heading, beams, fov):
+    # beams_toward's window comes from approximate bounds; the ray tests rely on it holding
+    # every beam that can hit, or returns would be lost
+    angles = beam_angles(beams, fov)
+    lo, hi = beams_toward(dx, dy, radius, heading, angles)
+    window = {b % beams for b in range(lo, hi + 1)}
+    for b in range(beams):
+        a = heading + angles[b]
+        if np.isfinite(ray_circle(0.0, 0.0, math.cos(a), math.sin(a), dx, dy, radius)):
+            assert b in window
+
+
+def test_fast_atan2_is_within_its_bound():
+    rng = np.random.default_rng(0)
+    for y, x in rng.normal(size=(20000, 2)) * 10.0 ** rng.uniform(-3, 3, size=(20000, 2)):
+        assert abs(fast_atan2(y, x) - math.atan2(y, x)) < 1e-3

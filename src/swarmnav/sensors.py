@@ -101,7 +101,17 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
         if hi - lo >= nb:
             return 0, nb - 1
         return lo % nb, lo % nb + (hi - lo)
-    return max(0, lo), min(nb - 1, hi)
+    # a field of view wider than 180 degrees can meet the window on both sides of the back
+    # seam (+-180 degrees): the hull of the window and its copies a turn either way
+    first, last = nb, -1
+    turn = int(round(2.0 * math.pi / step))
+    for shift in (-turn, 0, turn):
+        a = max(0, lo + shift - 1)
+        b = min(nb - 1, hi + shift + 1)
+        if a <= b:
+            first = min(first, a)
+            last = max(last, b)
+    return first, last
 
 
 @borrowing
