@@ -102,12 +102,14 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
             return 0, nb - 1
         return lo % nb, lo % nb + (hi - lo)
     # a field of view wider than 180 degrees can meet the window on both sides of the back
-    # seam (+-180 degrees): the hull of the window and its copies a turn either way
+    # seam (+-180 degrees): the hull of the window and its copies a turn either way (a turn
+    # is rounded to whole beams, so the copies get one beam more on each side)
     first, last = nb, -1
     turn = int(round(2.0 * math.pi / step))
     for shift in (-turn, 0, turn):
-        a = max(0, lo + shift - 1)
-        b = min(nb - 1, hi + shift + 1)
+        extra = 0 if shift == 0 else 1
+        a = max(0, lo + shift - extra)
+        b = min(nb - 1, hi + shift + extra)
         if a <= b:
             first = min(first, a)
             last = max(last, b)
