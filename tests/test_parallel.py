@@ -5,19 +5,20 @@ from __future__ import annotations
 
 import copy
 
+import numba
 import numpy as np
 import pytest
 
 import swarmnav
 from swarmnav import engine
-from swarmnav.controllers.coaware import _decide_chunk, coaware_kernel
+from swarmnav.controllers.coaware import coaware_kernel, coaware_kernel_parallel
 from swarmnav.drones import ACTIVE, LOST
-from swarmnav.geometry import THREADS, bin_points, chunk_count
-from swarmnav.sensors import _sense_chunk, sense_all
+from swarmnav.geometry import Parallel, Serial, bin_points, drone_split
+from swarmnav.sensors import sense_all
 
 N = 400
 
-pytestmark = pytest.mark.skipif(THREADS < 2, reason="one thread: the drones are never split")
+pytestmark = pytest.mark.skipif(numba.get_num_threads() < 2, reason="one thread: the drones are never split")
 
 
 @pytest.fixture(scope="module")
@@ -26,10 +27,10 @@ def fleet_state():
     captured = []
     real = engine.advance
 
-    def spy(first, last, *args):
+    def spy(split, first, last, *args):
         if first > 0 and not captured:
             captured.append(copy.deepcopy(args))
-        return real(first, last, *args)
+        return real(split, first, last, *args)
 
     scn = swarmnav.load_scenario("fleet", [f"swarm.count={N}", "obstacle_field.count=300", "duration=20"])
     with pytest.MonkeyPatch.context() as patch:
@@ -40,7 +41,9 @@ def fleet_state():
 
 
 def test_the_fleet_is_split(fleet_state):
-    assert chunk_count(N) > 1
+    assert isinstance(drone_split(N), Parallel)
+    assert drone_split(N).chunks == min(N, numba.get_num_threads())
+    assert isinstance(drone_split(5), Serial)
 
 
 def test_sensing_does_not_depend_on_the_split(fleet_state):
@@ -56,8 +59,8 @@ def test_sensing_does_not_depend_on_the_split(fleet_state):
             sensor_range, neighbour_range, half_width, O, D)  # fmt: skip
     split = [np.full_like(a, -1) for a in X]
     whole = [np.full_like(a, -1) for a in X]
-    sense_all(*args, *split)
-    _sense_chunk(0, N, *args, *whole)
+    sense_all(Parallel(numba.get_num_threads()), *args, *split)
+    sense_all(Serial(), *args, *whole)
     assert np.isfinite(whole[0]).any()
     for a, b in zip(split, whole, strict=True):
         assert np.array_equal(a, b)
@@ -76,9 +79,9 @@ def test_decisions_do_not_depend_on_the_split(fleet_state):
         mem = memory.copy()
         outs = (np.zeros_like(out_v), np.zeros_like(out_m), np.zeros_like(out_f))
         if decide == "split":
-            coaware_kernel(*inputs, mem, *outs)
+            coaware_kernel_parallel(numba.get_num_threads(), *inputs, mem, *outs)
         else:
-            _decide_chunk(0, N, *inputs, mem, *outs)
+            coaware_kernel(*inputs, mem, *outs)
         results.append((mem, *outs))
     assert np.abs(results[1][1]).sum() > 0
     for a, b in zip(*results, strict=True):

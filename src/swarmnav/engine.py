@@ -21,6 +21,7 @@ from swarmnav.controllers.base import Commands, CompiledController, Controller, 
 from swarmnav.drones import ACTIVE, DroneParams, initial_headings
 from swarmnav.events import EventLog
 from swarmnav.faults import fault_table
+from swarmnav.geometry import drone_split
 from swarmnav.metrics import finalize, new_accumulators
 from swarmnav.recording import Recorder
 from swarmnav.result import Result
@@ -182,6 +183,7 @@ class Simulation:
         scn = self.scenario
         world = build_world(scn, self.seed)
         n = world.spawn.shape[0]
+        split = drone_split(n)
         config = DroneConfig.from_scenario(scn)
         drone = DroneParams.from_spec(scn.swarm.drone)
         sensor = scn.sensors.obstacle
@@ -257,7 +259,7 @@ class Simulation:
                 )
             else:
                 for step in range(total):
-                    active = begin_step(step, self.seed, S, O, G, F, E, X, *sensing)
+                    active = begin_step(split, step, self.seed, S, O, G, F, E, X, *sensing)
                     ranges, lvis, lpos, lvel, lhead = X
                     obs = Observations(
                         step * scn.dt,
@@ -368,6 +370,7 @@ class Simulation:
         """Chunks of steps in compiled code; between chunks: events, progress, a timing sample."""
         scn = self.scenario
         n = S[0].shape[0]
+        split = drone_split(n)
         out = Commands.empty(n)
         chunk = int(min(256, max(16, 400_000 // max(1, n))))
         step = 0
@@ -375,7 +378,7 @@ class Simulation:
         while step < total:
             self._steps_so_far = step
             args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
-            done, why = advance(step, min(total, step + chunk), *args)
+            done, why = advance(split, step, min(total, step + chunk), *args)
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
@@ -395,7 +398,8 @@ class Simulation:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
         out = Commands.empty(S[0].shape[0])
-        advance(0, 0, *self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out))
+        args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
+        advance(drone_split(S[0].shape[0]), 0, 0, *args)
         self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
 
     def _advance_args(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:

@@ -12,6 +12,7 @@ and the range ``seg_start[k]:seg_end[k]`` of its edges in ``segments`` (rows ``x
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -214,21 +215,34 @@ def bin_boxes(boxes: np.ndarray, x0: float, y0: float, cell: float, nx: int, ny:
     return start, ids[order].astype(np.int64)
 
 
-# Whether the per-drone loops (sensing, decisions) run on all cores. Results do not depend on
-# it: every drone's row is written by one iteration only, and noise is keyed, not drawn.
+# Whether the per-drone loops (sensing, decisions) may run on all cores. Results do not depend
+# on it: every drone's row is written by one iteration only, and noise is keyed, not drawn.
 PARALLEL = True
 # Swarms smaller than this stay on one thread: starting numba's threads costs some
 # microseconds per loop, more than a few drones' work (`paper` ran 36k steps/s on one thread,
 # 26k on two; fleet N = 10,000 208k agent-steps/s on one, 352k on two).
 PARALLEL_FROM = 256
-# numba's thread count, frozen into the compiled code (numba.get_num_threads() inside a kernel
-# makes it uncacheable); it only decides how the drones are split, never a result
-THREADS = numba.config.NUMBA_NUM_THREADS
 
 
-@njit(cache=True)
-def chunk_count(n):
-    """Into how many chunks the per-drone loops split ``n`` drones (one chunk per thread)."""
-    if not PARALLEL or n < PARALLEL_FROM:
-        return 1
-    return min(n, THREADS)
+class Serial(NamedTuple):
+    """The per-drone loops run on the calling thread."""
+
+    chunks: int = 1
+
+
+class Parallel(NamedTuple):
+    """The per-drone loops run in ``chunks`` chunks of drones on numba's threads."""
+
+    chunks: int
+
+
+def drone_split(n: int) -> Serial | Parallel:
+    """How the per-drone loops over ``n`` drones run.
+
+    The compiled step is specialised on the class of the answer, so a run of a small swarm never
+    compiles the parallel kernels (numba's parallel lowering is its slowest compilation).
+    """
+    threads = numba.get_num_threads()
+    if not PARALLEL or n < PARALLEL_FROM or threads < 2:
+        return Serial()
+    return Parallel(min(n, threads))

@@ -19,14 +19,14 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from numba.extending import overload
 
 from swarmnav.geometry import (
-    PARALLEL,
     POLYGON,
+    Parallel,
     beam_directions,
     borrowing,
     cell_span,
-    chunk_count,
     inside_polygon,
     ray_circle,
     ray_outside,
@@ -232,8 +232,39 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
             out[b] = t
 
 
-@njit(cache=True, parallel=PARALLEL)
-def sense_all(
+def sense_all(split, step, seed, pos, *rest):
+    """Fill every active drone's observations: beam returns and the followed drone's state.
+
+    Args:
+        split: :class:`~swarmnav.geometry.Serial` or :class:`~swarmnav.geometry.Parallel`
+            (from :func:`~swarmnav.geometry.drone_split`); the results do not depend on it.
+        step, seed, pos, *rest: the arguments of :func:`_sense_chunk` after its drone range.
+    """
+    if isinstance(split, Parallel):
+        _sense_parallel(split.chunks, step, seed, pos, *rest)
+    else:
+        _sense_chunk(0, pos.shape[0], step, seed, pos, *rest)
+
+
+@overload(sense_all)
+def _sense_all_compiled(split, step, seed, pos, *rest):
+    if split.instance_class is Parallel:
+
+        def impl(split, step, seed, pos, *rest):
+            _sense_parallel(split.chunks, step, seed, pos, *rest)
+
+    else:
+
+        def impl(split, step, seed, pos, *rest):
+            n = pos.shape[0]
+            _sense_chunk(0 * n, n, step, seed, pos, *rest)  # 0 * n: a literal 0 would compile it once more
+
+    return impl
+
+
+@njit(cache=True, parallel=True)
+def _sense_parallel(
+    chunks,
     step,
     seed,
     pos,
@@ -258,14 +289,8 @@ def sense_all(
     leader_velocity,
     leader_heading,
 ):
-    """Fill every active drone's observations: beam returns and the followed drone's state."""
+    """:func:`_sense_chunk` over ``chunks`` chunks of drones, one per thread."""
     n = pos.shape[0]
-    chunks = chunk_count(n)
-    if chunks == 1:  # no threads to start (0 * n: numba would compile _sense_chunk again for a literal 0)
-        _sense_chunk(0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
-                     dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
-                     leader_position, leader_velocity, leader_heading)  # fmt: skip
-        return
     # numba's parallel loops cannot take tuples of arrays in: the obstacles' and grid's arrays
     # go in one by one and are tupled again inside
     kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O

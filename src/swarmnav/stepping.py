@@ -28,7 +28,7 @@ from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import ACTIVE, LOST, integrate
 from swarmnav.faults import apply_faults, queue_links
-from swarmnav.geometry import bin_points, borrowing
+from swarmnav.geometry import Parallel, bin_points, borrowing
 from swarmnav.metrics import accumulate, note_fault
 from swarmnav.sensors import sense_all
 
@@ -43,7 +43,7 @@ ABSURD_SPEED = 1e6
 COMPILED = {cls.name: cls for cls in (Direct, Coaware, Forcefield)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all three
-_KERNEL_OF_PARAMS = {cls.ParamsTuple: cls.kernel for cls in COMPILED.values()}
+_CONTROLLER_OF_PARAMS = {cls.ParamsTuple: cls for cls in COMPILED.values()}
 PARAMS_ARG = 13  # where a kernel takes its parameter tuple
 
 # why advance() stopped
@@ -63,19 +63,32 @@ def _event(E, step, kind, drone, other, value):
     ev_count[0] = e + 1
 
 
-def decide(*kernel_args):
+def decide(split, *kernel_args):
     """The decisions of the built-in controller whose parameter tuple ``params`` is, given the
     arguments of its kernel (``t, position, ..., config, params, memory, out_velocity,
-    out_mode, out_following``; see :class:`~swarmnav.controllers.base.CompiledController`)."""
-    _KERNEL_OF_PARAMS[type(kernel_args[PARAMS_ARG])](*kernel_args)
+    out_mode, out_following``; see :class:`~swarmnav.controllers.base.CompiledController`): its
+    ``parallel_kernel`` when ``split`` is :class:`~swarmnav.geometry.Parallel` and it has one."""
+    cls = _CONTROLLER_OF_PARAMS[type(kernel_args[PARAMS_ARG])]
+    if isinstance(split, Parallel) and cls.parallel_kernel is not None:
+        cls.parallel_kernel(split.chunks, *kernel_args)
+    else:
+        cls.kernel(*kernel_args)
 
 
 @overload(decide)
-def _decide_compiled(*kernel_args):
-    kernel = _KERNEL_OF_PARAMS[kernel_args[PARAMS_ARG].instance_class]
+def _decide_compiled(split, *kernel_args):
+    cls = _CONTROLLER_OF_PARAMS[kernel_args[PARAMS_ARG].instance_class]
+    if split.instance_class is Parallel and cls.parallel_kernel is not None:
+        parallel_kernel = cls.parallel_kernel
 
-    def impl(*kernel_args):
-        kernel(*kernel_args)
+        def impl(split, *kernel_args):
+            parallel_kernel(split.chunks, *kernel_args)
+
+    else:
+        kernel = cls.kernel
+
+        def impl(split, *kernel_args):
+            kernel(*kernel_args)
 
     return impl
 
@@ -88,9 +101,25 @@ def drone_grid(O, G):
 
 @njit(cache=True)
 def begin_step(
-    step, seed, S, O, G, F, E, X, designated, reattach, beam_angles, dropout, sensor_range, neighbour_range, half_width
+    split,
+    step,
+    seed,
+    S,
+    O,
+    G,
+    F,
+    E,
+    X,
+    designated,
+    reattach,
+    beam_angles,
+    dropout,
+    sensor_range,
+    neighbour_range,
+    half_width,
 ):
-    """Apply the step's faults and fill the observation arrays ``X``."""
+    """Apply the step's faults and fill the observation arrays ``X`` (sensing split as
+    ``split`` says)."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
      metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
@@ -122,7 +151,7 @@ def begin_step(
     D = drone_grid(O, G)
     bin_points(pos, present, *D)
     ranges, lvis, lpos, lvel, lhead = X
-    sense_all(step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
+    sense_all(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
               beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos, lvel,
               lhead)  # fmt: skip
     return active
@@ -280,6 +309,7 @@ def record(t, S, R):
 
 @njit(cache=True)
 def advance(
+    split,
     first,
     last,
     params,
@@ -317,7 +347,8 @@ def advance(
     event_limit,
 ):
     """Steps ``first`` .. ``last - 1`` in compiled code with the built-in controller whose
-    parameter tuple ``params`` is (compiled once per controller).
+    parameter tuple ``params`` is, its per-drone loops split as ``split`` says (compiled once
+    per controller and class of ``split``).
 
     Returns:
         (steps done, why it stopped): :data:`CHUNK_DONE`, :data:`ALL_ARRIVED`,
@@ -327,6 +358,7 @@ def advance(
     pos, vel, heading = S[0], S[1], S[2]
     for step in range(first, last):
         active = begin_step(
+            split,
             step,
             seed,
             S,
@@ -345,6 +377,7 @@ def advance(
         )
         t = step * dt
         decide(
+            split,
             t,
             pos,
             vel,

@@ -206,10 +206,14 @@ class CompiledController(Controller):
     ``i`` of the inputs and ``memory[i]`` only.
 
     Subclasses set ``kernel`` and ``memory_width`` (floats of per-drone memory); the kernel
-    receives the parameters as a named tuple with the fields of ``Params``, by name.
+    receives the parameters as a named tuple with the fields of ``Params``, by name. They may
+    set ``parallel_kernel(chunks, *kernel's arguments)`` too: the same decisions with the drones
+    split into ``chunks`` chunks on numba's threads, bit for bit; the engine uses it for swarms
+    that :func:`~swarmnav.geometry.drone_split` splits.
     """
 
     kernel: ClassVar[Any]
+    parallel_kernel: ClassVar[Any] = None
     ParamsTuple: ClassVar[Any]
     memory_width: ClassVar[int] = 1
 

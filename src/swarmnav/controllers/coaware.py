@@ -57,7 +57,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.geometry import PARALLEL, beam_directions, borrowing, chunk_count, wrap_angle
+from swarmnav.geometry import beam_directions, borrowing, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -934,7 +934,7 @@ def collision_avoidance(
     out_velocity[i, 1] = speed * math.sin(h + course)
 
 
-@njit(cache=True, parallel=PARALLEL)
+@njit(cache=True)
 def coaware_kernel(
     t,
     position,
@@ -956,12 +956,36 @@ def coaware_kernel(
     out_following,
 ):
     n = position.shape[0]
-    chunks = chunk_count(n)
-    if chunks == 1:  # no threads to start (0 * n: numba would compile _decide_chunk again for a literal 0)
-        _decide_chunk(0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
-                      leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
-                      out_velocity, out_mode, out_following)  # fmt: skip
-        return
+    # 0 * n: numba would compile _decide_chunk once more for a literal 0
+    _decide_chunk(0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
+                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
+                  out_mode, out_following)  # fmt: skip
+
+
+@njit(cache=True, parallel=True)
+def coaware_kernel_parallel(
+    chunks,
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
+    """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
+    n = position.shape[0]
     for c in prange(chunks):
         _decide_chunk(c * n // chunks, (c + 1) * n // chunks, t, position, velocity, heading, destination,
                       leader_visible, leader_position, leader_velocity, leader_heading, ranges, beam_angles, active,
@@ -1007,6 +1031,7 @@ class Coaware(CompiledController):
     name = "coaware"
     Params = CoawareParams
     kernel = coaware_kernel
+    parallel_kernel = coaware_kernel_parallel
     memory_width = 7
 
     def reset(self, n_drones, config) -> None:
