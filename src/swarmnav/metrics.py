@@ -60,7 +60,7 @@ def note_fault(step, scalars):
     scalars[UNRECOVERED] = 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def accumulate(
     k,
     dt,

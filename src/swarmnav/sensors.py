@@ -246,18 +246,29 @@ def sense_all(split, step, seed, pos, *rest):
         _sense_chunk(0, pos.shape[0], step, seed, pos, *rest)
 
 
-@overload(sense_all)
-def _sense_all_compiled(split, step, seed, pos, *rest):
+# Spelled out, not `*rest`: numba inlines only calls without star-arguments.
+@overload(sense_all, inline="always")
+def _sense_all_compiled(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                        noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                        leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
     if split.instance_class is Parallel:
 
-        def impl(split, step, seed, pos, *rest):
-            _sense_parallel(split.chunks, step, seed, pos, *rest)
+        def impl(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
+                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
+                 leader_position, leader_velocity, leader_heading):  # fmt: skip
+            _sense_parallel(split.chunks, step, seed, pos, vel, heading, present, active, followed, link_up,
+                            sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O,
+                            D, ranges, leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
     else:
 
-        def impl(split, step, seed, pos, *rest):
+        def impl(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
+                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
+                 leader_position, leader_velocity, leader_heading):  # fmt: skip
             n = pos.shape[0]
-            _sense_chunk(0 * n, n, step, seed, pos, *rest)  # 0 * n: a literal 0 would compile it once more
+            _sense_chunk(0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                         noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                         leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
     return impl
 
@@ -303,7 +314,7 @@ def _sense_parallel(
                      leader_velocity, leader_heading)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sense_chunk(first, last, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
                  dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
                  leader_position, leader_velocity, leader_heading):  # fmt: skip

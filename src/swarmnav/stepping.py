@@ -75,31 +75,43 @@ def decide(split, *kernel_args):
         cls.kernel(*kernel_args)
 
 
-@overload(decide)
-def _decide_compiled(split, *kernel_args):
-    cls = _CONTROLLER_OF_PARAMS[kernel_args[PARAMS_ARG].instance_class]
+# Spelled out, not `*kernel_args`: numba inlines only calls without star-arguments, and
+# inlining the layers between advance() and the per-drone decisions saves their compilation.
+@overload(decide, inline="always")
+def _decide_compiled(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+                     leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                     out_velocity, out_mode, out_following):  # fmt: skip
+    cls = _CONTROLLER_OF_PARAMS[params.instance_class]
     if split.instance_class is Parallel and cls.parallel_kernel is not None:
         parallel_kernel = cls.parallel_kernel
 
-        def impl(split, *kernel_args):
-            parallel_kernel(split.chunks, *kernel_args)
+        def impl(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+                 leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                 out_velocity, out_mode, out_following):  # fmt: skip
+            parallel_kernel(split.chunks, t, position, velocity, heading, destination, leader_visible,
+                            leader_position, leader_velocity, leader_heading, ranges, beam_angles, active, config,
+                            params, memory, out_velocity, out_mode, out_following)  # fmt: skip
 
     else:
         kernel = cls.kernel
 
-        def impl(split, *kernel_args):
-            kernel(*kernel_args)
+        def impl(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+                 leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                 out_velocity, out_mode, out_following):  # fmt: skip
+            kernel(t, position, velocity, heading, destination, leader_visible, leader_position, leader_velocity,
+                   leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity, out_mode,
+                   out_following)  # fmt: skip
 
     return impl
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def drone_grid(O, G):
     """The drones' grid: the obstacles' cells, re-filled with drones every step (``G``)."""
     return O[6], O[7], O[8], O[9], O[10], G[0], G[1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def begin_step(
     split,
     step,
@@ -157,7 +169,7 @@ def begin_step(
     return active
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def bad_command(velocity, mode, active):
     """The first active drone whose command cannot be flown (non-finite, absurd speed or an
     unknown mode), or -1."""
@@ -173,7 +185,7 @@ def bad_command(velocity, mode, active):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def finish_step(
     step,
     dt,

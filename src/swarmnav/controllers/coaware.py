@@ -212,7 +212,7 @@ class Workspace(NamedTuple):
     joined_edges: np.ndarray  # bool (2, MAX_GROUPS)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def new_workspace(beam_angles):
     """A :class:`Workspace` for a sensor with these beam angles."""
     beams = beam_angles.shape[0]
@@ -934,7 +934,7 @@ def collision_avoidance(
     out_velocity[i, 1] = speed * math.sin(h + course)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def coaware_kernel(
     t,
     position,
@@ -992,7 +992,7 @@ def coaware_kernel_parallel(
                       config, params, memory, out_velocity, out_mode, out_following)  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _decide_chunk(first, last, t, position, velocity, heading, destination, leader_visible, leader_position,
                   leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
                   out_mode, out_following):  # fmt: skip
