@@ -85,9 +85,12 @@ def nearest_obstacle(
                     k = oitems[q]
                     ddx = bound[k, 0] - px
                     ddy = bound[k, 1] - py
-                    if math.sqrt(ddx * ddx + ddy * ddy) - bound[k, 2] > max(best, touch):
+                    centre2 = ddx * ddx + ddy * ddy
+                    if math.sqrt(centre2) - bound[k, 2] > max(best, touch):
                         continue
-                    d = signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end)
+                    # outside the enclosing circle, the point is outside the obstacle
+                    inside = centre2 <= bound[k, 2] * bound[k, 2]
+                    d = signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end, inside)
                     if d < best:
                         best = d
                     if d < touch:

@@ -110,8 +110,9 @@ def ray_outside(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
 
 
 @borrowing
-def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
-    """Distance from the point to obstacle ``k``'s boundary, negative inside it."""
+def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end, may_be_inside=True):
+    """Distance from the point to obstacle ``k``'s boundary, negative inside it; a caller that
+    knows the point to be outside the obstacle (``may_be_inside`` False) saves the polygon test."""
     if kind[k] == CIRCLE:
         ddx = px - circle[k, 0]
         ddy = py - circle[k, 1]
@@ -121,7 +122,7 @@ def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end):
         d = point_segment_distance(px, py, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
         if d < best:
             best = d
-    if inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+    if may_be_inside and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
         return -best
     return best
 

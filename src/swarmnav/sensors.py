@@ -28,8 +28,9 @@ from swarmnav.geometry import (
     borrowing,
     cell_span,
     inside_polygon,
+    point_segment_distance,
     ray_circle,
-    ray_outside,
+    ray_segment,
 )
 
 _MASK32 = 0xFFFFFFFF
@@ -219,17 +220,42 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
     reach = bound[k, 2]
     if math.sqrt(ddx * ddx + ddy * ddy) - reach > sensor_range:
         return
-    if kind[k] == POLYGON and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+    # a drone outside the enclosing circle is outside the polygon: skip the test
+    if (
+        kind[k] == POLYGON
+        and ddx * ddx + ddy * ddy <= reach * reach
+        and inside_polygon(px, py, segments, seg_start[k], seg_end[k])
+    ):
         for b in range(nb):
             out[b] = 0.0
         return
-    # only the beams that can meet the obstacle's enclosing circle
-    lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
-    for bb in range(lo, hi + 1):
-        b = bb % nb
-        t = ray_outside(px, py, ux[b], uy[b], k, kind, circle, segments, seg_start, seg_end)
-        if t < out[b]:
-            out[b] = t
+    if kind[k] != POLYGON:
+        # only the beams that can meet the circle
+        lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+        for bb in range(lo, hi + 1):
+            b = bb % nb
+            t = ray_circle(px, py, ux[b], uy[b], circle[k, 0], circle[k, 1], circle[k, 2])
+            if t < out[b]:
+                out[b] = t
+        return
+    for s in range(seg_start[k], seg_end[k]):
+        x1 = segments[s, 0]
+        y1 = segments[s, 1]
+        x2 = segments[s, 2]
+        y2 = segments[s, 3]
+        # an edge farther than the range can only give returns the sensor drops: skip it
+        # (a large polygon has most of its edges out of range)
+        if point_segment_distance(px, py, x1, y1, x2, y2) > sensor_range:
+            continue
+        # the beams that can meet the edge's own enclosing circle
+        seg_lo, seg_hi = beams_toward(
+            0.5 * (x1 + x2) - px, 0.5 * (y1 + y2) - py, 0.5 * math.hypot(x2 - x1, y2 - y1), heading[i], beam_angles
+        )
+        for bb in range(seg_lo, seg_hi + 1):
+            b = bb % nb
+            t = ray_segment(px, py, ux[b], uy[b], x1, y1, x2, y2)
+            if t < out[b]:
+                out[b] = t
 
 
 def sense_all(split, step, seed, pos, *rest):

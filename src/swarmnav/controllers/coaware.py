@@ -538,7 +538,7 @@ def formation_collision_coawareness(
         goal_x, goal_y = destination[i, 0], destination[i, 1]
     # Line 5: D_obstacle and E_collision.
     valid = W.valid
-    mask_leader(r, beta, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
+    mask_leader(r, W.directions, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
     predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
     r = W.scan
     usable_returns(r, valid, np.inf, W.returns, valid)
@@ -576,7 +576,7 @@ def formation_collision_coawareness(
             W,
             out_velocity,
         )
-        limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity)
+        limit_to_stopping_distance(i, h, rr, W.directions, config, params, out_velocity)
         mode = AVOIDANCE
     elif obstacle_probable:
         collision_aware_formation(
@@ -607,7 +607,7 @@ def formation_collision_coawareness(
             W,
             out_velocity,
         )
-        limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity)
+        limit_to_stopping_distance(i, h, rr, W.directions, config, params, out_velocity)
         mode = COLLISION_AWARE
     else:
         if t - mem[LAST_BLOCKED] > params.side_memory:
@@ -786,7 +786,7 @@ def course_horizon(px, py, goal_x, goal_y, following, config):
 
 
 @borrowing
-def limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity):
+def limit_to_stopping_distance(i, h, rr, directions, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
     first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
     is a corridor a little wider than the safety margin along the current heading and along
@@ -798,7 +798,7 @@ def limit_to_stopping_distance(i, h, rr, beta, config, params, out_velocity):
     direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h)
     margin = config.safe_distance + config.width / 2.0
     half_width = margin + params.corridor_extra
-    ahead = min(free_way(rr, beta, 0.0, half_width), free_way(rr, beta, direction, half_width))
+    ahead = min(free_way(rr, directions, 0.0, half_width), free_way(rr, directions, direction, half_width))
     if ahead == np.inf:
         return
     limit = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, ahead - margin))
@@ -926,7 +926,7 @@ def collision_avoidance(
         speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     rr = W.returns
-    ahead = free_way(rr, beta, course, config.width / 2.0 + 0.5 * config.safe_distance)
+    ahead = free_way(rr, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0
     brake = params.brake_share * config.max_accel
     speed = min(speed, max(params.min_speed, math.sqrt(2.0 * brake * max(0.0, ahead - margin))))

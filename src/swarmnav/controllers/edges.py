@@ -246,29 +246,35 @@ def a1_a2(r, beta, first, last, course, margin):
 
 
 @borrowing
-def free_way(r, beta, course, half_width):
+def free_way(r, directions, course, half_width):
     """Distance ahead along ``course`` to the first return inside a corridor of
-    ``half_width`` (inf if clear)."""
+    ``half_width`` (inf if clear); ``directions`` are the beams' (cos, sin), (2, beams)."""
     best = np.inf
+    cc = math.cos(course)
+    sc = math.sin(course)
     for b in range(r.shape[0]):
         if r[b] == np.inf:
             continue
-        along = r[b] * math.cos(beta[b] - course)
-        side = r[b] * math.sin(beta[b] - course)
+        # the hit in the frame of the course: the beam's direction turned by -course
+        along = r[b] * (directions[0, b] * cc + directions[1, b] * sc)
+        side = r[b] * (directions[1, b] * cc - directions[0, b] * sc)
         if along > 0.0 and abs(side) < half_width:
             best = min(best, along)
     return best
 
 
 @borrowing
-def mask_leader(r, beta, heading, leader_visible, lx, ly, reach, valid):
+def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
     """Mark every return as usable except those within ``reach`` of the tracked leader (at
-    ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid."""
+    ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid.
+    ``directions`` are the beams' (cos, sin) relative to the heading, (2, beams)."""
+    ch = math.cos(heading)
+    sh = math.sin(heading)
     for b in range(r.shape[0]):
         valid[b] = r[b] < np.inf
         if valid[b] and leader_visible:
-            a = heading + beta[b]
-            hx = r[b] * math.cos(a) - lx
-            hy = r[b] * math.sin(a) - ly
+            # the hit in the world frame: the beam's direction turned by the heading
+            hx = r[b] * (directions[0, b] * ch - directions[1, b] * sh) - lx
+            hy = r[b] * (directions[1, b] * ch + directions[0, b] * sh) - ly
             if hx * hx + hy * hy < reach * reach:
                 valid[b] = False

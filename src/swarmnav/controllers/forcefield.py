@@ -179,7 +179,7 @@ def forcefield_kernel(
             ay = speed * dy / dist if dist > 1e-9 else 0.0
             top = config.cruise_speed
         valid = np.empty(ranges.shape[1], np.bool_)
-        mask_leader(ranges[i], beam_angles, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
+        mask_leader(ranges[i], directions, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
         engaged = t - memory[i, 0] <= params.engaged_memory
         rx, ry, both_seen = repulsive_field(ranges[i], beam_angles, directions, valid, config, params, engaged)
         if both_seen:
