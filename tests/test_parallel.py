@@ -14,7 +14,7 @@ from swarmnav import engine
 from swarmnav.controllers.coaware import coaware_kernel, coaware_kernel_parallel
 from swarmnav.drones import ACTIVE, LOST
 from swarmnav.geometry import Parallel, Serial, bin_points, drone_split
-from swarmnav.sensors import sense_all
+from swarmnav.sensors import new_sensor_scratch, sense_all
 
 N = 400
 
@@ -59,10 +59,33 @@ def test_sensing_does_not_depend_on_the_split(fleet_state):
             sensor_range, neighbour_range, half_width, O, D)  # fmt: skip
     split = [np.full_like(a, -1) for a in X]
     whole = [np.full_like(a, -1) for a in X]
-    sense_all(Parallel(numba.get_num_threads()), *args, *split)
-    sense_all(Serial(), *args, *whole)
+    sense_all(Parallel(numba.get_num_threads()), None, *args, *split)
+    sense_all(Serial(), new_sensor_scratch(beam_angles, O[0].shape[0]), *args, *whole)
     assert np.isfinite(whole[0]).any()
     for a, b in zip(split, whole, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_sensing_scratch_can_be_kept_from_step_to_step(fleet_state):
+    """The engine makes the sensing scratch once per run: what a step left in it must not
+    change the next step's returns (an obstacle marked as cast against, above all)."""
+    _, _, _, _, _, seed, _, _, S, O, G, _, _, X, *_ = fleet_state
+    designated, reattach, beam_angles, dropout, sensor_range, neighbour_range, half_width = fleet_state[17:24]
+    pos, vel, heading, status = S[0], S[1], S[2], S[4]
+    present = status != LOST
+    active = status == ACTIVE
+    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
+    bin_points(pos, present, *D)
+    rest = (pos, vel, heading, present, active, S[11], S[13], S[14], S[15], 0.0, beam_angles, sensor_range,
+            neighbour_range, half_width, O, D)  # fmt: skip
+    kept = new_sensor_scratch(beam_angles, O[0].shape[0])
+    outputs = []
+    for step, scratch in ((7, kept), (8, kept), (8, new_sensor_scratch(beam_angles, O[0].shape[0]))):
+        out = [np.full_like(a, -1) for a in X]
+        sense_all(Serial(), scratch, step, seed, *rest, *out)
+        outputs.append(out)
+    assert np.isfinite(outputs[1][0]).any()
+    for a, b in zip(outputs[1], outputs[2], strict=True):
         assert np.array_equal(a, b)
 
 

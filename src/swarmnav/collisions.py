@@ -60,9 +60,14 @@ def nearest_obstacle(
     O,
     touch,
     touching,
+    visited,
+    stamp,
 ):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
-    ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count)."""
+    ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count).
+
+    An obstacle lies in every cell its bounding box covers: ``visited[k] = stamp`` marks one
+    measured already in this search (``stamp`` must differ from every earlier search's)."""
     kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
     best = np.inf
     count = 0
@@ -83,6 +88,9 @@ def nearest_obstacle(
                 c = iy * onx + ix
                 for q in range(ostart[c], ostart[c + 1]):
                     k = oitems[q]
+                    if visited[k] == stamp:
+                        continue
+                    visited[k] = stamp
                     ddx = bound[k, 0] - px
                     ddy = bound[k, 1] - py
                     centre2 = ddx * ddx + ddy * ddy
@@ -123,9 +131,13 @@ def check_contacts(
     separation_out,
     E,
     touching,
+    visited,
 ):
     """Count new contacts as events; return the step's (min obstacle clearance, min separation)
-    and the counts of new obstacle and drone collisions (``touching``: scratch of ``SLOTS``)."""
+    and the counts of new obstacle and drone collisions (``touching``: scratch of ``SLOTS``;
+    ``visited``: one integer per obstacle, -1 in a fresh one, kept from step to step).
+
+    Steps must be checked in increasing order (``step * n + i`` stamps ``visited``)."""
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     n = pos.shape[0]
@@ -148,6 +160,8 @@ def check_contacts(
                 O,
                 radius,
                 touching,
+                visited,
+                step * n + i,
             )
             clearance_out[i] = d - radius
             min_clear = min(min_clear, d - radius)

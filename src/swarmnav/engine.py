@@ -27,7 +27,7 @@ from swarmnav.recording import Recorder
 from swarmnav.result import Result
 from swarmnav.scenarios.load import load_scenario
 from swarmnav.scenarios.model import ControllerSpec, Scenario
-from swarmnav.sensors import beam_angles
+from swarmnav.sensors import beam_angles, new_sensor_scratch
 from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
@@ -204,7 +204,13 @@ class Simulation:
             np.zeros((n, 2)),
             np.zeros(n),
         )
-        K = (-np.ones((n, SLOTS), np.int64), -np.ones((n, SLOTS), np.int64), np.zeros(n), np.zeros(n))
+        K = (
+            -np.ones((n, SLOTS), np.int64),
+            -np.ones((n, SLOTS), np.int64),
+            np.zeros(n),
+            np.zeros(n),
+            -np.ones(world.obstacles.count, np.int64),
+        )
         M = new_accumulators(n)
         recorder = Recorder(n, scn.steps // self.record_every + 2)
         sensing = (
@@ -258,8 +264,9 @@ class Simulation:
                     progress,
                 )
             else:
+                sense_scratch = new_sensor_scratch(angles, world.obstacles.count)
                 for step in range(total):
-                    active = begin_step(split, step, self.seed, S, O, G, F, E, X, *sensing)
+                    active = begin_step(split, sense_scratch, step, self.seed, S, O, G, F, E, X, *sensing)
                     ranges, lvis, lpos, lvel, lhead = X
                     obs = Observations(
                         step * scn.dt,

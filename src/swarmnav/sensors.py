@@ -151,14 +151,15 @@ def cast_beams(
     ux,
     uy,
     seen,
+    stamp,
 ):
     """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit).
 
     ``directions`` (2, beams) holds the cos and sin of every beam angle
     (:func:`~swarmnav.geometry.beam_directions`); ``ux``, ``uy`` (beams) and ``seen``
-    (obstacles) are scratch; ``seen[k] == i`` marks an obstacle already cast against (it may
-    sit in several cells), so ``seen`` must not hold ``i`` for any obstacle when the call
-    starts (fresh: -1).
+    (obstacles) are scratch; ``seen[k] == stamp`` marks an obstacle already cast against (it
+    may sit in several cells), so ``seen`` must not hold ``stamp`` for any obstacle when the
+    call starts (fresh: -1; :func:`sense_one` stamps with ``step * drones + i``).
     """
     ox0, oy0, ocell, onx, ony, ostart, oitems = O[6], O[7], O[8], O[9], O[10], O[11], O[12]
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
@@ -181,9 +182,9 @@ def cast_beams(
             c = iy * onx + ix
             for q in range(ostart[c], ostart[c + 1]):
                 k = oitems[q]
-                if seen[k] == i:
+                if seen[k] == stamp:
                     continue
-                seen[k] = i
+                seen[k] = stamp
                 _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy)
     reach = body_radius
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
@@ -258,45 +259,54 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
                 out[b] = t
 
 
-def sense_all(split, step, seed, pos, *rest):
+def sense_all(split, scratch, step, seed, pos, *rest):
     """Fill every active drone's observations: beam returns and the followed drone's state.
 
     Args:
         split: :class:`~swarmnav.geometry.Serial` or :class:`~swarmnav.geometry.Parallel`
             (from :func:`~swarmnav.geometry.drone_split`); the results do not depend on it.
+        scratch: from :func:`new_sensor_scratch`, for the serial split (each thread of the
+            parallel one makes its own).
         step, seed, pos, *rest: the arguments of :func:`_sense_chunk` after its drone range.
     """
     if isinstance(split, Parallel):
         _sense_parallel(split.chunks, step, seed, pos, *rest)
     else:
-        _sense_chunk(0, pos.shape[0], step, seed, pos, *rest)
+        _sense_chunk(scratch, 0, pos.shape[0], step, seed, pos, *rest)
 
 
 # Spelled out, not `*rest`: numba inlines only calls without star-arguments.
 @overload(sense_all, inline="always")
-def _sense_all_compiled(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+def _sense_all_compiled(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
                         noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
                         leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
     if split.instance_class is Parallel:
 
-        def impl(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
-                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
-                 leader_position, leader_velocity, leader_heading):  # fmt: skip
+        def impl(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
             _sense_parallel(split.chunks, step, seed, pos, vel, heading, present, active, followed, link_up,
                             sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O,
                             D, ranges, leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
     else:
 
-        def impl(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
-                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
-                 leader_position, leader_velocity, leader_heading):  # fmt: skip
+        def impl(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
             n = pos.shape[0]
-            _sense_chunk(0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                         noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                         leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
+            _sense_chunk(scratch, 0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up,
+                         sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D,
+                         ranges, leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
 
     return impl
+
+
+@njit(cache=True)
+def new_sensor_scratch(beam_angles, obstacles):
+    """:func:`cast_beams`' scratch: (beam directions, ux, uy, seen) for ``obstacles`` obstacles."""
+    beams = beam_angles.shape[0]
+    return beam_directions(beam_angles), np.empty(beams), np.empty(beams), np.full(obstacles, -1, np.int64)
 
 
 @njit(cache=True, parallel=True)
@@ -333,22 +343,21 @@ def _sense_parallel(
     kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
     dx0, dy0, dcell, dnx, dny, dstart, ditems = D
     for c in prange(chunks):
-        _sense_chunk(c * n // chunks, (c + 1) * n // chunks, step, seed, pos, vel, heading, present, active, followed,
-                     link_up, sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius,
+        _sense_chunk(new_sensor_scratch(beam_angles, kind.shape[0]), c * n // chunks, (c + 1) * n // chunks, step,
+                     seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
+                     beam_angles, sensor_range, neighbour_range, body_radius,
                      (kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems),
                      (dx0, dy0, dcell, dnx, dny, dstart, ditems), ranges, leader_visible, leader_position,
                      leader_velocity, leader_heading)  # fmt: skip
 
 
 @njit(cache=True, inline="always")
-def _sense_chunk(first, last, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std,
-                 dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges, leader_visible,
-                 leader_position, leader_velocity, leader_heading):  # fmt: skip
-    """Drones ``first`` .. ``last - 1``, with one set of :func:`cast_beams`' scratch (per thread)."""
-    directions = beam_directions(beam_angles)
-    ux = np.empty(beam_angles.shape[0])
-    uy = np.empty(beam_angles.shape[0])
-    seen = np.full(O[0].shape[0], -1, np.int64)
+def _sense_chunk(scratch, first, last, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
+                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
+    """Drones ``first`` .. ``last - 1``, in one set of :func:`cast_beams`' scratch (one per thread,
+    from :func:`new_sensor_scratch`)."""
+    directions, ux, uy, seen = scratch
     for i in range(first, last):
         sense_one(i, directions, ux, uy, seen, step, seed, pos, vel, heading, present, active, followed, link_up,
                   sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
@@ -414,6 +423,7 @@ def sense_one(
         ux,
         uy,
         seen,
+        step * pos.shape[0] + i,
     )
     for b in range(nb):
         if not sensor_up[i]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from swarmnav.collisions import SLOTS, check_contacts
@@ -30,7 +30,7 @@ from swarmnav.drones import ACTIVE, LOST, integrate
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import Parallel, bin_points, borrowing
 from swarmnav.metrics import accumulate, note_fault
-from swarmnav.sensors import sense_all
+from swarmnav.sensors import new_sensor_scratch, sense_all
 
 EV_MODE = 0
 EV_ARRIVAL = 4
@@ -63,14 +63,40 @@ def _event(E, step, kind, drone, other, value):
     ev_count[0] = e + 1
 
 
-def decide(split, *kernel_args):
+def decision_scratch(params, beam_angles):
+    """The scratch the built-in controller whose parameter tuple ``params`` is works in (its
+    ``new_scratch``), made once per :func:`advance` call; None if it has none."""
+    cls = _CONTROLLER_OF_PARAMS[type(params)]
+    return None if cls.new_scratch is None else cls.new_scratch(beam_angles)
+
+
+@overload(decision_scratch, inline="always")
+def _decision_scratch_compiled(params, beam_angles):
+    new_scratch = _CONTROLLER_OF_PARAMS[params.instance_class].new_scratch
+    if new_scratch is None:
+
+        def impl(params, beam_angles):
+            return None
+
+    else:
+
+        def impl(params, beam_angles):
+            return new_scratch(beam_angles)
+
+    return impl
+
+
+def decide(split, scratch, *kernel_args):
     """The decisions of the built-in controller whose parameter tuple ``params`` is, given the
     arguments of its kernel (``t, position, ..., config, params, memory, out_velocity,
     out_mode, out_following``; see :class:`~swarmnav.controllers.base.CompiledController`): its
-    ``parallel_kernel`` when ``split`` is :class:`~swarmnav.geometry.Parallel` and it has one."""
+    ``parallel_kernel`` when ``split`` is :class:`~swarmnav.geometry.Parallel` and it has one,
+    else its ``scratch_kernel`` in ``scratch`` (from :func:`decision_scratch`) if it has one."""
     cls = _CONTROLLER_OF_PARAMS[type(kernel_args[PARAMS_ARG])]
     if isinstance(split, Parallel) and cls.parallel_kernel is not None:
         cls.parallel_kernel(split.chunks, *kernel_args)
+    elif scratch is not None and cls.scratch_kernel is not None:
+        cls.scratch_kernel(scratch, *kernel_args)
     else:
         cls.kernel(*kernel_args)
 
@@ -78,24 +104,34 @@ def decide(split, *kernel_args):
 # Spelled out, not `*kernel_args`: numba inlines only calls without star-arguments, and
 # inlining the layers between advance() and the per-drone decisions saves their compilation.
 @overload(decide, inline="always")
-def _decide_compiled(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+def _decide_compiled(split, scratch, t, position, velocity, heading, destination, leader_visible, leader_position,
                      leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
                      out_velocity, out_mode, out_following):  # fmt: skip
     cls = _CONTROLLER_OF_PARAMS[params.instance_class]
     if split.instance_class is Parallel and cls.parallel_kernel is not None:
         parallel_kernel = cls.parallel_kernel
 
-        def impl(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+        def impl(split, scratch, t, position, velocity, heading, destination, leader_visible, leader_position,
                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
                  out_velocity, out_mode, out_following):  # fmt: skip
             parallel_kernel(split.chunks, t, position, velocity, heading, destination, leader_visible,
                             leader_position, leader_velocity, leader_heading, ranges, beam_angles, active, config,
                             params, memory, out_velocity, out_mode, out_following)  # fmt: skip
 
+    elif cls.scratch_kernel is not None and not isinstance(scratch, types.NoneType):
+        scratch_kernel = cls.scratch_kernel
+
+        def impl(split, scratch, t, position, velocity, heading, destination, leader_visible, leader_position,
+                 leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                 out_velocity, out_mode, out_following):  # fmt: skip
+            scratch_kernel(scratch, t, position, velocity, heading, destination, leader_visible, leader_position,
+                           leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                           out_velocity, out_mode, out_following)  # fmt: skip
+
     else:
         kernel = cls.kernel
 
-        def impl(split, t, position, velocity, heading, destination, leader_visible, leader_position,
+        def impl(split, scratch, t, position, velocity, heading, destination, leader_visible, leader_position,
                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
                  out_velocity, out_mode, out_following):  # fmt: skip
             kernel(t, position, velocity, heading, destination, leader_visible, leader_position, leader_velocity,
@@ -114,6 +150,7 @@ def drone_grid(O, G):
 @njit(cache=True, inline="always")
 def begin_step(
     split,
+    sense_scratch,
     step,
     seed,
     S,
@@ -131,7 +168,7 @@ def begin_step(
     half_width,
 ):
     """Apply the step's faults and fill the observation arrays ``X`` (sensing split as
-    ``split`` says)."""
+    ``split`` says, in ``sense_scratch`` from :func:`~swarmnav.sensors.new_sensor_scratch`)."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
      metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
@@ -163,9 +200,9 @@ def begin_step(
     D = drone_grid(O, G)
     bin_points(pos, present, *D)
     ranges, lvis, lpos, lvel, lhead = X
-    sense_all(split, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
-              beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos, lvel,
-              lhead)  # fmt: skip
+    sense_all(split, sense_scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
+              noise_std, dropout, beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos,
+              lvel, lhead)  # fmt: skip
     return active
 
 
@@ -235,7 +272,7 @@ def finish_step(
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
     D = drone_grid(O, G)
     bin_points(pos, present, *D)
-    obstacle_slots, drone_slots, clearance, separation = K
+    obstacle_slots, drone_slots, clearance, separation, visited = K
     min_clear, min_sep, hits_o, hits_d = check_contacts(
         step + 1,
         pos,
@@ -250,6 +287,7 @@ def finish_step(
         separation,
         E,
         np.empty(SLOTS, np.int64),
+        visited,
     )
     # arrivals (SPEC §3), in queue order so that a whole queue can arrive in one step
     everyone = True
@@ -368,9 +406,12 @@ def advance(
     """
     ranges, lvis, lpos, lvel, lhead = X
     pos, vel, heading = S[0], S[1], S[2]
+    scratch = decision_scratch(params, beam_angles)
+    sense_scratch = new_sensor_scratch(beam_angles, O[0].shape[0])
     for step in range(first, last):
         active = begin_step(
             split,
+            sense_scratch,
             step,
             seed,
             S,
@@ -390,6 +431,7 @@ def advance(
         t = step * dt
         decide(
             split,
+            scratch,
             t,
             pos,
             vel,

@@ -63,7 +63,7 @@ def scan(
     grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     O = obstacles.kernel_args()
     scratch = (beam_directions(angles), np.empty(beams), np.empty(beams), np.full(O[0].shape[0], -1, np.int64))
-    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch)
+    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch, 0)
     return out
 
 
@@ -154,6 +154,7 @@ def score_trajectory(
         np.zeros(1, np.int64),
     )
     path = np.zeros(n)
+    visited = -np.ones(obstacles.count, np.int64)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
@@ -173,6 +174,7 @@ def score_trajectory(
             sep,
             events,
             np.empty(SLOTS, np.int64),
+            visited,
         )
         accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))

@@ -209,11 +209,15 @@ class CompiledController(Controller):
     receives the parameters as a named tuple with the fields of ``Params``, by name. They may
     set ``parallel_kernel(chunks, *kernel's arguments)`` too: the same decisions with the drones
     split into ``chunks`` chunks on numba's threads, bit for bit; the engine uses it for swarms
-    that :func:`~swarmnav.geometry.drone_split` splits.
+    that :func:`~swarmnav.geometry.drone_split` splits. And they may set
+    ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, *kernel's arguments)``: the kernel
+    working in scratch arrays the engine makes once per run instead of once per call.
     """
 
     kernel: ClassVar[Any]
     parallel_kernel: ClassVar[Any] = None
+    new_scratch: ClassVar[Any] = None
+    scratch_kernel: ClassVar[Any] = None
     ParamsTuple: ClassVar[Any]
     memory_width: ClassVar[int] = 1
 

@@ -955,9 +955,38 @@ def coaware_kernel(
     out_mode,
     out_following,
 ):
+    coaware_kernel_in(new_workspace(beam_angles), t, position, velocity, heading, destination, leader_visible,
+                      leader_position, leader_velocity, leader_heading, ranges, beam_angles, active, config, params,
+                      memory, out_velocity, out_mode, out_following)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def coaware_kernel_in(
+    W,
+    t,
+    position,
+    velocity,
+    heading,
+    destination,
+    leader_visible,
+    leader_position,
+    leader_velocity,
+    leader_heading,
+    ranges,
+    beam_angles,
+    active,
+    config,
+    params,
+    memory,
+    out_velocity,
+    out_mode,
+    out_following,
+):
+    """:func:`coaware_kernel` in the :class:`Workspace` ``W`` (made once per advance() call:
+    making its arrays every step cost 5 % of `paper`'s run time)."""
     n = position.shape[0]
     # 0 * n: numba would compile _decide_chunk once more for a literal 0
-    _decide_chunk(0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
+    _decide_chunk(W, 0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
                   leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
                   out_mode, out_following)  # fmt: skip
 
@@ -987,17 +1016,16 @@ def coaware_kernel_parallel(
     """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
     n = position.shape[0]
     for c in prange(chunks):
-        _decide_chunk(c * n // chunks, (c + 1) * n // chunks, t, position, velocity, heading, destination,
-                      leader_visible, leader_position, leader_velocity, leader_heading, ranges, beam_angles, active,
-                      config, params, memory, out_velocity, out_mode, out_following)  # fmt: skip
+        _decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, t, position, velocity,
+                      heading, destination, leader_visible, leader_position, leader_velocity, leader_heading, ranges,
+                      beam_angles, active, config, params, memory, out_velocity, out_mode, out_following)  # fmt: skip
 
 
 @njit(cache=True, inline="always")
-def _decide_chunk(first, last, t, position, velocity, heading, destination, leader_visible, leader_position,
+def _decide_chunk(W, first, last, t, position, velocity, heading, destination, leader_visible, leader_position,
                   leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
                   out_mode, out_following):  # fmt: skip
-    """Algorithm 1 for drones ``first`` .. ``last - 1``, with one :class:`Workspace` (per thread)."""
-    W = new_workspace(beam_angles)
+    """Algorithm 1 for drones ``first`` .. ``last - 1`` in the :class:`Workspace` ``W`` (one per thread)."""
     for i in range(first, last):
         if not active[i]:
             continue
@@ -1032,6 +1060,8 @@ class Coaware(CompiledController):
     Params = CoawareParams
     kernel = coaware_kernel
     parallel_kernel = coaware_kernel_parallel
+    new_scratch = new_workspace
+    scratch_kernel = coaware_kernel_in
     memory_width = 7
 
     def reset(self, n_drones, config) -> None:
