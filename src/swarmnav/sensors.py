@@ -174,6 +174,14 @@ def cast_beams(
         out[b] = np.inf
         ux[b] = ch * directions[0, b] - sh * directions[1, b]
         uy[b] = sh * directions[0, b] + ch * directions[1, b]
+    # A fan of beams no wider than 180 degrees lies in the half-plane ahead of its middle
+    # direction (mx, my): a circle wholly behind that line meets no beam and is skipped without
+    # working out which beams point at it (half of a dense fleet's neighbours).
+    half_plane = beam_angles[nb - 1] - beam_angles[0] <= math.pi
+    mid = heading[i] + 0.5 * (beam_angles[0] + beam_angles[nb - 1])
+    mx = math.cos(mid)
+    my = math.sin(mid)
+    bound = O[5]
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
     if O[0].shape[0] == 0:
         iy1 = iy0 - 1  # no obstacles: the grid only holds drones
@@ -185,6 +193,8 @@ def cast_beams(
                 if seen[k] == stamp:
                     continue
                 seen[k] = stamp
+                if half_plane and (bound[k, 0] - px) * mx + (bound[k, 1] - py) * my < -bound[k, 2] - 1e-6:
+                    continue
                 _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy)
     reach = body_radius
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
@@ -199,6 +209,8 @@ def cast_beams(
                 ddy = pos[j, 1] - py
                 d2 = ddx * ddx + ddy * ddy
                 if d2 > (sensor_range + body_radius) ** 2:
+                    continue
+                if half_plane and ddx * mx + ddy * my < -reach - 1e-6:
                     continue
                 lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
                 for bb in range(lo, hi + 1):
