@@ -70,7 +70,7 @@ def nearest_obstacle(
     measured already in this search (``stamp`` must differ from every earlier search's)."""
     kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
     best = np.inf
-    count = 0
+    count = 0 * touching.shape[0]  # not 0: numba would compile its users once more for a literal
     if kind.shape[0] == 0:
         return best, count
     cx, cy = cell_of(px, py, ox0, oy0, ocell, onx, ony)
@@ -180,7 +180,7 @@ def check_contacts(
         # nearest other drone: ring search over the drone grid
         cx, cy = cell_of(px, py, dx0, dy0, dcell, dnx, dny)
         best = np.inf
-        n_touch = 0
+        n_touch = 0 * n  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
         ring = 0
         max_ring = min(max(dnx, dny), SEARCH_RINGS)
         while ring <= max_ring:

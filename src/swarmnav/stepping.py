@@ -50,7 +50,7 @@ PARAMS_ARG = 13  # where a kernel takes its parameter tuple
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
 
 
-@borrowing
+@njit(cache=True, _nrt=False, inline="always")  # inlined: a call per literal event kind compiled it three times
 def _event(E, step, kind, drone, other, value):
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     e = ev_count[0]

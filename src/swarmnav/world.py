@@ -292,7 +292,11 @@ def _clear_of_obstacles(points, clearance, kind, circle, segments, seg_start, se
     ok = np.ones(points.shape[0], dtype=np.bool_)
     for i in range(points.shape[0]):
         for k in range(kind.shape[0]):
-            if signed_distance(points[i, 0], points[i, 1], k, kind, circle, segments, seg_start, seg_end) < clearance:
+            # np.bool_: the type the engine's contact checks pass (a literal or the default would
+            # compile signed_distance once more)
+            x, y = points[i, 0], points[i, 1]
+            d = signed_distance(x, y, k, kind, circle, segments, seg_start, seg_end, np.bool_(True))
+            if d < clearance:
                 ok[i] = False
                 break
     return ok
@@ -307,18 +311,21 @@ def _dart_throw(candidates, n, separation):
     if n == 0 or candidates.shape[0] == 0:
         return out[:0]
     cell = max(separation, 1e-9)
-    xmin = candidates[:, 0].min()
-    ymin = candidates[:, 1].min()
-    nx = int((candidates[:, 0].max() - xmin) / cell) + 1
-    ny = int((candidates[:, 1].max() - ymin) / cell) + 1
+    # the bounding box by a loop: numpy's min/max would be compiled as functions of their own
+    xmin = xmax = candidates[0, 0]
+    ymin = ymax = candidates[0, 1]
+    for c in range(1, candidates.shape[0]):
+        xmin = min(xmin, candidates[c, 0])
+        xmax = max(xmax, candidates[c, 0])
+        ymin = min(ymin, candidates[c, 1])
+        ymax = max(ymax, candidates[c, 1])
+    nx = int((xmax - xmin) / cell) + 1
+    ny = int((ymax - ymin) / cell) + 1
     if nx * ny > 4 * candidates.shape[0] + 16:
         # separation tiny compared with the region: fall back to a coarser grid
-        cell = max(
-            cell,
-            math.sqrt((candidates[:, 0].max() - xmin + 1) * (candidates[:, 1].max() - ymin + 1) / candidates.shape[0]),
-        )
-        nx = int((candidates[:, 0].max() - xmin) / cell) + 1
-        ny = int((candidates[:, 1].max() - ymin) / cell) + 1
+        cell = max(cell, math.sqrt((xmax - xmin + 1) * (ymax - ymin + 1) / candidates.shape[0]))
+        nx = int((xmax - xmin) / cell) + 1
+        ny = int((ymax - ymin) / cell) + 1
     head = -np.ones(nx * ny, np.int64)
     nxt = -np.ones(n, np.int64)
     count = 0

@@ -356,7 +356,7 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
     i_lo, i_hi, i_near = W.joined[0], W.joined[1], W.joined[2]
     i_lv, i_rv = W.joined_edges[0], W.joined_edges[1]
     i_beam, i_first, i_last = W.joined_beams[0], W.joined_beams[1], W.joined_beams[2]
-    k = 0
+    k = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     for q in range(m):
         c = order[q]
         if k > 0 and lo[c] <= i_hi[k - 1]:
@@ -645,7 +645,7 @@ def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, sca
     Writes ``scan``: a copy of ``r`` with the predicted return added (``valid`` marks it).
     """
     nb = r.shape[0]
-    b_near = -1
+    b_near = -1 + 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     for b in range(nb):
         scan[b] = r[b]
         if valid[b] and (b_near < 0 or r[b] < r[b_near]):

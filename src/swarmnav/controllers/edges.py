@@ -50,8 +50,8 @@ def detect_edges(
         left edge is the group's last beam, angles growing counter-clockwise).
     """
     nb = r.shape[0]
-    n = 0
-    b = 0
+    n = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
+    b = 0 * nb
     while b < nb:
         if not valid[b]:
             b += 1
@@ -65,8 +65,9 @@ def detect_edges(
             n += 1
         b += 1
     for g in range(n):
-        g_left_visible[g] = _edge_visible(r, beta, P, valid, g_end[g], g_start[g], 1, sensor_range)
-        g_right_visible[g] = _edge_visible(r, beta, P, valid, g_start[g], g_end[g], -1, sensor_range)
+        outward = 1 + 0 * nb  # one specialisation of _edge_visible, not one per literal step
+        g_left_visible[g] = _edge_visible(r, beta, P, valid, g_end[g], g_start[g], outward, sensor_range)
+        g_right_visible[g] = _edge_visible(r, beta, P, valid, g_start[g], g_end[g], -outward, sensor_range)
     return n
 
 
