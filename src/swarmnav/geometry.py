@@ -29,7 +29,8 @@ INF = np.inf
 # ``a.min()``, then fail to compile, depending on what was compiled first). Compiled without
 # numba's reference counting, which otherwise increments and decrements the count of every
 # array argument on each call: that was a third of `paper`'s run time (benchmarks/RESULTS.md).
-borrowing = njit(cache=True, _nrt=False)
+# No C-callable wrapper either (only `cfunc` users need one): a third of a second of the first run.
+borrowing = njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
 
 
 @njit(cache=True)
