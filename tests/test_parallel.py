@@ -11,6 +11,7 @@ import pytest
 
 import swarmnav
 from swarmnav import engine
+from swarmnav.collisions import SLOTS, contacts
 from swarmnav.controllers.coaware import coaware_kernel, coaware_kernel_parallel
 from swarmnav.drones import ACTIVE, LOST
 from swarmnav.geometry import Parallel, Serial, bin_points, drone_split
@@ -109,3 +110,32 @@ def test_decisions_do_not_depend_on_the_split(fleet_state):
     assert np.abs(results[1][1]).sum() > 0
     for a, b in zip(*results, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_contact_checks_do_not_depend_on_the_split(fleet_state):
+    """Contacts are measured drone by drone on the threads and raised after, in drone order:
+    the same clearances, contact memory and events as on one thread."""
+    S, O, G, K = fleet_state[8], fleet_state[9], fleet_state[10], fleet_state[14]
+    pos = S[0].copy()
+    # contacts in both halves of the fleet (so in both threads' chunks): drone on drone and in an obstacle
+    pos[1] = pos[0] + (0.2, 0.0)
+    pos[N - 1] = pos[N - 2] + (0.1, 0.1)
+    pos[N // 2] = O[5][0, :2]
+    present = S[4] != LOST
+    active = S[4] == ACTIVE
+    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
+    bin_points(pos, present, *D)
+    results = []
+    for split in (Parallel(numba.get_num_threads()), Serial()):
+        k = [a.copy() for a in K]
+        e = [np.zeros(64, np.int64), np.zeros(64, np.int64), np.zeros(64, np.int64), np.zeros(64, np.int64),
+             np.zeros(64), np.zeros(1, np.int64)]  # fmt: skip
+        summary = contacts(split, 301, pos, present, active, 0.5, O, D, k[0], k[1], k[2], k[3], tuple(e),
+                           np.empty(SLOTS, np.int64), k[4], k[5])  # fmt: skip
+        results.append((summary, k, e))
+    (split_summary, split_k, split_e), (whole_summary, whole_k, whole_e) = results
+    assert whole_summary[2] >= 1 and whole_summary[3] >= 2  # an obstacle contact and two drone contacts
+    assert split_summary == whole_summary
+    # K[4] (`visited`) is one thread's scratch: the parallel checks use their own
+    for a, b in zip(split_k[:4] + split_k[5:] + split_e, whole_k[:4] + whole_k[5:] + whole_e, strict=True):
+        assert np.array_equal(a, b)

@@ -210,6 +210,7 @@ class Simulation:
             np.zeros(n),
             np.zeros(n),
             -np.ones(world.obstacles.count, np.int64),
+            -np.ones((n, 2 * SLOTS), np.int64),
         )
         M = new_accumulators(n)
         recorder = Recorder(n, scn.steps // self.record_every + 2)
@@ -299,6 +300,7 @@ class Simulation:
                         decision_ns.append(elapsed / n_active)
                     self._check(commands.velocity, commands.mode, active, step)
                     done = finish_step(
+                        split,
                         step,
                         scn.dt,
                         self.record_every,

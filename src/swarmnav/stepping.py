@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from swarmnav.collisions import SLOTS, check_contacts
+from swarmnav.collisions import SLOTS, contacts
 from swarmnav.controllers.base import LOST_MODE, MODES, STUCK_MODE
 from swarmnav.controllers.coaware import Coaware
 from swarmnav.controllers.direct import Direct
@@ -224,6 +224,7 @@ def bad_command(velocity, mode, active):
 
 @njit(cache=True, inline="always")
 def finish_step(
+    split,
     step,
     dt,
     record_every,
@@ -272,8 +273,9 @@ def finish_step(
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
     D = drone_grid(O, G)
     bin_points(pos, present, *D)
-    obstacle_slots, drone_slots, clearance, separation, visited = K
-    min_clear, min_sep, hits_o, hits_d = check_contacts(
+    obstacle_slots, drone_slots, clearance, separation, visited, new_contacts = K
+    min_clear, min_sep, hits_o, hits_d = contacts(
+        split,
         step + 1,
         pos,
         present,
@@ -288,6 +290,7 @@ def finish_step(
         E,
         np.empty(SLOTS, np.int64),
         visited,
+        new_contacts,
     )
     # arrivals (SPEC §3), in queue order so that a whole queue can arrive in one step
     everyone = True
@@ -454,6 +457,7 @@ def advance(
         if bad_command(out_velocity, out_mode, active) >= 0:
             return step - first, BAD_COMMAND
         done = finish_step(
+            split,
             step,
             dt,
             record_every,

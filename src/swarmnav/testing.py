@@ -155,6 +155,7 @@ def score_trajectory(
     )
     path = np.zeros(n)
     visited = -np.ones(obstacles.count, np.int64)
+    new_contacts = -np.ones((n, 2 * SLOTS), np.int64)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
@@ -175,6 +176,7 @@ def score_trajectory(
             events,
             np.empty(SLOTS, np.int64),
             visited,
+            new_contacts,
         )
         accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
