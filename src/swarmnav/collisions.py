@@ -198,6 +198,13 @@ def drone_contacts(
             fresh += 1
 
 
+# the same, inlined into the one-thread check_contacts (as one loop it was 3 % faster on `paper`);
+# the threads call it as a function: inlined into a parallel loop it would count references
+_drone_contacts_inline = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, inline="always")(
+    getattr(drone_contacts, "py_func", drone_contacts)  # a plain function under NUMBA_DISABLE_JIT
+)
+
+
 @borrowing
 def count_contacts(step, present, active, clearance_out, separation_out, new_contacts, E):
     """Events for the new contacts in drone order (obstacles first, then drones, as one drone
@@ -257,8 +264,8 @@ def check_contacts(
 
     Steps must be checked in increasing order (``step * n + i`` stamps ``visited``)."""
     for i in range(pos.shape[0]):
-        drone_contacts(i, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots, clearance_out,
-                       separation_out, touching, visited, new_contacts)  # fmt: skip
+        _drone_contacts_inline(i, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots,
+                               clearance_out, separation_out, touching, visited, new_contacts)  # fmt: skip
     return count_contacts(step, present, active, clearance_out, separation_out, new_contacts, E)
 
 
