@@ -242,11 +242,12 @@ class Simulation:
         t_start = time.perf_counter()
         last_progress = t_start
         if compiled:
-            self._warm_up(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
+            self._warm_up(split, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
             t_start = last_progress = time.perf_counter()
         try:
             if compiled:
                 steps_done = self._run_compiled(
+                    split,
                     S,
                     O,
                     G,
@@ -359,6 +360,7 @@ class Simulation:
 
     def _run_compiled(
         self,
+        split,
         S,
         O,
         G,
@@ -379,7 +381,6 @@ class Simulation:
         """Chunks of steps in compiled code; between chunks: events, progress, a timing sample."""
         scn = self.scenario
         n = S[0].shape[0]
-        split = drone_split(n)
         out = Commands.empty(n)
         chunk = int(min(256, max(16, 400_000 // max(1, n))))
         step = 0
@@ -403,12 +404,12 @@ class Simulation:
                 progress(step, total)
         return step
 
-    def _warm_up(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
+    def _warm_up(self, split, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
         out = Commands.empty(S[0].shape[0])
         args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
-        advance(drone_split(S[0].shape[0]), 0, 0, *args)
+        advance(split, 0, 0, *args)
         self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
 
     def _advance_args(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:

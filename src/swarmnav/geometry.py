@@ -98,19 +98,6 @@ def inside_polygon(px, py, segments, start, end):
 
 
 @borrowing
-def ray_outside(ox, oy, dx, dy, k, kind, circle, segments, seg_start, seg_end):
-    """Distance along the unit ray to obstacle ``k`` from a point known to be outside it."""
-    if kind[k] == CIRCLE:
-        return ray_circle(ox, oy, dx, dy, circle[k, 0], circle[k, 1], circle[k, 2])
-    best = INF
-    for s in range(seg_start[k], seg_end[k]):
-        t = ray_segment(ox, oy, dx, dy, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
-        if t < best:
-            best = t
-    return best
-
-
-@borrowing
 def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end, may_be_inside=True):
     """Distance from the point to obstacle ``k``'s boundary, negative inside it; a caller that
     knows the point to be outside the obstacle (``may_be_inside`` False) saves the polygon test."""

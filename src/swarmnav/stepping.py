@@ -9,8 +9,8 @@ phase functions, so they give the same trajectory.
 
 Arguments travel in tuples: ``S`` the swarm state, ``O`` the obstacles (as
 :meth:`~swarmnav.world.Obstacles.kernel_args`), ``G`` the drone grid's arrays, ``F`` the fault
-table, ``E`` the event buffer, ``X`` the observation arrays, ``K`` the contact memory, ``M``
-the metric accumulators and ``R`` the recording buffers.
+table, ``E`` the event buffer, ``X`` the observation arrays, ``K`` the contact memory (and the contact
+checks' scratch), ``M`` the metric accumulators and ``R`` the recording buffers.
 """
 
 from __future__ import annotations
@@ -247,8 +247,8 @@ def finish_step(
     tolerance,
     width,
 ):
-    """Everything after the decision; returns whether every active drone has arrived (or none
-    is left)."""
+    """Everything after the decision (contact checks split as ``split`` says); returns whether
+    every active drone has arrived (or none is left)."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
      metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
     n = pos.shape[0]
