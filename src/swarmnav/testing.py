@@ -13,10 +13,10 @@ import numpy as np
 
 from swarmnav.collisions import SLOTS, check_contacts
 from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, Observations
-from swarmnav.geometry import beam_directions, bin_points
+from swarmnav.geometry import bin_points
 from swarmnav.metrics import accumulate, finalize, new_accumulators
 from swarmnav.scenarios.model import Scenario
-from swarmnav.sensors import beam_angles, cast_beams
+from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
 from swarmnav.world import Obstacles, build_obstacles, rectangle_corners
 
 Circle = tuple[float, float, float]
@@ -62,7 +62,7 @@ def scan(
     out = np.full(beams, np.inf)
     grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     O = obstacles.kernel_args()
-    scratch = (beam_directions(angles), np.empty(beams), np.empty(beams), np.full(O[0].shape[0], -1, np.int64))
+    scratch = new_sensor_scratch(angles, O[0].shape[0])
     cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch, 0)
     return out
 
