@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, predict_mover
+from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace
 from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles
 from swarmnav.geometry import beam_directions
 from swarmnav.sensors import beam_angles
@@ -301,49 +301,3 @@ def test_ten_seeds_clean_and_in_formation(name):
         assert m["formation_time_s"] is not None, seed
         kept.append(m["formation_kept_fraction"])
     assert np.mean(kept) > 0.2
-
-
-def predicted_scan(other_before, other_after, own_velocity=(8.0, 0.0)):
-    """predict_mover on two consecutive scans of a drone flying east at 8 m/s that sees one
-    other drone move from ``other_before`` to ``other_after`` in one step."""
-    config = observation((100, 100), 0, DEST).config
-    controller = Coaware()
-    controller.reset(1, config)
-    params = controller.kernel_params
-    beta = beam_angles(31, 180)
-    memory = np.array([0.0, 0.0, -np.inf, np.nan, 0.0, 0.0, -np.inf])
-    out = np.empty(31)
-    position = np.array([100.0, 100.0])
-    for k, other in enumerate((other_before, other_after)):
-        r = scan(tuple(position), 0, obstacles_from(), others=[other])
-        valid = np.isfinite(r)
-        t = k * config.dt
-        predict_mover(*position, 0.0, *own_velocity, r, beta, valid, config, params, memory, t, out)
-        position = position + config.dt * np.array(own_velocity)
-    return r, out.copy()
-
-
-def test_a_drone_crossing_ahead_is_avoided_where_it_will_be():
-    # 4 m ahead and 1.5 m to the right, flying north at 8 m/s: it crosses the way within 0.5 s
-    seen, scanned = predicted_scan((104.0, 98.5), (104.0, 98.9))
-    added = np.flatnonzero(np.isfinite(scanned) & ~np.isfinite(seen))
-    assert added.size == 1
-    now = np.flatnonzero(np.isfinite(seen))
-    assert added[0] > now.max()  # to the left of where it is: where it is going
-    assert scanned[added[0]] < seen[now].min()
-
-
-def test_a_jump_to_another_return_adds_nothing():
-    seen, scanned = predicted_scan((104.0, 98.5), (104.0, 100.5))  # 2 m in one step: not one drone
-    assert np.array_equal(np.isfinite(scanned), np.isfinite(seen))
-
-
-def test_a_still_post_adds_at_most_a_return_close_to_it():
-    # beams hit a thin post at another point every step, so it seems to move by up to its width
-    # per step; what is added then stays near the post (tracking over several steps would fix it)
-    seen, scanned = predicted_scan((104.0, 98.5), (104.0, 98.5))
-    beta = beam_angles(31, 180)
-    position = np.array([100.4, 100.0])
-    for b in np.flatnonzero(np.isfinite(scanned) & ~np.isfinite(seen)):
-        point = position + scanned[b] * np.array([math.cos(beta[b]), math.sin(beta[b])])
-        assert np.hypot(*(point - (104.0, 98.5))) < 3.0

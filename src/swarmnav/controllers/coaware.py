@@ -14,9 +14,9 @@ Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its ow
   destination (fail-safe, mode ``self_lead``) and follows again the step it sees it.
 - Its sensor ignores the leader's body, so a follower caps its speed of approach to the leader
   (:func:`keep_off_leader`): it could always brake to a stop ``leader_gap`` short of it.
-- Other drones move, which one scan does not show: a drone-sized nearest return is followed
-  from step to step, and where it will be at the closest approach is added to the scan
-  (:func:`predict_mover`), so Algorithm 4 goes round that point.
+- Other drones move, which one scan does not show: drone-sized returns are tracked from scan
+  to scan, and where a moving one will be at the closest approach is added to the scan
+  (:func:`~swarmnav.controllers.tracking.track_movers`), so Algorithm 4 goes round that point.
 
 Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
 obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
@@ -57,6 +57,7 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
+from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACK_FIELDS, TRACKS, reset_tracks, track_movers
 from swarmnav.geometry import beam_directions, borrowing, wrap_angle
 
 
@@ -115,9 +116,34 @@ class CoawareParams(ControllerParams):
         "than this is avoided where it will be, not where it is (0: off), s",
     )
     mover_size: float = Field(
-        1.5, gt=0, description="only a return no wider than this (m) is followed as a possible moving drone"
+        1.5, gt=0, description="only a return no wider than this (m) is tracked as a possible moving drone"
     )
-    moving_speed: float = Field(1.0, ge=0, description="a return whose estimated speed is below this stands still, m/s")
+    moving_speed: float = Field(1.0, ge=0, description="a track whose estimated speed is below this stands still, m/s")
+    track_gap: float = Field(
+        0.15,
+        ge=0,
+        description="a track not seen for longer than this is dropped; until then it coasts on its velocity "
+        "and stays in the scan (a drone can sit between two beams for a few scans), s",
+    )
+    pass_bias: float = Field(
+        0.5,
+        ge=0,
+        description="a mover is passed on the side that widens the miss, biased this far toward the right "
+        "of the relative velocity, so that two drones meeting head-on both keep right, m",
+    )
+    keep_right_of_new: float = Field(
+        0.0,
+        ge=0,
+        description="a drone-sized return nearer than this whose track is not confirmed yet is passed keeping "
+        "right, the side two drones meeting head-on agree on (0: off), m",
+    )
+    track_confirm: float = Field(3.0, ge=1, description="observations of a track before its velocity is trusted")
+    track_memory: float = Field(
+        8.0,
+        ge=2,
+        description="the track filter fits a line over at most this many observations "
+        "(more: steadier velocity, slower to follow a turn)",
+    )
     leader_gap: float = Field(
         3.0,
         ge=0,
@@ -184,8 +210,8 @@ class CoawareParams(ControllerParams):
 
 
 # per-drone memory
-SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, NEAR_X, NEAR_Y, NEAR_T = range(7)
-LEFT, RIGHT = 1.0, -1.0
+SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, MOVER_BEAM, MOVER_SIDE = range(6)
+TRACKS_FROM = 6  # the tracks of moving returns follow (controllers.tracking)
 
 MAX_GROUPS = 64
 
@@ -194,7 +220,7 @@ class Workspace(NamedTuple):
     """Scratch arrays for one drone's decision, made once per kernel call and reused for every
     drone (allocating them per drone and step cost more than the decision itself)."""
 
-    scan: np.ndarray  # the drone's returns, with where a moving drone will be (predict_mover)
+    scan: np.ndarray  # the drone's returns, with where moving drones will be (track_movers)
     valid: np.ndarray  # returns not masked as the leader
     returns: np.ndarray  # the valid returns, inf elsewhere
     course_returns: np.ndarray  # those nearer than the course horizon
@@ -210,6 +236,8 @@ class Workspace(NamedTuple):
     joined: np.ndarray  # float (3, MAX_GROUPS): the joined cones
     joined_beams: np.ndarray  # int (3, MAX_GROUPS): nearest, first and last beam
     joined_edges: np.ndarray  # bool (2, MAX_GROUPS)
+    blobs: np.ndarray  # float (4, MAX_BLOBS): drone-sized returns (tracking.find_blobs, update_tracks)
+    blob_taken: np.ndarray  # bool (MAX_BLOBS)
 
 
 @njit(cache=True, inline="always")
@@ -233,6 +261,8 @@ def new_workspace(beam_angles):
         np.empty((3, MAX_GROUPS)),
         np.empty((3, MAX_GROUPS), np.int64),
         np.empty((2, MAX_GROUPS), np.bool_),
+        np.empty((4, MAX_BLOBS)),
+        np.empty(MAX_BLOBS, np.bool_),
     )
 
 
@@ -408,7 +438,10 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
         right = 0.5 * (right + i_hi[q - 1])
     no_edge = not i_lv[q] and not i_rv[q]
     side = memory[SIDE]
-    if no_edge:
+    mover = int(memory[MOVER_BEAM])
+    if i_first[q] <= mover <= i_last[q]:
+        side = memory[MOVER_SIDE]  # a moving drone: the side that widens the miss (tracking.py)
+    elif no_edge:
         if side == 0.0:
             # the tangent line to the destination: pass on the side it points to, seen from
             # the obstacle's nearest return
@@ -539,7 +572,12 @@ def formation_collision_coawareness(
     # Line 5: D_obstacle and E_collision.
     valid = W.valid
     mask_leader(r, W.directions, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
-    predict_mover(px, py, h, velocity[i, 0], velocity[i, 1], r, beta, valid, config, params, mem, t, W.scan)
+    own_vx = velocity[i, 0]
+    own_vy = velocity[i, 1]
+    scan, blobs, taken = W.scan, W.blobs, W.blob_taken
+    mem[MOVER_BEAM], mem[MOVER_SIDE] = track_movers(
+        px, py, h, own_vx, own_vy, r, beta, valid, config, params, mem, TRACKS_FROM, t, scan, blobs, taken
+    )
     r = W.scan
     usable_returns(r, valid, np.inf, W.returns, valid)
     rr = W.returns
@@ -627,89 +665,6 @@ def formation_collision_coawareness(
     if following:
         keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity)
     return mode, following
-
-
-@borrowing
-def predict_mover(px, py, h, vx, vy, r, beta, valid, config, params, mem, t, scan):
-    """Algorithm 4 reasons on one scan, so another drone crossing the way from the side is
-    not "in the way" until it is too late. The drone follows its nearest return from step to
-    step; when that return moves (faster than ``moving_speed``) and will pass within twice the
-    safety margin in less than ``predict_horizon``, where it will be at the closest approach is
-    added to the scan as one more return, and Algorithm 4 goes round that.
-
-    Known weakness: the velocity is the difference of two hit points, and beams hit a thin
-    body at a different point every step, so a post standing still can seem to move by up to
-    its width per step and a phantom return is then added near it (within a few metres);
-    following the return over several steps would remove that.
-
-    Writes ``scan``: a copy of ``r`` with the predicted return added (``valid`` marks it).
-    """
-    nb = r.shape[0]
-    b_near = -1 + 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
-    for b in range(nb):
-        scan[b] = r[b]
-        if valid[b] and (b_near < 0 or r[b] < r[b_near]):
-            b_near = b
-    if b_near < 0:
-        mem[NEAR_T] = -np.inf
-        return
-    a = h + beta[b_near]
-    qx = px + r[b_near] * math.cos(a)
-    qy = py + r[b_near] * math.sin(a)
-    tracked = abs(t - config.dt - mem[NEAR_T]) < 1e-6 * config.dt
-    ox = (qx - mem[NEAR_X]) / config.dt
-    oy = (qy - mem[NEAR_Y]) / config.dt
-    mem[NEAR_X] = qx
-    mem[NEAR_Y] = qy
-    mem[NEAR_T] = t
-    if params.predict_horizon <= 0.0 or not tracked:
-        return
-    speed = math.hypot(ox, oy)
-    if speed < params.moving_speed or speed > 2.0 * config.max_speed:  # still, or a jump to another obstacle
-        return
-    if not drone_sized(r, beta, valid, b_near, params.mover_size):
-        return  # the nearest point of a wall slides along it as the drone flies by
-    rx = qx - px
-    ry = qy - py
-    wx = ox - vx
-    wy = oy - vy
-    w2 = wx * wx + wy * wy
-    tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
-    if tau <= 0.0 or tau > params.predict_horizon:
-        return
-    margin = config.safe_distance + config.width / 2.0
-    if math.hypot(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
-        return
-    ex = rx + tau * ox
-    ey = ry + tau * oy
-    bearing = wrap_angle(math.atan2(ey, ex) - h)
-    step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
-    b = int(round((bearing - beta[0]) / step))
-    if 0 <= b < nb:
-        d = math.hypot(ex, ey)
-        if not valid[b] or d < scan[b]:
-            scan[b] = d
-            valid[b] = True
-
-
-@borrowing
-def drone_sized(r, beta, valid, b, size):
-    """Whether the surface seen by beam ``b`` is no wider than ``size`` (m) and ends on both
-    sides: neighbouring returns within ``size`` in range are followed out until one misses."""
-    nb = r.shape[0]
-    first = b
-    while first > 0 and valid[first - 1] and abs(r[first - 1] - r[first]) < size:
-        first -= 1
-    last = b
-    while last + 1 < nb and valid[last + 1] and abs(r[last + 1] - r[last]) < size:
-        last += 1
-    if first == 0 or last == nb - 1:
-        return False  # it runs out of the view
-    a0 = beta[first]
-    a1 = beta[last]
-    dx = r[last] * math.cos(a1) - r[first] * math.cos(a0)
-    dy = r[last] * math.sin(a1) - r[first] * math.sin(a0)
-    return math.hypot(dx, dy) <= size
 
 
 @borrowing
@@ -1062,13 +1017,13 @@ class Coaware(CompiledController):
     parallel_kernel = coaware_kernel_parallel
     new_scratch = new_workspace
     scratch_kernel = coaware_kernel_in
-    memory_width = 7
+    memory_width = TRACKS_FROM + TRACKS * TRACK_FIELDS
 
     def reset(self, n_drones, config) -> None:
         super().reset(n_drones, config)
         self.memory[:, LAST_BLOCKED] = -np.inf
         self.memory[:, LEADER_HEADING] = np.nan
-        self.memory[:, NEAR_T] = -np.inf
+        reset_tracks(self.memory, TRACKS_FROM)
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]

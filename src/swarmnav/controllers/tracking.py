@@ -1,0 +1,280 @@
+"""Following small returns from scan to scan: which of them are other drones on the move, and
+where they will be.
+
+Algorithm 4 reasons on one scan, as if everything stood still, so another drone crossing the
+way from the side is not "in the way" until it is too late to pass it. A drone's own sensor is
+all it has (no controller reads another drone's state), so ``coaware`` tracks what its beams
+see:
+
+- A *blob* is a run of neighbouring returns (each within ``mover_size`` of the next in range)
+  whose hit points span at most ``mover_size``, with nothing nearer on either side of it and
+  inside the field of view: something drone-sized standing out in front of what lies behind.
+  The sloping wall that used to fool a nearest-return tracker fails the test, as one of its
+  neighbouring beams is always nearer.
+- Each drone keeps ``TRACKS`` tracks in its memory. Every scan, blobs are paired with the
+  tracks nearest to where each track predicts its object to be (within a gate of
+  ``mover_size`` plus what the object could have moved), and each track is updated with an
+  alpha-beta filter whose gains are those of a least-squares line fit over its observations so
+  far, down to the fit over ``track_memory`` observations. A one-step difference of hit points
+  is useless as a velocity: beams hit a 0.5 m body at a different point every step, which reads
+  as up to 10 m/s. Across the beam, a hit only says that the body's centre lies within half a
+  drone's width of the beam's line, so that much of the residual across the beam is no news
+  (else a post seen by one beam would seem to slide along with the beam as the drone flies
+  by). Unpaired blobs start new tracks; a track not seen for ``track_gap`` is
+  dropped. Until then it coasts on its velocity: a drone that sits between two beams is still
+  in the scan.
+- A track seen ``track_confirm`` times that moves faster than ``moving_speed`` and will pass
+  within twice the safety margin in less than ``predict_horizon`` adds where it will be at the
+  closest approach to the scan, as one more return; a moving track missed by this scan adds
+  where it is now as well. Algorithm 4 then goes round those.
+- Which side to pass a mover on cannot be left to Algorithm 4's rule (the side deviating least
+  from the goal): two drones meeting head-on both see the other dead ahead and, mirror images
+  of each other, turn toward the same side of the world. The side is the one that widens the
+  miss: the other will pass at ``m`` (relative position at the closest approach), so the drone
+  moves toward ``-m``, the other toward ``+m``, plus ``pass_bias`` metres toward the left of
+  the relative velocity (the other's velocity less the drone's own, which points back at the
+  drone when they meet: its left is the drone's right). That bias is exactly opposite for the
+  two and settles a dead-on meeting: both keep right. A drone-sized blob whose track is not
+  confirmed yet (a drone seen late, head-on between two beams) is passed keeping right as
+  well, so a drone that has just seen the other agrees with one that has tracked it for a
+  while. :func:`track_movers` returns the beam of the return to pass and that side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarmnav.geometry import borrowing, wrap_angle
+
+TRACKS = 4
+LEFT, RIGHT = 1.0, -1.0  # sides to pass on, as in coaware
+# a track's fields in a drone's memory row
+TRACK_X, TRACK_Y, TRACK_VX, TRACK_VY, TRACK_SEEN, TRACK_HITS = range(6)
+TRACK_FIELDS = 6
+MAX_BLOBS = 16
+
+
+def reset_tracks(memory: np.ndarray, first_column: int) -> None:
+    """No drone tracks anything yet (``memory`` is the controller's per-drone memory)."""
+    for k in range(TRACKS):
+        base = first_column + k * TRACK_FIELDS
+        memory[:, base : base + TRACK_FIELDS] = 0.0
+        memory[:, base + TRACK_SEEN] = -np.inf
+
+
+@borrowing
+def find_blobs(px, py, h, r, beta, valid, size, blobs):
+    """The drone-sized blobs of one scan (see the module's docstring), as world positions (the
+    mean of their hit points) in ``blobs[0]``, ``blobs[1]`` and their nearest beam in
+    ``blobs[2]``; returns how many."""
+    nb = r.shape[0]
+    m = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
+    b = 0 * nb
+    while b < nb and m < blobs.shape[1]:
+        if not valid[b]:
+            b += 1
+            continue
+        first = b
+        while b + 1 < nb and valid[b + 1] and abs(r[b + 1] - r[b]) < size:
+            b += 1
+        last = b
+        b += 1
+        if first == 0 or last == nb - 1:
+            continue  # it may run on out of view
+        if r[first - 1] < r[first] or r[last + 1] < r[last]:
+            # something nearer beside it: part of a larger surface. ``r``, not ``valid``: a beam
+            # masked as the leader is not a miss (a wall's return beside it would stand alone)
+            continue
+        x0 = r[first] * math.cos(h + beta[first])
+        y0 = r[first] * math.sin(h + beta[first])
+        x1 = r[last] * math.cos(h + beta[last])
+        y1 = r[last] * math.sin(h + beta[last])
+        if math.hypot(x1 - x0, y1 - y0) > size:
+            continue
+        sx = 0.0
+        sy = 0.0
+        nearest = first
+        for k in range(first, last + 1):
+            sx += r[k] * math.cos(h + beta[k])
+            sy += r[k] * math.sin(h + beta[k])
+            if r[k] < r[nearest]:
+                nearest = k
+        blobs[0, m] = px + sx / (last - first + 1)
+        blobs[1, m] = py + sy / (last - first + 1)
+        blobs[2, m] = nearest
+        m += 1
+    return m
+
+
+@borrowing
+def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params):
+    """Pair this scan's ``m`` blobs with the drone's tracks, update those, start tracks for the
+    rest and drop tracks not seen for ``track_gap``. ``blobs[3]`` gets the number of observations
+    of each blob's track (0: no track was free for it)."""
+    size = params.mover_size
+    for j in range(m):
+        taken[j] = False
+        blobs[3, j] = 0.0
+    # greedy pairing, closest pair (relative to its gate) first
+    for _ in range(TRACKS):
+        best = 1.0
+        best_k = -1
+        best_j = -1
+        for k in range(TRACKS):
+            base = first_column + k * TRACK_FIELDS
+            age = t - mem[base + TRACK_SEEN]
+            if age <= 0.0 or age > params.track_gap + 0.5 * config.dt:
+                continue  # already paired this scan, or no track
+            x = mem[base + TRACK_X] + mem[base + TRACK_VX] * age
+            y = mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+            # a new track's velocity is unknown: it may have moved at up to twice max_speed
+            # (both drones flying); a tracked one only by what its velocity is off by
+            spread = 2.0 * config.max_speed if mem[base + TRACK_HITS] < 2.0 else config.max_speed / 2.0
+            gate = size + spread * age
+            for j in range(m):
+                if taken[j]:
+                    continue
+                d = math.hypot(blobs[0, j] - x, blobs[1, j] - y) / gate
+                if d < best:
+                    best, best_k, best_j = d, k, j
+        if best_k < 0:
+            break
+        taken[best_j] = True
+        base = first_column + best_k * TRACK_FIELDS
+        age = t - mem[base + TRACK_SEEN]
+        x = mem[base + TRACK_X] + mem[base + TRACK_VX] * age
+        y = mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+        n = min(mem[base + TRACK_HITS] + 1.0, max(2.0, params.track_memory))
+        alpha = 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0))
+        beta = 6.0 / (n * (n + 1.0))
+        ex = blobs[0, best_j] - x
+        ey = blobs[1, best_j] - y
+        # across the beam, only what lies beyond half a body's width of the hit counts
+        ux, uy = blobs[0, best_j] - px, blobs[1, best_j] - py
+        length = math.hypot(ux, uy)
+        if length > 1e-9:
+            ux /= length
+            uy /= length
+            along = ex * ux + ey * uy
+            across = ey * ux - ex * uy
+            across = math.copysign(max(0.0, abs(across) - 0.5 * config.width), across)
+            ex = along * ux - across * uy
+            ey = along * uy + across * ux
+        mem[base + TRACK_X] = x + alpha * ex
+        mem[base + TRACK_Y] = y + alpha * ey
+        mem[base + TRACK_VX] += beta * ex / age
+        mem[base + TRACK_VY] += beta * ey / age
+        mem[base + TRACK_SEEN] = t
+        mem[base + TRACK_HITS] = mem[base + TRACK_HITS] + 1.0
+        blobs[3, best_j] = mem[base + TRACK_HITS]
+    # drop what was not seen for too long; start tracks for unpaired blobs in the free slots,
+    # or in place of the track seen longest ago
+    for k in range(TRACKS):
+        base = first_column + k * TRACK_FIELDS
+        if t - mem[base + TRACK_SEEN] > params.track_gap + 0.5 * config.dt:
+            mem[base + TRACK_SEEN] = -np.inf
+    for j in range(m):
+        if taken[j]:
+            continue
+        oldest = -1
+        oldest_seen = t
+        for k in range(TRACKS):
+            seen = mem[first_column + k * TRACK_FIELDS + TRACK_SEEN]
+            if seen < oldest_seen:
+                oldest, oldest_seen = k, seen
+        if oldest < 0:
+            break  # every track was seen in this scan
+        base = first_column + oldest * TRACK_FIELDS
+        mem[base + TRACK_X] = blobs[0, j]
+        mem[base + TRACK_Y] = blobs[1, j]
+        mem[base + TRACK_VX] = 0.0
+        mem[base + TRACK_VY] = 0.0
+        mem[base + TRACK_SEEN] = t
+        mem[base + TRACK_HITS] = 1.0
+        blobs[3, j] = 1.0
+
+
+@borrowing
+def add_return(scan, valid, beta, h, ex, ey):
+    """Add a return at ``(ex, ey)`` (relative to the drone) to the beam nearest its bearing,
+    unless that beam sees something nearer; nothing outside the field of view. Returns the beam
+    (-1: outside the view)."""
+    nb = scan.shape[0]
+    bearing = wrap_angle(math.atan2(ey, ex) - h)
+    step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
+    b = int(round((bearing - beta[0]) / step))
+    if 0 <= b < nb:
+        d = math.hypot(ex, ey)
+        if not valid[b] or d < scan[b]:
+            scan[b] = d
+            valid[b] = True
+        return b
+    return -1
+
+
+@borrowing
+def track_movers(px, py, h, vx, vy, r, beta, valid, config, params, mem, first_column, t, scan, blobs, taken):
+    """Update the drone's tracks from this scan (``r``, ``valid``) and write ``scan``: a copy of
+    ``r`` with the returns of moving tracks added (``valid`` marks them); see the module's
+    docstring. The tracks live in ``mem[first_column:]``.
+
+    Returns:
+        (beam, side): the beam of the most urgent mover's predicted return (-1: none) and the side
+        to pass it on, 1.0 left or -1.0 right.
+    """
+    nb = r.shape[0]
+    for b in range(nb):
+        scan[b] = r[b]
+    urgent_beam = -1 + 0 * nb
+    urgent_side = 0.0
+    if params.predict_horizon <= 0.0:
+        return urgent_beam, urgent_side
+    m = find_blobs(px, py, h, r, beta, valid, params.mover_size, blobs)
+    update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
+    margin = config.safe_distance + config.width / 2.0
+    urgent_tau = np.inf
+    for k in range(TRACKS):
+        base = first_column + k * TRACK_FIELDS
+        if mem[base + TRACK_SEEN] == -np.inf or mem[base + TRACK_HITS] < params.track_confirm:
+            continue
+        ox = mem[base + TRACK_VX]
+        oy = mem[base + TRACK_VY]
+        speed = math.hypot(ox, oy)
+        if speed < params.moving_speed or speed > 2.0 * config.max_speed:
+            continue
+        age = t - mem[base + TRACK_SEEN]
+        rx = mem[base + TRACK_X] + ox * age - px
+        ry = mem[base + TRACK_Y] + oy * age - py
+        if age > 0.0:
+            add_return(scan, valid, beta, h, rx, ry)  # between beams this scan: still there
+        wx = ox - vx
+        wy = oy - vy
+        w2 = wx * wx + wy * wy
+        tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
+        if tau <= 0.0 or tau > params.predict_horizon:
+            continue
+        if math.hypot(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
+            continue
+        b = add_return(scan, valid, beta, h, rx + tau * ox, ry + tau * oy)
+        if b >= 0 and tau < urgent_tau:
+            urgent_tau = tau
+            urgent_beam = b
+            # move toward -m, biased to the left of the relative velocity (see the docstring)
+            w = math.sqrt(w2)
+            ex = -(rx + tau * wx) - params.pass_bias * wy / w
+            ey = -(ry + tau * wy) + params.pass_bias * wx / w
+            urgent_side = LEFT if math.cos(h) * ey - math.sin(h) * ex > 0.0 else RIGHT
+    if urgent_beam >= 0 or params.keep_right_of_new <= 0.0:
+        return urgent_beam, urgent_side
+    # no mover to pass: keep right of the nearest drone-sized blob not yet confirmed
+    nearest = params.keep_right_of_new
+    for j in range(m):
+        if 0.0 < blobs[3, j] < params.track_confirm:
+            b = int(blobs[2, j])
+            if scan[b] < nearest:
+                nearest = scan[b]
+                urgent_beam = b
+                urgent_side = RIGHT
+    return urgent_beam, urgent_side

@@ -1,0 +1,137 @@
+"""coaware's tracking of drone-sized returns (controllers/tracking.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarmnav.controllers.coaware import TRACKS_FROM, Coaware
+from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACK_FIELDS, TRACK_HITS, find_blobs, track_movers
+from swarmnav.sensors import beam_angles
+from swarmnav.testing import observation, obstacles_from, scan
+
+BETA = beam_angles(31, 180)
+
+
+def follow(own_start, own_velocity, others_start, others_velocity, steps, obstacles=None):
+    """Run ``track_movers`` for one drone flying at ``own_velocity`` (heading along it) that sees
+    other drones move at constant velocities. Returns, for the last step: the raw returns, the
+    returns with what tracking added, (beam, side), and the drone's memory row."""
+    config = observation((0, 0), 0, (1000, 0)).config
+    controller = Coaware()
+    controller.reset(1, config)
+    params = controller.kernel_params
+    memory = controller.memory[0]
+    obstacles = obstacles if obstacles is not None else obstacles_from()
+    heading = math.atan2(own_velocity[1], own_velocity[0])
+    blobs = np.empty((4, MAX_BLOBS))
+    taken = np.empty(MAX_BLOBS, np.bool_)
+    out = np.empty(BETA.shape[0])
+    own = np.array(own_start, float)
+    others = np.array(others_start, float).reshape(-1, 2)
+    for k in range(steps):
+        t = k * config.dt
+        r = scan(tuple(own), math.degrees(heading), obstacles, others=[tuple(o) for o in others])
+        valid = np.isfinite(r)
+        result = track_movers(*own, heading, *own_velocity, r, BETA, valid, config, params, memory, TRACKS_FROM, t,
+                              out, blobs, taken)  # fmt: skip
+        own = own + config.dt * np.asarray(own_velocity, float)
+        others = others + config.dt * np.asarray(others_velocity, float).reshape(-1, 2)
+    return r, out.copy(), result, memory.copy()
+
+
+def added_returns(seen, scanned):
+    return np.flatnonzero(np.isfinite(scanned) & (~np.isfinite(seen) | (scanned < seen)))
+
+
+def test_a_drone_crossing_ahead_is_avoided_where_it_will_be():
+    # flying east at 8 m/s; the other, 8 m ahead and 4 m to the right, flies north at 6 m/s:
+    # it crosses the way within a second
+    seen, scanned, (beam, _), _ = follow((0, 0), (8, 0), [(8, -4)], [(0, 6)], steps=8)
+    added = added_returns(seen, scanned)
+    assert added.size >= 1
+    now = np.flatnonzero(np.isfinite(seen))
+    assert added.max() > now.max()  # to the left of where it is now: where it is going
+    assert beam in added
+
+
+def test_a_still_post_adds_nothing():
+    # a thin post is hit at another point every step as the drone flies by; a line fit over
+    # several scans sees it stand still
+    for steps in (4, 8, 16):
+        seen, scanned, (beam, _), _ = follow((0, 0), (8, 0), [(10, 1.5)], [(0, 0)], steps=steps)
+        assert np.array_equal(seen, scanned) and beam == -1, steps
+
+
+def test_a_jump_starts_a_new_track_instead_of_a_fast_one():
+    # two posts seen in turn 2 m apart: not one drone moving at 40 m/s
+    config = observation((0, 0), 0, (1000, 0)).config
+    controller = Coaware()
+    controller.reset(1, config)
+    memory = controller.memory[0]
+    blobs = np.empty((4, MAX_BLOBS))
+    taken = np.empty(MAX_BLOBS, np.bool_)
+    out = np.empty(31)
+    for k, post in enumerate([(10.0, 1.0), (10.0, 3.0)] * 3):
+        r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[post])
+        track_movers(0.0, 0.0, 0.0, 0.0, 0.0, r, BETA, np.isfinite(r), config, controller.kernel_params, memory,
+                     TRACKS_FROM, k * config.dt, out, blobs, taken)  # fmt: skip
+    hits = memory[TRACKS_FROM + TRACK_HITS :: TRACK_FIELDS]
+    assert hits.max() < controller.params.track_confirm
+
+
+def test_a_drone_between_beams_stays_in_the_scan():
+    # tracked for a while, then it sits between two beams: its return is kept where it now is
+    config = observation((0, 0), 0, (1000, 0)).config
+    controller = Coaware()
+    controller.reset(1, config)
+    memory = controller.memory[0]
+    blobs = np.empty((4, MAX_BLOBS))
+    taken = np.empty(MAX_BLOBS, np.bool_)
+    out = np.empty(31)
+    along = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])  # beam 20's line
+    other = 12.0 * along
+    for k in range(8):
+        r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[tuple(other)])
+        track_movers(0.0, 0.0, 0.0, 0.0, 0.0, r, BETA, np.isfinite(r), config, controller.kernel_params, memory,
+                     TRACKS_FROM, k * config.dt, out, blobs, taken)  # fmt: skip
+        other = other - config.dt * 6.0 * along  # straight at the drone
+    blind = np.full(31, np.inf)
+    track_movers(0.0, 0.0, 0.0, 0.0, 0.0, blind, BETA, np.zeros(31, np.bool_), config, controller.kernel_params,
+                 memory, TRACKS_FROM, 8 * config.dt, out, blobs, taken)  # fmt: skip
+    kept = np.flatnonzero(np.isfinite(out))
+    assert kept.size >= 1
+    bearing = math.atan2(other[1], other[0])
+    assert min(abs(BETA[b] - bearing) for b in kept) < math.radians(7)
+
+
+def test_a_sloping_wall_is_no_blob():
+    # a long wall seen at a grazing angle: every return stands alone in range, but one of its
+    # neighbours is nearer, so none is taken for a drone
+    wall = obstacles_from(rectangles=[((30.0, 8.0), (60.0, 1.0), 8.0)])
+    r = scan((0.0, 0.0), 0.0, wall)
+    assert np.isfinite(r).sum() >= 5
+    blobs = np.empty((4, MAX_BLOBS))
+    assert find_blobs(0.0, 0.0, 0.0, r, BETA, np.isfinite(r), 1.5, blobs) == 0
+
+
+def test_two_drones_meeting_head_on_both_keep_right():
+    # mirror images of each other: Algorithm 4's least-deviation side would send both toward
+    # the same side of the world
+    # (0.1 m off the line, so that the centre beams see the other drone from 30 m)
+    _, _, (beam_a, side_a), _ = follow((0, 0), (8, 0), [(30, 0.1)], [(-8, 0)], steps=10)
+    _, _, (beam_b, side_b), _ = follow((30, 0.1), (-8, 0), [(0, 0)], [(8, 0)], steps=10)
+    assert beam_a >= 0 and beam_b >= 0
+    assert side_a == RIGHT and side_b == RIGHT
+
+
+def test_crossing_drones_widen_the_miss():
+    # flying east at 8 m/s, the other flies north at 8 m/s and will pass 1.4 m ahead of the
+    # drone: the drone moves away from where it passes (right, behind it), not across its way
+    _, _, (beam, side), _ = follow((0, 0), (8, 0), [(8.0, -6.0)], [(0, 8)], steps=10)
+    assert beam >= 0
+    assert side == RIGHT
+    _, _, (beam, side), _ = follow((0, 0), (8, 0), [(6.0, -8.0)], [(0, 8)], steps=10)  # 1.4 m behind
+    assert beam >= 0
+    assert side == LEFT
