@@ -25,7 +25,7 @@ def follow(own_start, own_velocity, others_start, others_velocity, steps, obstac
     memory = controller.memory[0]
     obstacles = obstacles if obstacles is not None else obstacles_from()
     heading = math.atan2(own_velocity[1], own_velocity[0])
-    blobs = np.empty((4, MAX_BLOBS))
+    blobs = np.empty((2, MAX_BLOBS))
     taken = np.empty(MAX_BLOBS, np.bool_)
     out = np.empty(BETA.shape[0])
     own = np.array(own_start, float)
@@ -70,7 +70,7 @@ def test_a_jump_starts_a_new_track_instead_of_a_fast_one():
     controller = Coaware()
     controller.reset(1, config)
     memory = controller.memory[0]
-    blobs = np.empty((4, MAX_BLOBS))
+    blobs = np.empty((2, MAX_BLOBS))
     taken = np.empty(MAX_BLOBS, np.bool_)
     out = np.empty(31)
     for k, post in enumerate([(10.0, 1.0), (10.0, 3.0)] * 3):
@@ -87,7 +87,7 @@ def test_a_drone_between_beams_stays_in_the_scan():
     controller = Coaware()
     controller.reset(1, config)
     memory = controller.memory[0]
-    blobs = np.empty((4, MAX_BLOBS))
+    blobs = np.empty((2, MAX_BLOBS))
     taken = np.empty(MAX_BLOBS, np.bool_)
     out = np.empty(31)
     along = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])  # beam 20's line
@@ -112,7 +112,7 @@ def test_a_sloping_wall_is_no_blob():
     wall = obstacles_from(rectangles=[((30.0, 8.0), (60.0, 1.0), 8.0)])
     r = scan((0.0, 0.0), 0.0, wall)
     assert np.isfinite(r).sum() >= 5
-    blobs = np.empty((4, MAX_BLOBS))
+    blobs = np.empty((2, MAX_BLOBS))
     assert find_blobs(0.0, 0.0, 0.0, r, BETA, np.isfinite(r), 1.5, blobs) == 0
 
 

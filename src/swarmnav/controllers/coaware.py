@@ -131,12 +131,6 @@ class CoawareParams(ControllerParams):
         description="a mover is passed on the side that widens the miss, biased this far toward the right "
         "of the relative velocity, so that two drones meeting head-on both keep right, m",
     )
-    keep_right_of_new: float = Field(
-        0.0,
-        ge=0,
-        description="a drone-sized return nearer than this whose track is not confirmed yet is passed keeping "
-        "right, the side two drones meeting head-on agree on (0: off), m",
-    )
     track_confirm: float = Field(3.0, ge=1, description="observations of a track before its velocity is trusted")
     track_memory: float = Field(
         8.0,
@@ -236,7 +230,7 @@ class Workspace(NamedTuple):
     joined: np.ndarray  # float (3, MAX_GROUPS): the joined cones
     joined_beams: np.ndarray  # int (3, MAX_GROUPS): nearest, first and last beam
     joined_edges: np.ndarray  # bool (2, MAX_GROUPS)
-    blobs: np.ndarray  # float (4, MAX_BLOBS): drone-sized returns (tracking.find_blobs, update_tracks)
+    blobs: np.ndarray  # float (2, MAX_BLOBS): drone-sized returns (tracking.find_blobs)
     blob_taken: np.ndarray  # bool (MAX_BLOBS)
 
 
@@ -261,7 +255,7 @@ def new_workspace(beam_angles):
         np.empty((3, MAX_GROUPS)),
         np.empty((3, MAX_GROUPS), np.int64),
         np.empty((2, MAX_GROUPS), np.bool_),
-        np.empty((4, MAX_BLOBS)),
+        np.empty((2, MAX_BLOBS)),
         np.empty(MAX_BLOBS, np.bool_),
     )
 

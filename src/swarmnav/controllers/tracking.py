@@ -34,10 +34,8 @@ see:
   moves toward ``-m``, the other toward ``+m``, plus ``pass_bias`` metres toward the left of
   the relative velocity (the other's velocity less the drone's own, which points back at the
   drone when they meet: its left is the drone's right). That bias is exactly opposite for the
-  two and settles a dead-on meeting: both keep right. A drone-sized blob whose track is not
-  confirmed yet (a drone seen late, head-on between two beams) is passed keeping right as
-  well, so a drone that has just seen the other agrees with one that has tracked it for a
-  while. :func:`track_movers` returns the beam of the return to pass and that side.
+  two and settles a dead-on meeting: both keep right. :func:`track_movers` returns the beam of
+  the most urgent mover's added return and that side.
 """
 
 from __future__ import annotations
@@ -67,8 +65,7 @@ def reset_tracks(memory: np.ndarray, first_column: int) -> None:
 @borrowing
 def find_blobs(px, py, h, r, beta, valid, size, blobs):
     """The drone-sized blobs of one scan (see the module's docstring), as world positions (the
-    mean of their hit points) in ``blobs[0]``, ``blobs[1]`` and their nearest beam in
-    ``blobs[2]``; returns how many."""
+    mean of their hit points) in ``blobs[0]``, ``blobs[1]``; returns how many."""
     nb = r.shape[0]
     m = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     b = 0 * nb
@@ -95,15 +92,11 @@ def find_blobs(px, py, h, r, beta, valid, size, blobs):
             continue
         sx = 0.0
         sy = 0.0
-        nearest = first
         for k in range(first, last + 1):
             sx += r[k] * math.cos(h + beta[k])
             sy += r[k] * math.sin(h + beta[k])
-            if r[k] < r[nearest]:
-                nearest = k
         blobs[0, m] = px + sx / (last - first + 1)
         blobs[1, m] = py + sy / (last - first + 1)
-        blobs[2, m] = nearest
         m += 1
     return m
 
@@ -111,12 +104,10 @@ def find_blobs(px, py, h, r, beta, valid, size, blobs):
 @borrowing
 def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params):
     """Pair this scan's ``m`` blobs with the drone's tracks, update those, start tracks for the
-    rest and drop tracks not seen for ``track_gap``. ``blobs[3]`` gets the number of observations
-    of each blob's track (0: no track was free for it)."""
+    rest and drop tracks not seen for ``track_gap``."""
     size = params.mover_size
     for j in range(m):
         taken[j] = False
-        blobs[3, j] = 0.0
     # greedy pairing, closest pair (relative to its gate) first
     for _ in range(TRACKS):
         best = 1.0
@@ -168,7 +159,6 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         mem[base + TRACK_VY] += beta * ey / age
         mem[base + TRACK_SEEN] = t
         mem[base + TRACK_HITS] = mem[base + TRACK_HITS] + 1.0
-        blobs[3, best_j] = mem[base + TRACK_HITS]
     # drop what was not seen for too long; start tracks for unpaired blobs in the free slots,
     # or in place of the track seen longest ago
     for k in range(TRACKS):
@@ -193,7 +183,6 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         mem[base + TRACK_VY] = 0.0
         mem[base + TRACK_SEEN] = t
         mem[base + TRACK_HITS] = 1.0
-        blobs[3, j] = 1.0
 
 
 @borrowing
@@ -266,15 +255,4 @@ def track_movers(px, py, h, vx, vy, r, beta, valid, config, params, mem, first_c
             ex = -(rx + tau * wx) - params.pass_bias * wy / w
             ey = -(ry + tau * wy) + params.pass_bias * wx / w
             urgent_side = LEFT if math.cos(h) * ey - math.sin(h) * ex > 0.0 else RIGHT
-    if urgent_beam >= 0 or params.keep_right_of_new <= 0.0:
-        return urgent_beam, urgent_side
-    # no mover to pass: keep right of the nearest drone-sized blob not yet confirmed
-    nearest = params.keep_right_of_new
-    for j in range(m):
-        if 0.0 < blobs[3, j] < params.track_confirm:
-            b = int(blobs[2, j])
-            if scan[b] < nearest:
-                nearest = scan[b]
-                urgent_beam = b
-                urgent_side = RIGHT
     return urgent_beam, urgent_side
