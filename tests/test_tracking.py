@@ -8,10 +8,12 @@ import numpy as np
 
 from swarmnav.controllers.coaware import TRACKS_FROM, Coaware
 from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACK_FIELDS, TRACK_HITS, find_blobs, track_movers
+from swarmnav.geometry import beam_directions
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
 
 BETA = beam_angles(31, 180)
+DIRECTIONS = beam_directions(BETA)
 
 
 def follow(own_start, own_velocity, others_start, others_velocity, steps, obstacles=None):
@@ -34,8 +36,23 @@ def follow(own_start, own_velocity, others_start, others_velocity, steps, obstac
         t = k * config.dt
         r = scan(tuple(own), math.degrees(heading), obstacles, others=[tuple(o) for o in others])
         valid = np.isfinite(r)
-        result = track_movers(*own, heading, *own_velocity, r, BETA, valid, config, params, memory, TRACKS_FROM, t,
-                              out, blobs, taken)  # fmt: skip
+        result = track_movers(
+            *own,
+            heading,
+            *own_velocity,
+            r,
+            BETA,
+            DIRECTIONS,
+            valid,
+            config,
+            params,
+            memory,
+            TRACKS_FROM,
+            t,
+            out,
+            blobs,
+            taken,
+        )
         own = own + config.dt * np.asarray(own_velocity, float)
         others = others + config.dt * np.asarray(others_velocity, float).reshape(-1, 2)
     return r, out.copy(), result, memory.copy()
@@ -75,8 +92,25 @@ def test_a_jump_starts_a_new_track_instead_of_a_fast_one():
     out = np.empty(31)
     for k, post in enumerate([(10.0, 1.0), (10.0, 3.0)] * 3):
         r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[post])
-        track_movers(0.0, 0.0, 0.0, 0.0, 0.0, r, BETA, np.isfinite(r), config, controller.kernel_params, memory,
-                     TRACKS_FROM, k * config.dt, out, blobs, taken)  # fmt: skip
+        track_movers(
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            r,
+            BETA,
+            DIRECTIONS,
+            np.isfinite(r),
+            config,
+            controller.kernel_params,
+            memory,
+            TRACKS_FROM,
+            k * config.dt,
+            out,
+            blobs,
+            taken,
+        )
     hits = memory[TRACKS_FROM + TRACK_HITS :: TRACK_FIELDS]
     assert hits.max() < controller.params.track_confirm
 
@@ -94,12 +128,46 @@ def test_a_drone_between_beams_stays_in_the_scan():
     other = 12.0 * along
     for k in range(8):
         r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[tuple(other)])
-        track_movers(0.0, 0.0, 0.0, 0.0, 0.0, r, BETA, np.isfinite(r), config, controller.kernel_params, memory,
-                     TRACKS_FROM, k * config.dt, out, blobs, taken)  # fmt: skip
+        track_movers(
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            r,
+            BETA,
+            DIRECTIONS,
+            np.isfinite(r),
+            config,
+            controller.kernel_params,
+            memory,
+            TRACKS_FROM,
+            k * config.dt,
+            out,
+            blobs,
+            taken,
+        )
         other = other - config.dt * 6.0 * along  # straight at the drone
     blind = np.full(31, np.inf)
-    track_movers(0.0, 0.0, 0.0, 0.0, 0.0, blind, BETA, np.zeros(31, np.bool_), config, controller.kernel_params,
-                 memory, TRACKS_FROM, 8 * config.dt, out, blobs, taken)  # fmt: skip
+    track_movers(
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        blind,
+        BETA,
+        DIRECTIONS,
+        np.zeros(31, np.bool_),
+        config,
+        controller.kernel_params,
+        memory,
+        TRACKS_FROM,
+        8 * config.dt,
+        out,
+        blobs,
+        taken,
+    )
     kept = np.flatnonzero(np.isfinite(out))
     assert kept.size >= 1
     bearing = math.atan2(other[1], other[0])
@@ -113,7 +181,7 @@ def test_a_sloping_wall_is_no_blob():
     r = scan((0.0, 0.0), 0.0, wall)
     assert np.isfinite(r).sum() >= 5
     blobs = np.empty((2, MAX_BLOBS))
-    assert find_blobs(0.0, 0.0, 0.0, r, BETA, np.isfinite(r), 1.5, blobs) == 0
+    assert find_blobs(0.0, 0.0, 0.0, r, DIRECTIONS, np.isfinite(r), 1.5, blobs) == 0
 
 
 def test_two_drones_meeting_head_on_both_keep_right():

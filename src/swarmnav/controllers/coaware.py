@@ -570,7 +570,7 @@ def formation_collision_coawareness(
     own_vy = velocity[i, 1]
     scan, blobs, taken = W.scan, W.blobs, W.blob_taken
     mem[MOVER_BEAM], mem[MOVER_SIDE] = track_movers(
-        px, py, h, own_vx, own_vy, r, beta, valid, config, params, mem, TRACKS_FROM, t, scan, blobs, taken
+        px, py, h, own_vx, own_vy, r, beta, W.directions, valid, config, params, mem, TRACKS_FROM, t, scan, blobs, taken
     )
     r = W.scan
     usable_returns(r, valid, np.inf, W.returns, valid)

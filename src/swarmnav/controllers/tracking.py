@@ -63,10 +63,13 @@ def reset_tracks(memory: np.ndarray, first_column: int) -> None:
 
 
 @borrowing
-def find_blobs(px, py, h, r, beta, valid, size, blobs):
+def find_blobs(px, py, h, r, directions, valid, size, blobs):
     """The drone-sized blobs of one scan (see the module's docstring), as world positions (the
-    mean of their hit points) in ``blobs[0]``, ``blobs[1]``; returns how many."""
+    mean of their hit points) in ``blobs[0]``, ``blobs[1]``; returns how many. ``directions``
+    holds the cos and sin of the beam angles (relative to the heading ``h``)."""
     nb = r.shape[0]
+    ch = math.cos(h)
+    sh = math.sin(h)
     m = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     b = 0 * nb
     while b < nb and m < blobs.shape[1]:
@@ -84,19 +87,20 @@ def find_blobs(px, py, h, r, beta, valid, size, blobs):
             # something nearer beside it: part of a larger surface. ``r``, not ``valid``: a beam
             # masked as the leader is not a miss (a wall's return beside it would stand alone)
             continue
-        x0 = r[first] * math.cos(h + beta[first])
-        y0 = r[first] * math.sin(h + beta[first])
-        x1 = r[last] * math.cos(h + beta[last])
-        y1 = r[last] * math.sin(h + beta[last])
-        if math.hypot(x1 - x0, y1 - y0) > size:
+        # in the drone's frame (a rotation changes no distance)
+        dx = r[last] * directions[0, last] - r[first] * directions[0, first]
+        dy = r[last] * directions[1, last] - r[first] * directions[1, first]
+        if math.hypot(dx, dy) > size:
             continue
         sx = 0.0
         sy = 0.0
         for k in range(first, last + 1):
-            sx += r[k] * math.cos(h + beta[k])
-            sy += r[k] * math.sin(h + beta[k])
-        blobs[0, m] = px + sx / (last - first + 1)
-        blobs[1, m] = py + sy / (last - first + 1)
+            sx += r[k] * directions[0, k]
+            sy += r[k] * directions[1, k]
+        sx /= last - first + 1
+        sy /= last - first + 1
+        blobs[0, m] = px + ch * sx - sh * sy
+        blobs[1, m] = py + sh * sx + ch * sy
         m += 1
     return m
 
@@ -109,7 +113,7 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
     for j in range(m):
         taken[j] = False
     # greedy pairing, closest pair (relative to its gate) first
-    for _ in range(TRACKS):
+    for _ in range(TRACKS if m > 0 else 0):
         best = 1.0
         best_k = -1
         best_j = -1
@@ -127,7 +131,9 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
             for j in range(m):
                 if taken[j]:
                     continue
-                d = math.hypot(blobs[0, j] - x, blobs[1, j] - y) / gate
+                dx = blobs[0, j] - x
+                dy = blobs[1, j] - y
+                d = (dx * dx + dy * dy) / (gate * gate)
                 if d < best:
                     best, best_k, best_j = d, k, j
         if best_k < 0:
@@ -204,7 +210,9 @@ def add_return(scan, valid, beta, h, ex, ey):
 
 
 @borrowing
-def track_movers(px, py, h, vx, vy, r, beta, valid, config, params, mem, first_column, t, scan, blobs, taken):
+def track_movers(
+    px, py, h, vx, vy, r, beta, directions, valid, config, params, mem, first_column, t, scan, blobs, taken
+):
     """Update the drone's tracks from this scan (``r``, ``valid``) and write ``scan``: a copy of
     ``r`` with the returns of moving tracks added (``valid`` marks them); see the module's
     docstring. The tracks live in ``mem[first_column:]``.
@@ -220,7 +228,7 @@ def track_movers(px, py, h, vx, vy, r, beta, valid, config, params, mem, first_c
     urgent_side = 0.0
     if params.predict_horizon <= 0.0:
         return urgent_beam, urgent_side
-    m = find_blobs(px, py, h, r, beta, valid, params.mover_size, blobs)
+    m = find_blobs(px, py, h, r, directions, valid, params.mover_size, blobs)
     update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
     margin = config.safe_distance + config.width / 2.0
     urgent_tau = np.inf
