@@ -16,46 +16,40 @@ BETA = beam_angles(31, 180)
 DIRECTIONS = beam_directions(BETA)
 
 
-def follow(own_start, own_velocity, others_start, others_velocity, steps, obstacles=None):
+class Tracker:
+    """One coaware drone's tracks, fed scan by scan through ``track_movers``."""
+
+    def __init__(self):
+        self.config = observation((0, 0), 0, (1000, 0)).config
+        self.controller = Coaware()
+        self.controller.reset(1, self.config)
+        self.memory = self.controller.memory[0]
+        self.blobs = np.empty((2, MAX_BLOBS))
+        self.taken = np.empty(MAX_BLOBS, np.bool_)
+        self.out = np.empty(BETA.shape[0])
+
+    def see(self, r, step, position=(0.0, 0.0), heading=0.0, velocity=(0.0, 0.0)):
+        """Feed scan ``r`` at step ``step``; returns (beam, side)."""
+        return track_movers(*position, heading, *velocity, r, BETA, DIRECTIONS, np.isfinite(r), self.config,
+                            self.controller.kernel_params, self.memory, TRACKS_FROM, step * self.config.dt, self.out,
+                            self.blobs, self.taken)  # fmt: skip
+
+
+def follow(own_start, own_velocity, others_start, others_velocity, steps):
     """Run ``track_movers`` for one drone flying at ``own_velocity`` (heading along it) that sees
     other drones move at constant velocities. Returns, for the last step: the raw returns, the
     returns with what tracking added, (beam, side), and the drone's memory row."""
-    config = observation((0, 0), 0, (1000, 0)).config
-    controller = Coaware()
-    controller.reset(1, config)
-    params = controller.kernel_params
-    memory = controller.memory[0]
-    obstacles = obstacles if obstacles is not None else obstacles_from()
+    tracker = Tracker()
+    dt = tracker.config.dt
     heading = math.atan2(own_velocity[1], own_velocity[0])
-    blobs = np.empty((2, MAX_BLOBS))
-    taken = np.empty(MAX_BLOBS, np.bool_)
-    out = np.empty(BETA.shape[0])
     own = np.array(own_start, float)
     others = np.array(others_start, float).reshape(-1, 2)
     for k in range(steps):
-        t = k * config.dt
-        r = scan(tuple(own), math.degrees(heading), obstacles, others=[tuple(o) for o in others])
-        valid = np.isfinite(r)
-        result = track_movers(
-            *own,
-            heading,
-            *own_velocity,
-            r,
-            BETA,
-            DIRECTIONS,
-            valid,
-            config,
-            params,
-            memory,
-            TRACKS_FROM,
-            t,
-            out,
-            blobs,
-            taken,
-        )
-        own = own + config.dt * np.asarray(own_velocity, float)
-        others = others + config.dt * np.asarray(others_velocity, float).reshape(-1, 2)
-    return r, out.copy(), result, memory.copy()
+        r = scan(tuple(own), math.degrees(heading), obstacles_from(), others=[tuple(o) for o in others])
+        result = tracker.see(r, k, tuple(own), heading, own_velocity)
+        own = own + dt * np.asarray(own_velocity, float)
+        others = others + dt * np.asarray(others_velocity, float).reshape(-1, 2)
+    return r, tracker.out.copy(), result, tracker.memory.copy()
 
 
 def added_returns(seen, scanned):
@@ -83,92 +77,23 @@ def test_a_still_post_adds_nothing():
 
 def test_a_jump_starts_a_new_track_instead_of_a_fast_one():
     # two posts seen in turn 2 m apart: not one drone moving at 40 m/s
-    config = observation((0, 0), 0, (1000, 0)).config
-    controller = Coaware()
-    controller.reset(1, config)
-    memory = controller.memory[0]
-    blobs = np.empty((2, MAX_BLOBS))
-    taken = np.empty(MAX_BLOBS, np.bool_)
-    out = np.empty(31)
+    tracker = Tracker()
     for k, post in enumerate([(10.0, 1.0), (10.0, 3.0)] * 3):
-        r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[post])
-        track_movers(
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            r,
-            BETA,
-            DIRECTIONS,
-            np.isfinite(r),
-            config,
-            controller.kernel_params,
-            memory,
-            TRACKS_FROM,
-            k * config.dt,
-            out,
-            blobs,
-            taken,
-        )
-    hits = memory[TRACKS_FROM + TRACK_HITS :: TRACK_FIELDS]
-    assert hits.max() < controller.params.track_confirm
+        tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[post]), k)
+    hits = tracker.memory[TRACKS_FROM + TRACK_HITS :: TRACK_FIELDS]
+    assert hits.max() < tracker.controller.params.track_confirm
 
 
 def test_a_drone_between_beams_stays_in_the_scan():
     # tracked for a while, then it sits between two beams: its return is kept where it now is
-    config = observation((0, 0), 0, (1000, 0)).config
-    controller = Coaware()
-    controller.reset(1, config)
-    memory = controller.memory[0]
-    blobs = np.empty((2, MAX_BLOBS))
-    taken = np.empty(MAX_BLOBS, np.bool_)
-    out = np.empty(31)
+    tracker = Tracker()
     along = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])  # beam 20's line
     other = 12.0 * along
     for k in range(8):
-        r = scan((0.0, 0.0), 0.0, obstacles_from(), others=[tuple(other)])
-        track_movers(
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            r,
-            BETA,
-            DIRECTIONS,
-            np.isfinite(r),
-            config,
-            controller.kernel_params,
-            memory,
-            TRACKS_FROM,
-            k * config.dt,
-            out,
-            blobs,
-            taken,
-        )
-        other = other - config.dt * 6.0 * along  # straight at the drone
-    blind = np.full(31, np.inf)
-    track_movers(
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        blind,
-        BETA,
-        DIRECTIONS,
-        np.zeros(31, np.bool_),
-        config,
-        controller.kernel_params,
-        memory,
-        TRACKS_FROM,
-        8 * config.dt,
-        out,
-        blobs,
-        taken,
-    )
-    kept = np.flatnonzero(np.isfinite(out))
+        tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[tuple(other)]), k)
+        other = other - tracker.config.dt * 6.0 * along  # straight at the drone
+    tracker.see(np.full(31, np.inf), 8)
+    kept = np.flatnonzero(np.isfinite(tracker.out))
     assert kept.size >= 1
     bearing = math.atan2(other[1], other[0])
     assert min(abs(BETA[b] - bearing) for b in kept) < math.radians(7)
