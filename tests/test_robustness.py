@@ -199,6 +199,36 @@ def test_sensor_faults_change_what_is_sensed():
     assert np.nanstd(noisy[np.isfinite(noisy)] - clean[np.isfinite(noisy)]) > 0.3
 
 
+@pytest.mark.parametrize("failsafe", ["hold", "none"])
+def test_a_blind_drone_holds_its_position_unless_told_not_to(failsafe):
+    # drone 1 flies at a wall; its sensor drops out 15 m short of it. Holding, it stops and goes on
+    # once the sensor is back; flying the controller's command blind, it hits the wall
+    scn = swarmnav.load_scenario(
+        "open",
+        [
+            "swarm.count=1",
+            "swarm.positions=[[100, 250]]",
+            "destination=[300, 250]",
+            "obstacles=[{rectangle: {center: [150, 250], size: [4, 60]}}]",
+            f"swarm.drone.sensor_failsafe={failsafe}",
+            "faults=[{time: 3.5, drone: 1, kind: sensor_dropout, duration: 6}]",
+            "duration=60",
+        ],
+    )
+    result = swarmnav.simulate(scn, seed=0)
+    t = result.trajectory
+    time_, mode, vx, vy = (t.column(c).to_numpy(zero_copy_only=False) for c in ("t", "mode", "vx", "vy"))
+    during = (time_ > 3.55) & (time_ < 9.45)
+    if failsafe == "hold":
+        assert (mode[during] == "hold").all()
+        assert np.hypot(vx, vy)[(time_ > 7) & (time_ < 9.45)].max() < 1e-9  # stopped
+        assert "hold" not in set(mode[time_ > 9.6])
+        assert result.metrics["obstacle_collisions"] == 0 and result.metrics["all_arrived"]
+    else:
+        assert "hold" not in set(mode)
+        assert result.metrics["obstacle_collisions"] > 0
+
+
 def test_reattach_option_recovers_the_queue_after_a_middle_drone_is_lost():
     fault = "{time: 30, drone: 3, kind: lost}"
     failsafe = swarmnav.simulate(swarmnav.load_scenario("open", [f"faults=[{fault}]"]), seed=1).metrics

@@ -44,6 +44,7 @@ class DroneParams(NamedTuple):
     s: float
     A: float
     mass: float
+    hold_when_blind: bool  # DroneSpec.sensor_failsafe == "hold"
 
     @classmethod
     def from_spec(cls, spec: DroneSpec) -> DroneParams:
@@ -63,6 +64,7 @@ class DroneParams(NamedTuple):
             p.s,
             p.A,
             p.mass,
+            spec.sensor_failsafe == "hold",
         )
 
 

@@ -30,6 +30,7 @@ MODE_COLOURS = {
     "self_lead": "#9467bd",
     "lost": "#7f7f7f",
     "stuck": "#000000",
+    "hold": "#bcbd22",
 }
 MAX_LINES = 60  # pairwise and per-drone plots beyond this many drones show a sample
 

@@ -22,7 +22,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from swarmnav.collisions import SLOTS, contacts
-from swarmnav.controllers.base import LOST_MODE, MODES, STUCK_MODE
+from swarmnav.controllers.base import HOLD_MODE, LOST_MODE, MODES, STUCK_MODE
 from swarmnav.controllers.coaware import Coaware
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
@@ -257,6 +257,11 @@ def finish_step(
         if status[i] == ACTIVE:
             new_mode = cmd_mode[i]
             new_following = cmd_following[i] and followed[i] >= 0
+            if not sensor_up[i] and drone.hold_when_blind:
+                # the autopilot's failsafe, below the controller: a blind drone hovers
+                cmd_velocity[i, 0] = 0.0
+                cmd_velocity[i, 1] = 0.0
+                new_mode = HOLD_MODE
         else:
             new_mode = LOST_MODE if status[i] == LOST else STUCK_MODE
             new_following = False

@@ -34,8 +34,9 @@ MODES: tuple[str, ...] = (
     "self_lead",  # leading itself to the destination (drone 1, or the fail-safe)
     "lost",  # set by the engine: the drone is gone
     "stuck",  # set by the engine: the drone stopped and became an obstacle
+    "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
 )
-CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE = range(len(MODES))
+CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE = range(len(MODES))
 
 
 class DroneConfig(NamedTuple):

@@ -49,6 +49,11 @@ class DroneSpec(Strict):
     max_speed: PositiveFloat = 14.0
     max_accel: PositiveFloat = 4.0
     max_turn_rate: PositiveFloat = 90.0
+    # What the drone's own autopilot does while its range sensor is down (a sensor_dropout
+    # fault): "hold" hovers in place until the sensor is back, whatever the controller asks
+    # (a blind drone cannot avoid anything; real autopilots fall back to position hold), mode
+    # "hold"; "none" flies the controller's command blind.
+    sensor_failsafe: Literal["hold", "none"] = "hold"
     power: PowerModel = PowerModel()
 
 
