@@ -299,3 +299,16 @@ def test_replayed_stress_world_no_longer_deadlocks():
     result = swarmnav.simulate(swarmnav.load_scenario(WORLDS / "stress-1272.yaml"))
     m = result.metrics
     assert m["arrived"] == 6 and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+
+
+def test_a_drone_turning_on_the_spot_keeps_its_side():
+    # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
+    # drone into and out of its view's edge at every step, and the view-edge rule switched its
+    # side at every step with it: it never turned far enough to move, and the four behind it
+    # waited for 590 s (CoawareParams.side_dwell now holds a side for 0.5 s)
+    m = swarmnav.simulate(swarmnav.load_scenario(WORLDS / "stress-21006.yaml")).metrics
+    assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    stuck = swarmnav.simulate(
+        swarmnav.load_scenario(WORLDS / "stress-21006.yaml", ["controller.params.side_dwell=0"])
+    ).metrics
+    assert not stuck["all_arrived"]  # the deadlock, with the dwell off

@@ -189,6 +189,12 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="seconds without a blocking obstacle before the chosen side is forgotten",
     )
+    side_dwell: float = Field(
+        0.5,
+        ge=0,
+        description="Algorithm 4: a side taken is kept at least this long before an obstacle running out "
+        "of the view's edge may switch it, s",
+    )
     unblock_margin: float = Field(
         10.0,
         ge=0,
@@ -446,10 +452,12 @@ def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, con
                     best = rr[b]
                     b_near = b
             side = LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
-    elif (i_last[q] == nb - 1) != (i_first[q] == 0):
+    elif (i_last[q] == nb - 1) != (i_first[q] == 0) and (side == 0.0 or t - memory[SIDE_TIME] >= params.side_dwell):
         # the obstacle runs out of the field of view on one side only: how far it reaches there
         # is unknown (its cone ends at the edge of the view, not at the obstacle's), so the
-        # drone passes on the other side
+        # drone passes on the other side. Not within side_dwell of the last switch: a drone
+        # turning on the spot brings an obstacle into and out of the view's edge at every step,
+        # and switched sides at every step with it (a stress world where five drones deadlocked)
         side = RIGHT if i_last[q] == nb - 1 else LEFT
     else:
         dev_left = abs(left - goal)
