@@ -5,9 +5,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from swarmnav.controllers.coaware import TRACKS_FROM, Coaware
-from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACK_FIELDS, TRACK_HITS, find_blobs, track_movers
+from swarmnav.controllers.tracking import (
+    LEFT,
+    MAX_BLOBS,
+    RIGHT,
+    TRACK_FIELDS,
+    TRACK_HITS,
+    find_blobs,
+    keep_off_tracks,
+    track_movers,
+)
 from swarmnav.geometry import beam_directions
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
@@ -128,3 +138,21 @@ def test_crossing_drones_widen_the_miss():
     _, _, (beam, side), _ = follow((0, 0), (8, 0), [(6.0, -8.0)], [(0, 8)], steps=10)  # 1.4 m behind
     assert beam >= 0
     assert side == LEFT
+
+
+def test_speed_toward_an_oncoming_drone_is_capped_by_both_speeds():
+    # an oncoming drone 10 m ahead at 8 m/s: the drone, asked for 8 m/s toward it, is slowed so
+    # that it could still stop leader_gap short of it; the stopping-distance rule alone, which
+    # takes the return for standing still, would allow more
+    tracker = Tracker()
+    for k in range(10):
+        other = (18.0 - 8.0 * k * tracker.config.dt, 0.1)
+        tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[other]), k)
+    params = tracker.controller.kernel_params
+    command = np.array([[8.0, 0.0]])
+    keep_off_tracks(0, 0.0, 0.0, tracker.memory, TRACKS_FROM, 9 * tracker.config.dt, tracker.config, params, command)
+    d = 18.0 - 8.0 * 9 * tracker.config.dt
+    brake = params.brake_share * tracker.config.max_accel
+    static_limit = math.sqrt(2 * brake * (d - params.leader_gap))
+    assert command[0, 0] < static_limit - 4.0  # about 8 m/s of the closing speed is the other's
+    assert command[0, 0] + 8.0 == pytest.approx(static_limit, abs=1.0)

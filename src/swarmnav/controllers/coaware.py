@@ -48,7 +48,7 @@ from swarmnav.controllers.base import (
     CompiledController,
     ControllerParams,
 )
-from swarmnav.controllers.common import approach_speed, slot_behind, unit
+from swarmnav.controllers.common import approach_speed, cap_approach, slot_behind, unit
 from swarmnav.controllers.edges import (
     detect_edges,
     free_way,
@@ -57,7 +57,16 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     pass_headings,
 )
-from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACK_FIELDS, TRACKS, reset_tracks, track_movers
+from swarmnav.controllers.tracking import (
+    LEFT,
+    MAX_BLOBS,
+    RIGHT,
+    TRACK_FIELDS,
+    TRACKS,
+    keep_off_tracks,
+    reset_tracks,
+    track_movers,
+)
 from swarmnav.geometry import beam_directions, borrowing, wrap_angle
 
 
@@ -130,6 +139,11 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="a mover is passed on the side that widens the miss, biased this far toward the right "
         "of the relative velocity, so that two drones meeting head-on both keep right, m",
+    )
+    keep_off_tracks: bool = Field(
+        True,
+        description="a drone caps its speed of approach to every confirmed track as to its leader "
+        "(leader_gap, relative to the track's velocity)",
     )
     track_confirm: float = Field(3.0, ge=1, description="observations of a track before its velocity is trusted")
     track_memory: float = Field(
@@ -666,6 +680,7 @@ def formation_collision_coawareness(
             mode = CRUISE
     if following:
         keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity)
+    keep_off_tracks(i, px, py, mem, TRACKS_FROM, t, config, params, out_velocity)
     return mode, following
 
 
@@ -675,16 +690,7 @@ def keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity):
     leader: cap the speed of approach to it (relative to the leader's velocity) so that the
     follower could brake to a stop ``leader_gap`` from it, the stopping-distance rule applied to
     the one drone whose position it knows."""
-    d = math.hypot(lx, ly)
-    if d < 1e-9 or params.leader_gap <= 0.0:
-        return
-    ux = lx / d
-    uy = ly / d
-    closing = (out_velocity[i, 0] - lvx) * ux + (out_velocity[i, 1] - lvy) * uy
-    allowed = math.sqrt(2.0 * params.brake_share * config.max_accel * max(0.0, d - params.leader_gap))
-    if closing > allowed:
-        out_velocity[i, 0] -= (closing - allowed) * ux
-        out_velocity[i, 1] -= (closing - allowed) * uy
+    cap_approach(i, lx, ly, lvx, lvy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
 
 
 @borrowing

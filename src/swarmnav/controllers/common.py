@@ -6,6 +6,8 @@ import math
 
 from numba import njit
 
+from swarmnav.geometry import borrowing
+
 
 @njit(cache=True)
 def approach_speed(distance, cruise_speed, max_accel, stop_radius):
@@ -23,6 +25,23 @@ def slot_behind(leader_x, leader_y, leader_heading, spacing, shift):
     c = math.cos(leader_heading)
     s = math.sin(leader_heading)
     return leader_x - spacing * c - shift * s, leader_y - spacing * s + shift * c
+
+
+@borrowing
+def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
+    """Cap drone ``i``'s commanded speed of approach to a body at ``(rx, ry)`` (relative) moving
+    at ``(other_vx, other_vy)`` so that the drone could brake (at ``brake`` m/s²) to a stop
+    ``gap`` from it, measured relative to the body's velocity."""
+    d = math.hypot(rx, ry)
+    if d < 1e-9 or gap <= 0.0:
+        return
+    ux = rx / d
+    uy = ry / d
+    closing = (out_velocity[i, 0] - other_vx) * ux + (out_velocity[i, 1] - other_vy) * uy
+    allowed = math.sqrt(2.0 * brake * max(0.0, d - gap))
+    if closing > allowed:
+        out_velocity[i, 0] -= (closing - allowed) * ux
+        out_velocity[i, 1] -= (closing - allowed) * uy
 
 
 @njit(cache=True)

@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 
+from swarmnav.controllers.common import cap_approach
 from swarmnav.geometry import borrowing, wrap_angle
 
 TRACKS = 4
@@ -264,3 +265,23 @@ def track_movers(
             ey = -(ry + tau * wy) + params.pass_bias * wx / w
             urgent_side = LEFT if math.cos(h) * ey - math.sin(h) * ex > 0.0 else RIGHT
     return urgent_beam, urgent_side
+
+
+@borrowing
+def keep_off_tracks(i, px, py, mem, first_column, t, config, params, out_velocity):
+    """The stopping-distance rule takes every return for standing still; a drone coming the
+    other way closes faster than that. Cap drone ``i``'s speed of approach to every confirmed
+    track (relative to its velocity) so that it could brake to a stop ``leader_gap`` from it,
+    as a follower does toward its leader (0: off)."""
+    if params.leader_gap <= 0.0 or not params.keep_off_tracks:
+        return
+    for k in range(TRACKS):
+        base = first_column + k * TRACK_FIELDS
+        if mem[base + TRACK_SEEN] == -np.inf or mem[base + TRACK_HITS] < params.track_confirm:
+            continue
+        age = t - mem[base + TRACK_SEEN]
+        ox = mem[base + TRACK_VX]
+        oy = mem[base + TRACK_VY]
+        rx = mem[base + TRACK_X] + ox * age - px
+        ry = mem[base + TRACK_Y] + oy * age - py
+        cap_approach(i, rx, ry, ox, oy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
