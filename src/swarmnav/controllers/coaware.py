@@ -16,7 +16,9 @@ Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its ow
   (:func:`keep_off_leader`): it could always brake to a stop ``leader_gap`` short of it.
 - Other drones move, which one scan does not show: drone-sized returns are tracked from scan
   to scan, and where a moving one will be at the closest approach is added to the scan
-  (:func:`~swarmnav.controllers.tracking.track_movers`), so Algorithm 4 goes round that point.
+  (:func:`~swarmnav.controllers.tracking.track_movers`), so Algorithm 4 goes round that point,
+  on the side that widens the miss; and the speed of approach to every tracked drone is capped
+  as to the leader (:func:`~swarmnav.controllers.tracking.keep_off_tracks`).
 
 Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
 obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
