@@ -223,12 +223,20 @@ def track_movers(
         to pass it on, 1.0 left or -1.0 right.
     """
     nb = r.shape[0]
+    any_return = False
     for b in range(nb):
         scan[b] = r[b]
+        any_return = any_return or valid[b]
     urgent_beam = -1 + 0 * nb
     urgent_side = 0.0
     if params.predict_horizon <= 0.0:
         return urgent_beam, urgent_side
+    if not any_return:
+        tracking = False
+        for k in range(TRACKS):
+            tracking = tracking or mem[first_column + k * TRACK_FIELDS + TRACK_SEEN] != -np.inf
+        if not tracking:
+            return urgent_beam, urgent_side  # nothing seen, nothing followed (most scans in the open)
     m = find_blobs(px, py, h, r, directions, valid, params.mover_size, blobs)
     update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
     margin = config.safe_distance + config.width / 2.0
