@@ -32,6 +32,8 @@ def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
     """Cap drone ``i``'s commanded speed of approach to a body at ``(rx, ry)`` (relative) moving
     at ``(other_vx, other_vy)`` so that the drone could brake (at ``brake`` m/s²) to a stop
     ``gap`` from it, measured relative to the body's velocity."""
+    if (out_velocity[i, 0] - other_vx) * rx + (out_velocity[i, 1] - other_vy) * ry <= 0.0:
+        return  # not closing in (the usual case: spares the square roots)
     d = math.hypot(rx, ry)
     if d < 1e-9 or gap <= 0.0:
         return
