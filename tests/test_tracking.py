@@ -29,9 +29,9 @@ DIRECTIONS = beam_directions(BETA)
 class Tracker:
     """One coaware drone's tracks, fed scan by scan through ``track_movers``."""
 
-    def __init__(self):
+    def __init__(self, **params):
         self.config = observation((0, 0), 0, (1000, 0)).config
-        self.controller = Coaware()
+        self.controller = Coaware(**params)
         self.controller.reset(1, self.config)
         self.memory = self.controller.memory[0]
         self.blobs = np.empty((2, MAX_BLOBS))
@@ -156,3 +156,14 @@ def test_speed_toward_an_oncoming_drone_is_capped_by_both_speeds():
     static_limit = math.sqrt(2 * brake * (d - params.leader_gap))
     assert command[0, 0] < static_limit - 4.0  # about 8 m/s of the closing speed is the other's
     assert command[0, 0] + 8.0 == pytest.approx(static_limit, abs=1.0)
+
+
+@pytest.mark.parametrize("movers_only", [False, True])
+def test_keeping_off_a_still_track_is_left_to_the_stopping_rule_if_asked(movers_only):
+    tracker = Tracker(keep_off_movers_only=movers_only)
+    for k in range(10):
+        tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[(6.0, 0.1)]), k)
+    command = np.array([[8.0, 0.0]])
+    keep_off_tracks(0, 0.0, 0.0, tracker.memory, TRACKS_FROM, 9 * tracker.config.dt, tracker.config,
+                    tracker.controller.kernel_params, command)  # fmt: skip
+    assert (command[0, 0] == 8.0) == movers_only

@@ -147,6 +147,11 @@ class CoawareParams(ControllerParams):
         description="a drone caps its speed of approach to every confirmed track as to its leader "
         "(leader_gap, relative to the track's velocity)",
     )
+    keep_off_movers_only: bool = Field(
+        False,
+        description="keep_off_tracks only for tracks moving faster than moving_speed (still ones are left "
+        "to the stopping-distance rule)",
+    )
     track_confirm: float = Field(3.0, ge=1, description="observations of a track before its velocity is trusted")
     track_memory: float = Field(
         8.0,

@@ -290,6 +290,8 @@ def keep_off_tracks(i, px, py, mem, first_column, t, config, params, out_velocit
         age = t - mem[base + TRACK_SEEN]
         ox = mem[base + TRACK_VX]
         oy = mem[base + TRACK_VY]
+        if params.keep_off_movers_only and ox * ox + oy * oy < params.moving_speed * params.moving_speed:
+            continue
         rx = mem[base + TRACK_X] + ox * age - px
         ry = mem[base + TRACK_Y] + oy * age - py
         cap_approach(i, rx, ry, ox, oy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
