@@ -36,6 +36,10 @@ see:
   drone when they meet: its left is the drone's right). That bias is exactly opposite for the
   two and settles a dead-on meeting: both keep right. :func:`track_movers` returns the beam of
   the most urgent mover's added return and that side.
+- The stopping-distance rule takes every return for standing still, so a drone coming the
+  other way closes faster than it allows for: :func:`keep_off_tracks` caps the speed of
+  approach to every confirmed track, relative to its velocity, as a follower does toward its
+  leader.
 """
 
 from __future__ import annotations
