@@ -139,8 +139,9 @@ class CoawareParams(ControllerParams):
     pass_bias: float = Field(
         0.5,
         ge=0,
-        description="a mover is passed on the side that widens the miss, biased this far toward the right "
-        "of the relative velocity, so that two drones meeting head-on both keep right, m",
+        description="a mover is passed on the side that widens the miss, biased this far toward the left "
+        "of the relative velocity (the drone's right when they meet), so that two drones meeting head-on "
+        "both keep right, m",
     )
     keep_off_tracks: bool = Field(
         True,

@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from swarmnav.controllers.common import cap_approach
 from swarmnav.geometry import borrowing, wrap_angle
@@ -65,6 +66,29 @@ def reset_tracks(memory: np.ndarray, first_column: int) -> None:
         base = first_column + k * TRACK_FIELDS
         memory[:, base : base + TRACK_FIELDS] = 0.0
         memory[:, base + TRACK_SEEN] = -np.inf
+
+
+# small rules about one track, inlined where they are used (no compile of their own)
+track_rule = njit(cache=True, _nrt=False, inline="always")
+
+
+@track_rule
+def coasted(mem, base, t):
+    """Where the track at ``mem[base:]`` puts its object at ``t``: it coasts on its velocity."""
+    age = t - mem[base + TRACK_SEEN]
+    return mem[base + TRACK_X] + mem[base + TRACK_VX] * age, mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+
+
+@track_rule
+def expired(age, config, params):
+    """Whether a track last seen ``age`` ago is dropped (``track_gap``, to half a step)."""
+    return age > params.track_gap + 0.5 * config.dt
+
+
+@track_rule
+def confirmed(mem, base, params):
+    """Whether the track at ``mem[base:]`` exists and was seen ``track_confirm`` times."""
+    return mem[base + TRACK_SEEN] != -np.inf and mem[base + TRACK_HITS] >= params.track_confirm
 
 
 @borrowing
@@ -125,10 +149,9 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         for k in range(TRACKS):
             base = first_column + k * TRACK_FIELDS
             age = t - mem[base + TRACK_SEEN]
-            if age <= 0.0 or age > params.track_gap + 0.5 * config.dt:
+            if age <= 0.0 or expired(age, config, params):
                 continue  # already paired this scan, or no track
-            x = mem[base + TRACK_X] + mem[base + TRACK_VX] * age
-            y = mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+            x, y = coasted(mem, base, t)
             # a new track's velocity is unknown: it may have moved at up to twice max_speed
             # (both drones flying); a tracked one only by what its velocity is off by
             spread = 2.0 * config.max_speed if mem[base + TRACK_HITS] < 2.0 else config.max_speed / 2.0
@@ -146,8 +169,7 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         taken[best_j] = True
         base = first_column + best_k * TRACK_FIELDS
         age = t - mem[base + TRACK_SEEN]
-        x = mem[base + TRACK_X] + mem[base + TRACK_VX] * age
-        y = mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+        x, y = coasted(mem, base, t)
         n = min(mem[base + TRACK_HITS] + 1.0, max(2.0, params.track_memory))
         alpha = 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0))
         beta = 6.0 / (n * (n + 1.0))
@@ -174,7 +196,7 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
     # or in place of the track seen longest ago
     for k in range(TRACKS):
         base = first_column + k * TRACK_FIELDS
-        if t - mem[base + TRACK_SEEN] > params.track_gap + 0.5 * config.dt:
+        if expired(t - mem[base + TRACK_SEEN], config, params):
             mem[base + TRACK_SEEN] = -np.inf
     for j in range(m):
         if taken[j]:
@@ -247,17 +269,17 @@ def track_movers(
     urgent_tau = np.inf
     for k in range(TRACKS):
         base = first_column + k * TRACK_FIELDS
-        if mem[base + TRACK_SEEN] == -np.inf or mem[base + TRACK_HITS] < params.track_confirm:
+        if not confirmed(mem, base, params):
             continue
         ox = mem[base + TRACK_VX]
         oy = mem[base + TRACK_VY]
         speed = math.hypot(ox, oy)
         if speed < params.moving_speed or speed > 2.0 * config.max_speed:
             continue
-        age = t - mem[base + TRACK_SEEN]
-        rx = mem[base + TRACK_X] + ox * age - px
-        ry = mem[base + TRACK_Y] + oy * age - py
-        if age > 0.0:
+        x, y = coasted(mem, base, t)
+        rx = x - px
+        ry = y - py
+        if t > mem[base + TRACK_SEEN]:
             add_return(scan, valid, beta, h, rx, ry)  # between beams this scan: still there
         wx = ox - vx
         wy = oy - vy
@@ -289,13 +311,11 @@ def keep_off_tracks(i, px, py, mem, first_column, t, config, params, out_velocit
         return
     for k in range(TRACKS):
         base = first_column + k * TRACK_FIELDS
-        if mem[base + TRACK_SEEN] == -np.inf or mem[base + TRACK_HITS] < params.track_confirm:
+        if not confirmed(mem, base, params):
             continue
-        age = t - mem[base + TRACK_SEEN]
         ox = mem[base + TRACK_VX]
         oy = mem[base + TRACK_VY]
         if params.keep_off_movers_only and ox * ox + oy * oy < params.moving_speed * params.moving_speed:
             continue
-        rx = mem[base + TRACK_X] + ox * age - px
-        ry = mem[base + TRACK_Y] + oy * age - py
-        cap_approach(i, rx, ry, ox, oy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
+        x, y = coasted(mem, base, t)
+        cap_approach(i, x - px, y - py, ox, oy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
