@@ -4,6 +4,7 @@ after writing what they had."""
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -107,7 +108,11 @@ def _summary(metrics: dict, directory: Path) -> Table:
         ("formation time", fmt(metrics["formation_time_s"], " s")),
         ("formation kept", fmt(metrics["formation_kept_fraction"])),
         ("energy", fmt(metrics["energy_J"] / 1000.0, " kJ")),
-        ("steps (wall time)", f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s)"),
+        (
+            "steps (wall time)",
+            f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s"
+            + (", interpreted)" if metrics.get("execution") == "interpreted" else ")"),
+        ),
         (
             "decision mean / p99",
             f"{fmt(metrics['decision_us_mean'])} / {fmt(metrics['decision_us_p99'])} µs",
@@ -129,11 +134,23 @@ def run(
     out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     set_: SetOption = None,
     record_every: Annotated[int | None, typer.Option(min=1, help="record every N steps")] = None,
+    jit: Annotated[
+        str,
+        typer.Option(
+            envvar="SWARMNAV_JIT",
+            help="auto: a small run whose compiled code is not cached yet runs interpreted (same results) while "
+            "it compiles in the background; always: compile first; never: interpreted",
+        ),
+    ] = "auto",
 ) -> None:
     """Simulate one scenario and write metrics.json, trajectory.parquet, scenario.yaml, events.jsonl."""
     from swarmnav.controllers import make_controller
     from swarmnav.engine import Simulation
+    from swarmnav.result import read_run
+    from swarmnav.tiers import JIT_MODES
 
+    if jit not in JIT_MODES:
+        raise BadInput([f"--jit: {jit!r} is not one of {', '.join(JIT_MODES)}"])
     scn = _load(scenario, set_)
     name = controller or scn.controller.name
     params = scn.controller.params if name == scn.controller.name else {}
@@ -145,21 +162,54 @@ def run(
         ) from None
     run_seed = scn.seed if seed is None else seed
     directory = out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}"
-    progress = LazyProgress(f"{scn.name} · {name}")
-    try:
-        result = Simulation(scn, ctrl, run_seed, record_every).run(progress)
-    except WorldError as exc:
-        raise BadInput([str(exc)]) from None
-    finally:
-        progress.close()
-    result.save(directory)
-    out.print(_summary(result.metrics, directory))
-    if result.status == "interrupted":
+    if not _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory):
+        progress = LazyProgress(f"{scn.name} · {name}")
+        try:
+            result = Simulation(scn, ctrl, run_seed, record_every).run(progress)
+        except WorldError as exc:
+            raise BadInput([str(exc)]) from None
+        finally:
+            progress.close()
+        result.save(directory)
+    metrics = read_run(directory)[0]
+    out.print(_summary(metrics, directory))
+    if metrics["status"] == "interrupted":
         err.print("[yellow]interrupted: the outputs hold what ran until then[/yellow]")
         raise typer.Exit(130)
-    if result.status == "error":
-        err.print(f"[red]error:[/red] {result.metrics.get('error')}")
+    if metrics["status"] == "error":
+        err.print(f"[red]error:[/red] {metrics.get('error')}")
         raise typer.Exit(1)
+
+
+def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every: int | None, jit: str,
+                     directory: Path) -> bool:  # fmt: skip
+    """Run interpreted into ``directory`` if ``--jit`` says so (see :mod:`swarmnav.tiers`);
+    False if the run is left to the caller to run compiled."""
+    import yaml
+
+    from swarmnav import tiers
+
+    if not tiers.wants_interpreted(jit, controller, scn.swarm.count, scn.steps):
+        return False
+    text = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
+    if jit == "auto":
+        started = tiers.start_compiling(text, controller, params, scn.swarm.count)
+        if started is not None:
+            err.print(
+                f"[dim]compiling the {controller} kernels in the background (once, about a minute); "
+                "this run is interpreted meanwhile, with the same results[/dim]"
+            )
+    folder = directory.parent / f".{directory.name}.interpreting-{os.getpid()}"
+    child = tiers.start_interpreted(folder, text, controller, params, seed, record_every)
+    code = tiers.race(child, controller if jit == "auto" else None, scn.swarm.count)
+    if code is None:
+        tiers.discard(folder)
+        return False  # the compiled code arrived first
+    if code != 0 or not (folder / "metrics.json").exists():
+        tiers.discard(folder)
+        raise typer.Exit(code or 1)
+    tiers.move_outputs(folder, directory)
+    return True
 
 
 @app.command()

@@ -73,7 +73,7 @@ def propulsion_power(v, P0, Pi, U_tip, v0, d0, rho, s, A):
     """P(V) in watts for horizontal speed ``v`` (SPEC §6)."""
     v2 = v * v
     blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
-    induced = Pi * math.sqrt(math.sqrt(1.0 + v2 * v2 / (4.0 * v0**4)) - v2 / (2.0 * v0 * v0))
+    induced = Pi * math.sqrt(math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
     parasite = 0.5 * d0 * rho * s * A * v2 * v
     return blade + induced + parasite
 

@@ -38,6 +38,7 @@ from swarmnav.stepping import (
     finish_step,
     record,
 )
+from swarmnav.tiers import jit_enabled, note_compiled
 from swarmnav.world import World, build_world
 
 EVENT_BUFFER = 65536
@@ -243,6 +244,7 @@ class Simulation:
         last_progress = t_start
         if compiled:
             self._warm_up(split, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
+            note_compiled(self.controller.name, n)
             t_start = last_progress = time.perf_counter()
         try:
             if compiled:
@@ -467,6 +469,7 @@ class Simulation:
             "steps": int(steps),
             "sim_time_s": steps * scn.dt,
             "wall_time_s": wall,
+            "execution": "compiled" if jit_enabled() else "interpreted",
             "drones": int(world.spawn.shape[0]),
             "obstacles": world.obstacles.count,
             "arrived": int(state.arrived[live].sum()),

@@ -125,6 +125,14 @@ def beam_directions(beta):
     return out
 
 
+@njit(cache=True, _nrt=False, inline="always")
+def norm(x, y):
+    """The length of (x, y). Not ``math.hypot``: CPython's and the C library's (which compiled
+    code calls) round differently in the last bit, and the pure-Python path
+    (``NUMBA_DISABLE_JIT=1``) must give the compiled path's results bit for bit."""
+    return math.sqrt(x * x + y * y)
+
+
 @njit(cache=True)
 def wrap_angle(a):
     """The angle in [-pi, pi)."""

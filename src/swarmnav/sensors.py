@@ -28,6 +28,7 @@ from swarmnav.geometry import (
     borrowing,
     cell_span,
     inside_polygon,
+    norm,
     point_segment_distance,
     ray_circle,
     ray_segment,
@@ -208,7 +209,7 @@ def cast_beams(
                 ddx = pos[j, 0] - px
                 ddy = pos[j, 1] - py
                 d2 = ddx * ddx + ddy * ddy
-                if d2 > (sensor_range + body_radius) ** 2:
+                if d2 > (sensor_range + body_radius) * (sensor_range + body_radius):
                     continue
                 if half_plane and ddx * mx + ddy * my < -reach - 1e-6:
                     continue
@@ -262,7 +263,7 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
             continue
         # the beams that can meet the edge's own enclosing circle
         seg_lo, seg_hi = beams_toward(
-            0.5 * (x1 + x2) - px, 0.5 * (y1 + y2) - py, 0.5 * math.hypot(x2 - x1, y2 - y1), heading[i], beam_angles
+            0.5 * (x1 + x2) - px, 0.5 * (y1 + y2) - py, 0.5 * norm(x2 - x1, y2 - y1), heading[i], beam_angles
         )
         for bb in range(seg_lo, seg_hi + 1):
             b = bb % nb

@@ -69,7 +69,7 @@ from swarmnav.controllers.tracking import (
     reset_tracks,
     track_movers,
 )
-from swarmnav.geometry import beam_directions, borrowing, wrap_angle
+from swarmnav.geometry import beam_directions, borrowing, norm, wrap_angle
 
 
 class CoawareParams(ControllerParams):
@@ -520,7 +520,7 @@ def formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, para
     angle = math.atan2(y, x)  # eq. 2
     dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
     # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
-    speed = min(speed, leader_speed + params.formation_gain * math.hypot(x, y))
+    speed = min(speed, leader_speed + params.formation_gain * norm(x, y))
     return speed * dx, speed * dy
 
 
@@ -538,7 +538,7 @@ def determine_new_formation(D_obstacle, side, config, params):
 def calculate_formation_error(lx, ly, leader_heading, config, params):
     """E_formation: distance error beyond tolerance, or the angular error beyond its
     tolerance expressed along the arc at the spacing, whichever is larger (m)."""
-    d = math.hypot(lx, ly)
+    d = norm(lx, ly)
     distance_error = d - config.spacing
     angular_error = abs(wrap_angle(math.atan2(ly, lx) - leader_heading)) if d > 1e-9 else 0.0
     E_distance = abs(distance_error) - config.tolerance
@@ -583,7 +583,7 @@ def formation_collision_coawareness(
         E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
         lvx = velocity[i, 0] + leader_velocity[i, 0]
         lvy = velocity[i, 1] + leader_velocity[i, 1]
-        leader_speed = math.hypot(lvx, lvy)
+        leader_speed = norm(lvx, lvy)
         slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
         goal_x, goal_y = head_for(px, py, px + lx, py + ly, slot_x, slot_y, lvx, lvy, params)
     else:
@@ -753,7 +753,7 @@ def course_horizon(px, py, goal_x, goal_y, following, config):
     leading itself; for a follower, the way to its slot plus the collision radius."""
     if not following:
         return np.inf
-    return math.hypot(goal_x - px, goal_y - py) + config.collision_radius
+    return norm(goal_x - px, goal_y - py) + config.collision_radius
 
 
 @borrowing
@@ -763,7 +763,7 @@ def limit_to_stopping_distance(i, h, rr, directions, config, params, out_velocit
     is a corridor a little wider than the safety margin along the current heading and along
     the commanded direction (the drone sweeps between them while it turns); a command leading
     away from every return is left alone, so a drone that came too close can still leave."""
-    speed = math.hypot(out_velocity[i, 0], out_velocity[i, 1])
+    speed = norm(out_velocity[i, 0], out_velocity[i, 1])
     if speed < 1e-12:
         return
     direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h)
@@ -783,7 +783,7 @@ def limit_to_stopping_distance(i, h, rr, directions, config, params, out_velocit
 def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, out_velocity):
     """Fly to the destination at cruise speed (scaled), stopping on it, the course turned by
     ``turn`` rad."""
-    dist = math.hypot(dest_x - px, dest_y - py)
+    dist = norm(dest_x - px, dest_y - py)
     speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
     angle = math.atan2(dest_y - py, dest_x - px) + turn
     out_velocity[i, 0] = speed * math.cos(angle)
@@ -893,7 +893,7 @@ def collision_avoidance(
     if following:
         speed = leader_speed + params.formation_gain * distance_error
     else:
-        dist = math.hypot(goal_x - px, goal_y - py)
+        dist = norm(goal_x - px, goal_y - py)
         speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     rr = W.returns

@@ -6,7 +6,7 @@ import math
 
 from numba import njit
 
-from swarmnav.geometry import borrowing
+from swarmnav.geometry import borrowing, norm
 
 
 @njit(cache=True)
@@ -34,7 +34,7 @@ def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
     ``gap`` from it, measured relative to the body's velocity."""
     if (out_velocity[i, 0] - other_vx) * rx + (out_velocity[i, 1] - other_vy) * ry <= 0.0:
         return  # not closing in (the usual case: spares the square roots)
-    d = math.hypot(rx, ry)
+    d = norm(rx, ry)
     if d < 1e-9 or gap <= 0.0:
         return
     ux = rx / d

@@ -15,6 +15,7 @@ from pydantic import Field
 from swarmnav.controllers import register
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import approach_speed, slot_behind, unit
+from swarmnav.geometry import norm
 
 
 class DirectParams(ControllerParams):
@@ -53,7 +54,7 @@ def direct_kernel(
             dy = sy - position[i, 1]
             lvx = velocity[i, 0] + leader_velocity[i, 0]
             lvy = velocity[i, 1] + leader_velocity[i, 1]
-            error = math.sqrt(leader_position[i, 0] ** 2 + leader_position[i, 1] ** 2) - config.spacing
+            error = norm(leader_position[i, 0], leader_position[i, 1]) - config.spacing
             speed = max(0.0, min(config.max_speed, math.sqrt(lvx * lvx + lvy * lvy) + params.gain * error))
             speed = min(speed, params.gain * math.sqrt(dx * dx + dy * dy) + math.sqrt(lvx * lvx + lvy * lvy))
             ux, uy = unit(dx, dy)

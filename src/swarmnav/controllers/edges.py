@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from swarmnav.geometry import borrowing
+from swarmnav.geometry import borrowing, norm
 
 
 @borrowing
@@ -92,7 +92,7 @@ def _same_surface(r, P, start, b, link, collinear_tolerance):
     the two hits before or after them (an oblique wall)."""
     x1, y1 = _point(P, b)
     x2, y2 = _point(P, b + 1)
-    if math.hypot(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
+    if norm(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
         return True
     nb = r.shape[0]
     if b - 1 >= start and _in_line(P, b - 1, b, b + 1, collinear_tolerance):
@@ -110,12 +110,12 @@ def _in_line(P, a, b, c, tolerance):
     x2, y2 = _point(P, c)
     ex = x1 - x0
     ey = y1 - y0
-    length = math.hypot(ex, ey)
+    length = norm(ex, ey)
     if length < 1e-9:
         return False
     off = abs((x2 - x0) * ey - (y2 - y0) * ex) / length
     ahead = (x2 - x1) * ex + (y2 - y1) * ey > 0.0
-    return ahead and off < tolerance + 0.05 * math.hypot(x2 - x1, y2 - y1)
+    return ahead and off < tolerance + 0.05 * norm(x2 - x1, y2 - y1)
 
 
 @borrowing
@@ -206,7 +206,7 @@ def merge_close_obstacles(
             b = g_start[g]
             xa, ya = _point(P, a)
             xb, yb = _point(P, b)
-            D_fs = math.hypot(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
+            D_fs = norm(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
             # a gap is measured only between edges the sensor saw end; an occluded inner edge
             # hides how wide the gap is, so the two are taken as one obstacle, unless the beams
             # between them, all free to the sensor's range, already leave the gap open where

@@ -37,7 +37,7 @@ from swarmnav.controllers.edges import (
     mask_leader,
     merge_close_obstacles,
 )
-from swarmnav.geometry import beam_directions
+from swarmnav.geometry import beam_directions, norm
 
 MAX_GROUPS = 64
 
@@ -67,7 +67,7 @@ class ForcefieldParams(ControllerParams):
 @njit(cache=True)
 def _repulsion(px, py, qx, qy, rho0, k_r, half_width):
     """Khatib's repulsion from point q on the drone at p (relative coordinates: p = 0)."""
-    d = math.hypot(qx - px, qy - py)
+    d = norm(qx - px, qy - py)
     rho = max(0.05, d - half_width)
     if rho >= rho0 or d < 1e-9:
         return 0.0, 0.0
@@ -116,7 +116,7 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
             if previous >= 0 and b > previous + 1:
                 # a merged gap: fill it with repulsive points
                 ax, ay = _point(P, previous)
-                length = math.hypot(qx - ax, qy - ay)
+                length = norm(qx - ax, qy - ay)
                 count = int(length / params.fill_spacing)
                 for k in range(1, count):
                     u = k / count
@@ -173,7 +173,7 @@ def forcefield_kernel(
         else:
             dx = destination[i, 0] - px
             dy = destination[i, 1] - py
-            dist = math.hypot(dx, dy)
+            dist = norm(dx, dy)
             speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
             ax = speed * dx / dist if dist > 1e-9 else 0.0
             ay = speed * dy / dist if dist > 1e-9 else 0.0
@@ -202,10 +202,10 @@ def forcefield_kernel(
             out_mode[i] = FORMATION if following else SELF_LEAD
         vx = ax + wx
         vy = ay + wy
-        norm = math.hypot(vx, vy)
-        if norm > top:
-            vx *= top / norm
-            vy *= top / norm
+        speed = norm(vx, vy)
+        if speed > top:
+            vx *= top / speed
+            vy *= top / speed
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
         out_following[i] = following

@@ -50,7 +50,7 @@ import numpy as np
 from numba import njit
 
 from swarmnav.controllers.common import cap_approach
-from swarmnav.geometry import borrowing, wrap_angle
+from swarmnav.geometry import borrowing, norm, wrap_angle
 
 TRACKS = 4
 LEFT, RIGHT = 1.0, -1.0  # sides to pass on, as in coaware
@@ -119,7 +119,7 @@ def find_blobs(px, py, h, r, directions, valid, size, blobs):
         # in the drone's frame (a rotation changes no distance)
         dx = r[last] * directions[0, last] - r[first] * directions[0, first]
         dy = r[last] * directions[1, last] - r[first] * directions[1, first]
-        if math.hypot(dx, dy) > size:
+        if norm(dx, dy) > size:
             continue
         sx = 0.0
         sy = 0.0
@@ -177,7 +177,7 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         ey = blobs[1, best_j] - y
         # across the beam, only what lies beyond half a body's width of the hit counts
         ux, uy = blobs[0, best_j] - px, blobs[1, best_j] - py
-        length = math.hypot(ux, uy)
+        length = norm(ux, uy)
         if length > 1e-9:
             ux /= length
             uy /= length
@@ -228,7 +228,7 @@ def add_return(scan, valid, beta, h, ex, ey):
     step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 1.0
     b = int(round((bearing - beta[0]) / step))
     if 0 <= b < nb:
-        d = math.hypot(ex, ey)
+        d = norm(ex, ey)
         if not valid[b] or d < scan[b]:
             scan[b] = d
             valid[b] = True
@@ -273,7 +273,7 @@ def track_movers(
             continue
         ox = mem[base + TRACK_VX]
         oy = mem[base + TRACK_VY]
-        speed = math.hypot(ox, oy)
+        speed = norm(ox, oy)
         if speed < params.moving_speed or speed > 2.0 * config.max_speed:
             continue
         x, y = coasted(mem, base, t)
@@ -287,7 +287,7 @@ def track_movers(
         tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
         if tau <= 0.0 or tau > params.predict_horizon:
             continue
-        if math.hypot(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
+        if norm(rx + tau * wx, ry + tau * wy) >= 2.0 * margin:
             continue
         b = add_return(scan, valid, beta, h, rx + tau * ox, ry + tau * oy)
         if b >= 0 and tau < urgent_tau:

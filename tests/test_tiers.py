@@ -1,0 +1,113 @@
+"""``swarmnav run``'s execution tiers: the interpreted first run and the race with the compilation."""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+import swarmnav
+from swarmnav import tiers
+
+TIMING = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
+
+
+def cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "swarmnav", *args], capture_output=True, text=True, env=env)
+
+
+@pytest.fixture
+def stamps(tmp_path, monkeypatch):
+    """Stamps and locks in a folder of the test's own."""
+    monkeypatch.setattr(tiers, "_cache_dir", lambda: tmp_path)
+    return tmp_path
+
+
+def test_interpreted_run_writes_what_the_compiled_run_writes(tmp_path):
+    common = ["run", "gap", "--set", "swarm.count=3", "--set", "duration=6", "--seed", "4"]
+    interpreted = cli(*common, "--jit", "never", "--out", str(tmp_path / "a"))
+    compiled = cli(*common, "--jit", "always", "--out", str(tmp_path / "b"))
+    assert interpreted.returncode == 0, interpreted.stderr
+    assert compiled.returncode == 0, compiled.stderr
+    assert "interpreted" in interpreted.stdout and "interpreted" not in compiled.stdout
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert pq.read_table(a / "trajectory.parquet").equals(pq.read_table(b / "trajectory.parquet"))
+    assert (a / "events.jsonl").read_bytes() == (b / "events.jsonl").read_bytes()
+    assert (a / "scenario.yaml").read_bytes() == (b / "scenario.yaml").read_bytes()
+    ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
+    assert (ma["execution"], mb["execution"]) == ("interpreted", "compiled")
+    assert {k: v for k, v in ma.items() if k not in TIMING} == {k: v for k, v in mb.items() if k not in TIMING}
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "the hidden folder is left behind"
+
+
+def test_auto_interprets_only_small_runs_not_compiled_yet(stamps):
+    small, big = tiers.INTERPRET_UP_TO // 10, tiers.INTERPRET_UP_TO + 1
+    assert tiers.wants_interpreted("auto", "coaware", 5, small)
+    assert not tiers.wants_interpreted("auto", "coaware", 1, big)
+    assert not tiers.wants_interpreted("always", "coaware", 5, small)
+    assert tiers.wants_interpreted("never", "coaware", 5, small)
+    assert not tiers.wants_interpreted("auto", "a-python-controller", 5, small)
+    tiers.note_compiled("coaware", 5)
+    assert not tiers.wants_interpreted("auto", "coaware", 5, small)
+    assert tiers.wants_interpreted("auto", "forcefield", 5, small)
+    # a swarm large enough for the all-threads loop needs its own compilation
+    assert tiers.wants_interpreted("auto", "coaware", 5000, 10)
+
+
+def test_race_stops_the_interpreted_run_when_the_compiled_code_arrives(stamps):
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    threading.Timer(0.5, tiers.note_compiled, ("direct", 3)).start()
+    start = time.perf_counter()
+    assert tiers.race(child, "direct", 3, poll_s=0.05) is None
+    assert child.returncode is not None and time.perf_counter() - start < 30
+
+
+def test_race_returns_the_interpreted_runs_exit_status(stamps):
+    child = subprocess.Popen([sys.executable, "-c", "import sys; sys.exit(3)"])
+    assert tiers.race(child, "direct", 3, poll_s=0.05) == 3
+    never = subprocess.Popen([sys.executable, "-c", "pass"])
+    tiers.note_compiled("direct", 3)
+    assert tiers.race(never, None, 3) == 0  # --jit never: the compiled code does not stop it
+
+
+def test_one_compilation_at_a_time(stamps):
+    lock = stamps / "x.compiling"
+    assert tiers._take_lock(lock)
+    assert not tiers._take_lock(lock), "a live process's lock was taken"
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    lock.write_text(str(gone.pid))
+    assert tiers._take_lock(lock), "a finished process's lock was kept"
+
+
+def test_the_compile_helper_leaves_the_stamp_and_drops_its_lock(stamps):
+    scn = swarmnav.load_scenario("open", ["swarm.count=3"])
+    lock = tiers._lock_path("direct", 3)
+    assert tiers._take_lock(lock)
+    spec = stamps / "spec.json"
+    text = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
+    spec.write_text(json.dumps({"scenario": text, "controller": "direct", "params": {}, "lock": str(lock)}))
+    assert not tiers.is_compiled("direct", 3)
+    assert tiers.main(["compile", str(spec)]) == 0
+    assert tiers.is_compiled("direct", 3)
+    assert not lock.exists() and not spec.exists()
+
+
+def test_bad_jit_mode_is_bad_input(tmp_path):
+    done = cli("run", "open", "--jit", "sometimes", "--out", str(tmp_path / "x"))
+    assert done.returncode == 2 and "--jit" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "x").exists()
+
+
+def test_interpreted_run_reports_bad_worlds_as_bad_input(tmp_path):
+    env = dict(os.environ, SWARMNAV_JIT="never")
+    done = cli("run", "open", "--set", "swarm.count=26", "--set", "swarm.spawn.region=[[10, 10], [50, 50]]",
+               "--out", str(tmp_path / "x"), env=env)  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "error" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "x").exists() and not list(tmp_path.iterdir())
