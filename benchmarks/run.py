@@ -4,8 +4,9 @@
   median of ``--repeat`` warm runs, for each built-in controller;
 - ``fleet`` at N drones and M obstacles: agent-steps per second, ms per step and the peak
   resident memory of a fresh process running it (the sizes with ``--sizes``);
-- ``swarmnav run paper`` as whole processes: the first one after clearing numba's cache
-  (cold: compilation included) and a warm one.
+- ``swarmnav run paper`` as whole processes: the first one in an empty numba cache (interpreted
+  while the kernels compile in the background, ``swarmnav.tiers``), the time until that
+  compilation is done, a warm run, and a first run with ``--jit always`` (compilation first).
 
 ``wall_time_s`` in ``metrics.json`` is what is timed for the in-process numbers: the simulation
 itself, without start-up, compilation or writing files. Usage::
@@ -96,22 +97,34 @@ def fleet_speed(sizes: list[int], obstacles: list[int], steps: int) -> list[dict
 
 
 def process_times() -> list[dict]:
+    """``swarmnav run paper`` as whole processes, each first run in an empty numba cache of its own
+    (``NUMBA_CACHE_DIR``, which also holds swarmnav.tiers' stamps): the default first run
+    (``--jit auto``: interpreted while the kernels compile in the background), when that
+    compilation is done, a warm run after it, and a first run that compiles first (``--jit always``)."""
     exe = shutil.which("swarmnav") or "swarmnav"
-    caches = [p for p in (ROOT / "src" / "swarmnav").rglob("__pycache__")]
-    saved = tempfile.mkdtemp()
-    for i, c in enumerate(caches):  # set the caches aside so that the cold run compiles
-        shutil.move(str(c), os.path.join(saved, str(i)))
+    env = {k: v for k, v in os.environ.items() if k not in ("SWARMNAV_JIT", "NUMBA_DISABLE_JIT")}
     rows = []
-    try:
-        for label in ("cold (first run, JIT compile)", "warm"):
-            with tempfile.TemporaryDirectory() as out:
-                t = time.perf_counter()
-                subprocess.run([exe, "run", "paper", "--out", out], capture_output=True, check=True)
-                rows.append({"case": f"swarmnav run paper, {label}", "seconds": time.perf_counter() - t})
-    finally:
-        for i, c in enumerate(caches):
-            if not c.exists():
-                shutil.move(os.path.join(saved, str(i)), str(c))
+
+    def run(label: str, out: str, *extra: str) -> float:
+        t = time.perf_counter()
+        subprocess.run([exe, "run", "paper", "--out", out, *extra], capture_output=True, check=True, env=env)
+        rows.append({"case": f"swarmnav run paper, {label}", "seconds": time.perf_counter() - t})
+        return t
+
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+        env["NUMBA_CACHE_DIR"] = cache
+        t = run("first run (auto: interpreted)", f"{out}/a")
+
+        def compiled() -> bool:  # the stamp, not the lock beside it
+            return any(not p.suffix for p in Path(cache).rglob("swarmnav-compiled-coaware-serial-*"))
+
+        while not compiled() and time.perf_counter() - t < 900:
+            time.sleep(0.1)
+        rows.append({"case": "  ... its background compile done", "seconds": time.perf_counter() - t})
+        run("warm", f"{out}/b")
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+        env["NUMBA_CACHE_DIR"] = cache
+        run("first run, --jit always", out, "--jit", "always")
     return rows
 
 
@@ -139,7 +152,7 @@ def main() -> None:
         return
     print(f"machine: {machine}")
     print(
-        f"{'case':42} {'steps/s':>12} {'x real time':>12} {'agent-steps/s':>14} {'ms/step':>9} {'peak MB':>9} {'s':>7}"
+        f"{'case':46} {'steps/s':>12} {'x real time':>12} {'agent-steps/s':>14} {'ms/step':>9} {'peak MB':>9} {'s':>7}"
     )
     for r in rows:
 
@@ -147,7 +160,7 @@ def main() -> None:
             return format(r[key], fmt) if key in r else ""
 
         print(
-            f"{r['case']:42} {f('steps_per_s', ',.0f'):>12} {f('real_time_factor', ',.0f'):>12} "
+            f"{r['case']:46} {f('steps_per_s', ',.0f'):>12} {f('real_time_factor', ',.0f'):>12} "
             f"{f('agent_steps_per_s', ',.0f'):>14} {f('ms_per_step', '.2f'):>9} {f('peak_rss_mb', ',.0f'):>9} "
             f"{f('seconds', '.1f'):>7} {r.get('error', '')}"
         )
