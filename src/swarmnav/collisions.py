@@ -275,7 +275,9 @@ def _contact_scratch(obstacles):
     return np.empty(SLOTS, np.int64), np.full(obstacles, -1, np.int64)
 
 
-@njit(cache=True, parallel=True)
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
+# called from stepping's borrowing phases, yet makes each thread's scratch
+@njit(cache=True, parallel=True, _nrt=True)
 def check_contacts_parallel(
     chunks,
     step,

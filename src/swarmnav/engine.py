@@ -36,6 +36,7 @@ from swarmnav.stepping import (
     bad_command,
     begin_step,
     finish_step,
+    new_step_scratch,
     record,
 )
 from swarmnav.tiers import jit_enabled, note_compiled
@@ -269,8 +270,10 @@ class Simulation:
                 )
             else:
                 sense_scratch = new_sensor_scratch(angles, world.obstacles.count)
+                T = new_step_scratch(n, nx * ny)
                 for step in range(total):
-                    active = begin_step(split, sense_scratch, step, self.seed, S, O, G, F, E, X, *sensing)
+                    begin_step(split, sense_scratch, step, self.seed, S, O, G, F, E, X, T, *sensing)
+                    active = T[1]
                     ranges, lvis, lpos, lvel, lhead = X
                     obs = Observations(
                         step * scn.dt,
@@ -315,6 +318,7 @@ class Simulation:
                         K,
                         M,
                         recorder.buffers(),
+                        T,
                         commands.velocity,
                         commands.mode,
                         commands.following,

@@ -164,15 +164,16 @@ def cell_span(x, y, radius, x0, y0, cell, nx, ny):
 
 
 @njit(cache=True)
-def bin_points(xy, active, x0, y0, cell, nx, ny, start, items):
+def bin_points(xy, active, x0, y0, cell, nx, ny, start, items, cells, fill):
     """Counting sort of the active points into cells; fills ``start`` (nx*ny+1) and ``items``.
+    ``cells`` (points) and ``fill`` (nx*ny) are scratch, so that binning every step allocates nothing.
 
     Points are listed in index order within a cell, which keeps every query deterministic.
     """
     ncell = nx * ny
-    start[:] = 0
+    for c in range(ncell + 1):
+        start[c] = 0
     n = xy.shape[0]
-    cells = np.empty(n, np.int64)
     for i in range(n):
         if active[i]:
             ix, iy = cell_of(xy[i, 0], xy[i, 1], x0, y0, cell, nx, ny)
@@ -183,7 +184,8 @@ def bin_points(xy, active, x0, y0, cell, nx, ny, start, items):
             cells[i] = -1
     for c in range(ncell):
         start[c + 1] += start[c]
-    fill = start[:ncell].copy()
+    for c in range(ncell):
+        fill[c] = start[c]
     for i in range(n):
         c = cells[i]
         if c >= 0:

@@ -75,8 +75,10 @@ def accumulate(
     min_sep,
     new_obstacle_hits,
     new_drone_hits,
+    error,
 ):
-    """Fold the state after step ``k`` (time ``k·dt``) into the accumulators."""
+    """Fold the state after step ``k`` (time ``k·dt``) into the accumulators; ``error`` (drones)
+    is scratch for each follower's distance error this step."""
     n = pos.shape[0]
     scalars[MIN_CLEAR] = min(scalars[MIN_CLEAR], min_clear)
     scalars[MIN_SEP] = min(scalars[MIN_SEP], min_sep)
@@ -84,7 +86,8 @@ def accumulate(
     scalars[DRONE_HITS] += new_drone_hits
     all_in = True
     any_follower = False
-    error = np.full(n, np.nan)  # each follower's distance error this step, reused below
+    for i in range(n):
+        error[i] = np.nan
     for i in range(n):
         j = metric_leader[i]
         if not active[i] or j < 0:
@@ -120,7 +123,9 @@ def accumulate(
             return
         if scalars[STREAK_START] < 0:
             scalars[STREAK_START] = k
-            per_drone[:, A_SUM:] = 0.0
+            for i in range(n):
+                for column in range(A_SUM, per_drone.shape[1]):
+                    per_drone[i, column] = 0.0
             scalars[KEPT] = 0
             scalars[WINDOW] = 0
         if (k - scalars[STREAK_START]) * dt >= 1.0 - 1e-9:

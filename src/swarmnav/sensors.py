@@ -322,7 +322,9 @@ def new_sensor_scratch(beam_angles, obstacles):
     return beam_directions(beam_angles), np.empty(beams), np.empty(beams), np.full(obstacles, -1, np.int64)
 
 
-@njit(cache=True, parallel=True)
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
+# called from stepping's borrowing phases, yet makes each thread's scratch
+@njit(cache=True, parallel=True, _nrt=True)
 def _sense_parallel(
     chunks,
     step,

@@ -10,7 +10,8 @@ phase functions, so they give the same trajectory.
 Arguments travel in tuples: ``S`` the swarm state, ``O`` the obstacles (as
 :meth:`~swarmnav.world.Obstacles.kernel_args`), ``G`` the drone grid's arrays, ``F`` the fault
 table, ``E`` the event buffer, ``X`` the observation arrays, ``K`` the contact memory (and the contact
-checks' scratch), ``M`` the metric accumulators and ``R`` the recording buffers.
+checks' scratch), ``M`` the metric accumulators, ``R`` the recording buffers and ``T`` the
+step's own scratch (:func:`new_step_scratch`), so that a step allocates nothing.
 """
 
 from __future__ import annotations
@@ -141,13 +142,33 @@ def _decide_compiled(split, scratch, t, position, velocity, heading, destination
     return impl
 
 
+@njit(cache=True)
+def new_step_scratch(drones, cells):
+    """``T``: the present and active masks, and scratch for binning ``drones`` drones into
+    ``cells`` grid cells, for the contact checks and for the metrics."""
+    return (np.zeros(drones, np.bool_), np.zeros(drones, np.bool_), np.empty(drones, np.int64),
+            np.empty(cells, np.int64), np.empty(SLOTS, np.int64), np.empty(drones))  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _masks(status, T):
+    """Fill ``T``'s present and active masks from the drones' status; returns them."""
+    present, active = T[0], T[1]
+    for i in range(status.shape[0]):
+        present[i] = status[i] != LOST
+        active[i] = status[i] == ACTIVE
+    return present, active
+
+
 @njit(cache=True, inline="always")
 def drone_grid(O, G):
     """The drones' grid: the obstacles' cells, re-filled with drones every step (``G``)."""
     return O[6], O[7], O[8], O[9], O[10], G[0], G[1]
 
 
-@njit(cache=True, inline="always")
+# begin_step and finish_step borrow (no reference counting): unpacking the state's tuples in
+# them then costs no reference-count updates, which were a tenth of `paper`'s run time.
+@borrowing
 def begin_step(
     split,
     sense_scratch,
@@ -159,6 +180,7 @@ def begin_step(
     F,
     E,
     X,
+    T,
     designated,
     reattach,
     beam_angles,
@@ -168,7 +190,8 @@ def begin_step(
     half_width,
 ):
     """Apply the step's faults and fill the observation arrays ``X`` (sensing split as
-    ``split`` says, in ``sense_scratch`` from :func:`~swarmnav.sensors.new_sensor_scratch`)."""
+    ``split`` says, in ``sense_scratch`` from :func:`~swarmnav.sensors.new_sensor_scratch`),
+    and ``T``'s present and active masks."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
      metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
     ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
@@ -195,15 +218,13 @@ def begin_step(
         ev_count,
     ):
         queue_links(status, designated, reattach, followed, metric_leader)
-    present = status != LOST
-    active = status == ACTIVE
+    present, active = _masks(status, T)
     D = drone_grid(O, G)
-    bin_points(pos, present, *D)
+    bin_points(pos, present, *D, T[2], T[3])
     ranges, lvis, lpos, lvel, lhead = X
     sense_all(split, sense_scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
               noise_std, dropout, beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos,
               lvel, lhead)  # fmt: skip
-    return active
 
 
 @njit(cache=True, inline="always")
@@ -222,7 +243,7 @@ def bad_command(velocity, mode, active):
     return -1
 
 
-@njit(cache=True, inline="always")
+@borrowing
 def finish_step(
     split,
     step,
@@ -236,6 +257,7 @@ def finish_step(
     K,
     M,
     R,
+    T,
     cmd_velocity,
     cmd_mode,
     cmd_following,
@@ -273,11 +295,10 @@ def finish_step(
         following[i] = new_following
     if step % record_every == 0:
         record(step * dt, S, R)
-    active = status == ACTIVE
-    present = status != LOST
+    present, active = _masks(status, T)
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
     D = drone_grid(O, G)
-    bin_points(pos, present, *D)
+    bin_points(pos, present, *D, T[2], T[3])
     obstacle_slots, drone_slots, clearance, separation, visited, new_contacts = K
     min_clear, min_sep, hits_o, hits_d = contacts(
         split,
@@ -293,7 +314,7 @@ def finish_step(
         clearance,
         separation,
         E,
-        np.empty(SLOTS, np.int64),
+        T[4],
         visited,
         new_contacts,
     )
@@ -338,6 +359,7 @@ def finish_step(
         min_sep,
         hits_o,
         hits_d,
+        T[5],
     )
     return everyone or not any_active
 
@@ -412,12 +434,13 @@ def advance(
         (steps done, why it stopped): :data:`CHUNK_DONE`, :data:`ALL_ARRIVED`,
         :data:`BAD_COMMAND` (the step was not taken) or :data:`EVENTS_FULL`.
     """
-    ranges, lvis, lpos, lvel, lhead = X
-    pos, vel, heading = S[0], S[1], S[2]
     scratch = decision_scratch(params, beam_angles)
     sense_scratch = new_sensor_scratch(beam_angles, O[0].shape[0])
+    T = new_step_scratch(S[0].shape[0], G[0].shape[0] - 1)
+    ranges, lvis, lpos, lvel, lhead = X
+    pos, vel, heading = S[0], S[1], S[2]
     for step in range(first, last):
-        active = begin_step(
+        begin_step(
             split,
             sense_scratch,
             step,
@@ -428,6 +451,7 @@ def advance(
             F,
             E,
             X,
+            T,
             designated,
             reattach,
             beam_angles,
@@ -436,6 +460,7 @@ def advance(
             neighbour_range,
             half_width,
         )
+        active = T[1]
         t = step * dt
         decide(
             split,
@@ -474,6 +499,7 @@ def advance(
             K,
             M,
             R,
+            T,
             out_velocity,
             out_mode,
             out_following,

@@ -58,7 +58,8 @@ def scan(
     d_start = np.zeros(nx * ny + 1, np.int64)
     d_items = np.zeros(pos.shape[0], np.int64)
     x0, y0 = obstacles.grid_origin
-    bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+    bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items, np.empty(pos.shape[0], np.int64),
+               np.empty(nx * ny, np.int64))  # fmt: skip
     out = np.full(beams, np.inf)
     grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     O = obstacles.kernel_args()
@@ -156,10 +157,11 @@ def score_trajectory(
     path = np.zeros(n)
     visited = -np.ones(obstacles.count, np.int64)
     new_contacts = -np.ones((n, 2 * SLOTS), np.int64)
+    cells, fill, error = np.empty(n, np.int64), np.empty(nx * ny, np.int64), np.empty(n)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
-        bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+        bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items, cells, fill)
         grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
         mc, ms, ho, hd = check_contacts(
             k,
@@ -178,5 +180,5 @@ def score_trajectory(
             visited,
             new_contacts,
         )
-        accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd)
+        accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd, error)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
