@@ -118,16 +118,24 @@ def _lock_path(controller: str, drones: int) -> Path:
     return stamp_path(controller, drones).with_suffix(".compiling")
 
 
+def _alive(pid: int) -> bool:
+    if os.name != "posix":
+        return True  # os.kill(pid, 0) would end the process on Windows; the lock's age decides
+    try:
+        os.kill(pid, 0)
+    except OSError:
+        return False
+    return True
+
+
 def _take_lock(path: Path) -> bool:
     """Create the compilation lock, or say that a live process holds it."""
     try:
         age = time.time() - path.stat().st_mtime
-        pid = int(path.read_text() or 0)
-        os.kill(pid, 0)
-        if age < STALE_LOCK_S:
+        if age < STALE_LOCK_S and _alive(int(path.read_text() or 0)):
             return False
     except (OSError, ValueError):
-        pass  # no lock, or its process is gone
+        pass  # no lock, or an unreadable one
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.unlink(missing_ok=True)
@@ -148,14 +156,15 @@ def start_compiling(scenario_yaml: str, controller: str, params: dict, drones: i
     with os.fdopen(fd, "w") as handle:
         json.dump({"scenario": scenario_yaml, "controller": controller, "params": params, "lock": str(lock)}, handle)
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    # on POSIX in a session of its own, so that this run's Ctrl-C does not stop it, and niced
+    posix = {"start_new_session": True, "preexec_fn": lambda: os.nice(10)} if os.name == "posix" else {}
     process = subprocess.Popen(
         [sys.executable, "-c", _HELPER, "compile", spec],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=env,
-        start_new_session=True,  # not stopped by this run's Ctrl-C, nor by its end
-        preexec_fn=lambda: os.nice(10),
+        **posix,
     )
     lock.write_text(str(process.pid))
     return process
