@@ -194,11 +194,11 @@ def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every
     text = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
     if jit == "auto":
         started = tiers.start_compiling(text, controller, params, scn.swarm.count)
-        if started is not None:
-            err.print(
-                f"[dim]compiling the {controller} kernels in the background (once, about a minute); "
-                "this run is interpreted meanwhile, with the same results[/dim]"
-            )
+        what = "compiling" if started is not None else "an earlier run is still compiling"
+        err.print(
+            f"[dim]{what} the {controller} kernels in the background (once, about a minute); "
+            "this run is interpreted meanwhile, with the same results[/dim]"
+        )
     folder = directory.parent / f".{directory.name}.interpreting-{os.getpid()}"
     child = tiers.start_interpreted(folder, text, controller, params, seed, record_every)
     code = tiers.race(child, controller if jit == "auto" else None, scn.swarm.count)
