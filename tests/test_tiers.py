@@ -111,3 +111,21 @@ def test_interpreted_run_reports_bad_worlds_as_bad_input(tmp_path):
     assert done.returncode == 2, done.stderr
     assert "error" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "x").exists() and not list(tmp_path.iterdir())
+
+
+@pytest.mark.skipif(os.name != "posix", reason="sends SIGINT to a process group")
+def test_ctrl_c_during_an_interpreted_run_keeps_what_ran(tmp_path):
+    import signal
+
+    command = [sys.executable, "-m", "swarmnav", "run", "paper", "--controller", "forcefield", "--jit", "never",
+               "--out", str(tmp_path / "x")]  # fmt: skip
+    run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+    time.sleep(6)  # imports, the world, and some steps (forcefield never arrives here: 12,000 steps, ~40 s)
+    os.killpg(run.pid, signal.SIGINT)
+    out, err = run.communicate(timeout=120)
+    assert run.returncode == 130, err
+    metrics = json.loads((tmp_path / "x" / "metrics.json").read_text())
+    assert metrics["status"] == "interrupted" and 0 < metrics["steps"] < 12000
+    assert pq.read_table(tmp_path / "x" / "trajectory.parquet").num_rows > 0
+    assert [p.name for p in tmp_path.iterdir()] == ["x"], "the hidden folder is left behind"
