@@ -146,7 +146,6 @@ def run(
     """Simulate one scenario and write metrics.json, trajectory.parquet, scenario.yaml, events.jsonl."""
     from swarmnav.controllers import make_controller
     from swarmnav.engine import Simulation
-    from swarmnav.result import read_run
     from swarmnav.tiers import JIT_MODES
 
     if jit not in JIT_MODES:
@@ -162,7 +161,8 @@ def run(
         ) from None
     run_seed = scn.seed if seed is None else seed
     directory = out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}"
-    if not _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory):
+    metrics = _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory)
+    if metrics is None:
         progress = LazyProgress(f"{scn.name} · {name}")
         try:
             result = Simulation(scn, ctrl, run_seed, record_every).run(progress)
@@ -171,7 +171,7 @@ def run(
         finally:
             progress.close()
         result.save(directory)
-    metrics = read_run(directory)[0]
+        metrics = result.metrics
     out.print(_summary(metrics, directory))
     if metrics["status"] == "interrupted":
         err.print("[yellow]interrupted: the outputs hold what ran until then[/yellow]")
@@ -182,15 +182,17 @@ def run(
 
 
 def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every: int | None, jit: str,
-                     directory: Path) -> bool:  # fmt: skip
-    """Run interpreted into ``directory`` if ``--jit`` says so (see :mod:`swarmnav.tiers`);
-    False if the run is left to the caller to run compiled."""
+                     directory: Path) -> dict | None:  # fmt: skip
+    """Run interpreted into ``directory`` if ``--jit`` says so (see :mod:`swarmnav.tiers`) and
+    return its metrics; None if the run is left to the caller to run compiled."""
+    import json
+
     import yaml
 
     from swarmnav import tiers
 
     if not tiers.wants_interpreted(jit, controller, scn.swarm.count, scn.steps):
-        return False
+        return None
     text = yaml.safe_dump(scn.model_dump(mode="json"), sort_keys=False)
     if jit == "auto":
         started = tiers.start_compiling(text, controller, params, scn.swarm.count)
@@ -204,12 +206,12 @@ def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every
     code = tiers.race(child, controller if jit == "auto" else None, scn.swarm.count)
     if code is None:
         tiers.discard(folder)
-        return False  # the compiled code arrived first
+        return None  # the compiled code arrived first
     if code != 0 or not (folder / "metrics.json").exists():
         tiers.discard(folder)
         raise typer.Exit(code or 1)
     tiers.move_outputs(folder, directory)
-    return True
+    return json.loads((directory / "metrics.json").read_text())
 
 
 @app.command()
