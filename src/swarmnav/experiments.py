@@ -55,7 +55,10 @@ def run_batch(
         seeds: the seeds, the same for every controller.
         workers: processes to use (default: the number of cores; 1 runs in this process).
     """
-    jobs = [(scenario, c, s) for c in controllers for s in seeds]
+    # seed by seed, the controllers taking turns: the first jobs, one per worker, then compile
+    # different controllers side by side (a worker later loads the others' from numba's cache),
+    # not the same one on every core at once
+    jobs = [(scenario, c, s) for s in seeds for c in controllers]
     workers = workers or os.cpu_count() or 1
     if workers <= 1 or len(jobs) == 1:
         results = [_one(j) for j in jobs]
