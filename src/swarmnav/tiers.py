@@ -25,6 +25,7 @@ import functools
 import hashlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -209,9 +210,8 @@ def move_outputs(folder: Path, directory: Path) -> None:
 
 
 def discard(folder: Path) -> None:
-    for path in folder.glob("*"):
-        path.unlink(missing_ok=True)
-    folder.rmdir()
+    """Remove the child's folder, whatever it holds (a child stopped while saving leaves temporary files)."""
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 # --- what the helper processes run ----------------------------------------------------------
