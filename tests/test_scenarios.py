@@ -188,3 +188,20 @@ def test_cli_bad_input_exits_2_without_traceback(tmp_path):
         assert "Traceback" not in done.stderr and "error:" in done.stderr
     assert "obstacles[0].circle.radius: must be > 0, got -5" in cli("validate", str(f)).stderr
     assert not (tmp_path / "runs").exists()  # nothing written for bad input
+
+
+def test_cli_refuses_an_output_folder_it_cannot_make_before_running(tmp_path):
+    taken = tmp_path / "a-file"
+    taken.write_text("mine")
+    for args in (
+        ("run", "open", "--out", str(taken)),
+        ("run", "open", "--jit", "never", "--out", str(taken / "sub")),
+        ("compare", "open", "--seeds", "2", "--out", str(taken)),
+        ("paper", "--out", str(taken)),
+        ("stress", "--trials", "2", "--out", str(taken)),
+    ):
+        done = cli(*args, cwd=tmp_path)
+        assert done.returncode == 2, (args, done.stderr)
+        assert "Traceback" not in done.stderr and "--out" in done.stderr, args
+    assert taken.read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # no run folder, no hidden folder

@@ -39,6 +39,21 @@ class BadInput(Exception):
         self.lines = lines
 
 
+def _check_out(directory: Path) -> Path:
+    """Refuse an output folder that cannot be made or written, before anything runs (a run that
+    only fails when it saves has been lost); returns it."""
+    existing = directory
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing == directory and not directory.is_dir():
+        raise BadInput([f"--out: {directory} exists and is not a folder"])
+    if not existing.is_dir():
+        raise BadInput([f"--out: {existing} is a file, so {directory} cannot be made"])
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise BadInput([f"--out: no permission to write in {existing}"])
+    return directory
+
+
 def _load(scenario: str, overrides: list[str] | None):
     try:
         return load_scenario(scenario, overrides or [])
@@ -160,7 +175,7 @@ def run(
             [p.replace("controller.name", "--controller") if controller else p for p in exc.problems]
         ) from None
     run_seed = scn.seed if seed is None else seed
-    directory = out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}"
+    directory = _check_out(out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}")
     metrics = _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory)
     if metrics is None:
         progress = LazyProgress(f"{scn.name} · {name}")
@@ -210,7 +225,10 @@ def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every
     if code != 0 or not (folder / "metrics.json").exists():
         tiers.discard(folder)
         raise typer.Exit(code or 1)
-    tiers.move_outputs(folder, directory)
+    try:
+        tiers.move_outputs(folder, directory)
+    finally:
+        tiers.discard(folder)
     return json.loads((directory / "metrics.json").read_text())
 
 
@@ -297,7 +315,7 @@ def compare(
     names = [c.strip() for c in controllers.split(",") if c.strip()]
     _check_controllers(names)
     scn = _load(scenario, set_)
-    directory = out_dir or Path("runs") / f"compare-{scn.name}"
+    directory = _check_out(out_dir or Path("runs") / f"compare-{scn.name}")
     with err.status(f"running {len(names)} controllers × {seeds} seeds"):
         results = run_batch(scn, names, list(range(seeds)), workers)
     rows = comparison_table(results)
@@ -325,6 +343,7 @@ def paper(
     )
 
     scn = _load("paper", [])
+    _check_out(out_dir)
     names = ["coaware", "forcefield"]
     t0 = time.perf_counter()
     with err.status(f"running the paper scenario: {len(names)} controllers × {seeds} seeds"):
@@ -359,6 +378,7 @@ def stress(
     from swarmnav.stress import run_stress
 
     _check_controllers([controller])
+    _check_out(out_dir)
     with err.status(f"{trials} random worlds with {controller}"):
         summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir)
     table = Table(title=f"stress: {controller}, noise_std {noise:g}, {trials} worlds", show_header=False)

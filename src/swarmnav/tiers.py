@@ -202,11 +202,10 @@ def race(child: subprocess.Popen, controller: str | None, drones: int, poll_s: f
 
 
 def move_outputs(folder: Path, directory: Path) -> None:
-    """Move the child's four files into ``directory`` (each replaced whole) and drop ``folder``."""
+    """Move the child's four files into ``directory``, each replaced whole."""
     directory.mkdir(parents=True, exist_ok=True)
     for name in OUTPUT_FILES:
         os.replace(folder / name, directory / name)
-    discard(folder)
 
 
 def discard(folder: Path) -> None:
