@@ -178,6 +178,10 @@ def run(
     directory = _check_out(out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}")
     metrics = _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory)
     if metrics is None:
+        from swarmnav import tiers
+
+        if tiers.will_compile(name, scn.swarm.count):
+            err.print(f"[dim]compiling the {name} kernels first (once per machine, about a minute)[/dim]")
         progress = LazyProgress(f"{scn.name} · {name}")
         try:
             result = Simulation(scn, ctrl, run_seed, record_every).run(progress)

@@ -101,15 +101,18 @@ def note_compiled(controller: str, drones: int) -> None:
             pass  # a read-only cache only costs the next first run its interpreted head start
 
 
-def wants_interpreted(jit: str, controller: str, drones: int, steps: int) -> bool:
-    """Whether ``swarmnav run --jit jit`` should run this interpreted (see the module's docstring)."""
+def will_compile(controller: str, drones: int) -> bool:
+    """Whether a compiled run of this built-in controller and swarm size compiles first (no stamp)."""
     from swarmnav.stepping import COMPILED
 
+    return jit_enabled() and controller in COMPILED and not is_compiled(controller, drones)
+
+
+def wants_interpreted(jit: str, controller: str, drones: int, steps: int) -> bool:
+    """Whether ``swarmnav run --jit jit`` should run this interpreted (see the module's docstring)."""
     if jit == "never":
         return True
-    if jit == "always" or not jit_enabled() or controller not in COMPILED:
-        return False
-    return drones * steps <= INTERPRET_UP_TO and not is_compiled(controller, drones)
+    return jit == "auto" and drones * steps <= INTERPRET_UP_TO and will_compile(controller, drones)
 
 
 # --- the two helper processes ---------------------------------------------------------------
