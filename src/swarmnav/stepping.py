@@ -269,8 +269,9 @@ def finish_step(
     tolerance,
     width,
 ):
-    """Everything after the decision (contact checks split as ``split`` says); returns whether
-    every active drone has arrived (or none is left)."""
+    """Everything after the decision (contact checks split as ``split`` says), with the masks
+    :func:`begin_step` left in ``T``; returns whether every active drone has arrived (or none
+    is left)."""
     (pos, vel, heading, speed, status, energy, path, arrived, arrival_step, mode, following, followed,
      metric_leader, link_up, sensor_up, noise_std, base_noise) = S  # fmt: skip
     n = pos.shape[0]
@@ -295,7 +296,7 @@ def finish_step(
         following[i] = new_following
     if step % record_every == 0:
         record(step * dt, S, R)
-    present, active = _masks(status, T)
+    present, active = T[0], T[1]  # begin_step's: only faults change a status, and they came before it
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
     D = drone_grid(O, G)
     bin_points(pos, present, *D, T[2], T[3])
