@@ -83,10 +83,14 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
     """Index bounds (lo, hi; take them modulo the beam count) of the evenly spaced beams that
     can meet a circle of ``radius`` at (dx, dy) from the drone: a few beams instead of all.
 
-    The window is a beam wider on each side than the exact one and comes from bounds that
-    err by far less than that (:func:`fast_atan2`; ``asin x <= x pi/2``), so it holds every
-    beam that can meet the circle; the ray tests then decide which do. An exact window cost an
-    atan2, an asin and an fmod per obstacle and drone, a fifth of a dense fleet's run time.
+    The window's half-width errs only on the wide side (:func:`fast_atan2` is within 1e-3 rad,
+    and ``asin x <= x pi/2``), and 1e-3 rad more is added, so it holds every beam that can meet
+    the circle; the ray tests then decide which do. An exact window cost an atan2, an asin and an
+    fmod per obstacle and drone, a fifth of a dense fleet's run time. Only the beams whose
+    angles fall inside it are taken: a drone-sized circle ten metres away spans a twentieth of a
+    radian, less than a beam's spacing, so most windows hold one beam or none (it was widened by
+    a whole beam on each side: three or four ray tests per neighbour instead of one).
+    An empty window comes back as ``hi < lo``.
     """
     nb = beam_angles.shape[0]
     d = math.sqrt(dx * dx + dy * dy)
@@ -97,10 +101,10 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
     half = 0.5 * math.pi * radius / d + 1e-3
     centre = fast_atan2(dy, dx) - heading
     centre -= 2.0 * math.pi * math.floor((centre + math.pi) / (2.0 * math.pi))
-    lo = int(math.floor((centre - half - beam_angles[0]) / step)) - 1
-    hi = int(math.ceil((centre + half - beam_angles[0]) / step)) + 1
+    lo = int(math.ceil((centre - half - beam_angles[0]) / step))
+    hi = int(math.floor((centre + half - beam_angles[0]) / step))
     if full_circle:
-        if hi - lo >= nb:
+        if hi - lo >= nb - 1:
             return 0, nb - 1
         return lo % nb, lo % nb + (hi - lo)
     # a field of view wider than 180 degrees can meet the window on both sides of the back
