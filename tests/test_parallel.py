@@ -54,8 +54,8 @@ def test_sensing_does_not_depend_on_the_split(fleet_state):
     followed, link_up, sensor_up, noise_std = S[11], S[13], S[14], S[15]
     present = status != LOST
     active = status == ACTIVE
-    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
-    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(O[9] * O[10], np.int64))
+    D = (*G[:5], G[5].copy(), G[6].copy())
+    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(G[3] * G[4], np.int64))
     args = (7, seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, 0.1, beam_angles,
             sensor_range, neighbour_range, half_width, O, D)  # fmt: skip
     split = [np.full_like(a, -1) for a in X]
@@ -75,8 +75,8 @@ def test_sensing_scratch_can_be_kept_from_step_to_step(fleet_state):
     pos, vel, heading, status = S[0], S[1], S[2], S[4]
     present = status != LOST
     active = status == ACTIVE
-    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
-    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(O[9] * O[10], np.int64))
+    D = (*G[:5], G[5].copy(), G[6].copy())
+    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(G[3] * G[4], np.int64))
     rest = (pos, vel, heading, present, active, S[11], S[13], S[14], S[15], 0.0, beam_angles, sensor_range,
             neighbour_range, half_width, O, D)  # fmt: skip
     kept = new_sensor_scratch(beam_angles, O[0].shape[0])
@@ -123,8 +123,8 @@ def test_contact_checks_do_not_depend_on_the_split(fleet_state):
     pos[N // 2] = O[5][0, :2]
     present = S[4] != LOST
     active = S[4] == ACTIVE
-    D = (O[6], O[7], O[8], O[9], O[10], G[0].copy(), G[1].copy())
-    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(O[9] * O[10], np.int64))
+    D = (*G[:5], G[5].copy(), G[6].copy())
+    bin_points(pos, present, *D, np.empty(pos.shape[0], np.int64), np.empty(G[3] * G[4], np.int64))
     results = []
     for split in (Parallel(numba.get_num_threads()), Serial()):
         k = [a.copy() for a in K]

@@ -4,7 +4,7 @@ A contact is counted once when it begins: each drone remembers up to :data:`SLOT
 drones it currently touches, and a new event is raised only for a pair not touching the step
 before. The smallest clearance (body edge to obstacle, body edge to body edge) is tracked every
 step with an exact nearest search that widens ring by ring over the uniform grids, up to
-:data:`SEARCH_RINGS` cells (twice the sensor range) away.
+:data:`SEARCH_RINGS` obstacle cells (twice the sensor range) away.
 """
 
 from __future__ import annotations
@@ -19,8 +19,9 @@ from swarmnav.geometry import Parallel, borrowing, cell_of, signed_distance
 
 SLOTS = 4
 
-# The nearest search widens at most this many grid cells (a cell is the sensor range): larger
-# gaps are not "seen" and leave the minimum untouched (null if nothing ever came that close).
+# The nearest search widens this many obstacle grid cells (a cell is the sensor range; the drone
+# grid's rings that cover as much): larger gaps may go unseen and leave the minimum untouched
+# (null if nothing ever came that close).
 SEARCH_RINGS = 2
 
 # event kinds raised here (the engine owns the full list)
@@ -158,12 +159,13 @@ def drone_contacts(
             if not _remember(obstacle_slots, i, touching[q]):
                 new_contacts[i, fresh] = touching[q]
                 fresh += 1
-    # nearest other drone: ring search over the drone grid
+    # nearest other drone: ring search over the drone grid, whose cell is its own
+    # (world.drone_grid), as far as over the obstacles' grid
     cx, cy = cell_of(px, py, dx0, dy0, dcell, dnx, dny)
     best = np.inf
     n_touch = 0 * n  # not 0: numba would compile its users once more for a literal
     ring = 0
-    max_ring = min(max(dnx, dny), SEARCH_RINGS)
+    max_ring = min(max(dnx, dny), int(math.ceil(SEARCH_RINGS * O[8] / dcell - 1e-9)))
     while ring <= max_ring:
         for iy in range(cy - ring, cy + ring + 1):
             if iy < 0 or iy >= dny:

@@ -40,7 +40,7 @@ from swarmnav.stepping import (
     record,
 )
 from swarmnav.tiers import jit_enabled, note_compiled
-from swarmnav.world import World, build_world
+from swarmnav.world import World, build_world, drone_grid
 
 EVENT_BUFFER = 65536
 EVENTS_PER_DRONE_STEP = 3 + 2 * SLOTS
@@ -192,10 +192,9 @@ class Simulation:
         angles = beam_angles(sensor.beams, sensor.fov)
         self._angles = angles
         state = SwarmState.initial(world, sensor.noise_std)
-        nx, ny = world.obstacles.grid_shape
         S = state.as_tuple()
         O = world.obstacles.kernel_args()
-        G = (np.zeros(nx * ny + 1, np.int64), np.zeros(n, np.int64))
+        G = drone_grid(world.obstacles, n)
         F = fault_table(scn)
         events = EventBuffer(n)
         E = events.args()
@@ -270,7 +269,7 @@ class Simulation:
                 )
             else:
                 sense_scratch = new_sensor_scratch(angles, world.obstacles.count)
-                T = new_step_scratch(n, nx * ny)
+                T = new_step_scratch(n, G[3] * G[4])
                 for step in range(total):
                     begin_step(split, sense_scratch, step, self.seed, S, O, G, F, E, X, T, *sensing)
                     active = T[1]

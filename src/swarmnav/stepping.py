@@ -8,10 +8,11 @@ steps in compiled code with the controller kernel inlined. Both paths call the v
 phase functions, so they give the same trajectory.
 
 Arguments travel in tuples: ``S`` the swarm state, ``O`` the obstacles (as
-:meth:`~swarmnav.world.Obstacles.kernel_args`), ``G`` the drone grid's arrays, ``F`` the fault
-table, ``E`` the event buffer, ``X`` the observation arrays, ``K`` the contact memory (and the contact
-checks' scratch), ``M`` the metric accumulators, ``R`` the recording buffers and ``T`` the
-step's own scratch (:func:`new_step_scratch`), so that a step allocates nothing.
+:meth:`~swarmnav.world.Obstacles.kernel_args`), ``G`` the drones' grid
+(:func:`~swarmnav.world.drone_grid`), ``F`` the fault table, ``E`` the event buffer, ``X`` the
+observation arrays, ``K`` the contact memory (and the contact checks' scratch), ``M`` the
+metric accumulators, ``R`` the recording buffers and ``T`` the step's own scratch
+(:func:`new_step_scratch`), so that a step allocates nothing.
 """
 
 from __future__ import annotations
@@ -160,12 +161,6 @@ def _masks(status, T):
     return present, active
 
 
-@njit(cache=True, inline="always")
-def drone_grid(O, G):
-    """The drones' grid: the obstacles' cells, re-filled with drones every step (``G``)."""
-    return O[6], O[7], O[8], O[9], O[10], G[0], G[1]
-
-
 # begin_step and finish_step borrow (no reference counting): unpacking the state's tuples in
 # them then costs no reference-count updates, which were a tenth of `paper`'s run time.
 @borrowing
@@ -219,7 +214,7 @@ def begin_step(
     ):
         queue_links(status, designated, reattach, followed, metric_leader)
     present, active = _masks(status, T)
-    D = drone_grid(O, G)
+    D = G
     bin_points(pos, present, *D, T[2], T[3])
     ranges, lvis, lpos, lvel, lhead = X
     sense_all(split, sense_scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
@@ -298,7 +293,7 @@ def finish_step(
         record(step * dt, S, R)
     present, active = T[0], T[1]  # begin_step's: only faults change a status, and they came before it
     integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
-    D = drone_grid(O, G)
+    D = G
     bin_points(pos, present, *D, T[2], T[3])
     obstacle_slots, drone_slots, clearance, separation, visited, new_contacts = K
     min_clear, min_sep, hits_o, hits_d = contacts(
@@ -437,7 +432,7 @@ def advance(
     """
     scratch = decision_scratch(params, beam_angles)
     sense_scratch = new_sensor_scratch(beam_angles, O[0].shape[0])
-    T = new_step_scratch(S[0].shape[0], G[0].shape[0] - 1)
+    T = new_step_scratch(S[0].shape[0], G[3] * G[4])
     ranges, lvis, lpos, lvel, lhead = X
     pos, vel, heading = S[0], S[1], S[2]
     for step in range(first, last):

@@ -17,7 +17,7 @@ from swarmnav.geometry import bin_points
 from swarmnav.metrics import accumulate, finalize, new_accumulators
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
-from swarmnav.world import Obstacles, build_obstacles, rectangle_corners
+from swarmnav.world import Obstacles, build_obstacles, drone_grid, rectangle_corners
 
 Circle = tuple[float, float, float]
 PolygonPoints = Sequence[tuple[float, float]]
@@ -54,14 +54,9 @@ def scan(
     heading[0] = math.radians(heading_deg)
     present = np.ones(pos.shape[0], np.bool_)
     angles = beam_angles(beams, fov)
-    nx, ny = obstacles.grid_shape
-    d_start = np.zeros(nx * ny + 1, np.int64)
-    d_items = np.zeros(pos.shape[0], np.int64)
-    x0, y0 = obstacles.grid_origin
-    bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items, np.empty(pos.shape[0], np.int64),
-               np.empty(nx * ny, np.int64))  # fmt: skip
+    grid = drone_grid(obstacles, pos.shape[0])
+    bin_points(pos, present, *grid, np.empty(pos.shape[0], np.int64), np.empty(grid[3] * grid[4], np.int64))
     out = np.full(beams, np.inf)
-    grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
     O = obstacles.kernel_args()
     scratch = new_sensor_scratch(angles, O[0].shape[0])
     cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch, 0)
@@ -138,10 +133,7 @@ def score_trajectory(
     per_drone, scalars = new_accumulators(n)
     leader = np.asarray(leaders, dtype=np.int64)
     present = np.ones(n, np.bool_)
-    nx, ny = obstacles.grid_shape
-    x0, y0 = obstacles.grid_origin
-    d_start = np.zeros(nx * ny + 1, np.int64)
-    d_items = np.zeros(n, np.int64)
+    grid = drone_grid(obstacles, n)
     o_slots = -np.ones((n, SLOTS), np.int64)
     d_slots = -np.ones((n, SLOTS), np.int64)
     clear = np.zeros(n)
@@ -157,12 +149,11 @@ def score_trajectory(
     path = np.zeros(n)
     visited = -np.ones(obstacles.count, np.int64)
     new_contacts = -np.ones((n, 2 * SLOTS), np.int64)
-    cells, fill, error = np.empty(n, np.int64), np.empty(nx * ny, np.int64), np.empty(n)
+    cells, fill, error = np.empty(n, np.int64), np.empty(grid[3] * grid[4], np.int64), np.empty(n)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
-        bin_points(pos, present, x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items, cells, fill)
-        grid = (x0, y0, obstacles.grid_cell, nx, ny, d_start, d_items)
+        bin_points(pos, present, *grid, cells, fill)
         mc, ms, ho, hd = check_contacts(
             k,
             pos,

@@ -126,6 +126,43 @@ def build_obstacles(
     return Obstacles(kind, circle, segments, seg_start, seg_end, bound, (x0, y0), cell, (nx, ny), start, items)
 
 
+# The drones' grid has about this many cells per drone at most (see drone_grid)
+DRONE_CELLS_PER_DRONE = 8
+
+
+def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE_CELLS_PER_DRONE) -> tuple:
+    """The drones' own uniform grid over the obstacle grid's area, which ``bin_points`` refills
+    with the drones every step: ``(x0, y0, cell, nx, ny, start, items)``, the tuple the kernels
+    take as ``D``.
+
+    Its cell is the obstacle grid's (the sensor range), doubled until the grid has at most
+    ``cells_per_drone`` cells per drone: every search over it is exact whatever the cell, and
+    coarser cells spare a small swarm the refilling of hundreds of empty cells every step
+    (``paper``'s five drones share 20 cells instead of 300; +5 % steps/s). Finer cells than the
+    sensor range did not pay: a 10,000-drone fleet ran as fast with cells of half the range
+    (its drones have about 15 others within range; they are binned twice a step either way).
+
+    Args:
+        obstacles: the world's obstacles, whose grid's origin, cell and extent are taken.
+        drones: how many drones the grid holds.
+        cells_per_drone: the most cells per drone.
+    """
+    x0, y0 = obstacles.grid_origin
+    nx, ny = obstacles.grid_shape
+    width = nx * obstacles.grid_cell
+    height = ny * obstacles.grid_cell
+    most = max(1.0, cells_per_drone * drones)
+    cell = obstacles.grid_cell
+
+    def shape(c: float) -> tuple[int, int]:
+        return max(1, int(math.ceil(width / c))), max(1, int(math.ceil(height / c)))
+
+    while shape(cell)[0] * shape(cell)[1] > most and shape(cell) != (1, 1):
+        cell *= 2.0
+    gx, gy = shape(cell)
+    return x0, y0, cell, gx, gy, np.zeros(gx * gy + 1, np.int64), np.zeros(max(drones, 1), np.int64)
+
+
 @dataclass(frozen=True)
 class World:
     """Everything static about a run, resolved from a scenario and a seed."""
