@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.geometry import inside_polygon, point_segment_distance, ray_circle, signed_distance
+from swarmnav.geometry import inside_polygon, point_segment_distance, ray_circle, signed_distance, wrap_angle
 from swarmnav.testing import obstacles_from, scan
 
 
@@ -61,3 +61,18 @@ def test_point_distances_and_inside():
     assert signed_distance(13.0, 14.0, 0, *args) == pytest.approx(5.0)
     assert inside_polygon(5.0, 5.0, square.segments, 0, 4)
     assert not inside_polygon(15.0, 5.0, square.segments, 0, 4)
+
+
+def test_wrap_angle_is_the_modulo_bit_for_bit():
+    # its fast paths must give exactly (a + pi) % 2 pi - pi, compiled and interpreted, or
+    # trajectories would change in the last bit
+    rng = np.random.default_rng(0)
+    edges = [k * math.pi + d * 1e-15 * max(1, abs(k)) for k in range(-9, 10) for d in range(-3, 4)]
+    values = [*rng.uniform(-25, 25, 20000), *rng.normal(0, 1e-9, 2000), *edges, 0.0, -0.0, 1e300, -1e300]
+    python = getattr(wrap_angle, "py_func", wrap_angle)
+    for a in values:
+        expected = (a + math.pi) % (2.0 * math.pi) - math.pi
+        for f in (wrap_angle, python):
+            got = f(a)
+            assert got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected), a
+    assert math.isnan(wrap_angle(math.nan)) and math.isnan(wrap_angle(math.inf))
