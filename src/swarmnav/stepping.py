@@ -28,7 +28,7 @@ from swarmnav.controllers.base import HOLD_MODE, LOST_MODE, MODES, STUCK_MODE
 from swarmnav.controllers.coaware import Coaware
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
-from swarmnav.drones import ACTIVE, LOST, integrate
+from swarmnav.drones import ACTIVE, LOST, move
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import Parallel, bin_points, borrowing
 from swarmnav.metrics import accumulate, note_fault
@@ -292,7 +292,7 @@ def finish_step(
     if step % record_every == 0:
         record(step * dt, S, R)
     present, active = T[0], T[1]  # begin_step's: only faults change a status, and they came before it
-    integrate(dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
+    move(split, dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
     D = G
     bin_points(pos, present, *D, T[2], T[3])
     obstacle_slots, drone_slots, clearance, separation, visited, new_contacts = K
