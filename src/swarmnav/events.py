@@ -45,7 +45,56 @@ class EventLog:
 
     def write_jsonl(self, handle) -> None:
         for chunk in self._chunks:
-            handle.write("".join(json.dumps(e) + "\n" for e in decode(chunk, self.dt)))
+            handle.write(encode(chunk, self.dt))
+
+
+def _number(value: float) -> str:
+    return json.dumps(value)  # repr, or Infinity / NaN as json writes them
+
+
+_MODE_NAMES = tuple(json.dumps(m) for m in MODES)
+_FAULT_NAMES = tuple(json.dumps(k) for k in FAULT_KINDS)
+
+
+def encode(chunk: tuple[np.ndarray, ...], dt: float) -> str:
+    """The lines of ``events.jsonl`` for one chunk: ``json.dumps`` of each of :func:`decode`'s
+    dictionaries, character for character, written out directly (building a dictionary and
+    dumping it took 8 µs an event: 74 s for the 8.9 million events of a 10,000-drone fleet's
+    300 s)."""
+    steps, kinds, drones, others, values = (a.tolist() for a in chunk)
+    lines = []
+    last_step, t = None, ""
+    for step, kind, i, other, value in zip(steps, kinds, drones, others, values, strict=True):
+        if step != last_step:
+            last_step, t = step, _number(round(step * dt, 9))
+        if kind == EV_MODE:
+            before = _MODE_NAMES[other] if other >= 0 else "null"
+            lines.append(
+                f'{{"t": {t}, "event": "mode", "drone": {i + 1}, "from": {before}, "to": {_MODE_NAMES[int(value)]}}}'
+            )
+        elif kind == EV_FAULT:
+            duration = round(value * dt, 9)
+            lines.append(
+                f'{{"t": {t}, "event": "fault", "drone": {i + 1}, "kind": {_FAULT_NAMES[other]}, '
+                f'"duration_s": {_number(duration) if duration else "null"}}}'
+            )
+        elif kind == EV_FAULT_END:
+            lines.append(f'{{"t": {t}, "event": "fault_end", "drone": {i + 1}, "kind": {_FAULT_NAMES[other]}}}')
+        elif kind == EV_OBSTACLE_COLLISION:
+            lines.append(
+                f'{{"t": {t}, "event": "obstacle_collision", "drone": {i + 1}, "obstacle": {other}, '
+                f'"clearance_m": {_number(value)}}}'
+            )
+        elif kind == EV_DRONE_COLLISION:
+            lines.append(f'{{"t": {t}, "event": "drone_collision", "drone": {i + 1}, "other": {other + 1}}}')
+        elif kind == EV_ARRIVAL:
+            lines.append(f'{{"t": {t}, "event": "arrival", "drone": {i + 1}}}')
+        elif kind == EV_LEADER:
+            following = "true" if value else "false"
+            lines.append(
+                f'{{"t": {t}, "event": "leader", "drone": {i + 1}, "leader": {other + 1}, "following": {following}}}'
+            )
+    return "".join(line + "\n" for line in lines)
 
 
 def decode(chunk: tuple[np.ndarray, ...], dt: float) -> Iterator[dict]:
