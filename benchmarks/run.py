@@ -34,10 +34,13 @@ ROOT = Path(__file__).resolve().parents[1]
 FLEET_CHILD = """
 import json, resource, sys, swarmnav
 n, m, steps, every = map(int, sys.argv[1:5])
+controller = sys.argv[5] if len(sys.argv) > 5 else None
 side = max(1000, int((n * 1600) ** 0.5))  # keeps the spawn strip's density the same at every N
 scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
                                        f"arena.height={side}", f"duration={steps * 0.05}", f"record_every={every}"])
-r = swarmnav.simulate(scn, seed=1)
+if len(sys.argv) > 6:  # warm up first: the run's own compilation is not timed anyway, but its caches are
+    swarmnav.simulate(scn, seed=1, controller=controller)
+r = swarmnav.simulate(scn, seed=1, controller=controller)
 m_ = r.metrics
 # VmHWM is this process's own peak; getrusage's ru_maxrss also counts the parent's at the fork
 hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM")]
