@@ -92,15 +92,25 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
     a whole beam on each side: three or four ray tests per neighbour instead of one).
     An empty window comes back as ``hi < lo``.
     """
+    return beam_window(dx, dy, radius, math.cos(heading), math.sin(heading), beam_angles)
+
+
+@borrowing
+def beam_window(dx, dy, radius, ch, sh, beam_angles):
+    """:func:`beams_toward` with the heading as its cosine and sine, which :func:`cast_beams`
+    has at hand: the circle's bearing is then taken in the drone's own frame and needs no
+    wrapping."""
     nb = beam_angles.shape[0]
+    # in the world frame, as the ray tests see it: a drone on or in the circle meets it with every beam
     d = math.sqrt(dx * dx + dy * dy)
     if nb == 1 or d <= radius:
         return 0, nb - 1
+    fx = dx * ch + dy * sh
+    fy = dy * ch - dx * sh
     step = (beam_angles[nb - 1] - beam_angles[0]) / (nb - 1)
     full_circle = beam_angles[nb - 1] + step - beam_angles[0] >= 2.0 * math.pi - 1e-9
     half = 0.5 * math.pi * radius / d + 1e-3
-    centre = fast_atan2(dy, dx) - heading
-    centre -= 2.0 * math.pi * math.floor((centre + math.pi) / (2.0 * math.pi))
+    centre = fast_atan2(fy, fx)  # within [-pi, pi]
     lo = int(math.ceil((centre - half - beam_angles[0]) / step))
     hi = int(math.floor((centre + half - beam_angles[0]) / step))
     if full_circle:
@@ -110,6 +120,8 @@ def beams_toward(dx, dy, radius, heading, beam_angles):
     # a field of view wider than 180 degrees can meet the window on both sides of the back
     # seam (+-180 degrees): the hull of the window and its copies a turn either way (a turn
     # is rounded to whole beams, so the copies get one beam more on each side)
+    if 0 < lo and hi < nb - 1:
+        return lo, hi  # a copy a turn away lies wholly outside the fan (a turn is at least nb beams)
     first, last = nb, -1
     turn = int(round(2.0 * math.pi / step))
     for shift in (-turn, 0, turn):
@@ -200,7 +212,7 @@ def cast_beams(
                 seen[k] = stamp
                 if half_plane and (bound[k, 0] - px) * mx + (bound[k, 1] - py) * my < -bound[k, 2] - 1e-6:
                     continue
-                _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy)
+                _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, uy)
     reach = body_radius
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
     for iy in range(iy0, iy1 + 1):
@@ -217,7 +229,7 @@ def cast_beams(
                     continue
                 if half_plane and ddx * mx + ddy * my < -reach - 1e-6:
                     continue
-                lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+                lo, hi = beam_window(ddx, ddy, reach, ch, sh, beam_angles)
                 for bb in range(lo, hi + 1):
                     b = bb % nb
                     t = ray_circle(px, py, ux[b], uy[b], pos[j, 0], pos[j, 1], body_radius)
@@ -229,8 +241,9 @@ def cast_beams(
 
 
 @borrowing
-def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, ux, uy):
-    """Lower drone ``i``'s returns ``out`` to where its beams meet obstacle ``k``."""
+def _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, uy):
+    """Lower the returns ``out`` of the drone at (px, py), heading (cos, sin) = (ch, sh), to
+    where its beams meet obstacle ``k``."""
     kind, circle, segments, seg_start, seg_end, bound = O[0], O[1], O[2], O[3], O[4], O[5]
     nb = beam_angles.shape[0]
     ddx = bound[k, 0] - px
@@ -249,7 +262,7 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
         return
     if kind[k] != POLYGON:
         # only the beams that can meet the circle
-        lo, hi = beams_toward(ddx, ddy, reach, heading[i], beam_angles)
+        lo, hi = beam_window(ddx, ddy, reach, ch, sh, beam_angles)
         for bb in range(lo, hi + 1):
             b = bb % nb
             t = ray_circle(px, py, ux[b], uy[b], circle[k, 0], circle[k, 1], circle[k, 2])
@@ -266,8 +279,8 @@ def _cast_at_obstacle(i, k, px, py, heading, beam_angles, sensor_range, O, out, 
         if point_segment_distance(px, py, x1, y1, x2, y2) > sensor_range:
             continue
         # the beams that can meet the edge's own enclosing circle
-        seg_lo, seg_hi = beams_toward(
-            0.5 * (x1 + x2) - px, 0.5 * (y1 + y2) - py, 0.5 * norm(x2 - x1, y2 - y1), heading[i], beam_angles
+        seg_lo, seg_hi = beam_window(
+            0.5 * (x1 + x2) - px, 0.5 * (y1 + y2) - py, 0.5 * norm(x2 - x1, y2 - y1), ch, sh, beam_angles
         )
         for bb in range(seg_lo, seg_hi + 1):
             b = bb % nb
