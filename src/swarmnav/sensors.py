@@ -195,9 +195,11 @@ def cast_beams(
     # direction (mx, my): a circle wholly behind that line meets no beam and is skipped without
     # working out which beams point at it (half of a dense fleet's neighbours).
     half_plane = beam_angles[nb - 1] - beam_angles[0] <= math.pi
-    mid = heading[i] + 0.5 * (beam_angles[0] + beam_angles[nb - 1])
-    mx = math.cos(mid)
-    my = math.sin(mid)
+    offset = 0.5 * (beam_angles[0] + beam_angles[nb - 1])
+    mx, my = ch, sh  # a fan centred on the heading: the same numbers as cos and sin of heading + 0
+    if offset != 0.0:
+        mx = math.cos(heading[i] + offset)
+        my = math.sin(heading[i] + offset)
     bound = O[5]
     ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
     if O[0].shape[0] == 0:
@@ -457,16 +459,18 @@ def sense_one(
         seen,
         step * pos.shape[0] + i,
     )
-    for b in range(nb):
-        if not sensor_up[i]:
-            row[b] = np.inf
-            continue
-        if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
-            row[b] = np.inf
-            continue
-        if noise_std[i] > 0.0 and row[b] < np.inf:
-            r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
-            row[b] = np.inf if r > sensor_range else max(0.0, r)
+    # a pass over the returns only where there is something to blank, drop or perturb
+    if not sensor_up[i] or dropout > 0.0 or noise_std[i] > 0.0:
+        for b in range(nb):
+            if not sensor_up[i]:
+                row[b] = np.inf
+                continue
+            if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
+                row[b] = np.inf
+                continue
+            if noise_std[i] > 0.0 and row[b] < np.inf:
+                r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
+                row[b] = np.inf if r > sensor_range else max(0.0, r)
     j = followed[i]
     if j >= 0 and active[j] and link_up[i]:
         ddx = pos[j, 0] - pos[i, 0]
