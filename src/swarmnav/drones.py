@@ -96,8 +96,8 @@ def integrate_parallel(dt, command, active, pos, vel, heading, speed, energy, pa
 
 def move(split, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
     """:func:`integrate`, or :func:`integrate_parallel` when ``split`` is
-    :class:`~swarmnav.geometry.Parallel` (on one thread it held
-    the other one up: a 10,000-drone fleet runs 3 % faster)."""
+    :class:`~swarmnav.geometry.Parallel` (on one thread it held the other one up: a
+    10,000-drone fleet runs 3 % faster on both)."""
     if isinstance(split, Parallel):
         integrate_parallel(dt, command, active, pos, vel, heading, speed, energy, path_length, p)
     else:

@@ -214,11 +214,10 @@ def begin_step(
     ):
         queue_links(status, designated, reattach, followed, metric_leader)
     present, active = _masks(status, T)
-    D = G
-    bin_points(pos, present, *D, T[2], T[3])
+    bin_points(pos, present, *G, T[2], T[3])
     ranges, lvis, lpos, lvel, lhead = X
     sense_all(split, sense_scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-              noise_std, dropout, beam_angles, sensor_range, neighbour_range, half_width, O, D, ranges, lvis, lpos,
+              noise_std, dropout, beam_angles, sensor_range, neighbour_range, half_width, O, G, ranges, lvis, lpos,
               lvel, lhead)  # fmt: skip
 
 
@@ -293,8 +292,7 @@ def finish_step(
         record(step * dt, S, R)
     present, active = T[0], T[1]  # begin_step's: only faults change a status, and they came before it
     move(split, dt, cmd_velocity, active, pos, vel, heading, speed, energy, path, drone)
-    D = G
-    bin_points(pos, present, *D, T[2], T[3])
+    bin_points(pos, present, *G, T[2], T[3])
     obstacle_slots, drone_slots, clearance, separation, visited, new_contacts = K
     min_clear, min_sep, hits_o, hits_d = contacts(
         split,
@@ -304,7 +302,7 @@ def finish_step(
         active,
         width,
         O,
-        D,
+        G,
         obstacle_slots,
         drone_slots,
         clearance,

@@ -138,7 +138,7 @@ def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE
     Its cell is the obstacle grid's (the sensor range), doubled until the grid has at most
     ``cells_per_drone`` cells per drone: every search over it is exact whatever the cell, and
     coarser cells spare a small swarm the refilling of hundreds of empty cells every step
-    (``paper``'s five drones share 20 cells instead of 300; +5 % steps/s). Finer cells than the
+    (``paper``'s five drones share 20 cells instead of 300: +8 % steps/s). Finer cells than the
     sensor range did not pay: a 10,000-drone fleet ran as fast with cells of half the range
     (its drones have about 15 others within range; they are binned twice a step either way).
 
