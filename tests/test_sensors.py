@@ -70,18 +70,19 @@ def test_dropout_fraction():
     assert dropped == pytest.approx(0.25, abs=0.04)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=1000, deadline=None)
 @given(
     dx=st.floats(-60, 60),
     dy=st.floats(-60, 60),
     radius=st.floats(0.05, 20),
     heading=st.floats(-10, 10),
-    beams=st.sampled_from([1, 2, 7, 31, 64, 360]),
-    fov=st.sampled_from([90.0, 180.0, 270.0, 360.0]),
+    beams=st.sampled_from([1, 2, 3, 7, 31, 64, 360]),
+    fov=st.sampled_from([90.0, 180.0, 200.0, 270.0, 300.0, 350.0, 360.0]),
 )
 def test_beam_window_holds_every_beam_that_meets_the_circle(dx, dy, radius, heading, beams, fov):
     # beams_toward's window comes from approximate bounds; the ray tests rely on it holding
-    # every beam that can hit, or returns would be lost
+    # every beam that can hit, or returns would be lost. Wide fans of few beams (2 over 270°)
+    # are spaced wider than a full circle would be: beam nb is not beam 0 again
     angles = beam_angles(beams, fov)
     lo, hi = beams_toward(dx, dy, radius, heading, angles)
     window = {b % beams for b in range(lo, hi + 1)}

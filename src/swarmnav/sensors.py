@@ -108,7 +108,10 @@ def beam_window(dx, dy, radius, ch, sh, beam_angles):
     fx = dx * ch + dy * sh
     fy = dy * ch - dx * sh
     step = (beam_angles[nb - 1] - beam_angles[0]) / (nb - 1)
-    full_circle = beam_angles[nb - 1] + step - beam_angles[0] >= 2.0 * math.pi - 1e-9
+    # beams spread evenly round the whole circle, beam nb being beam 0 again (a fan with its ends
+    # included, as wide as nb beams or wider, is not: nb beams on from beam 0 lie past it)
+    span = beam_angles[nb - 1] + step - beam_angles[0]
+    full_circle = abs(span - 2.0 * math.pi) <= 1e-9
     half = 0.5 * math.pi * radius / d + 1e-3
     centre = fast_atan2(fy, fx)  # within [-pi, pi]
     lo = int(math.ceil((centre - half - beam_angles[0]) / step))
@@ -120,8 +123,8 @@ def beam_window(dx, dy, radius, ch, sh, beam_angles):
     # a field of view wider than 180 degrees can meet the window on both sides of the back
     # seam (+-180 degrees): the hull of the window and its copies a turn either way (a turn
     # is rounded to whole beams, so the copies get one beam more on each side)
-    if 0 < lo and hi < nb - 1:
-        return lo, hi  # a copy a turn away lies wholly outside the fan (a turn is at least nb beams)
+    if span < 2.0 * math.pi and 0 < lo and hi < nb - 1:
+        return lo, hi  # a copy a turn away lies wholly outside the fan (a turn is then at least nb beams)
     first, last = nb, -1
     turn = int(round(2.0 * math.pi / step))
     for shift in (-turn, 0, turn):
