@@ -157,9 +157,10 @@ def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE
     def shape(c: float) -> tuple[int, int]:
         return max(1, int(math.ceil(width / c))), max(1, int(math.ceil(height / c)))
 
-    while shape(cell)[0] * shape(cell)[1] > most and shape(cell) != (1, 1):
-        cell *= 2.0
     gx, gy = shape(cell)
+    while gx * gy > most and (gx, gy) != (1, 1):
+        cell *= 2.0
+        gx, gy = shape(cell)
     return x0, y0, cell, gx, gy, np.zeros(gx * gy + 1, np.int64), np.zeros(max(drones, 1), np.int64)
 
 
