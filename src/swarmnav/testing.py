@@ -6,8 +6,12 @@ the real metric kernels.
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +22,9 @@ from swarmnav.metrics import accumulate, finalize, new_accumulators
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
 from swarmnav.world import Obstacles, build_obstacles, drone_grid, rectangle_corners
+
+if TYPE_CHECKING:
+    from swarmnav.result import Result
 
 Circle = tuple[float, float, float]
 PolygonPoints = Sequence[tuple[float, float]]
@@ -173,3 +180,43 @@ def score_trajectory(
         )
         accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd, error)
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
+
+
+# What run_digests covers: the trajectory columns and metrics of SPEC §3 as they were when the golden
+# digests were first recorded (tests/test_golden.py). Keys added later do not enter the digests, so
+# adding a metric or a column never invalidates them; changing one of these values does.
+DIGEST_COLUMNS = ("t", "drone", "x", "y", "vx", "vy", "heading", "mode", "leader", "speed")
+DIGEST_METRICS = (
+    "all_arrived", "arrived", "controller", "drone_collisions", "drones", "energy_J", "formation_kept_fraction",
+    "formation_recovered", "formation_recovery_s", "formation_time_s", "min_obstacle_clearance_m",
+    "min_separation_m", "obstacle_collisions", "obstacles", "scenario", "seed", "sim_time_s", "status", "steps",
+    "time_to_destination_s",
+)  # fmt: skip
+DIGEST_PER_DRONE = (
+    "energy_J", "mean_leader_distance", "mean_spacing_error_after_m", "mean_spacing_error_m", "path_length_m",
+    "sigma_after", "sigma_before",
+)  # fmt: skip
+
+
+def run_digests(result: Result) -> dict[str, str]:
+    """SHA-256 digests of a run's trajectory, events and metrics (wall times aside), to check that a
+    change of code leaves a run bit for bit as it was."""
+    trajectory = hashlib.sha256()
+    table = result.trajectory
+    for name in DIGEST_COLUMNS:
+        column = table.column(name).combine_chunks()
+        if name == "mode":  # the names, not the dictionary's codes
+            values = np.asarray(column.dictionary.to_pylist(), dtype=object)[column.indices.to_numpy()]
+            trajectory.update("\n".join(values).encode())
+        else:
+            trajectory.update(name.encode() + np.ascontiguousarray(column.to_numpy()).tobytes())
+    events = io.StringIO()
+    result.event_log.write_jsonl(events)
+    m = result.metrics
+    metrics = {k: m.get(k) for k in DIGEST_METRICS}
+    metrics["per_drone"] = {d: {k: v.get(k) for k in DIGEST_PER_DRONE} for d, v in m["per_drone"].items()}
+    return {
+        "trajectory": trajectory.hexdigest(),
+        "events": hashlib.sha256(events.getvalue().encode()).hexdigest(),
+        "metrics": hashlib.sha256(json.dumps(metrics, sort_keys=True).encode()).hexdigest(),
+    }
