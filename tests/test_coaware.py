@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace
+from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
 from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles
 from swarmnav.geometry import beam_directions
+from swarmnav.records import Aim, Groups, Scan
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 
@@ -108,35 +109,34 @@ def single_beam_pair(distance, beams=(14, 16)):
     return r
 
 
+def groups_of(r, beta, link=4.5):
+    """The groups of a scan (detect_edges) and its Scan record."""
+    P = np.empty((2, len(r)))
+    hit_points(r, beam_directions(beta), P)
+    scan = Scan(r, beta, P, np.isfinite(r))
+    groups = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
+    return scan, groups, detect_edges(scan, 40.0, link, 0.5, groups)
+
+
+def merged(scan, groups, n, link=4.5):
+    clusters = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
+    m = merge_close_obstacles(scan, groups, n, link, 0.0, True, clusters)
+    return [(int(clusters.first[c]), int(clusters.last[c])) for c in range(m)]
+
+
 @pytest.mark.parametrize(("gap", "clusters"), [(4.4, 1), (4.6, 2)])
 def test_gap_rule_at_two_safe_distances_plus_width(gap, clusters):
     beta = beam_angles(31, 180)
     distance = gap / (2 * math.sin(math.radians(6)))  # beams 14 and 16 are 12° apart
-    r = single_beam_pair(distance)
-    valid = np.isfinite(r)
-    gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
-    lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    P = np.empty((2, len(r)))
-    hit_points(r, beam_directions(beta), P)
-    n = detect_edges(r, beta, P, valid, 40.0, 4.5, 0.5, gs, ge, lv, rv)
-    assert n == 2 and lv[0] and rv[1]  # both inner edges seen end
-    cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
-    clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    # the paper's rule as written: D_fs >= 2 f_s + d_u = 4.5 passes
-    assert merge_close_obstacles(r, beta, P, n, gs, ge, lv, rv, 4.5, 0.0, True, cf, cl, clv, crv) == clusters
+    scan, groups, n = groups_of(single_beam_pair(distance), beta)
+    assert n == 2 and groups.left_visible[0] and groups.right_visible[1]  # both inner edges seen end
+    # the gap rule: D_fs >= 2 f_s + d_u = 4.5 passes
+    assert len(merged(scan, groups, n)) == clusters
 
 
 def clusters_of(r, beta, link=4.5):
-    valid = np.isfinite(r)
-    gs, ge = np.empty(64, np.int64), np.empty(64, np.int64)
-    lv, rv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    P = np.empty((2, len(r)))
-    hit_points(r, beam_directions(beta), P)
-    n = detect_edges(r, beta, P, valid, 40.0, link, 0.5, gs, ge, lv, rv)
-    cf, cl = np.empty(64, np.int64), np.empty(64, np.int64)
-    clv, crv = np.empty(64, np.bool_), np.empty(64, np.bool_)
-    m = merge_close_obstacles(r, beta, P, n, gs, ge, lv, rv, link, 0.0, True, cf, cl, clv, crv)
-    return [(int(cf[c]), int(cl[c])) for c in range(m)]
+    scan, groups, n = groups_of(r, beta, link)
+    return merged(scan, groups, n, link)
 
 
 def test_unseen_inner_edge_closes_only_a_gap_the_free_beams_do_not_open():
@@ -191,21 +191,12 @@ def test_a2_rule(a2, blocked):
     controller = Coaware(edge_margin_beams=0.0)
     obs = observation((100, 100), 0, DEST, r)
     controller.reset(1, obs.config)
-    memory = np.array([0.0, 0.0, -np.inf, np.nan])
-    course, _, side, _ = choose_course(
-        r,
-        beta,
-        np.isfinite(r),
-        0.0,
-        0.0,
-        np.inf,
-        True,
-        obs.config,
-        controller.kernel_params,
-        memory,
-        0.0,
-        new_workspace(beta),
-    )
+    W = new_workspace(beta)
+    W.scan[:] = r
+    W.valid[:] = np.isfinite(r)
+    s = situation(0, obs, controller.kernel_params, controller.memory)
+    course, _, side, _ = choose_course(s, Aim(0.0, 0.0, np.inf), True, W, obs.config, controller.kernel_params,
+                                       controller.memory)  # fmt: skip
     assert (side != 0.0) == blocked
     assert (course > 0) == blocked  # a2 < d_u/2 + f_s: divert left; otherwise keep the course
 
@@ -222,10 +213,7 @@ def test_decision_is_per_drone():
     """Each drone's command depends on its own row only: shuffling the others changes nothing."""
     obs = swarmnav.testing.observation((100, 100), 0, DEST, leader=(130, 100))
     alone, _, _ = decide(Coaware(), obs)
-    import dataclasses
-
-    two = dataclasses.replace(
-        obs,
+    two = obs._replace(
         position=np.vstack([obs.position, [[5.0, 5.0]]]),
         velocity=np.vstack([obs.velocity, [[3.0, 1.0]]]),
         heading=np.append(obs.heading, 2.0),

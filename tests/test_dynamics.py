@@ -6,20 +6,19 @@ import numpy as np
 import pytest
 
 from swarmnav.drones import DroneParams, integrate, propulsion_power
+from swarmnav.records import SwarmState
 from swarmnav.scenarios.model import DroneSpec
 
 
 def step(command, heading=0.0, speed=0.0, steps=1, dt=0.05, **spec):
     p = DroneParams.from_spec(DroneSpec(**spec))
-    pos = np.zeros((1, 2))
-    vel = np.array([[speed * math.cos(heading), speed * math.sin(heading)]])
-    h = np.array([heading])
-    v = np.array([speed])
-    energy = np.zeros(1)
-    path = np.zeros(1)
+    zeros, flags, codes = np.zeros(1), np.zeros(1, np.bool_), np.zeros(1, np.int64)
+    swarm = SwarmState(np.zeros((1, 2)), np.array([[speed * math.cos(heading), speed * math.sin(heading)]]),
+                       np.array([heading]), np.array([speed]), codes, np.zeros(1), np.zeros(1), flags, codes, codes,
+                       flags, codes, codes, flags, flags, zeros)  # fmt: skip
     for _ in range(steps):
-        integrate(dt, np.array([command], dtype=float), np.array([True]), pos, vel, h, v, energy, path, p)
-    return pos[0], vel[0], h[0], v[0], energy[0], path[0]
+        integrate(dt, np.array([command], dtype=float), np.array([True]), swarm, p)
+    return swarm.position[0], swarm.velocity[0], swarm.heading[0], swarm.speed[0], swarm.energy[0], swarm.path_length[0]
 
 
 def test_acceleration_is_limited():

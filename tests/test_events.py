@@ -6,11 +6,18 @@ import math
 
 import numpy as np
 
-from swarmnav.collisions import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
-from swarmnav.controllers.base import MODES
+from swarmnav.codes import (
+    EV_ARRIVAL,
+    EV_DRONE_COLLISION,
+    EV_FAULT,
+    EV_FAULT_END,
+    EV_LEADER,
+    EV_MODE,
+    EV_OBSTACLE_COLLISION,
+    FAULT_KINDS,
+    MODES,
+)
 from swarmnav.events import EventLog, decode
-from swarmnav.faults import EV_FAULT, EV_FAULT_END, FAULT_KINDS
-from swarmnav.stepping import EV_ARRIVAL, EV_LEADER, EV_MODE
 
 
 def test_written_lines_are_json_dumps_of_the_decoded_events():

@@ -56,9 +56,8 @@ def test_point_distances_and_inside():
     assert point_segment_distance(0, 3, -1, 0, 1, 0) == pytest.approx(3.0)
     assert point_segment_distance(4, 0, -1, 0, 1, 0) == pytest.approx(3.0)
     square = obstacles_from(polygons=[[(0, 0), (10, 0), (10, 10), (0, 10)]])
-    args = square.kernel_args()[:5]
-    assert signed_distance(5.0, 5.0, 0, *args) == pytest.approx(-5.0)
-    assert signed_distance(13.0, 14.0, 0, *args) == pytest.approx(5.0)
+    assert signed_distance(5.0, 5.0, 0, square) == pytest.approx(-5.0)
+    assert signed_distance(13.0, 14.0, 0, square) == pytest.approx(5.0)
     assert inside_polygon(5.0, 5.0, square.segments, 0, 4)
     assert not inside_polygon(15.0, 5.0, square.segments, 0, 4)
 

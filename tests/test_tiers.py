@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 import swarmnav
-from swarmnav import tiers
+from swarmnav import jitcache, tiers
 
 TIMING = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
 
@@ -24,7 +24,7 @@ def cli(*args, env=None):
 @pytest.fixture
 def stamps(tmp_path, monkeypatch):
     """Stamps and locks in a folder of the test's own."""
-    monkeypatch.setattr(tiers, "_cache_dir", lambda: tmp_path)
+    monkeypatch.setattr(jitcache, "_cache_dir", lambda: tmp_path)
     return tmp_path
 
 

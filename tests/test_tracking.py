@@ -7,23 +7,28 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.controllers.coaware import TRACKS_FROM, Coaware
+from swarmnav.controllers.coaware import Coaware, new_workspace
 from swarmnav.controllers.tracking import (
     LEFT,
     MAX_BLOBS,
     RIGHT,
-    TRACK_FIELDS,
     TRACK_HITS,
     find_blobs,
     keep_off_tracks,
     track_movers,
 )
 from swarmnav.geometry import beam_directions
+from swarmnav.records import Pose, Situation
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
 
 BETA = beam_angles(31, 180)
 DIRECTIONS = beam_directions(BETA)
+
+
+def situation(position, heading, velocity, t):
+    """A drone's Situation with only what tracking reads filled in."""
+    return Situation(0, t, *map(float, position), float(heading), *map(float, velocity), False, *([0.0] * 16))
 
 
 class Tracker:
@@ -33,16 +38,15 @@ class Tracker:
         self.config = observation((0, 0), 0, (1000, 0)).config
         self.controller = Coaware(**params)
         self.controller.reset(1, self.config)
-        self.memory = self.controller.memory[0]
-        self.blobs = np.empty((2, MAX_BLOBS))
-        self.taken = np.empty(MAX_BLOBS, np.bool_)
-        self.out = np.empty(BETA.shape[0])
+        self.tracks = self.controller.memory.tracks[0]
+        self.workspace = new_workspace(BETA)
+        self.out = self.workspace.scan
 
     def see(self, r, step, position=(0.0, 0.0), heading=0.0, velocity=(0.0, 0.0)):
         """Feed scan ``r`` at step ``step``; returns (beam, side)."""
-        return track_movers(*position, heading, *velocity, r, BETA, DIRECTIONS, np.isfinite(r), self.config,
-                            self.controller.kernel_params, self.memory, TRACKS_FROM, step * self.config.dt, self.out,
-                            self.blobs, self.taken)  # fmt: skip
+        self.workspace.valid[:] = np.isfinite(r)
+        s = situation(position, heading, velocity, step * self.config.dt)
+        return track_movers(s, r, self.workspace, self.tracks, self.config, self.controller.kernel_params)
 
 
 def follow(own_start, own_velocity, others_start, others_velocity, steps):
@@ -59,7 +63,7 @@ def follow(own_start, own_velocity, others_start, others_velocity, steps):
         result = tracker.see(r, k, tuple(own), heading, own_velocity)
         own = own + dt * np.asarray(own_velocity, float)
         others = others + dt * np.asarray(others_velocity, float).reshape(-1, 2)
-    return r, tracker.out.copy(), result, tracker.memory.copy()
+    return r, tracker.out.copy(), result, tracker.tracks.copy()
 
 
 def added_returns(seen, scanned):
@@ -90,7 +94,7 @@ def test_a_jump_starts_a_new_track_instead_of_a_fast_one():
     tracker = Tracker()
     for k, post in enumerate([(10.0, 1.0), (10.0, 3.0)] * 3):
         tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[post]), k)
-    hits = tracker.memory[TRACKS_FROM + TRACK_HITS :: TRACK_FIELDS]
+    hits = tracker.tracks[:, TRACK_HITS]
     assert hits.max() < tracker.controller.params.track_confirm
 
 
@@ -116,7 +120,7 @@ def test_a_sloping_wall_is_no_blob():
     r = scan((0.0, 0.0), 0.0, wall)
     assert np.isfinite(r).sum() >= 5
     blobs = np.empty((2, MAX_BLOBS))
-    assert find_blobs(0.0, 0.0, 0.0, r, DIRECTIONS, np.isfinite(r), 1.5, blobs) == 0
+    assert find_blobs(Pose(0.0, 0.0, 1.0, 0.0), r, DIRECTIONS, np.isfinite(r), 1.5, blobs) == 0
 
 
 def test_two_drones_meeting_head_on_both_keep_right():
@@ -150,10 +154,10 @@ def test_speed_toward_an_oncoming_drone_is_capped_by_both_speeds():
         tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[other]), k)
     params = tracker.controller.kernel_params
     command = np.array([[8.0, 0.0]])
-    keep_off_tracks(0, 0.0, 0.0, tracker.memory, TRACKS_FROM, 9 * tracker.config.dt, tracker.config, params, command)
+    keep_off_tracks(0, 0.0, 0.0, 9 * tracker.config.dt, tracker.tracks, tracker.config, params, command)
     d = 18.0 - 8.0 * 9 * tracker.config.dt
     brake = params.brake_share * tracker.config.max_accel
-    static_limit = math.sqrt(2 * brake * (d - params.leader_gap))
+    static_limit = math.sqrt(2 * brake * (d - params.track_keepout))
     assert command[0, 0] < static_limit - 4.0  # about 8 m/s of the closing speed is the other's
     assert command[0, 0] + 8.0 == pytest.approx(static_limit, abs=1.0)
 
@@ -164,6 +168,6 @@ def test_keeping_off_a_still_track_is_left_to_the_stopping_rule_if_asked(movers_
     for k in range(10):
         tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[(6.0, 0.1)]), k)
     command = np.array([[8.0, 0.0]])
-    keep_off_tracks(0, 0.0, 0.0, tracker.memory, TRACKS_FROM, 9 * tracker.config.dt, tracker.config,
+    keep_off_tracks(0, 0.0, 0.0, 9 * tracker.config.dt, tracker.tracks, tracker.config,
                     tracker.controller.kernel_params, command)  # fmt: skip
     assert (command[0, 0] == 8.0) == movers_only

@@ -7,7 +7,11 @@ and measured.
 True
 """
 
-from swarmnav.controllers import (
+from swarmnav import jitcache
+
+jitcache.install()  # before any kernel is defined: numba's cache keyed on the whole package's source
+
+from swarmnav.controllers import (  # noqa: E402
     Command,
     CompiledController,
     Controller,
@@ -18,9 +22,9 @@ from swarmnav.controllers import (
     make_controller,
     register,
 )
-from swarmnav.engine import Simulation, simulate
-from swarmnav.result import Result, read_run
-from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scenario
+from swarmnav.engine import Simulation, simulate  # noqa: E402
+from swarmnav.result import Result, read_run  # noqa: E402
+from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scenario  # noqa: E402
 
 __version__ = "0.1.0"
 

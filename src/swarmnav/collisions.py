@@ -15,7 +15,10 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.geometry import Parallel, borrowing, cell_of, signed_distance
+from swarmnav.codes import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
+from swarmnav.events import raise_event
+from swarmnav.geometry import Parallel, borrowing, cell_of, inlined_copy, signed_distance
+from swarmnav.records import ContactMemory, Obstacles, Scene
 
 SLOTS = 4
 
@@ -24,9 +27,12 @@ SLOTS = 4
 # (null if nothing ever came that close).
 SEARCH_RINGS = 2
 
-# event kinds raised here (the engine owns the full list)
-EV_OBSTACLE_COLLISION = 2
-EV_DRONE_COLLISION = 3
+
+def new_contact_memory(drones: int, obstacles: int) -> ContactMemory:
+    """No drone touches anything yet."""
+    return ContactMemory(-np.ones((drones, SLOTS), np.int64), -np.ones((drones, SLOTS), np.int64), np.zeros(drones),
+                         np.zeros(drones), -np.ones(obstacles, np.int64),
+                         -np.ones((drones, 2 * SLOTS), np.int64))  # fmt: skip
 
 
 @borrowing
@@ -57,40 +63,32 @@ def _forget_absent(slots, i, touching, n_touching):
 
 
 @borrowing
-def nearest_obstacle(
-    px,
-    py,
-    O,
-    touch,
-    touching,
-    visited,
-    stamp,
-):
+def nearest_obstacle(px, py, obstacles, touch, touching, visited, stamp):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
     ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count).
 
     An obstacle lies in every cell its bounding box covers: ``visited[k] = stamp`` marks one
     measured already in this search (``stamp`` must differ from every earlier search's)."""
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
+    grid, bound = obstacles.grid, obstacles.bound
     best = np.inf
     count = 0 * touching.shape[0]  # not 0: numba would compile its users once more for a literal
-    if kind.shape[0] == 0:
+    if obstacles.kind.shape[0] == 0:
         return best, count
-    cx, cy = cell_of(px, py, ox0, oy0, ocell, onx, ony)
+    cx, cy = cell_of(px, py, grid)
     ring = 0
-    max_ring = min(max(onx, ony), SEARCH_RINGS)
+    max_ring = min(max(grid.nx, grid.ny), SEARCH_RINGS)
     while ring <= max_ring:
         for iy in range(cy - ring, cy + ring + 1):
-            if iy < 0 or iy >= ony:
+            if iy < 0 or iy >= grid.ny:
                 continue
             for ix in range(cx - ring, cx + ring + 1):
-                if ix < 0 or ix >= onx:
+                if ix < 0 or ix >= grid.nx:
                     continue
                 if abs(ix - cx) != ring and abs(iy - cy) != ring:
                     continue
-                c = iy * onx + ix
-                for q in range(ostart[c], ostart[c + 1]):
-                    k = oitems[q]
+                c = iy * grid.nx + ix
+                for q in range(grid.start[c], grid.start[c + 1]):
+                    k = grid.items[q]
                     if visited[k] == stamp:
                         continue
                     visited[k] = stamp
@@ -101,7 +99,7 @@ def nearest_obstacle(
                         continue
                     # outside the enclosing circle, the point is outside the obstacle
                     inside = centre2 <= bound[k, 2] * bound[k, 2]
-                    d = signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end, inside)
+                    d = signed_distance(px, py, k, obstacles, inside)
                     if d < best:
                         best = d
                     if d < touch:
@@ -113,37 +111,24 @@ def nearest_obstacle(
                             touching[count] = k
                             count += 1
         # every obstacle not yet visited lies at least ring * cell away
-        if best < np.inf and best <= ring * ocell:
+        if best < np.inf and best <= ring * grid.cell:
             break
         ring += 1
     return best, count
 
 
 @borrowing
-def drone_contacts(
-    i,
-    step,
-    pos,
-    present,
-    active,
-    body_width,
-    O,
-    D,
-    obstacle_slots,
-    drone_slots,
-    clearance_out,
-    separation_out,
-    touching,
-    visited,
-    new_contacts,
-):
-    """Drone ``i``'s share of :func:`check_contacts`, which touches only its own rows: its
-    clearance and separation, its contact memory, and in ``new_contacts[i]`` the obstacles
-    (first ``SLOTS``) and drones (last ``SLOTS``) it touches since this step (-1: none)."""
-    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
+def drone_contacts(i, step, scene, active, body_width, memory, touching, visited):
+    """Drone ``i``'s share of :func:`check_contacts`, which touches only its own rows of
+    ``memory`` (:class:`~swarmnav.records.ContactMemory`): its clearance and separation, its
+    contact slots, and in ``new_contacts[i]`` the obstacles (first ``SLOTS``) and drones (last
+    ``SLOTS``) it touches since this step (-1: none). ``touching`` (SLOTS) and ``visited``
+    (obstacles) are the calling thread's scratch."""
+    pos, present, D = scene.position, scene.present, scene.drones
+    new_contacts = memory.new_contacts
     n = pos.shape[0]
-    clearance_out[i] = np.inf
-    separation_out[i] = np.inf
+    memory.clearance[i] = np.inf
+    memory.separation[i] = np.inf
     for s in range(2 * SLOTS):
         new_contacts[i, s] = -1
     if not present[i]:
@@ -151,33 +136,33 @@ def drone_contacts(
     px = pos[i, 0]
     py = pos[i, 1]
     if active[i]:
-        d, count = nearest_obstacle(px, py, O, body_width / 2.0, touching, visited, step * n + i)
-        clearance_out[i] = d - body_width / 2.0
-        _forget_absent(obstacle_slots, i, touching, count)
+        d, count = nearest_obstacle(px, py, scene.obstacles, body_width / 2.0, touching, visited, step * n + i)
+        memory.clearance[i] = d - body_width / 2.0
+        _forget_absent(memory.obstacle_slots, i, touching, count)
         fresh = 0 * n  # not 0: numba would compile its users once more for a literal
         for q in range(count):
-            if not _remember(obstacle_slots, i, touching[q]):
+            if not _remember(memory.obstacle_slots, i, touching[q]):
                 new_contacts[i, fresh] = touching[q]
                 fresh += 1
     # nearest other drone: ring search over the drone grid, whose cell is its own
     # (world.drone_grid), as far as over the obstacles' grid
-    cx, cy = cell_of(px, py, dx0, dy0, dcell, dnx, dny)
+    cx, cy = cell_of(px, py, D)
     best = np.inf
     n_touch = 0 * n  # not 0: numba would compile its users once more for a literal
     ring = 0
-    max_ring = min(max(dnx, dny), int(math.ceil(SEARCH_RINGS * O[8] / dcell - 1e-9)))
+    max_ring = min(max(D.nx, D.ny), int(math.ceil(SEARCH_RINGS * scene.obstacles.grid.cell / D.cell - 1e-9)))
     while ring <= max_ring:
         for iy in range(cy - ring, cy + ring + 1):
-            if iy < 0 or iy >= dny:
+            if iy < 0 or iy >= D.ny:
                 continue
             for ix in range(cx - ring, cx + ring + 1):
-                if ix < 0 or ix >= dnx:
+                if ix < 0 or ix >= D.nx:
                     continue
                 if abs(ix - cx) != ring and abs(iy - cy) != ring:
                     continue
-                c = iy * dnx + ix
-                for q in range(dstart[c], dstart[c + 1]):
-                    j = ditems[q]
+                c = iy * D.nx + ix
+                for q in range(D.start[c], D.start[c + 1]):
+                    j = D.items[q]
                     if j == i or not present[j]:
                         continue
                     ddx = pos[j, 0] - px
@@ -188,31 +173,28 @@ def drone_contacts(
                     if gap < 0.0 and j > i and n_touch < SLOTS:
                         touching[n_touch] = j
                         n_touch += 1
-        if best < np.inf and best + body_width <= ring * dcell:
+        if best < np.inf and best + body_width <= ring * D.cell:
             break
         ring += 1
-    separation_out[i] = best
-    _forget_absent(drone_slots, i, touching, n_touch)
+    memory.separation[i] = best
+    _forget_absent(memory.drone_slots, i, touching, n_touch)
     fresh = SLOTS + 0 * n
     for q in range(n_touch):
-        if not _remember(drone_slots, i, touching[q]):
+        if not _remember(memory.drone_slots, i, touching[q]):
             new_contacts[i, fresh] = touching[q]
             fresh += 1
 
 
 # the same, inlined into the one-thread check_contacts (as one loop it was 3 % faster on `paper`);
-# the threads call it as a function: inlined into a parallel loop it would count references
-_drone_contacts_inline = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, inline="always")(
-    getattr(drone_contacts, "py_func", drone_contacts)  # a plain function under NUMBA_DISABLE_JIT
-)
+# the threads call it as a function (geometry.inlined_copy says why)
+_drone_contacts_inline = inlined_copy(drone_contacts)
 
 
 @borrowing
-def count_contacts(step, present, active, clearance_out, separation_out, new_contacts, E):
+def count_contacts(step, present, active, memory, events):
     """Events for the new contacts in drone order (obstacles first, then drones, as one drone
     at a time would raise them); returns (min clearance, min separation, new obstacle
     contacts, new drone contacts)."""
-    ev_step, ev_kind, ev_drone, ev_other, ev_value, ev_count = E
     min_clear = np.inf
     min_sep = np.inf
     new_obstacle = 0
@@ -221,54 +203,31 @@ def count_contacts(step, present, active, clearance_out, separation_out, new_con
         if not present[i]:
             continue
         if active[i]:
-            min_clear = min(min_clear, clearance_out[i])
-        min_sep = min(min_sep, separation_out[i])
+            min_clear = min(min_clear, memory.clearance[i])
+        min_sep = min(min_sep, memory.separation[i])
         for s in range(2 * SLOTS):
-            if new_contacts[i, s] < 0:
+            other = memory.new_contacts[i, s]
+            if other < 0:
                 continue
-            e = ev_count[0]
-            if e < ev_step.shape[0]:
-                ev_step[e] = step
-                ev_kind[e] = EV_OBSTACLE_COLLISION if s < SLOTS else EV_DRONE_COLLISION
-                ev_drone[e] = i
-                ev_other[e] = new_contacts[i, s]
-                ev_value[e] = clearance_out[i] if s < SLOTS else separation_out[i]
-            ev_count[0] = e + 1
             if s < SLOTS:
+                raise_event(events, step, EV_OBSTACLE_COLLISION, i, other, memory.clearance[i])
                 new_obstacle += 1
             else:
+                raise_event(events, step, EV_DRONE_COLLISION, i, other, memory.separation[i])
                 new_drone += 1
     return min_clear, min_sep, new_obstacle, new_drone
 
 
 @borrowing
-def check_contacts(
-    step,
-    pos,
-    present,
-    active,
-    body_width,
-    O,
-    D,
-    obstacle_slots,
-    drone_slots,
-    clearance_out,
-    separation_out,
-    E,
-    touching,
-    visited,
-    new_contacts,
-):
+def check_contacts(step, scene, active, body_width, memory, events, touching):
     """Count new contacts as events; return the step's (min obstacle clearance, min separation)
     and the counts of new obstacle and drone collisions (``touching``: scratch of ``SLOTS``;
-    ``visited``: one integer per obstacle, -1 in a fresh one, kept from step to step;
-    ``new_contacts``: scratch of (drones, 2 SLOTS)).
+    ``memory.visited``, kept from step to step, stamps the obstacles searched).
 
     Steps must be checked in increasing order (``step * n + i`` stamps ``visited``)."""
-    for i in range(pos.shape[0]):
-        _drone_contacts_inline(i, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots,
-                               clearance_out, separation_out, touching, visited, new_contacts)  # fmt: skip
-    return count_contacts(step, present, active, clearance_out, separation_out, new_contacts, E)
+    for i in range(scene.position.shape[0]):
+        _drone_contacts_inline(i, step, scene, active, body_width, memory, touching, memory.visited)
+    return count_contacts(step, scene.present, active, memory, events)
 
 
 @njit(cache=True)
@@ -277,69 +236,52 @@ def _contact_scratch(obstacles):
     return np.empty(SLOTS, np.int64), np.full(obstacles, -1, np.int64)
 
 
-# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
-# called from stepping's borrowing phases, yet makes each thread's scratch
-@njit(cache=True, parallel=True, _nrt=True)
-def check_contacts_parallel(
-    chunks,
-    step,
-    pos,
-    present,
-    active,
-    body_width,
-    O,
-    D,
-    obstacle_slots,
-    drone_slots,
-    clearance_out,
-    separation_out,
-    E,
-    new_contacts,
-):
+@njit(cache=True, inline="always")
+def check_contacts_parallel(chunks, step, scene, active, body_width, memory, events):
     """:func:`check_contacts` with the drones split into ``chunks`` chunks on numba's threads
     (each with its own scratch); the events are raised after, in drone order, so the result
     is the same bit for bit."""
-    n = pos.shape[0]
-    # numba's parallel loops cannot take tuples of arrays in: unpacked here, tupled again inside
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
-    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
+    o = scene.obstacles
+    _contacts_threads(chunks, step, o.kind, o.circle, o.segments, o.seg_start, o.seg_end, o.bound, o.grid,
+                      scene.drones, scene.position, scene.present, active, body_width, memory)  # fmt: skip
+    return count_contacts(step, scene.present, active, memory, events)
+
+
+# Fifteen parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# record that holds a record (the scene's obstacles hold their grid), so the obstacles come in
+# field by field and are made into records again inside the loop.
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
+# called from stepping's borrowing phases, yet makes each thread's scratch
+@njit(cache=True, parallel=True, _nrt=True)
+def _contacts_threads(chunks, step, kind, circle, segments, seg_start, seg_end, bound, obstacle_grid, drones,
+                      position, present, active, body_width, memory):  # fmt: skip
+    n = position.shape[0]
     for c in prange(chunks):
-        touching, visited = _contact_scratch(kind.shape[0])
+        touching, thread_visited = _contact_scratch(kind.shape[0])
+        obstacles = Obstacles(kind, circle, segments, seg_start, seg_end, bound, obstacle_grid)
+        scene = Scene(obstacles, drones, position, present)
         for i in range(c * n // chunks, (c + 1) * n // chunks):
-            drone_contacts(i, step, pos, present, active, body_width,
-                           (kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart,
-                            oitems), (dx0, dy0, dcell, dnx, dny, dstart, ditems), obstacle_slots, drone_slots,
-                           clearance_out, separation_out, touching, visited, new_contacts)  # fmt: skip
-    return count_contacts(step, present, active, clearance_out, separation_out, new_contacts, E)
+            drone_contacts(i, step, scene, active, body_width, memory, touching, thread_visited)
 
 
-def contacts(split, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots, clearance_out,
-             separation_out, E, touching, visited, new_contacts):  # fmt: skip
+def contacts(split, step, scene, active, body_width, memory, events, touching):
     """:func:`check_contacts`, or :func:`check_contacts_parallel` when ``split`` is
-    :class:`~swarmnav.geometry.Parallel` (``touching`` and ``visited`` are then unused)."""
+    :class:`~swarmnav.records.Parallel` (``touching`` and ``memory.visited`` are then unused)."""
     if isinstance(split, Parallel):
-        return check_contacts_parallel(split.chunks, step, pos, present, active, body_width, O, D, obstacle_slots,
-                                       drone_slots, clearance_out, separation_out, E, new_contacts)  # fmt: skip
-    return check_contacts(step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots, clearance_out,
-                          separation_out, E, touching, visited, new_contacts)  # fmt: skip
+        return check_contacts_parallel(split.chunks, step, scene, active, body_width, memory, events)
+    return check_contacts(step, scene, active, body_width, memory, events, touching)
 
 
 @overload(contacts, inline="always")
-def _contacts_compiled(split, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots,
-                       clearance_out, separation_out, E, touching, visited, new_contacts):  # fmt: skip
+def _contacts_compiled(split, step, scene, active, body_width, memory, events, touching):
     if split.instance_class is Parallel:
 
-        def impl(split, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots, clearance_out,
-                 separation_out, E, touching, visited, new_contacts):  # fmt: skip
-            return check_contacts_parallel(split.chunks, step, pos, present, active, body_width, O, D,
-                                           obstacle_slots, drone_slots, clearance_out, separation_out, E,
-                                           new_contacts)  # fmt: skip
+        def impl(split, step, scene, active, body_width, memory, events, touching):
+            return check_contacts_parallel(split.chunks, step, scene, active, body_width, memory, events)
 
     else:
 
-        def impl(split, step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots, clearance_out,
-                 separation_out, E, touching, visited, new_contacts):  # fmt: skip
-            return check_contacts(step, pos, present, active, body_width, O, D, obstacle_slots, drone_slots,
-                                  clearance_out, separation_out, E, touching, visited, new_contacts)  # fmt: skip
+        def impl(split, step, scene, active, body_width, memory, events, touching):
+            return check_contacts(step, scene, active, body_width, memory, events, touching)
 
     return impl

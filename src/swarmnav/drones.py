@@ -13,60 +13,14 @@ plus the work of acceleration ``max(0, ½·m·(V₁² − V₀²))`` (braking is
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.geometry import Parallel, borrowing, wrap_angle
-from swarmnav.scenarios.model import DroneSpec
-
-# drone status codes
-ACTIVE = 0
-LOST = 1
-STUCK = 2
-
-
-class DroneParams(NamedTuple):
-    """One drone type's limits and power model, as the kernels take it (SI units, radians)."""
-
-    width: float
-    cruise_speed: float
-    max_speed: float
-    max_accel: float
-    max_turn_rate: float
-    P0: float
-    Pi: float
-    U_tip: float
-    v0: float
-    d0: float
-    rho: float
-    s: float
-    A: float
-    mass: float
-    hold_when_blind: bool  # DroneSpec.sensor_failsafe == "hold"
-
-    @classmethod
-    def from_spec(cls, spec: DroneSpec) -> DroneParams:
-        p = spec.power
-        return cls(
-            spec.width,
-            spec.cruise_speed,
-            spec.max_speed,
-            spec.max_accel,
-            math.radians(spec.max_turn_rate),
-            p.P0,
-            p.Pi,
-            p.U_tip,
-            p.v0,
-            p.d0,
-            p.rho,
-            p.s,
-            p.A,
-            p.mass,
-            spec.sensor_failsafe == "hold",
-        )
+from swarmnav.codes import ACTIVE, LOST, STUCK
+from swarmnav.geometry import Parallel, borrowing, inlined_copy, wrap_angle
+from swarmnav.records import DroneParams, SwarmState
 
 
 @njit(cache=True)
@@ -80,49 +34,53 @@ def propulsion_power(v, P0, Pi, U_tip, v0, d0, rho, s, A):
 
 
 @borrowing
-def integrate(dt, command, active, pos, vel, heading, speed, energy, path_length, p):
-    """Advance every active drone by one step toward its commanded velocity."""
-    for i in range(pos.shape[0]):
-        _integrate_one(i, dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+def integrate(dt, command, active, swarm, p):
+    """Advance every active drone of ``swarm`` (:class:`~swarmnav.records.SwarmState`) by one
+    step toward its commanded velocity ``command`` (N, 2), with the limits of ``p``
+    (:class:`~swarmnav.records.DroneParams`)."""
+    for i in range(swarm.position.shape[0]):
+        _integrate_one_inline(i, dt, command, active, swarm, p)
 
 
 # _nrt=True said outright: numba's callees inherit the caller's setting (stepping's phases borrow)
 @njit(cache=True, parallel=True, _nrt=True)
-def integrate_parallel(dt, command, active, pos, vel, heading, speed, energy, path_length, p):
+def integrate_parallel(dt, command, active, swarm, p):
     """:func:`integrate` on numba's threads: each drone moves on its own, so the result is the same."""
-    for i in prange(pos.shape[0]):
-        _integrate_one(i, dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+    for i in prange(swarm.position.shape[0]):
+        _integrate_one(i, dt, command, active, swarm, p)
 
 
-def move(split, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
+def move(split, dt, command, active, swarm, p):
     """:func:`integrate`, or :func:`integrate_parallel` when ``split`` is
-    :class:`~swarmnav.geometry.Parallel` (on one thread it held the other one up: a
+    :class:`~swarmnav.records.Parallel` (on one thread it held the other one up: a
     10,000-drone fleet runs 3 % faster on both)."""
     if isinstance(split, Parallel):
-        integrate_parallel(dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+        integrate_parallel(dt, command, active, swarm, p)
     else:
-        integrate(dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+        integrate(dt, command, active, swarm, p)
 
 
 @overload(move, inline="always")
-def _move_compiled(split, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
+def _move_compiled(split, dt, command, active, swarm, p):
     if split.instance_class is Parallel:
 
-        def impl(split, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
-            integrate_parallel(dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+        def impl(split, dt, command, active, swarm, p):
+            integrate_parallel(dt, command, active, swarm, p)
 
     else:
 
-        def impl(split, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
-            integrate(dt, command, active, pos, vel, heading, speed, energy, path_length, p)
+        def impl(split, dt, command, active, swarm, p):
+            integrate(dt, command, active, swarm, p)
 
     return impl
 
 
-@njit(cache=True, inline="always")
-def _integrate_one(i, dt, command, active, pos, vel, heading, speed, energy, path_length, p):
+@borrowing
+def _integrate_one(i, dt, command, active, swarm, p):
     if not active[i]:
         return
+    pos, vel, heading, speed = swarm.position, swarm.velocity, swarm.heading, swarm.speed
+    energy, path_length = swarm.energy, swarm.path_length
     turn_limit = p.max_turn_rate * dt
     accel_limit = p.max_accel * dt
     cx = command[i, 0]
@@ -144,7 +102,48 @@ def _integrate_one(i, dt, command, active, pos, vel, heading, speed, energy, pat
     energy[i] += max(0.0, 0.5 * p.mass * (v_new * v_new - v_old * v_old))
 
 
+def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.ndarray,
+                    noise_std: np.ndarray) -> SwarmState:  # fmt: skip
+    """The swarm at rest on its spawn positions, facing its destinations, every drone active,
+    its range sensors' noise ``noise_std`` (N,)."""
+    n = spawn.shape[0]
+    return SwarmState(
+        position=np.array(spawn, dtype=np.float64),
+        velocity=np.zeros((n, 2)),
+        heading=initial_headings(spawn, destination),
+        speed=np.zeros(n),
+        status=np.full(n, ACTIVE, np.int64),
+        energy=np.zeros(n),
+        path_length=np.zeros(n),
+        arrived=np.zeros(n, np.bool_),
+        arrival_step=np.full(n, -1, np.int64),
+        mode=np.full(n, -1, np.int64),
+        following=np.zeros(n, np.bool_),
+        followed=np.array(designated, dtype=np.int64),
+        metric_leader=np.array(designated, dtype=np.int64),
+        link_up=np.ones(n, np.bool_),
+        sensor_up=np.ones(n, np.bool_),
+        noise_std=np.array(noise_std, dtype=np.float64),
+    )
+
+
+_integrate_one_inline = inlined_copy(_integrate_one)
+
+
 def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:
     """Drones start at rest, facing their destination."""
     d = destination - spawn
     return np.arctan2(d[:, 1], d[:, 0])
+
+
+__all__ = [
+    "ACTIVE",
+    "LOST",
+    "STUCK",
+    "DroneParams",
+    "initial_headings",
+    "integrate",
+    "move",
+    "new_swarm_state",
+    "propulsion_power",
+]

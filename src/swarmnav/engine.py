@@ -11,23 +11,40 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
-from swarmnav.collisions import SLOTS
+from swarmnav.codes import ACTIVE
+from swarmnav.collisions import SLOTS, new_contact_memory
 from swarmnav.controllers import controller_names, make_controller
-from swarmnav.controllers.base import Commands, CompiledController, Controller, DroneConfig, Observations
-from swarmnav.drones import ACTIVE, DroneParams, initial_headings
-from swarmnav.events import EventLog
+from swarmnav.controllers.base import CompiledController, Controller
+from swarmnav.drones import new_swarm_state
+from swarmnav.events import EventLog, new_event_buffer
 from swarmnav.faults import fault_table
 from swarmnav.geometry import drone_split
+from swarmnav.jitcache import jit_enabled, note_compiled
 from swarmnav.metrics import finalize, new_accumulators
 from swarmnav.recording import Recorder
+from swarmnav.records import (
+    Commands,
+    Control,
+    DroneConfig,
+    DroneParams,
+    EventBuffer,
+    Fleet,
+    FormationParams,
+    Observations,
+    Output,
+    Params,
+    State,
+    SwarmState,
+    System,
+    copy_memory,
+)
 from swarmnav.result import Result
 from swarmnav.scenarios.load import load_scenario
 from swarmnav.scenarios.model import ControllerSpec, Scenario
-from swarmnav.sensors import beam_angles, new_sensor_scratch
+from swarmnav.sensors import new_sensed, new_sensor_scratch, sensor_params
 from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
@@ -39,7 +56,6 @@ from swarmnav.stepping import (
     new_step_scratch,
     record,
 )
-from swarmnav.tiers import jit_enabled, note_compiled
 from swarmnav.world import World, build_world, drone_grid
 
 EVENT_BUFFER = 65536
@@ -50,96 +66,54 @@ class ControllerFault(RuntimeError):
     """A controller returned a command the engine cannot fly."""
 
 
-@dataclass
-class SwarmState:
-    """Every drone's dynamic state; row ``i`` is drone ``i + 1``."""
-
-    position: np.ndarray
-    velocity: np.ndarray
-    heading: np.ndarray
-    speed: np.ndarray
-    status: np.ndarray
-    energy: np.ndarray
-    path_length: np.ndarray
-    arrived: np.ndarray
-    arrival_step: np.ndarray
-    mode: np.ndarray
-    following: np.ndarray
-    followed: np.ndarray
-    metric_leader: np.ndarray
-    link_up: np.ndarray
-    sensor_up: np.ndarray
-    noise_std: np.ndarray
-
-    base_noise: np.ndarray | None = None
-
-    def as_tuple(self) -> tuple:
-        """The state as the compiled phases take it (see :mod:`swarmnav.stepping`)."""
-        return (
-            self.position,
-            self.velocity,
-            self.heading,
-            self.speed,
-            self.status,
-            self.energy,
-            self.path_length,
-            self.arrived,
-            self.arrival_step,
-            self.mode,
-            self.following,
-            self.followed,
-            self.metric_leader,
-            self.link_up,
-            self.sensor_up,
-            self.noise_std,
-            self.base_noise,
-        )
-
-    @classmethod
-    def initial(cls, world: World, noise_std: float) -> SwarmState:
-        n = world.spawn.shape[0]
-        return cls(
-            position=world.spawn.copy(),
-            velocity=np.zeros((n, 2)),
-            heading=initial_headings(world.spawn, world.destination),
-            speed=np.zeros(n),
-            status=np.full(n, ACTIVE, np.int64),
-            energy=np.zeros(n),
-            path_length=np.zeros(n),
-            arrived=np.zeros(n, np.bool_),
-            arrival_step=np.full(n, -1, np.int64),
-            mode=np.full(n, -1, np.int64),
-            following=np.zeros(n, np.bool_),
-            followed=world.designated_leader.copy(),
-            metric_leader=world.designated_leader.copy(),
-            link_up=np.ones(n, np.bool_),
-            sensor_up=np.ones(n, np.bool_),
-            noise_std=np.full(n, noise_std),
-            base_noise=np.full(n, noise_std),
-        )
+def event_capacity(n_drones: int) -> int:
+    """Events the buffer holds: drained whenever it is half full, so that one step's events
+    always fit in the half left free (a drone raises at most ``EVENTS_PER_DRONE_STEP`` events a
+    step: mode, leader, arrival, contacts)."""
+    return EVENT_BUFFER + 2 * EVENTS_PER_DRONE_STEP * n_drones
 
 
-class EventBuffer:
-    """Events raised inside kernels, drained into dictionaries whenever it is half full.
+def build_system(scn: Scenario, world: World, seed: int, record_every: int) -> System:
+    """The static half of a run of ``scn`` in ``world`` with ``seed``, recording every
+    ``record_every`` steps."""
+    n = world.spawn.shape[0]
+    params = Params(
+        dt=float(scn.dt),
+        record_every=int(record_every),
+        arrival_radius=float(scn.arrival_radius),
+        event_limit=event_capacity(n) // 2,
+        drone=DroneParams.from_spec(scn.swarm.drone),
+        sensor=sensor_params(scn, seed),
+        formation=FormationParams(
+            float(scn.formation.spacing), float(scn.formation.tolerance), bool(scn.formation.reattach)
+        ),  # fmt: skip
+    )
+    fleet = Fleet(np.array(world.destination, dtype=np.float64), np.array(world.designated_leader, dtype=np.int64),
+                  np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)))  # fmt: skip
+    return System(world.obstacles, fleet, fault_table(scn), params, DroneConfig.from_scenario(scn))
 
-    Sized so that one step's events always fit in the half left free: a drone raises at most
-    ``EVENTS_PER_DRONE_STEP`` events a step (mode, leader, arrival, contacts)."""
 
-    def __init__(self, n_drones: int) -> None:
-        self.capacity = EVENT_BUFFER + 2 * EVENTS_PER_DRONE_STEP * n_drones
-        self.step = np.zeros(self.capacity, np.int64)
-        self.kind = np.zeros(self.capacity, np.int64)
-        self.drone = np.zeros(self.capacity, np.int64)
-        self.other = np.zeros(self.capacity, np.int64)
-        self.value = np.zeros(self.capacity)
-        self.count = np.zeros(1, np.int64)
+def new_state(world: World, system: System) -> State:
+    """The dynamic half of a run before its first step."""
+    n = world.spawn.shape[0]
+    fleet = system.fleet
+    swarm = new_swarm_state(world.spawn, fleet.destination, fleet.designated, fleet.base_noise)
+    return State(
+        swarm=swarm,
+        sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0]),
+        contacts=new_contact_memory(n, world.obstacles.count),
+        metrics=new_accumulators(n),
+        drone_grid=drone_grid(world.obstacles, n),
+    )
 
-    @property
-    def limit(self) -> int:
-        return self.capacity // 2
 
-    def args(self) -> tuple:
-        return self.step, self.kind, self.drone, self.other, self.value, self.count
+def observations(t: float, system: System, state: State, active: np.ndarray) -> Observations:
+    """The step's :class:`~swarmnav.records.Observations`, as :func:`swarmnav.stepping.observe`
+    makes them in compiled code."""
+    swarm, sensed = state.swarm, state.sensed
+    return Observations(t, swarm.position, swarm.velocity, swarm.heading, system.fleet.destination,
+                        sensed.leader_visible, sensed.leader_position, sensed.leader_velocity, sensed.leader_heading,
+                        sensed.ranges, system.params.sensor.beam_angles, active, system.config)  # fmt: skip
 
 
 def _runs_compiled(controller: Controller) -> bool:
@@ -186,54 +160,11 @@ class Simulation:
         world = build_world(scn, self.seed)
         n = world.spawn.shape[0]
         split = drone_split(n)
-        config = DroneConfig.from_scenario(scn)
-        drone = DroneParams.from_spec(scn.swarm.drone)
-        sensor = scn.sensors.obstacle
-        angles = beam_angles(sensor.beams, sensor.fov)
-        self._angles = angles
-        state = SwarmState.initial(world, sensor.noise_std)
-        S = state.as_tuple()
-        O = world.obstacles.kernel_args()
-        G = drone_grid(world.obstacles, n)
-        F = fault_table(scn)
-        events = EventBuffer(n)
-        E = events.args()
-        X = (
-            np.full((n, angles.shape[0]), np.inf),
-            np.zeros(n, np.bool_),
-            np.zeros((n, 2)),
-            np.zeros((n, 2)),
-            np.zeros(n),
-        )
-        K = (
-            -np.ones((n, SLOTS), np.int64),
-            -np.ones((n, SLOTS), np.int64),
-            np.zeros(n),
-            np.zeros(n),
-            -np.ones(world.obstacles.count, np.int64),
-            -np.ones((n, 2 * SLOTS), np.int64),
-        )
-        M = new_accumulators(n)
+        system = build_system(scn, world, self.seed, self.record_every)
+        state = new_state(world, system)
         recorder = Recorder(n, scn.steps // self.record_every + 2)
-        sensing = (
-            world.designated_leader,
-            scn.formation.reattach,
-            angles,
-            sensor.dropout,
-            sensor.range,
-            scn.sensors.neighbour.range,
-            scn.swarm.drone.width / 2.0,
-        )
-        finishing = (
-            drone,
-            world.destination,
-            scn.arrival_radius,
-            scn.formation.spacing + scn.formation.tolerance,
-            scn.formation.spacing,
-            scn.formation.tolerance,
-            scn.swarm.drone.width,
-        )
-        self.controller.reset(n, config)
+        events = new_event_buffer(event_capacity(n))
+        self.controller.reset(n, system.config)
         compiled = _runs_compiled(self.controller)
         decision_ns: list[float] = []
         log = EventLog(scn.dt)
@@ -241,98 +172,17 @@ class Simulation:
         steps_done = 0
         total = scn.steps
         t_start = time.perf_counter()
-        last_progress = t_start
         if compiled:
-            self._warm_up(split, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config)
+            control = Control(self.controller.kernel_params, self.controller.memory, Commands.empty(n))
+            self._warm_up(split, system, state, control, Output(events, recorder.buffers()))
             note_compiled(self.controller.name, n)
-            t_start = last_progress = time.perf_counter()
+            t_start = time.perf_counter()
         try:
             if compiled:
-                steps_done = self._run_compiled(
-                    split,
-                    S,
-                    O,
-                    G,
-                    F,
-                    E,
-                    X,
-                    K,
-                    M,
-                    recorder,
-                    sensing,
-                    finishing,
-                    config,
-                    events,
-                    log,
-                    decision_ns,
-                    progress,
-                )
+                steps_done = self._run_compiled(split, system, state, control, events, recorder, log, decision_ns,
+                                                progress)  # fmt: skip
             else:
-                sense_scratch = new_sensor_scratch(angles, world.obstacles.count)
-                T = new_step_scratch(n, G[3] * G[4])
-                for step in range(total):
-                    begin_step(split, sense_scratch, step, self.seed, S, O, G, F, E, X, T, *sensing)
-                    active = T[1]
-                    ranges, lvis, lpos, lvel, lhead = X
-                    obs = Observations(
-                        step * scn.dt,
-                        state.position,
-                        state.velocity,
-                        state.heading,
-                        world.destination,
-                        lvis,
-                        lpos,
-                        lvel,
-                        lhead,
-                        ranges,
-                        angles,
-                        active,
-                        config,
-                    )
-                    tick = time.perf_counter_ns()
-                    try:
-                        commands = self.controller.act(obs)
-                    except (KeyboardInterrupt, ControllerFault):
-                        raise
-                    except Exception as exc:
-                        raise ControllerFault(
-                            f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
-                            f"at step {step} (t = {step * scn.dt:g} s)"
-                        ) from exc
-                    elapsed = time.perf_counter_ns() - tick
-                    n_active = int(active.sum())
-                    if n_active:
-                        decision_ns.append(elapsed / n_active)
-                    self._check(commands.velocity, commands.mode, active, step)
-                    done = finish_step(
-                        split,
-                        step,
-                        scn.dt,
-                        self.record_every,
-                        S,
-                        O,
-                        G,
-                        F,
-                        E,
-                        K,
-                        M,
-                        recorder.buffers(),
-                        T,
-                        commands.velocity,
-                        commands.mode,
-                        commands.following,
-                        *finishing,
-                    )
-                    steps_done = step + 1
-                    if events.count[0] > events.limit:
-                        _drain(events, log)
-                    if recorder.full:
-                        recorder.grow()
-                    if done:
-                        break
-                    if progress is not None and time.perf_counter() - last_progress > 0.2:
-                        last_progress = time.perf_counter()
-                        progress(steps_done, total)
+                steps_done = self._run_stepwise(split, system, state, events, recorder, log, decision_ns, progress)
         except KeyboardInterrupt:
             status = "interrupted"
             steps_done = max(steps_done, self._steps_so_far)
@@ -342,11 +192,11 @@ class Simulation:
         wall = time.perf_counter() - t_start
         if recorder.full:
             recorder.grow()
-        record(steps_done * scn.dt, S, recorder.buffers())
+        record(steps_done * scn.dt, state.swarm, recorder.buffers())
         _drain(events, log)
         if progress is not None and status == "completed":
             progress(steps_done, total)
-        metrics = self._metrics(world, state, *M, steps_done, wall, decision_ns, status, error)
+        metrics = self._metrics(world, state, steps_done, wall, decision_ns, status, error)
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
         if self.controller.name in controller_names():
             ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump())
@@ -354,115 +204,118 @@ class Simulation:
 
     _steps_so_far = 0
 
-    def _check(self, velocity: np.ndarray, mode: np.ndarray, active: np.ndarray, step: int) -> None:
-        i = bad_command(velocity, mode, active)
+    def _run_stepwise(self, split, system, state, events, recorder, log, decision_ns, progress) -> int:
+        """Any controller, called from Python every step around the same compiled phases.
+
+        Nine parameters: the run's records and its Python-side sinks (events, recording, log,
+        timings, progress), as :meth:`_run_compiled`."""
+        scn = self.scenario
+        n = state.swarm.position.shape[0]
+        sense_scratch = new_sensor_scratch(system.params.sensor.beam_angles, system.obstacles.count)
+        grid = state.drone_grid
+        scratch = new_step_scratch(n, grid.nx * grid.ny)
+        total = scn.steps
+        last_progress = time.perf_counter()
+        steps_done = 0
+        for step in range(total):
+            self._steps_so_far = step
+            begin_step(split, sense_scratch, step, system, state, events, scratch)
+            obs = observations(step * scn.dt, system, state, scratch.active)
+            tick = time.perf_counter_ns()
+            try:
+                commands = self.controller.act(obs)
+            except (KeyboardInterrupt, ControllerFault):
+                raise
+            except Exception as exc:
+                raise ControllerFault(
+                    f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
+                    f"at step {step} (t = {step * scn.dt:g} s)"
+                ) from exc
+            elapsed = time.perf_counter_ns() - tick
+            n_active = int(scratch.active.sum())
+            if n_active:
+                decision_ns.append(elapsed / n_active)
+            self._check(commands, scratch.active, step)
+            done = finish_step(split, step, system, state, commands, Output(events, recorder.buffers()), scratch)
+            steps_done = step + 1
+            if events.count[0] > system.params.event_limit:
+                _drain(events, log)
+            if recorder.full:
+                recorder.grow()
+            if done:
+                break
+            if progress is not None and time.perf_counter() - last_progress > 0.2:
+                last_progress = time.perf_counter()
+                progress(steps_done, total)
+        return steps_done
+
+    def _check(self, commands: Commands, active: np.ndarray, step: int) -> None:
+        i = bad_command(commands, active)
         if i >= 0:
             self._steps_so_far = step
             raise ControllerFault(
-                f"controller returned velocity {velocity[i].tolist()} (mode {int(mode[i])}) for drone {i + 1} "
-                f"at step {step} (t = {step * self.scenario.dt:g} s)"
+                f"controller returned velocity {commands.velocity[i].tolist()} (mode {int(commands.mode[i])}) for "
+                f"drone {i + 1} at step {step} (t = {step * self.scenario.dt:g} s)"
             )
 
-    def _run_compiled(
-        self,
-        split,
-        S,
-        O,
-        G,
-        F,
-        E,
-        X,
-        K,
-        M,
-        recorder,
-        sensing,
-        finishing,
-        config,
-        events,
-        log,
-        decision_ns,
-        progress,
-    ) -> int:
-        """Chunks of steps in compiled code; between chunks: events, progress, a timing sample."""
+    def _run_compiled(self, split, system, state, control, events, recorder, log, decision_ns, progress) -> int:
+        """Chunks of steps in compiled code; between chunks: events, progress, a timing sample.
+
+        Nine parameters: the run's records and its Python-side sinks (events, recording, log,
+        timings, progress)."""
         scn = self.scenario
-        n = S[0].shape[0]
-        out = Commands.empty(n)
+        n = state.swarm.position.shape[0]
         chunk = int(min(256, max(16, 400_000 // max(1, n))))
         step = 0
         total = scn.steps
         while step < total:
             self._steps_so_far = step
-            args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
-            done, why = advance(split, step, min(total, step + chunk), *args)
+            # the recorder's buffers may have grown
+            done, why = advance(split, step, min(total, step + chunk), system, state, control,
+                                Output(events, recorder.buffers()))  # fmt: skip
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
-                self._check(out.velocity, out.mode, S[4] == ACTIVE, step)
-            if events.count[0] > events.limit:
+                self._check(control.commands, state.swarm.status == ACTIVE, step)
+            if events.count[0] > system.params.event_limit:
                 _drain(events, log)
             if recorder.full:
                 recorder.grow()
-            decision_ns.append(self._time_decision(X, S, config, finishing[1]))
+            decision_ns.append(self._time_decision(system, state, control))
             if why == ALL_ARRIVED:
                 break
             if progress is not None:
                 progress(step, total)
         return step
 
-    def _warm_up(self, split, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config) -> None:
+    def _warm_up(self, split, system, state, control, output) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
-        out = Commands.empty(S[0].shape[0])
-        args = self._advance_args(S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out)
-        advance(split, 0, 0, *args)
-        self._time_decision(X, S, config, finishing[1])  # loads the kernel as called on its own, too
+        advance(split, 0, 0, system, state, control, output)
+        self._time_decision(system, state, control)  # loads the kernel as called on its own, too
 
-    def _advance_args(self, S, O, G, F, E, X, K, M, recorder, sensing, finishing, config, out) -> tuple:
-        """advance()'s arguments after the step range (the recorder's buffers may have grown)."""
-        scn = self.scenario
-        return (self.controller.kernel_params, self.controller.memory, out.velocity, out.mode, out.following, self.seed,
-                scn.dt, self.record_every, S, O, G, F, E, X, K, M, recorder.buffers(), *sensing, finishing[1], config,
-                finishing[0], *finishing[2:], E[0].shape[0] // 2)  # fmt: skip
-
-    def _time_decision(self, X, S, config, destination) -> float:
+    def _time_decision(self, system: System, state: State, control: Control) -> float:
         """Wall time of one decision per active drone, sampled on the current observations
         (a copy of the controller's memory, so the run is not disturbed)."""
-        active = S[4] == ACTIVE
+        active = state.swarm.status == ACTIVE
         count = int(active.sum())
         if count == 0:
             return float("nan")
-        memory = self.controller.memory.copy()
+        memory = copy_memory(control.memory)
         scratch = Commands.empty(active.shape[0])
         kernel = type(self.controller).kernel
+        obs = observations(0.0, system, state, active)
         tick = time.perf_counter_ns()
-        ranges, lvis, lpos, lvel, lhead = X
-        kernel(
-            0.0,
-            S[0],
-            S[1],
-            S[2],
-            destination,
-            lvis,
-            lpos,
-            lvel,
-            lhead,
-            ranges,
-            self._angles,
-            active,
-            config,
-            self.controller.kernel_params,
-            memory,
-            scratch.velocity,
-            scratch.mode,
-            scratch.following,
-        )
+        kernel(obs, control.params, memory, scratch)
         return (time.perf_counter_ns() - tick) / count
 
-    def _metrics(self, world, state, per_drone, scalars, steps, wall, decision_ns, status, error) -> dict:
+    def _metrics(self, world, state, steps, wall, decision_ns, status, error) -> dict:
+        """The ``metrics.json`` mapping (seven parameters: what the run measured and how it ended)."""
         scn = self.scenario
-        live = state.status == ACTIVE
-        all_arrived = bool(live.any() and state.arrived[live].all())
-        last = state.arrival_step[live].max() if all_arrived else -1
+        swarm = state.swarm
+        live = swarm.status == ACTIVE
+        all_arrived = bool(live.any() and swarm.arrived[live].all())
+        last = swarm.arrival_step[live].max() if all_arrived else -1
         decisions = np.array([d for d in decision_ns if np.isfinite(d)]) / 1000.0
         metrics = {
             "scenario": scn.name,
@@ -475,13 +328,14 @@ class Simulation:
             "execution": "compiled" if jit_enabled() else "interpreted",
             "drones": int(world.spawn.shape[0]),
             "obstacles": world.obstacles.count,
-            "arrived": int(state.arrived[live].sum()),
+            "arrived": int(swarm.arrived[live].sum()),
             "all_arrived": all_arrived,
             "time_to_destination_s": float(last * scn.dt) if all_arrived else None,
             "decision_us_mean": float(decisions.mean()) if decisions.size else None,
             "decision_us_p99": float(np.percentile(decisions, 99)) if decisions.size else None,
         }
-        metrics.update(finalize(per_drone, scalars, scn.dt, scn.formation.spacing, state.path_length, state.energy))
+        per_drone, scalars = state.metrics
+        metrics.update(finalize(per_drone, scalars, scn.dt, scn.formation.spacing, swarm.path_length, swarm.energy))
         if error is not None:
             metrics["error"] = error
         return metrics
@@ -489,9 +343,9 @@ class Simulation:
 
 def _drain(events: EventBuffer, log: EventLog) -> None:
     count = int(events.count[0])
-    if count > events.capacity:
+    if count > events.step.shape[0]:
         raise RuntimeError("event buffer overflowed between drains")
-    log.append(events.args(), count)
+    log.append(events, count)
     events.count[0] = 0
 
 

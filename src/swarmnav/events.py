@@ -1,6 +1,17 @@
-"""The event log of a run: kept compact (one numpy array per field) while the run goes, read
-as dictionaries on demand and written to ``events.jsonl`` in chunks, so that a 100,000-drone
-run's millions of mode switches do not exhaust memory."""
+"""Events: raised in compiled code into an :class:`~swarmnav.records.EventBuffer`
+(:func:`raise_event`), then kept compact in Python (one numpy array per field) while the run
+goes, read as dictionaries on demand and written to ``events.jsonl`` in chunks, so that a
+100,000-drone run's millions of mode switches do not exhaust memory.
+
+The kinds (:mod:`swarmnav.codes`) and what ``other`` and ``value`` hold for each:
+
+- ``EV_MODE``: the mode before (-1: none) and the mode after, as a float;
+- ``EV_FAULT``: the fault kind and its duration in steps; ``EV_FAULT_END``: the fault kind;
+- ``EV_OBSTACLE_COLLISION``: the obstacle and the clearance (m, negative: inside);
+- ``EV_DRONE_COLLISION``: the other drone and the separation (m);
+- ``EV_ARRIVAL``: the leader measured against (-1: none);
+- ``EV_LEADER``: the drone followed (its own index when it leads itself), 1.0 following or 0.0.
+"""
 
 from __future__ import annotations
 
@@ -8,13 +19,42 @@ import json
 from collections.abc import Iterator
 
 import numpy as np
+from numba import njit
 
-from swarmnav.collisions import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
-from swarmnav.controllers.base import MODES
-from swarmnav.faults import EV_FAULT, EV_FAULT_END, FAULT_KINDS
-from swarmnav.stepping import EV_ARRIVAL, EV_LEADER, EV_MODE
+from swarmnav.codes import (
+    EV_ARRIVAL,
+    EV_DRONE_COLLISION,
+    EV_FAULT,
+    EV_FAULT_END,
+    EV_LEADER,
+    EV_MODE,
+    EV_OBSTACLE_COLLISION,
+    FAULT_KINDS,
+    MODES,
+)
+from swarmnav.records import EventBuffer
 
 FIELDS = ("step", "kind", "drone", "other", "value")
+
+
+def new_event_buffer(capacity: int) -> EventBuffer:
+    """An empty buffer of ``capacity`` events."""
+    return EventBuffer(np.zeros(capacity, np.int64), np.zeros(capacity, np.int64), np.zeros(capacity, np.int64),
+                       np.zeros(capacity, np.int64), np.zeros(capacity), np.zeros(1, np.int64))  # fmt: skip
+
+
+@njit(cache=True, _nrt=False, inline="always")  # inlined: a call per literal event kind compiled it three times
+def raise_event(events, step, kind, drone, other, value):
+    """Append an event to ``events``; beyond its capacity only the count grows (the caller drains
+    the buffer long before, so that is a bug it reports)."""
+    e = events.count[0]
+    if e < events.step.shape[0]:
+        events.step[e] = step
+        events.kind[e] = kind
+        events.drone[e] = drone
+        events.other[e] = other
+        events.value[e] = value
+    events.count[0] = e + 1
 
 
 class EventLog:

@@ -12,111 +12,86 @@ from __future__ import annotations
 
 import numpy as np
 
-from swarmnav.drones import ACTIVE, LOST, STUCK
+from swarmnav.codes import (
+    ACTIVE,
+    EV_FAULT,
+    EV_FAULT_END,
+    F_COMM_LOSS,
+    F_LOST,
+    F_SENSOR_DROPOUT,
+    F_SENSOR_NOISE,
+    F_STUCK,
+    FAULT_KINDS,
+    LOST,
+    STUCK,
+)
+from swarmnav.events import raise_event
 from swarmnav.geometry import borrowing
+from swarmnav.records import FaultTable
 from swarmnav.scenarios.model import Scenario
 
-FAULT_KINDS = ("lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck")
-F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT_KINDS))
 
-EV_FAULT = 1
-EV_FAULT_END = 6
-
-
-def fault_table(scn: Scenario) -> tuple[np.ndarray, ...]:
-    """Faults as arrays: start step, drone index, kind code, end step (exclusive), value."""
+def fault_table(scn: Scenario) -> FaultTable:
+    """The scenario's faults as a :class:`~swarmnav.records.FaultTable`."""
     m = len(scn.faults)
-    start = np.zeros(m, np.int64)
-    drone = np.zeros(m, np.int64)
-    kind = np.zeros(m, np.int64)
-    end = np.zeros(m, np.int64)
-    value = np.zeros(m)
+    table = FaultTable(np.zeros(m, np.int64), np.zeros(m, np.int64), np.zeros(m, np.int64), np.zeros(m, np.int64),
+                       np.zeros(m))  # fmt: skip
     for q, f in enumerate(scn.faults):
-        start[q] = int(round(f.time / scn.dt))
-        drone[q] = f.drone - 1
-        kind[q] = FAULT_KINDS.index(f.kind)
-        end[q] = start[q] + int(round(f.duration / scn.dt)) if f.duration is not None else start[q]
-        value[q] = f.noise_std if f.noise_std is not None else 0.0
-    return start, drone, kind, end, value
+        table.start[q] = int(round(f.time / scn.dt))
+        table.drone[q] = f.drone - 1
+        table.kind[q] = FAULT_KINDS.index(f.kind)
+        table.end[q] = table.start[q] + int(round(f.duration / scn.dt)) if f.duration is not None else table.start[q]
+        table.value[q] = f.noise_std if f.noise_std is not None else 0.0
+    return table
 
 
 @borrowing
-def apply_faults(
-    step,
-    f_start,
-    f_drone,
-    f_kind,
-    f_end,
-    f_value,
-    status,
-    link_up,
-    sensor_up,
-    noise_std,
-    base_noise,
-    vel,
-    speed,
-    ev_step,
-    ev_kind,
-    ev_drone,
-    ev_other,
-    ev_value,
-    ev_count,
-):
-    """Set this step's fault state; returns True when some drone's status changed."""
+def apply_faults(step, faults, swarm, base_noise, events):
+    """Set this step's fault state of ``swarm`` (its links, sensors and noise, from ``base_noise``
+    where no fault changes it), raising an event as each fault begins and ends; returns whether
+    some drone's status changed."""
+    status = swarm.status
     changed = False
     for i in range(status.shape[0]):
-        link_up[i] = True
-        sensor_up[i] = True
-        noise_std[i] = base_noise[i]
-    for q in range(f_start.shape[0]):
-        i = f_drone[q]
-        kind = f_kind[q]
-        if step == f_start[q] and status[i] != LOST:
-            e = ev_count[0]
-            if e < ev_step.shape[0]:
-                ev_step[e] = step
-                ev_kind[e] = EV_FAULT
-                ev_drone[e] = i
-                ev_other[e] = kind
-                ev_value[e] = f_end[q] - f_start[q]
-            ev_count[0] = e + 1
-        if kind == F_LOST and step == f_start[q] and status[i] != LOST:
+        swarm.link_up[i] = True
+        swarm.sensor_up[i] = True
+        swarm.noise_std[i] = base_noise[i]
+    for q in range(faults.start.shape[0]):
+        i = faults.drone[q]
+        kind = faults.kind[q]
+        start, end = faults.start[q], faults.end[q]
+        if step == start and status[i] != LOST:
+            raise_event(events, step, EV_FAULT, i, kind, end - start)
+        if kind == F_LOST and step == start and status[i] != LOST:
             status[i] = LOST
             changed = True
-        elif kind == F_STUCK and step == f_start[q] and status[i] == ACTIVE:
+        elif kind == F_STUCK and step == start and status[i] == ACTIVE:
             status[i] = STUCK
-            vel[i, 0] = 0.0
-            vel[i, 1] = 0.0
-            speed[i] = 0.0
+            swarm.velocity[i, 0] = 0.0
+            swarm.velocity[i, 1] = 0.0
+            swarm.speed[i] = 0.0
             changed = True
-        elif f_start[q] <= step < f_end[q]:
+        elif start <= step < end:
             if kind == F_SENSOR_DROPOUT:
-                sensor_up[i] = False
+                swarm.sensor_up[i] = False
             elif kind == F_SENSOR_NOISE:
-                noise_std[i] = f_value[q]
+                swarm.noise_std[i] = faults.value[q]
             elif kind == F_COMM_LOSS:
-                link_up[i] = False
-        elif step == f_end[q] and f_end[q] > f_start[q] and status[i] == ACTIVE:
-            e = ev_count[0]
-            if e < ev_step.shape[0]:
-                ev_step[e] = step
-                ev_kind[e] = EV_FAULT_END
-                ev_drone[e] = i
-                ev_other[e] = kind
-                ev_value[e] = 0.0
-            ev_count[0] = e + 1
+                swarm.link_up[i] = False
+        elif step == end and end > start and status[i] == ACTIVE:
+            raise_event(events, step, EV_FAULT_END, i, kind, 0.0)
     return changed
 
 
 @borrowing
-def queue_links(status, designated, reattach, followed, metric_leader):
+def queue_links(swarm, designated, reattach):
     """Recompute, after a status change, whom each drone tracks and whom the metrics measure
     it against: the nearest active drone ahead in its queue. Without ``reattach`` (the paper's
     fail-safe) a drone keeps tracking its original leader, which it will simply not see."""
-    n = status.shape[0]
-    for i in range(n):
+    status = swarm.status
+    for i in range(status.shape[0]):
         j = designated[i]
         while j >= 0 and status[j] != ACTIVE:
             j = designated[j]
-        metric_leader[i] = j
-        followed[i] = j if reattach else designated[i]
+        swarm.metric_leader[i] = j
+        swarm.followed[i] = j if reattach else designated[i]

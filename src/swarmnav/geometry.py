@@ -12,11 +12,12 @@ and the range ``seg_start[k]:seg_end[k]`` of its edges in ``segments`` (rows ``x
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numba
 import numpy as np
 from numba import njit
+
+from swarmnav.records import Parallel, Serial
 
 CIRCLE = 0
 POLYGON = 1
@@ -31,6 +32,20 @@ INF = np.inf
 # array argument on each call: that was a third of `paper`'s run time (benchmarks/RESULTS.md).
 # No C-callable wrapper either (only `cfunc` users need one): a third of a second of the first run.
 borrowing = njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+# The same rules, for small helpers inlined where they are used (no compilation of their own, and
+# no call): they take their caller's settings.
+borrowing_inline = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, inline="always")
+
+
+def inlined_copy(function):
+    """An inlined twin of the borrowing ``function``, for the one-thread loops (a call per drone
+    costs; inlining the whole chunk into its one caller does not).
+
+    The parallel loops call the function itself, never an inlined twin, and never touch a
+    record's fields in their body: numba 0.68 loses what a parallel loop's body writes into an
+    array reached through a record (a field of a tuple argument, or of a tuple built in the
+    body), while a function called from the body writes through the same record as it should."""
+    return borrowing_inline(getattr(function, "py_func", function))  # a plain function under NUMBA_DISABLE_JIT
 
 
 @njit(cache=True)
@@ -98,19 +113,20 @@ def inside_polygon(px, py, segments, start, end):
 
 
 @borrowing
-def signed_distance(px, py, k, kind, circle, segments, seg_start, seg_end, may_be_inside=True):
+def signed_distance(px, py, k, obstacles, may_be_inside=True):
     """Distance from the point to obstacle ``k``'s boundary, negative inside it; a caller that
     knows the point to be outside the obstacle (``may_be_inside`` False) saves the polygon test."""
-    if kind[k] == CIRCLE:
-        ddx = px - circle[k, 0]
-        ddy = py - circle[k, 1]
-        return math.sqrt(ddx * ddx + ddy * ddy) - circle[k, 2]
+    if obstacles.kind[k] == CIRCLE:
+        ddx = px - obstacles.circle[k, 0]
+        ddy = py - obstacles.circle[k, 1]
+        return math.sqrt(ddx * ddx + ddy * ddy) - obstacles.circle[k, 2]
+    segments = obstacles.segments
     best = INF
-    for s in range(seg_start[k], seg_end[k]):
+    for s in range(obstacles.seg_start[k], obstacles.seg_end[k]):
         d = point_segment_distance(px, py, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3])
         if d < best:
             best = d
-    if may_be_inside and inside_polygon(px, py, segments, seg_start[k], seg_end[k]):
+    if may_be_inside and inside_polygon(px, py, segments, obstacles.seg_start[k], obstacles.seg_end[k]):
         return -best
     return best
 
@@ -152,44 +168,45 @@ def wrap_angle(a):
     return wrapped - math.pi
 
 
-# --- uniform grids --------------------------------------------------------------------------
-# A grid is (x0, y0, cell, nx, ny) plus CSR arrays: the items of cell c are
-# items[start[c]:start[c + 1]]. Static obstacles are binned once by bounding box; drones are
-# re-binned every step by counting sort (bin_points).
+# --- uniform grids (records.Grid) -------------------------------------------------------------
+# Static obstacles are binned once by bounding box (bin_boxes); drones are re-binned every step by
+# counting sort (bin_points).
 
 
 @njit(cache=True)
-def cell_of(x, y, x0, y0, cell, nx, ny):
-    """Clamped (ix, iy) of the cell holding (x, y)."""
-    ix = int(math.floor((x - x0) / cell))
-    iy = int(math.floor((y - y0) / cell))
-    ix = min(nx - 1, max(0, ix))
-    iy = min(ny - 1, max(0, iy))
+def cell_of(x, y, grid):
+    """Clamped (ix, iy) of the cell of ``grid`` holding (x, y)."""
+    ix = int(math.floor((x - grid.x0) / grid.cell))
+    iy = int(math.floor((y - grid.y0) / grid.cell))
+    ix = min(grid.nx - 1, max(0, ix))
+    iy = min(grid.ny - 1, max(0, iy))
     return ix, iy
 
 
 @njit(cache=True)
-def cell_span(x, y, radius, x0, y0, cell, nx, ny):
+def cell_span(x, y, radius, grid):
     """Clamped cell index bounds (ix0, ix1, iy0, iy1), inclusive, of a disc's bounding box."""
-    ix0, iy0 = cell_of(x - radius, y - radius, x0, y0, cell, nx, ny)
-    ix1, iy1 = cell_of(x + radius, y + radius, x0, y0, cell, nx, ny)
+    ix0, iy0 = cell_of(x - radius, y - radius, grid)
+    ix1, iy1 = cell_of(x + radius, y + radius, grid)
     return ix0, ix1, iy0, iy1
 
 
 @njit(cache=True)
-def bin_points(xy, active, x0, y0, cell, nx, ny, start, items, cells, fill):
-    """Counting sort of the active points into cells; fills ``start`` (nx*ny+1) and ``items``.
-    ``cells`` (points) and ``fill`` (nx*ny) are scratch, so that binning every step allocates nothing.
+def bin_points(xy, active, grid, cells, fill):
+    """Counting sort of the active points into ``grid``'s cells; fills its ``start`` and ``items``.
+    ``cells`` (points) and ``fill`` (cells) are scratch, so that binning every step allocates nothing.
 
     Points are listed in index order within a cell, which keeps every query deterministic.
     """
-    ncell = nx * ny
+    start, items = grid.start, grid.items
+    nx = grid.nx
+    ncell = nx * grid.ny
     for c in range(ncell + 1):
         start[c] = 0
     n = xy.shape[0]
     for i in range(n):
         if active[i]:
-            ix, iy = cell_of(xy[i, 0], xy[i, 1], x0, y0, cell, nx, ny)
+            ix, iy = cell_of(xy[i, 0], xy[i, 1], grid)
             c = iy * nx + ix
             cells[i] = c
             start[c + 1] += 1
@@ -234,18 +251,6 @@ PARALLEL = True
 # microseconds per loop, more than a few drones' work (`paper` ran 36k steps/s on one thread,
 # 26k on two; fleet N = 10,000 208k agent-steps/s on one, 352k on two).
 PARALLEL_FROM = 256
-
-
-class Serial(NamedTuple):
-    """The per-drone loops run on the calling thread."""
-
-    chunks: int = 1
-
-
-class Parallel(NamedTuple):
-    """The per-drone loops run in ``chunks`` chunks of drones on numba's threads."""
-
-    chunks: int
 
 
 def drone_split(n: int) -> Serial | Parallel:

@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 from swarmnav.geometry import borrowing
+from swarmnav.records import Accumulators
 
 # columns of the per-drone accumulator
 D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR = range(8)
@@ -39,7 +40,8 @@ PER_DRONE_COLUMNS = 8
 SCALARS = 12
 
 
-def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
+def new_accumulators(n: int) -> Accumulators:
+    """Accumulators for ``n`` drones before the first step."""
     per_drone = np.zeros((n, PER_DRONE_COLUMNS))
     scalars = np.zeros(SCALARS)
     scalars[STREAK_START] = -1
@@ -49,7 +51,7 @@ def new_accumulators(n: int) -> tuple[np.ndarray, np.ndarray]:
     scalars[LAST_FAULT] = -1
     scalars[RECOVERY_STREAK] = -1
     scalars[WORST_RECOVERY] = -1
-    return per_drone, scalars
+    return Accumulators(per_drone, scalars)
 
 
 @borrowing
@@ -61,24 +63,15 @@ def note_fault(step, scalars):
 
 
 @njit(cache=True, inline="always")
-def accumulate(
-    k,
-    dt,
-    pos,
-    active,
-    metric_leader,
-    spacing,
-    tolerance,
-    per_drone,
-    scalars,
-    min_clear,
-    min_sep,
-    new_obstacle_hits,
-    new_drone_hits,
-    error,
-):
-    """Fold the state after step ``k`` (time ``k·dt``) into the accumulators; ``error`` (drones)
-    is scratch for each follower's distance error this step."""
+def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
+    """Fold the state after step ``k`` (time ``k·dt``) of ``swarm`` into the accumulators ``acc``,
+    with the formation's ``spacing`` and ``tolerance`` and the step's ``contacts`` (min clearance,
+    min separation, new obstacle and new drone contacts); ``error`` (drones) is scratch for each
+    follower's distance error this step."""
+    pos, metric_leader = swarm.position, swarm.metric_leader
+    spacing, tolerance = formation.spacing, formation.tolerance
+    per_drone, scalars = acc
+    min_clear, min_sep, new_obstacle_hits, new_drone_hits = contacts
     n = pos.shape[0]
     scalars[MIN_CLEAR] = min(scalars[MIN_CLEAR], min_clear)
     scalars[MIN_SEP] = min(scalars[MIN_SEP], min_sep)

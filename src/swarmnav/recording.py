@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
-from swarmnav.controllers.base import MODES
+from swarmnav.codes import MODES
+from swarmnav.records import Recording
 
 FIELDS = ("x", "y", "vx", "vy", "heading")
 
@@ -30,9 +31,9 @@ class Recorder:
         self.present = np.zeros((capacity, n_drones), np.bool_)
         self.count = np.zeros(1, np.int64)
 
-    def buffers(self) -> tuple:
-        """The tuple the compiled recorder writes into."""
-        return self.t, self.values, self.mode, self.leader, self.present, self.count
+    def buffers(self) -> Recording:
+        """The record the compiled recorder writes into (made anew after :meth:`grow`)."""
+        return Recording(self.t, self.values, self.mode, self.leader, self.present, self.count)
 
     @property
     def full(self) -> bool:

@@ -26,13 +26,16 @@ from swarmnav.geometry import (
     Parallel,
     beam_directions,
     borrowing,
+    borrowing_inline,
     cell_span,
+    inlined_copy,
     inside_polygon,
     norm,
     point_segment_distance,
     ray_circle,
     ray_segment,
 )
+from swarmnav.records import Obstacles, Pose, Scene, Sensed, SensorParams, SensorScratch
 
 _MASK32 = 0xFFFFFFFF
 
@@ -156,44 +159,31 @@ def fast_atan2(y, x):
 
 
 @borrowing
-def cast_beams(
-    i,
-    pos,
-    heading,
-    present,
-    beam_angles,
-    sensor_range,
-    body_radius,
-    O,
-    D,
-    out,
-    directions,
-    ux,
-    uy,
-    seen,
-    stamp,
-):
-    """Noise-free beam returns of drone ``i`` into ``out`` (inf where nothing is hit).
+def cast_beams(i, stamp, heading, scene, sensor, scratch, out):
+    """Noise-free beam returns of drone ``i`` (facing ``heading``) into ``out`` (inf where nothing
+    is hit): the obstacles and the other present drones of ``scene``
+    (:class:`~swarmnav.records.Scene`), with the beams of ``sensor``.
 
-    ``directions`` (2, beams) holds the cos and sin of every beam angle
-    (:func:`~swarmnav.geometry.beam_directions`); ``ux``, ``uy`` (beams) and ``seen``
-    (obstacles) are scratch; ``seen[k] == stamp`` marks an obstacle already cast against (it
-    may sit in several cells), so ``seen`` must not hold ``stamp`` for any obstacle when the
-    call starts (fresh: -1; :func:`sense_one` stamps with ``step * drones + i``).
+    ``scratch`` (:class:`~swarmnav.records.SensorScratch`) holds the cos and sin of every beam
+    angle; its ``seen[k] == stamp`` marks an obstacle already cast against (it may sit in several
+    cells), so ``seen`` must not hold ``stamp`` for any obstacle when the call starts (fresh: -1;
+    :func:`sense_one` stamps with ``step * drones + i``).
     """
-    ox0, oy0, ocell, onx, ony, ostart, oitems = O[6], O[7], O[8], O[9], O[10], O[11], O[12]
-    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
+    pos, obstacles, D = scene.position, scene.obstacles, scene.drones
+    beam_angles, sensor_range, body_radius = sensor.beam_angles, sensor.range, sensor.body_radius
+    directions, ux, uy, seen = scratch
     px = pos[i, 0]
     py = pos[i, 1]
     nb = beam_angles.shape[0]
     # beam b's direction is the heading turned by beam_angles[b]: a rotation of the beam's
     # (cos, sin), computed once, instead of two trigonometric calls per beam and drone
-    ch = math.cos(heading[i])
-    sh = math.sin(heading[i])
+    ch = math.cos(heading)
+    sh = math.sin(heading)
     for b in range(nb):
         out[b] = np.inf
         ux[b] = ch * directions[0, b] - sh * directions[1, b]
         uy[b] = sh * directions[0, b] + ch * directions[1, b]
+    pose = Pose(px, py, ch, sh)
     # A fan of beams no wider than 180 degrees lies in the half-plane ahead of its middle
     # direction (mx, my): a circle wholly behind that line meets no beam and is skipped without
     # working out which beams point at it (half of a dense fleet's neighbours).
@@ -201,30 +191,31 @@ def cast_beams(
     offset = 0.5 * (beam_angles[0] + beam_angles[nb - 1])
     mx, my = ch, sh  # a fan centred on the heading: the same numbers as cos and sin of heading + 0
     if offset != 0.0:
-        mx = math.cos(heading[i] + offset)
-        my = math.sin(heading[i] + offset)
-    bound = O[5]
-    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, ox0, oy0, ocell, onx, ony)
-    if O[0].shape[0] == 0:
+        mx = math.cos(heading + offset)
+        my = math.sin(heading + offset)
+    bound, grid = obstacles.bound, obstacles.grid
+    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range, grid)
+    if obstacles.kind.shape[0] == 0:
         iy1 = iy0 - 1  # no obstacles: the grid only holds drones
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
-            c = iy * onx + ix
-            for q in range(ostart[c], ostart[c + 1]):
-                k = oitems[q]
+            c = iy * grid.nx + ix
+            for q in range(grid.start[c], grid.start[c + 1]):
+                k = grid.items[q]
                 if seen[k] == stamp:
                     continue
                 seen[k] = stamp
                 if half_plane and (bound[k, 0] - px) * mx + (bound[k, 1] - py) * my < -bound[k, 2] - 1e-6:
                     continue
-                _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, uy)
+                _cast_at_obstacle(k, pose, obstacles, sensor, scratch, out)
     reach = body_radius
-    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, dx0, dy0, dcell, dnx, dny)
+    present = scene.present
+    ix0, ix1, iy0, iy1 = cell_span(px, py, sensor_range + body_radius, D)
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
-            c = iy * dnx + ix
-            for q in range(dstart[c], dstart[c + 1]):
-                j = ditems[q]
+            c = iy * D.nx + ix
+            for q in range(D.start[c], D.start[c + 1]):
+                j = D.items[q]
                 if j == i or not present[j]:
                     continue
                 ddx = pos[j, 0] - px
@@ -246,21 +237,24 @@ def cast_beams(
 
 
 @borrowing
-def _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, uy):
-    """Lower the returns ``out`` of the drone at (px, py), heading (cos, sin) = (ch, sh), to
-    where its beams meet obstacle ``k``."""
-    kind, circle, segments, seg_start, seg_end, bound = O[0], O[1], O[2], O[3], O[4], O[5]
+def _cast_at_obstacle(k, pose, obstacles, sensor, scratch, out):
+    """Lower the returns ``out`` of the drone at ``pose`` to where its beams (directions in
+    ``scratch.ux``, ``scratch.uy``) meet obstacle ``k``."""
+    kind, circle, segments = obstacles.kind, obstacles.circle, obstacles.segments
+    beam_angles, sensor_range = sensor.beam_angles, sensor.range
+    ux, uy = scratch.ux, scratch.uy
+    px, py, ch, sh = pose
     nb = beam_angles.shape[0]
-    ddx = bound[k, 0] - px
-    ddy = bound[k, 1] - py
-    reach = bound[k, 2]
+    ddx = obstacles.bound[k, 0] - px
+    ddy = obstacles.bound[k, 1] - py
+    reach = obstacles.bound[k, 2]
     if math.sqrt(ddx * ddx + ddy * ddy) - reach > sensor_range:
         return
     # a drone outside the enclosing circle is outside the polygon: skip the test
     if (
         kind[k] == POLYGON
         and ddx * ddx + ddy * ddy <= reach * reach
-        and inside_polygon(px, py, segments, seg_start[k], seg_end[k])
+        and inside_polygon(px, py, segments, obstacles.seg_start[k], obstacles.seg_end[k])
     ):
         for b in range(nb):
             out[b] = 0.0
@@ -274,7 +268,7 @@ def _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, 
             if t < out[b]:
                 out[b] = t
         return
-    for s in range(seg_start[k], seg_end[k]):
+    for s in range(obstacles.seg_start[k], obstacles.seg_end[k]):
         x1 = segments[s, 0]
         y1 = segments[s, 1]
         x2 = segments[s, 2]
@@ -294,194 +288,155 @@ def _cast_at_obstacle(k, px, py, ch, sh, beam_angles, sensor_range, O, out, ux, 
                 out[b] = t
 
 
-def sense_all(split, scratch, step, seed, pos, *rest):
-    """Fill every active drone's observations: beam returns and the followed drone's state.
+def sense_all(split, scratch, step, scene, swarm, active, sensor, sensed):
+    """Fill every active drone's observations ``sensed`` (:class:`~swarmnav.records.Sensed`): beam
+    returns and the followed drone's state.
 
     Args:
-        split: :class:`~swarmnav.geometry.Serial` or :class:`~swarmnav.geometry.Parallel`
+        split: :class:`~swarmnav.records.Serial` or :class:`~swarmnav.records.Parallel`
             (from :func:`~swarmnav.geometry.drone_split`); the results do not depend on it.
         scratch: from :func:`new_sensor_scratch`, for the serial split (each thread of the
             parallel one makes its own).
-        step, seed, pos, *rest: the arguments of :func:`_sense_chunk` after its drone range.
+        step: the step, which keys the noise.
+        scene: what the beams can meet (:class:`~swarmnav.records.Scene`).
+        swarm: the :class:`~swarmnav.records.SwarmState`; ``active`` the drones flying.
+        sensor: the :class:`~swarmnav.records.SensorParams`.
     """
     if isinstance(split, Parallel):
-        _sense_parallel(split.chunks, step, seed, pos, *rest)
+        _sense_parallel(split.chunks, step, scene, swarm, active, sensor, sensed)
     else:
-        _sense_chunk(scratch, 0, pos.shape[0], step, seed, pos, *rest)
+        _sense_chunk(scratch, 0, swarm.position.shape[0], step, scene, swarm, active, sensor, sensed)
 
 
-# Spelled out, not `*rest`: numba inlines only calls without star-arguments.
 @overload(sense_all, inline="always")
-def _sense_all_compiled(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                        noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                        leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
+def _sense_all_compiled(split, scratch, step, scene, swarm, active, sensor, sensed):
     if split.instance_class is Parallel:
 
-        def impl(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
-            _sense_parallel(split.chunks, step, seed, pos, vel, heading, present, active, followed, link_up,
-                            sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O,
-                            D, ranges, leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
+        def impl(split, scratch, step, scene, swarm, active, sensor, sensed):
+            _sense_parallel(split.chunks, step, scene, swarm, active, sensor, sensed)
 
     else:
 
-        def impl(split, scratch, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
-            n = pos.shape[0]
-            _sense_chunk(scratch, 0 * n, n, step, seed, pos, vel, heading, present, active, followed, link_up,
-                         sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D,
-                         ranges, leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
+        def impl(split, scratch, step, scene, swarm, active, sensor, sensed):
+            n = swarm.position.shape[0]
+            _sense_chunk(scratch, 0 * n, n, step, scene, swarm, active, sensor, sensed)
 
     return impl
 
 
 @njit(cache=True)
 def new_sensor_scratch(beam_angles, obstacles):
-    """:func:`cast_beams`' scratch: (beam directions, ux, uy, seen) for ``obstacles`` obstacles."""
+    """:func:`cast_beams`' scratch (:class:`~swarmnav.records.SensorScratch`) for ``obstacles`` obstacles."""
     beams = beam_angles.shape[0]
-    return beam_directions(beam_angles), np.empty(beams), np.empty(beams), np.full(obstacles, -1, np.int64)
-
-
-# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
-# called from stepping's borrowing phases, yet makes each thread's scratch
-@njit(cache=True, parallel=True, _nrt=True)
-def _sense_parallel(
-    chunks,
-    step,
-    seed,
-    pos,
-    vel,
-    heading,
-    present,
-    active,
-    followed,
-    link_up,
-    sensor_up,
-    noise_std,
-    dropout,
-    beam_angles,
-    sensor_range,
-    neighbour_range,
-    body_radius,
-    O,
-    D,
-    ranges,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-):
-    """:func:`_sense_chunk` over ``chunks`` chunks of drones, one per thread."""
-    n = pos.shape[0]
-    # numba's parallel loops cannot take tuples of arrays in: the obstacles' and grid's arrays
-    # go in one by one and are tupled again inside
-    kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems = O
-    dx0, dy0, dcell, dnx, dny, dstart, ditems = D
-    for c in prange(chunks):
-        _sense_chunk(new_sensor_scratch(beam_angles, kind.shape[0]), c * n // chunks, (c + 1) * n // chunks, step,
-                     seed, pos, vel, heading, present, active, followed, link_up, sensor_up, noise_std, dropout,
-                     beam_angles, sensor_range, neighbour_range, body_radius,
-                     (kind, circle, segments, seg_start, seg_end, bound, ox0, oy0, ocell, onx, ony, ostart, oitems),
-                     (dx0, dy0, dcell, dnx, dny, dstart, ditems), ranges, leader_visible, leader_position,
-                     leader_velocity, leader_heading)  # fmt: skip
+    return SensorScratch(beam_directions(beam_angles), np.empty(beams), np.empty(beams),
+                         np.full(obstacles, -1, np.int64))  # fmt: skip
 
 
 @njit(cache=True, inline="always")
-def _sense_chunk(scratch, first, last, step, seed, pos, vel, heading, present, active, followed, link_up, sensor_up,
-                 noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                 leader_visible, leader_position, leader_velocity, leader_heading):  # fmt: skip
+def _sense_parallel(chunks, step, scene, swarm, active, sensor, sensed):
+    """:func:`_sense_chunk` over ``chunks`` chunks of drones, one per thread."""
+    o = scene.obstacles
+    _sense_threads(chunks, step, o.kind, o.circle, o.segments, o.seg_start, o.seg_end, o.bound, o.grid, scene.drones,
+                   scene.position, scene.present, swarm, active, sensor, sensed)  # fmt: skip
+
+
+# Sixteen parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# record that holds a record (the scene's obstacles hold their grid), so the obstacles come in
+# field by field and are made into records again inside the loop.
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is
+# called from stepping's borrowing phases, yet makes each thread's scratch
+@njit(cache=True, parallel=True, _nrt=True)
+def _sense_threads(chunks, step, kind, circle, segments, seg_start, seg_end, bound, obstacle_grid, drones, position,
+                   present, swarm, active, sensor, sensed):  # fmt: skip
+    n = position.shape[0]
+    beam_angles = sensor.beam_angles
+    for c in prange(chunks):
+        obstacles = Obstacles(kind, circle, segments, seg_start, seg_end, bound, obstacle_grid)
+        scene = Scene(obstacles, drones, position, present)
+        scratch = new_sensor_scratch(beam_angles, kind.shape[0])
+        sense_chunk(scratch, c * n // chunks, (c + 1) * n // chunks, step, scene, swarm, active, sensor, sensed)
+
+
+# Nine parameters: the drone range of a thread and its scratch on top of sense_one's.
+@borrowing
+def sense_chunk(scratch, first, last, step, scene, swarm, active, sensor, sensed):
     """Drones ``first`` .. ``last - 1``, in one set of :func:`cast_beams`' scratch (one per thread,
     from :func:`new_sensor_scratch`)."""
-    directions, ux, uy, seen = scratch
     for i in range(first, last):
-        sense_one(i, directions, ux, uy, seen, step, seed, pos, vel, heading, present, active, followed, link_up,
-                  sensor_up, noise_std, dropout, beam_angles, sensor_range, neighbour_range, body_radius, O, D, ranges,
-                  leader_visible, leader_position, leader_velocity, leader_heading)  # fmt: skip
+        sense_one(i, step, scene, swarm, active, sensor, scratch, sensed)
 
 
+_sense_chunk = inlined_copy(sense_chunk)
+
+
+# a function of its own, not inlined: inlined into the parallel loop it would count references
 @borrowing
-def sense_one(
-    i,
-    directions,
-    ux,
-    uy,
-    seen,
-    step,
-    seed,
-    pos,
-    vel,
-    heading,
-    present,
-    active,
-    followed,
-    link_up,
-    sensor_up,
-    noise_std,
-    dropout,
-    beam_angles,
-    sensor_range,
-    neighbour_range,
-    body_radius,
-    O,
-    D,
-    ranges,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-):
-    """Drone ``i``'s observations (``directions``, ``ux``, ``uy``, ``seen``: as :func:`cast_beams`)."""
-    nb = beam_angles.shape[0]
-    leader_visible[i] = False
-    leader_position[i, 0] = 0.0
-    leader_position[i, 1] = 0.0
-    leader_velocity[i, 0] = 0.0
-    leader_velocity[i, 1] = 0.0
-    leader_heading[i] = 0.0
+def sense_one(i, step, scene, swarm, active, sensor, scratch, sensed):
+    """Drone ``i``'s observations: its beam returns, with noise and dropout, and its leader."""
+    ranges = sensed.ranges
+    nb = sensor.beam_angles.shape[0]
+    sensed.leader_visible[i] = False
+    sensed.leader_position[i, 0] = 0.0
+    sensed.leader_position[i, 1] = 0.0
+    sensed.leader_velocity[i, 0] = 0.0
+    sensed.leader_velocity[i, 1] = 0.0
+    sensed.leader_heading[i] = 0.0
     if not active[i]:
         for b in range(nb):
             ranges[i, b] = np.inf
         return
     row = ranges[i]
-    cast_beams(
-        i,
-        pos,
-        heading,
-        present,
-        beam_angles,
-        sensor_range,
-        body_radius,
-        O,
-        D,
-        row,
-        directions,
-        ux,
-        uy,
-        seen,
-        step * pos.shape[0] + i,
-    )
+    cast_beams(i, step * swarm.position.shape[0] + i, swarm.heading[i], scene, sensor, scratch, row)
+    perturb_returns(i, step, swarm, sensor, row)
+    sense_leader(i, swarm, active, sensor.neighbour_range, sensed)
+
+
+@borrowing_inline
+def perturb_returns(i, step, swarm, sensor, row):
+    """Drone ``i``'s returns blanked while its sensor is down, dropped with probability
+    ``dropout``, and perturbed by its noise (a return pushed past the range is lost)."""
+    nb = row.shape[0]
+    dropout, noise_std, seed = sensor.dropout, swarm.noise_std[i], sensor.seed
     # a pass over the returns only where there is something to blank, drop or perturb
-    if not sensor_up[i] or dropout > 0.0 or noise_std[i] > 0.0:
+    if not swarm.sensor_up[i] or dropout > 0.0 or noise_std > 0.0:
         for b in range(nb):
-            if not sensor_up[i]:
+            if not swarm.sensor_up[i]:
                 row[b] = np.inf
                 continue
             if dropout > 0.0 and hash_uniform(seed, step, i, 2 * nb + b) < dropout:
                 row[b] = np.inf
                 continue
-            if noise_std[i] > 0.0 and row[b] < np.inf:
-                r = row[b] + noise_std[i] * hash_normal(seed, step, i, b)
-                row[b] = np.inf if r > sensor_range else max(0.0, r)
-    j = followed[i]
-    if j >= 0 and active[j] and link_up[i]:
+            if noise_std > 0.0 and row[b] < np.inf:
+                r = row[b] + noise_std * hash_normal(seed, step, i, b)
+                row[b] = np.inf if r > sensor.range else max(0.0, r)
+
+
+@borrowing_inline
+def sense_leader(i, swarm, active, neighbour_range, sensed):
+    """The followed drone's position, velocity and heading relative to drone ``i``, while it is
+    active, within ``neighbour_range`` and the link is up."""
+    j = swarm.followed[i]
+    pos, vel = swarm.position, swarm.velocity
+    if j >= 0 and active[j] and swarm.link_up[i]:
         ddx = pos[j, 0] - pos[i, 0]
         ddy = pos[j, 1] - pos[i, 1]
         if ddx * ddx + ddy * ddy <= neighbour_range * neighbour_range:
-            leader_visible[i] = True
-            leader_position[i, 0] = ddx
-            leader_position[i, 1] = ddy
-            leader_velocity[i, 0] = vel[j, 0] - vel[i, 0]
-            leader_velocity[i, 1] = vel[j, 1] - vel[i, 1]
-            leader_heading[i] = heading[j]
+            sensed.leader_visible[i] = True
+            sensed.leader_position[i, 0] = ddx
+            sensed.leader_position[i, 1] = ddy
+            sensed.leader_velocity[i, 0] = vel[j, 0] - vel[i, 0]
+            sensed.leader_velocity[i, 1] = vel[j, 1] - vel[i, 1]
+            sensed.leader_heading[i] = swarm.heading[j]
+
+
+def new_sensed(drones: int, beams: int) -> Sensed:
+    """Observation arrays for ``drones`` drones with ``beams`` beams, before the first step."""
+    return Sensed(np.full((drones, beams), np.inf), np.zeros(drones, np.bool_), np.zeros((drones, 2)),
+                  np.zeros((drones, 2)), np.zeros(drones))  # fmt: skip
+
+
+def sensor_params(scn, seed: int) -> SensorParams:
+    """The :class:`~swarmnav.records.SensorParams` of a scenario's drones, for a run of ``seed``."""
+    sensor = scn.sensors.obstacle
+    return SensorParams(beam_angles(sensor.beams, sensor.fov), float(sensor.range), float(sensor.dropout),
+                        float(scn.sensors.neighbour.range), scn.swarm.drone.width / 2.0, int(seed))  # fmt: skip

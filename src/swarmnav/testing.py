@@ -15,13 +15,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from swarmnav.collisions import SLOTS, check_contacts
+from swarmnav.collisions import SLOTS, check_contacts, new_contact_memory
 from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, Observations
+from swarmnav.events import new_event_buffer
 from swarmnav.geometry import bin_points
 from swarmnav.metrics import accumulate, finalize, new_accumulators
+from swarmnav.records import FormationParams, Obstacles, Scene, SensorParams, SwarmState
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
-from swarmnav.world import Obstacles, build_obstacles, drone_grid, rectangle_corners
+from swarmnav.world import build_obstacles, drone_grid, rectangle_corners
 
 if TYPE_CHECKING:
     from swarmnav.result import Result
@@ -57,16 +59,14 @@ def scan(
     """Noise-free beam returns of a drone at ``position`` facing ``heading_deg`` (inf = none);
     ``others`` are other drones' positions."""
     pos = np.array([position, *others], dtype=np.float64).reshape(-1, 2)
-    heading = np.zeros(pos.shape[0])
-    heading[0] = math.radians(heading_deg)
     present = np.ones(pos.shape[0], np.bool_)
     angles = beam_angles(beams, fov)
     grid = drone_grid(obstacles, pos.shape[0])
-    bin_points(pos, present, *grid, np.empty(pos.shape[0], np.int64), np.empty(grid[3] * grid[4], np.int64))
+    bin_points(pos, present, grid, np.empty(pos.shape[0], np.int64), np.empty(grid.nx * grid.ny, np.int64))
     out = np.full(beams, np.inf)
-    O = obstacles.kernel_args()
-    scratch = new_sensor_scratch(angles, O[0].shape[0])
-    cast_beams(0, pos, heading, present, angles, sensor_range, body_width / 2.0, O, grid, out, *scratch, 0)
+    sensor = SensorParams(angles, float(sensor_range), 0.0, 150.0, body_width / 2.0, 0)
+    scratch = new_sensor_scratch(angles, obstacles.count)
+    cast_beams(0, 0, math.radians(heading_deg), Scene(obstacles, grid, pos, present), sensor, scratch, out)
     return out
 
 
@@ -137,48 +137,24 @@ def score_trajectory(
     drone ``i``'s leader index (-1 for none)."""
     steps, n, _ = positions.shape
     obstacles = obstacles or obstacles_from()
-    per_drone, scalars = new_accumulators(n)
+    acc = new_accumulators(n)
     leader = np.asarray(leaders, dtype=np.int64)
     present = np.ones(n, np.bool_)
     grid = drone_grid(obstacles, n)
-    o_slots = -np.ones((n, SLOTS), np.int64)
-    d_slots = -np.ones((n, SLOTS), np.int64)
-    clear = np.zeros(n)
-    sep = np.zeros(n)
-    events = (
-        np.zeros(4096, np.int64),
-        np.zeros(4096, np.int64),
-        np.zeros(4096, np.int64),
-        np.zeros(4096, np.int64),
-        np.zeros(4096),
-        np.zeros(1, np.int64),
-    )
+    memory = new_contact_memory(n, obstacles.count)
+    events = new_event_buffer(4096)
     path = np.zeros(n)
-    visited = -np.ones(obstacles.count, np.int64)
-    new_contacts = -np.ones((n, 2 * SLOTS), np.int64)
-    cells, fill, error = np.empty(n, np.int64), np.empty(grid[3] * grid[4], np.int64), np.empty(n)
+    formation = FormationParams(float(spacing), float(tolerance), False)
+    cells, fill, error = np.empty(n, np.int64), np.empty(grid.nx * grid.ny, np.int64), np.empty(n)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
         path += np.hypot(*(positions[k] - positions[k - 1]).T)
-        bin_points(pos, present, *grid, cells, fill)
-        mc, ms, ho, hd = check_contacts(
-            k,
-            pos,
-            present,
-            present,
-            width,
-            obstacles.kernel_args(),
-            grid,
-            o_slots,
-            d_slots,
-            clear,
-            sep,
-            events,
-            np.empty(SLOTS, np.int64),
-            visited,
-            new_contacts,
-        )
-        accumulate(k, dt, pos, present, leader, spacing, tolerance, per_drone, scalars, mc, ms, ho, hd, error)
+        bin_points(pos, present, grid, cells, fill)
+        summary = check_contacts(k, Scene(obstacles, grid, pos, present), present, float(width), memory, events,
+                                 np.empty(SLOTS, np.int64))  # fmt: skip
+        swarm = _positions_only(pos, leader)
+        accumulate(k, dt, swarm, present, formation, acc, summary, error)
+    per_drone, scalars = acc
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
 
 
@@ -220,3 +196,11 @@ def run_digests(result: Result) -> dict[str, str]:
         "events": hashlib.sha256(events.getvalue().encode()).hexdigest(),
         "metrics": hashlib.sha256(json.dumps(metrics, sort_keys=True).encode()).hexdigest(),
     }
+
+
+def _positions_only(pos: np.ndarray, leader: np.ndarray) -> SwarmState:
+    """A swarm state holding only what the metrics read: positions and whom each drone is measured against."""
+    n = pos.shape[0]
+    zeros, flags, codes = np.zeros(n), np.zeros(n, np.bool_), np.zeros(n, np.int64)
+    return SwarmState(pos, np.zeros((n, 2)), zeros, zeros, codes, zeros, zeros, flags, codes, codes, flags, leader,
+                      leader, flags, flags, zeros)  # fmt: skip

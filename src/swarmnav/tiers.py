@@ -21,8 +21,6 @@ runs interpreted and compiles nothing.
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import json
 import os
 import shutil
@@ -33,11 +31,11 @@ import time
 import warnings
 from pathlib import Path
 
-import numba
 import numpy as np
 import yaml
 
-from swarmnav.geometry import Parallel, drone_split
+from swarmnav import jitcache
+from swarmnav.jitcache import is_compiled, jit_enabled, note_compiled, stamp_path, will_compile
 
 # A run is interpreted only up to this many drone-steps (drones x the scenario's step bound).
 # coaware runs about 1,300 drone-steps per second interpreted, so this is at most ~75 s, and a
@@ -49,63 +47,6 @@ OUTPUT_FILES = ("metrics.json", "trajectory.parquet", "scenario.yaml", "events.j
 # the helper processes' command (not ``-m swarmnav.tiers``: the package imports this module first)
 _HELPER = "import sys; from swarmnav.tiers import main; sys.exit(main(sys.argv[1:]))"
 STALE_LOCK_S = 900.0  # a compilation lock older than this is taken for a crashed process's
-
-
-def jit_enabled() -> bool:
-    """Whether numba compiles in this process (not ``NUMBA_DISABLE_JIT``)."""
-    return not numba.config.DISABLE_JIT
-
-
-@functools.cache
-def _source_digest() -> str:
-    """What compiled code depends on: swarmnav's sources and the numba and Python versions."""
-    digest = hashlib.sha1(f"{numba.__version__} {sys.version}".encode())
-    package = Path(__file__).resolve().parent
-    for path in sorted(package.rglob("*.py")):
-        digest.update(path.relative_to(package).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
-
-
-def _cache_dir() -> Path:
-    """Where numba caches the engine's compiled loop (so that clearing its cache clears the stamps)."""
-    from swarmnav.stepping import advance
-
-    cache = getattr(advance, "_cache", None)
-    path = getattr(cache, "_cache_path", None)
-    return Path(path) if path else Path(tempfile.gettempdir())
-
-
-def stamp_path(controller: str, drones: int) -> Path:
-    """The stamp that says the compiled code of ``controller`` for a swarm of ``drones`` (which
-    decides between the one-thread and the all-threads loops) is in numba's cache."""
-    kind = "parallel" if isinstance(drone_split(drones), Parallel) else "serial"
-    return _cache_dir() / f"swarmnav-compiled-{controller}-{kind}-{_source_digest()}"
-
-
-def is_compiled(controller: str, drones: int) -> bool:
-    """Whether :func:`note_compiled` was called for this controller, swarm size and source."""
-    return stamp_path(controller, drones).exists()
-
-
-def note_compiled(controller: str, drones: int) -> None:
-    """Leave the stamp of :func:`is_compiled` (called by the engine once its code is loaded)."""
-    if not jit_enabled():
-        return
-    path = stamp_path(controller, drones)
-    if not path.exists():
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.touch()
-        except OSError:
-            pass  # a read-only cache only costs the next first run its interpreted head start
-
-
-def will_compile(controller: str, drones: int) -> bool:
-    """Whether a compiled run of this built-in controller and swarm size compiles first (no stamp)."""
-    from swarmnav.stepping import COMPILED
-
-    return jit_enabled() and controller in COMPILED and not is_compiled(controller, drones)
 
 
 def wants_interpreted(jit: str, controller: str, drones: int, steps: int) -> bool:
@@ -256,7 +197,7 @@ def _compile(spec_path: Path) -> int:
     spec = json.loads(spec_path.read_text())
     spec_path.unlink(missing_ok=True)
     lock = Path(spec["lock"])
-    _source_digest()  # of the sources being compiled, should they change meanwhile
+    jitcache._source_digest()  # of the sources being compiled, should they change meanwhile
     try:
         scn = _scenario_of(spec)
         # two steps compile everything a whole run calls; faults keep their (ignored) times
@@ -274,3 +215,18 @@ def main(argv: list[str]) -> int:
         return {"interpret": _interpret, "compile": _compile}[command](Path(spec))
     except KeyboardInterrupt:
         return 130
+
+
+__all__ = [
+    "INTERPRET_UP_TO",
+    "JIT_MODES",
+    "is_compiled",
+    "jit_enabled",
+    "note_compiled",
+    "race",
+    "stamp_path",
+    "start_compiling",
+    "start_interpreted",
+    "wants_interpreted",
+    "will_compile",
+]

@@ -18,6 +18,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from swarmnav.geometry import CIRCLE, POLYGON, bin_boxes, signed_distance
+from swarmnav.records import Grid, Obstacles
 from swarmnav.scenarios.model import Obstacle, Scenario
 
 
@@ -45,54 +46,15 @@ def rectangle_corners(center, size, angle_deg: float) -> list[tuple[float, float
     return [(cx + c * x - s * y, cy + s * x + c * y) for x, y in ((-hw, -hh), (hw, -hh), (hw, hh), (-hw, hh))]
 
 
-@dataclass(frozen=True)
-class Obstacles:
-    """All obstacles of a world as arrays, with a uniform grid over their bounding boxes."""
-
-    kind: np.ndarray  # (M,) int64, CIRCLE or POLYGON
-    circle: np.ndarray  # (M, 3) cx, cy, r (zeros for polygons)
-    segments: np.ndarray  # (S, 4) x1, y1, x2, y2
-    seg_start: np.ndarray  # (M,) int64
-    seg_end: np.ndarray  # (M,) int64
-    bound: np.ndarray  # (M, 3) a circle cx, cy, R enclosing the obstacle, for quick rejection
-    grid_origin: tuple[float, float]
-    grid_cell: float
-    grid_shape: tuple[int, int]  # nx, ny
-    grid_start: np.ndarray
-    grid_items: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return int(self.kind.shape[0])
-
-    def kernel_args(self) -> tuple:
-        """The tuple the kernels take, in their argument order."""
-        nx, ny = self.grid_shape
-        return (
-            self.kind,
-            self.circle,
-            self.segments,
-            self.seg_start,
-            self.seg_end,
-            self.bound,
-            self.grid_origin[0],
-            self.grid_origin[1],
-            self.grid_cell,
-            nx,
-            ny,
-            self.grid_start,
-            self.grid_items,
-        )
-
-
 def build_obstacles(
     circles: list[tuple[float, float, float]],
     polygons: list[list[tuple[float, float]]],
     bounds: tuple[float, float, float, float],
     cell: float,
 ) -> Obstacles:
-    """Pack circles and polygons (in that order of obstacle ids: circles given first are not
-    reordered; ids follow the caller's order of ``circles`` then ``polygons``) into arrays."""
+    """Pack circles and polygons into an :class:`~swarmnav.records.Obstacles` record with its grid
+    of cell ``cell`` over ``bounds`` (xmin, ymin, xmax, ymax); obstacle ids follow the caller's
+    order of ``circles``, then ``polygons``."""
     m = len(circles) + len(polygons)
     kind = np.empty(m, np.int64)
     circle = np.zeros((m, 3))
@@ -123,17 +85,17 @@ def build_obstacles(
     ny = max(1, int(math.ceil((y1 - y0) / cell)))
     start, items = bin_boxes(boxes, x0, y0, cell, nx, ny)
     segments = np.array(segs, dtype=np.float64).reshape(-1, 4)
-    return Obstacles(kind, circle, segments, seg_start, seg_end, bound, (x0, y0), cell, (nx, ny), start, items)
+    grid = Grid(float(x0), float(y0), float(cell), nx, ny, start, items)
+    return Obstacles(kind, circle, segments, seg_start, seg_end, bound, grid)
 
 
 # The drones' grid has about this many cells per drone at most (see drone_grid)
 DRONE_CELLS_PER_DRONE = 8
 
 
-def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE_CELLS_PER_DRONE) -> tuple:
+def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE_CELLS_PER_DRONE) -> Grid:
     """The drones' own uniform grid over the obstacle grid's area, which ``bin_points`` refills
-    with the drones every step: ``(x0, y0, cell, nx, ny, start, items)``, the tuple the kernels
-    take as ``D``.
+    with the drones every step.
 
     Its cell is the obstacle grid's (the sensor range), doubled until the grid has at most
     ``cells_per_drone`` cells per drone: every search over it is exact whatever the cell, and
@@ -147,12 +109,11 @@ def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE
         drones: how many drones the grid holds.
         cells_per_drone: the most cells per drone.
     """
-    x0, y0 = obstacles.grid_origin
-    nx, ny = obstacles.grid_shape
-    width = nx * obstacles.grid_cell
-    height = ny * obstacles.grid_cell
+    grid = obstacles.grid
+    width = grid.nx * grid.cell
+    height = grid.ny * grid.cell
     most = max(1.0, cells_per_drone * drones)
-    cell = obstacles.grid_cell
+    cell = grid.cell
 
     def shape(c: float) -> tuple[int, int]:
         return max(1, int(math.ceil(width / c))), max(1, int(math.ceil(height / c)))
@@ -161,7 +122,7 @@ def drone_grid(obstacles: Obstacles, drones: int, cells_per_drone: float = DRONE
     while gx * gy > most and (gx, gy) != (1, 1):
         cell *= 2.0
         gx, gy = shape(cell)
-    return x0, y0, cell, gx, gy, np.zeros(gx * gy + 1, np.int64), np.zeros(max(drones, 1), np.int64)
+    return Grid(grid.x0, grid.y0, cell, gx, gy, np.zeros(gx * gy + 1, np.int64), np.zeros(max(drones, 1), np.int64))
 
 
 @dataclass(frozen=True)
@@ -314,26 +275,18 @@ def _draw_field(scn: Scenario, seed: int, spawn: np.ndarray, destinations: np.nd
 def _far_from_obstacles(points: np.ndarray, clearance: float, obstacles: Obstacles) -> np.ndarray:
     if obstacles.count == 0:
         return np.ones(points.shape[0], dtype=bool)
-    return _clear_of_obstacles(
-        points,
-        clearance,
-        obstacles.kind,
-        obstacles.circle,
-        obstacles.segments,
-        obstacles.seg_start,
-        obstacles.seg_end,
-    )
+    return _clear_of_obstacles(points, clearance, obstacles)
 
 
 @njit(cache=True)
-def _clear_of_obstacles(points, clearance, kind, circle, segments, seg_start, seg_end):
+def _clear_of_obstacles(points, clearance, obstacles):
     ok = np.ones(points.shape[0], dtype=np.bool_)
     for i in range(points.shape[0]):
-        for k in range(kind.shape[0]):
+        for k in range(obstacles.kind.shape[0]):
             # np.bool_: the type the engine's contact checks pass (a literal or the default would
             # compile signed_distance once more)
             x, y = points[i, 0], points[i, 1]
-            d = signed_distance(x, y, k, kind, circle, segments, seg_start, seg_end, np.bool_(True))
+            d = signed_distance(x, y, k, obstacles, np.bool_(True))
             if d < clearance:
                 ok[i] = False
                 break

@@ -1,8 +1,13 @@
 """Controllers by name. ``register`` adds your own; ``make_controller`` builds one from a
-scenario's ``controller`` block, checking its parameters."""
+scenario's ``controller`` block, checking its parameters.
+
+The built-ins are imported on first use, by module path (so that they need not import this
+registry, and a run imports only the controller it uses).
+"""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Mapping
 from typing import Any
 
@@ -18,6 +23,14 @@ from swarmnav.controllers.base import (
     Observations,
     PerDroneController,
 )
+from swarmnav.errors import ScenarioError, format_validation_error
+
+# name -> "module:class" of every built-in controller
+BUILTINS = {
+    "coaware": "swarmnav.controllers.coaware:Coaware",
+    "direct": "swarmnav.controllers.direct:Direct",
+    "forcefield": "swarmnav.controllers.forcefield:Forcefield",
+}
 
 _REGISTRY: dict[str, type[Controller]] = {}
 
@@ -29,27 +42,31 @@ def register(cls: type[Controller]) -> type[Controller]:
 
 
 def controller_names() -> list[str]:
-    _load_builtins()
-    return sorted(_REGISTRY)
+    """Every controller name: the built-ins and those registered."""
+    return sorted(set(BUILTINS) | set(_REGISTRY))
 
 
 def controller_class(name: str) -> type[Controller]:
-    _load_builtins()
+    """The controller class of ``name``.
+
+    Raises:
+        KeyError: no such controller.
+    """
     if name not in _REGISTRY:
-        raise KeyError(name)
+        if name not in BUILTINS:
+            raise KeyError(name)
+        module, _, cls = BUILTINS[name].partition(":")
+        _REGISTRY[name] = getattr(importlib.import_module(module), cls)
     return _REGISTRY[name]
 
 
 def controller_problems(name: str, params: Mapping[str, Any]) -> list[str]:
     """Problems with a controller name and its parameters, as ``field: message`` lines."""
-    _load_builtins()
-    if name not in _REGISTRY:
-        return [f"controller.name: unknown controller {name!r} (known: {', '.join(sorted(_REGISTRY))})"]
+    if name not in controller_names():
+        return [f"controller.name: unknown controller {name!r} (known: {', '.join(controller_names())})"]
     try:
-        _REGISTRY[name].Params(**dict(params))
+        controller_class(name).Params(**dict(params))
     except ValidationError as exc:
-        from swarmnav.scenarios.load import format_validation_error
-
         return [f"controller.params.{line}" for line in format_validation_error(exc)]
     return []
 
@@ -60,20 +77,14 @@ def make_controller(name: str, params: Mapping[str, Any] | None = None) -> Contr
     Raises:
         ScenarioError: unknown name or bad parameters.
     """
-    from swarmnav.scenarios.load import ScenarioError
-
     problems = controller_problems(name, params or {})
     if problems:
         raise ScenarioError(problems)
-    return _REGISTRY[name](**dict(params or {}))
-
-
-def _load_builtins() -> None:
-    # importing registers them; repeated imports are free
-    from swarmnav.controllers import coaware, direct, forcefield  # noqa: F401
+    return controller_class(name)(**dict(params or {}))
 
 
 __all__ = [
+    "BUILTINS",
     "MODES",
     "Command",
     "CompiledController",

@@ -15,7 +15,6 @@ Two ways to write one:
 
 from __future__ import annotations
 
-import math
 import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -24,143 +23,18 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from swarmnav.scenarios.model import Scenario
-
-MODES: tuple[str, ...] = (
-    "cruise",  # a follower within tolerance of its slot: keeps the leader's velocity
-    "formation",  # Algorithm 2: steering to the slot behind the leader
-    "collision_aware",  # Algorithm 3: obstacle sensed, slot shifted away from it
-    "avoidance",  # Algorithm 4: obstacle within the collision radius, formation ignored
-    "self_lead",  # leading itself to the destination (drone 1, or the fail-safe)
-    "lost",  # set by the engine: the drone is gone
-    "stuck",  # set by the engine: the drone stopped and became an obstacle
-    "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
+from swarmnav.codes import (
+    AVOIDANCE,
+    COLLISION_AWARE,
+    CRUISE,
+    FORMATION,
+    HOLD_MODE,
+    LOST_MODE,
+    MODES,
+    SELF_LEAD,
+    STUCK_MODE,
 )
-CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE = range(len(MODES))
-
-
-class DroneConfig(NamedTuple):
-    """What every drone knows about itself and its mission (SI units, radians).
-
-    Passed to kernels as a numba named tuple.
-    """
-
-    dt: float
-    spacing: float
-    tolerance: float
-    safe_distance: float
-    collision_radius: float
-    width: float
-    cruise_speed: float
-    max_speed: float
-    max_accel: float
-    max_turn_rate: float
-    sensor_range: float
-    fov: float
-    neighbour_range: float
-    arrival_radius: float
-
-    @classmethod
-    def from_scenario(cls, scn: Scenario) -> DroneConfig:
-        d = scn.swarm.drone
-        return cls(
-            scn.dt,
-            scn.formation.spacing,
-            scn.formation.tolerance,
-            scn.safety.safe_distance,
-            scn.safety.collision_radius,
-            d.width,
-            d.cruise_speed,
-            d.max_speed,
-            d.max_accel,
-            math.radians(d.max_turn_rate),
-            scn.sensors.obstacle.range,
-            math.radians(scn.sensors.obstacle.fov),
-            scn.sensors.neighbour.range,
-            scn.arrival_radius,
-        )
-
-
-@dataclass(frozen=True)
-class Observations:
-    """All drones' observations at one step; row ``i`` belongs to drone ``i + 1``.
-
-    Attributes:
-        t: simulated time, s.
-        position, velocity: GPS, (N, 2), m and m/s.
-        heading: (N,), rad, counter-clockwise from +x.
-        destination: (N, 2), the drone's (squad's) destination.
-        leader_visible: (N,) bool, whether the followed drone is sensed.
-        leader_position, leader_velocity: (N, 2), the followed drone relative to the observer.
-        leader_heading: (N,), rad, absolute.
-        ranges: (N, B) beam returns in m, ``inf`` for nothing.
-        beam_angles: (B,) beam directions relative to the heading, rad.
-        active: (N,) bool, drones that need a command this step.
-        config: the drones' own constants.
-    """
-
-    t: float
-    position: np.ndarray
-    velocity: np.ndarray
-    heading: np.ndarray
-    destination: np.ndarray
-    leader_visible: np.ndarray
-    leader_position: np.ndarray
-    leader_velocity: np.ndarray
-    leader_heading: np.ndarray
-    ranges: np.ndarray
-    beam_angles: np.ndarray
-    active: np.ndarray
-    config: DroneConfig
-
-    def drone(self, i: int) -> DroneObservation:
-        """Drone ``i``'s own observation (0-based row), as a per-drone controller sees it."""
-        return DroneObservation(
-            t=self.t,
-            position=self.position[i].copy(),
-            velocity=self.velocity[i].copy(),
-            heading=float(self.heading[i]),
-            destination=self.destination[i].copy(),
-            leader_visible=bool(self.leader_visible[i]),
-            leader_position=self.leader_position[i].copy(),
-            leader_velocity=self.leader_velocity[i].copy(),
-            leader_heading=float(self.leader_heading[i]),
-            ranges=self.ranges[i].copy(),
-            beam_angles=self.beam_angles,
-            config=self.config,
-        )
-
-
-@dataclass(frozen=True)
-class DroneObservation:
-    """One drone's observation (see :class:`Observations` for the fields)."""
-
-    t: float
-    position: np.ndarray
-    velocity: np.ndarray
-    heading: float
-    destination: np.ndarray
-    leader_visible: bool
-    leader_position: np.ndarray
-    leader_velocity: np.ndarray
-    leader_heading: float
-    ranges: np.ndarray
-    beam_angles: np.ndarray
-    config: DroneConfig
-
-
-@dataclass
-class Commands:
-    """All drones' commands: desired velocity (N, 2), mode code (N,) into :data:`MODES`, and
-    whether each drone follows its leader (False: it leads itself)."""
-
-    velocity: np.ndarray
-    mode: np.ndarray
-    following: np.ndarray
-
-    @classmethod
-    def empty(cls, n: int) -> Commands:
-        return cls(np.zeros((n, 2)), np.zeros(n, np.int64), np.zeros(n, np.bool_))
+from swarmnav.records import Commands, DroneConfig, DroneObservation, Observations
 
 
 @dataclass(frozen=True)
@@ -196,23 +70,24 @@ class Controller(ABC):
 
     @abstractmethod
     def act(self, obs: Observations) -> Commands:
-        """Commands for every active drone."""
+        """Commands for every active drone (:class:`~swarmnav.records.Commands`)."""
 
 
 class CompiledController(Controller):
-    """A controller whose decisions are a numba kernel:
-    ``kernel(t, position, velocity, heading, destination, leader_visible, leader_position,
-    leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
-    out_velocity, out_mode, out_following)``, which must write row ``i`` of the outputs from row
-    ``i`` of the inputs and ``memory[i]`` only.
+    """A controller whose decisions are a numba kernel ``kernel(obs, params, memory, out)``:
+    ``obs`` the :class:`~swarmnav.records.Observations`, ``params`` the controller's parameters
+    as a named tuple of floats with the fields of ``Params`` (booleans as 0.0 or 1.0), ``memory``
+    its per-drone memory (:meth:`new_memory`) and ``out`` the :class:`~swarmnav.records.Commands`
+    to write. It must write row ``i`` of ``out`` from row ``i`` of ``obs`` and drone ``i``'s
+    memory only.
 
-    Subclasses set ``kernel`` and ``memory_width`` (floats of per-drone memory); the kernel
-    receives the parameters as a named tuple with the fields of ``Params``, by name. They may
-    set ``parallel_kernel(chunks, *kernel's arguments)`` too: the same decisions with the drones
-    split into ``chunks`` chunks on numba's threads, bit for bit; the engine uses it for swarms
-    that :func:`~swarmnav.geometry.drone_split` splits. And they may set
-    ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, *kernel's arguments)``: the kernel
-    working in scratch arrays the engine makes once per run instead of once per call.
+    Subclasses set ``kernel`` and either ``memory_width`` (floats of per-drone memory, an
+    ``(N, memory_width)`` array) or their own :meth:`new_memory` (a record of ``(N, ...)``
+    arrays). They may set ``parallel_kernel(chunks, obs, params, memory, out)`` too: the same
+    decisions with the drones split into ``chunks`` chunks on numba's threads, bit for bit; the
+    engine uses it for swarms that :func:`~swarmnav.geometry.drone_split` splits. And they may
+    set ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, obs, params, memory, out)``:
+    the kernel working in scratch arrays the engine makes once per run instead of once per call.
     """
 
     kernel: ClassVar[Any]
@@ -232,32 +107,17 @@ class CompiledController(Controller):
         setattr(sys.modules[cls.__module__], name, tuple_type)
         cls.ParamsTuple = tuple_type
 
+    def new_memory(self, n_drones: int) -> Any:
+        """Every drone's memory before the first step (default: ``memory_width`` zeros each)."""
+        return np.zeros((n_drones, self.memory_width))
+
     def reset(self, n_drones: int, config: DroneConfig) -> None:
-        self.memory = np.zeros((n_drones, self.memory_width))
+        self.memory = self.new_memory(n_drones)
         self.kernel_params = self.ParamsTuple(**{k: float(v) for k, v in self.params.model_dump().items()})
 
     def act(self, obs: Observations) -> Commands:
         out = Commands.empty(obs.position.shape[0])
-        type(self).kernel(
-            obs.t,
-            obs.position,
-            obs.velocity,
-            obs.heading,
-            obs.destination,
-            obs.leader_visible,
-            obs.leader_position,
-            obs.leader_velocity,
-            obs.leader_heading,
-            obs.ranges,
-            obs.beam_angles,
-            obs.active,
-            obs.config,
-            self.kernel_params,
-            self.memory,
-            out.velocity,
-            out.mode,
-            out.following,
-        )
+        type(self).kernel(obs, self.kernel_params, self.memory, out)
         return out
 
 
@@ -276,3 +136,25 @@ class PerDroneController(Controller):
             out.mode[i] = MODES.index(command.mode)
             out.following[i] = command.following
         return out
+
+
+__all__ = [
+    "AVOIDANCE",
+    "COLLISION_AWARE",
+    "CRUISE",
+    "FORMATION",
+    "HOLD_MODE",
+    "LOST_MODE",
+    "MODES",
+    "SELF_LEAD",
+    "STUCK_MODE",
+    "Command",
+    "Commands",
+    "CompiledController",
+    "Controller",
+    "ControllerParams",
+    "DroneConfig",
+    "DroneObservation",
+    "Observations",
+    "PerDroneController",
+]

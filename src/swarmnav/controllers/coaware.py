@@ -1,46 +1,71 @@
-"""``coaware``: the paper's formation/collision co-awareness (ISCSIC 2019), Algorithms 1-4.
+"""``coaware``: the paper's formation/collision co-awareness (ISCSIC 2019), Algorithms 1-4, with
+our documented extras, each a named helper behind a parameter whose "off" is the paper's rule.
 
 Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its own observation:
 
-- ``E_formation``: the distance error ``|d - spacing| - tolerance`` and the angular error of the
-  leader's bearing from the leader's heading (the drone should sit straight behind it).
-- ``D_obstacle``: the nearest beam return, ignoring returns that fall on the tracked leader's
-  body (the follower knows where its leader is and must not avoid the drone it follows).
-- ``E_collision = R_c - D_obstacle``.
-- STATE selects :func:`formation` (Algorithm 2), :func:`collision_aware_formation`
-  (Algorithm 3) or :func:`collision_avoidance` (Algorithm 4). A follower within tolerance and
-  with nothing sensed keeps its leader's velocity ("the algorithm does not change the
-  formation", mode ``cruise``). A drone that does not see its leader leads itself to the
-  destination (fail-safe, mode ``self_lead``) and follows again the step it sees it.
-- Its sensor ignores the leader's body, so a follower caps its speed of approach to the leader
-  (:func:`keep_off_leader`): it could always brake to a stop ``leader_gap`` short of it.
-- Other drones move, which one scan does not show: drone-sized returns are tracked from scan
-  to scan, and where a moving one will be at the closest approach is added to the scan
-  (:func:`~swarmnav.controllers.tracking.track_movers`), so Algorithm 4 goes round that point,
-  on the side that widens the miss; and the speed of approach to every tracked drone is capped
-  as to the leader (:func:`~swarmnav.controllers.tracking.keep_off_tracks`).
+- line 4, :func:`situation`: ``E_formation``, the distance error ``|d - spacing| - tolerance``
+  or the angular error of the leader's bearing from the leader's heading, whichever is larger;
+  and the slot ``spacing`` behind the leader that Algorithm 2 steers to;
+- line 5, :func:`obstacle_distance`: ``D_obstacle``, the nearest beam return (ignoring the
+  returns that fall on the leader's body: the follower knows where its leader is and must not
+  avoid the drone it follows), and ``E_collision = R_c - D_obstacle``;
+- lines 6-13: :func:`collision_avoidance` (Algorithm 4) when ``E_collision > 0``, else
+  :func:`collision_aware_formation` (Algorithm 3) when an obstacle is sensed, else
+  :func:`formation` (Algorithm 2) when ``E_formation > 0``; with ``E_formation <= 0`` the
+  algorithm "does not change the formation";
+- lines 14-17, the fail-safe: a drone that does not see its leader leads itself to the
+  destination (mode ``self_lead``) and follows again the step it sees it.
 
-Algorithm 4 works on the beam returns: :func:`detect_edges` groups consecutive returns into
-obstacles and decides which of their edges are really visible; :func:`merge_close_obstacles`
-applies the gap rule ``D_fs >= 2 f_s + d_u`` (narrower gaps are merged and bypassed by their
-outer edges, θ11/θ22 of Fig. 3a); :func:`pass_headings` turns an obstacle into the two
-headings that clear it by ``f_s + d_u/2`` on either side, which is exactly the paper's
-``a2 < d_u/2 + f_s`` test: the way ahead is blocked when some return lies closer than that to
-the line of flight.
+Algorithm 4 (:func:`choose_course`) reads the scan as :mod:`~swarmnav.controllers.edges` does:
+it groups consecutive returns into obstacles and finds their visible edges (line 2), applies the
+gap rule between neighbours (lines 4-10: through the gap, or one obstacle bypassed by its outer
+edges θ11/θ22), and turns each obstacle into the cone of headings that would pass within
+``f_s + d_u/2`` of one of its returns: the way ahead is blocked exactly when the heading to the
+goal lies in a cone, which is the paper's ``a2 < d_u/2 + f_s`` test (exact with
+``edge_margin_beams = 0``). One obstacle in the way is passed on the side deviating least from
+the goal (lines 11-13); one with no visible edge on the side of the tangent line to the
+destination (lines 14-16).
 
-Choices the paper leaves open are parameters (:class:`CoawareParams`).
+The extras, and the parameter that switches each off (``coaware-literal`` has them all off):
+
+========================== ==================================================================
+``cruise``                 a follower within tolerance keeps its leader's velocity (mode
+                           ``cruise``); off: it keeps its own velocity (the paper's "does not
+                           change the formation"), mode ``formation``
+``lead_time``              the bearing of eq. 2 is taken to where the slot will be (0: the slot)
+``heading_smoothing``      the leader's heading that places the slot is low-pass filtered (0: raw)
+``leader_keepout``         a follower whose way to the slot passes near its leader goes round it
+``leader_gap``             a follower approaches its leader no faster than it could stop short of it
+``avoid_toward_slot``      collision avoidance keeps steering toward the slot at the formation's
+                           speed; off: it is oblivious of the formation, as the paper says, and
+                           heads for the destination
+``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
+``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
+                           return in its way
+``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
+``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
+                           goal beyond it counts as blocked, and it is passed on the other side
+``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
+``paper_gap_rule``         off (default): go through a gap when ``D_fs >= 2 f_s + d_u`` (the width
+                           a drone needs); on: Algorithm 4 line 6 as written, ``D_fs > R_c``
+``gap_edge_uncertainty``   ``D_fs`` is measured less this much arc at each inner edge (0: as seen)
+``edge_margin_beams``      a visible edge is cleared by this much more arc (0: ``f_s + d_u/2`` only)
+``merge_unseen_gaps``      a gap whose inner edges were not both seen to end is closed
+``track_movers``           drone-sized returns are tracked and avoided where they will be
+``keep_off_tracks``        the speed of approach to tracked drones is capped (``track_keepout``)
+========================== ==================================================================
+
+Choices the paper leaves open are parameters too (:class:`CoawareParams`).
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 from pydantic import Field
 
-from swarmnav.controllers import register
 from swarmnav.controllers.base import (
     AVOIDANCE,
     COLLISION_AWARE,
@@ -57,24 +82,28 @@ from swarmnav.controllers.edges import (
     hit_points,
     mask_leader,
     merge_close_obstacles,
+    new_cones,
+    new_groups,
     pass_headings,
 )
-from swarmnav.controllers.tracking import (
-    LEFT,
-    MAX_BLOBS,
-    RIGHT,
-    TRACK_FIELDS,
-    TRACKS,
-    keep_off_tracks,
-    reset_tracks,
-    track_movers,
+from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, keep_off_tracks, new_tracks, track_movers
+from swarmnav.geometry import beam_directions, borrowing, inlined_copy, norm, wrap_angle
+from swarmnav.records import (
+    Aim,
+    CoawareMemory,
+    CoawareWorkspace,
+    Course,
+    Observations,
+    Scan,
+    Situation,
 )
-from swarmnav.geometry import beam_directions, borrowing, norm, wrap_angle
 
 
 class CoawareParams(ControllerParams):
-    """Gains and choices of ``coaware`` that the paper leaves open."""
+    """Gains and choices of ``coaware`` that the paper leaves open, and the switches of our extras
+    (the module's docstring lists them)."""
 
+    # --- the paper's open choices -----------------------------------------------------------
     formation_gain: float = Field(
         0.8, gt=0, description="eq. 1: speed added per metre of distance error to the leader, 1/s"
     )
@@ -97,16 +126,35 @@ class CoawareParams(ControllerParams):
         "D_obstacle = R_c (followers keep Algorithm 2's speed, so the queue does not stretch)",
     )
     avoid_speed: float = Field(0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed")
-    lead_time: float = Field(
-        1.0,
-        ge=0,
-        description="eq. 2: the bearing is taken to where the slot will be after this "
-        "long at the leader's velocity, which damps the queue's sideways swing, s",
+    min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
+    brake_share: float = Field(
+        0.5,
+        gt=0,
+        le=1,
+        description="share of max_accel assumed for braking: Algorithm 4 brakes to the free way along its "
+        "course, and the stopping-distance limit keeps v <= sqrt(2 b (D - f_s - d_u/2))",
     )
-    heading_smoothing: float = Field(
+    collinear_tolerance: float = Field(
         0.5,
         ge=0,
-        description="time constant of the drone's estimate of its leader's heading, which places the slot, s",
+        description="detect_edges: a return this close to the line of the two before it continues the same surface, m",
+    )
+    leader_mask: float = Field(
+        1.0,
+        ge=0,
+        description="returns within width/2 + this of the tracked leader are the leader, m",
+    )
+    gap_middle_below: float = Field(
+        60.0,
+        ge=0,
+        description="Algorithm 4: a free gap of headings narrower than this between two "
+        "obstacles is flown through its middle, deg",
+    )
+    # --- our extras: formation keeping ------------------------------------------------------
+    cruise: bool = Field(
+        True,
+        description="a follower within tolerance with nothing sensed keeps its leader's velocity and drifts back "
+        "to the slot (mode cruise); off: it keeps its own velocity, as the paper's 'does not change the formation'",
     )
     cruise_gain: float = Field(
         0.3,
@@ -114,11 +162,115 @@ class CoawareParams(ControllerParams):
         description="cruise: inside the tolerance the drone keeps its leader's velocity "
         "and drifts back to the slot with this weak gain, 1/s",
     )
+    lead_time: float = Field(
+        1.0,
+        ge=0,
+        description="eq. 2: the bearing is taken to where the slot will be after this "
+        "long at the leader's velocity, which damps the queue's sideways swing (0: the slot itself), s",
+    )
+    heading_smoothing: float = Field(
+        0.5,
+        ge=0,
+        description="time constant of the drone's estimate of its leader's heading, which places the slot "
+        "(0: the heading as measured), s",
+    )
     leader_keepout: float = Field(
         6.0,
         ge=0,
         description="Algorithm 2: a follower whose way to the slot passes closer than this "
-        "to its leader goes round the leader (its own sensor ignores the leader), m",
+        "to its leader goes round the leader (its own sensor ignores the leader; 0: off), m",
+    )
+    leader_gap: float = Field(
+        3.0,
+        ge=0,
+        description="a follower approaches its leader no faster than it could brake to a stop this far "
+        "from it (centre to centre; 0 turns the guard off), m",
+    )
+    # --- our extras: collision avoidance --------------------------------------------------
+    avoid_toward_slot: bool = Field(
+        True,
+        description="Algorithm 4 steers a follower toward its slot at the formation's speed; off: avoidance is "
+        "oblivious of the formation, as the paper says, and heads for the destination",
+    )
+    slot_horizon: bool = Field(
+        True,
+        description="a follower's course only avoids returns nearer than its way to the slot plus R_c (what lies "
+        "well beyond the slot is its leader's to avoid); off: every return in range",
+    )
+    stopping_limit: bool = Field(
+        True,
+        description="in collision-aware formation and avoidance the speed is kept low enough to stop before the "
+        "first return in the way, v <= sqrt(2 b (D - f_s - d_u/2))",
+    )
+    corridor_extra: float = Field(
+        0.0,
+        ge=0,
+        description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
+    )
+    remember_side: bool = Field(
+        True,
+        description="Algorithm 4 keeps the side it took round an obstacle (side_hysteresis, side_memory, "
+        "side_dwell, unblock_margin); off: each step takes the side of least deviation afresh",
+    )
+    side_hysteresis: float = Field(
+        45.0,
+        ge=0,
+        description="Algorithm 4: keep the side chosen before unless the other deviates this much less, deg",
+    )
+    side_memory: float = Field(
+        2.0,
+        ge=0,
+        description="seconds without a blocking obstacle before the chosen side is forgotten",
+    )
+    side_dwell: float = Field(
+        0.5,
+        ge=0,
+        description="Algorithm 4: a side taken is kept at least this long before an obstacle running out "
+        "of the view's edge may switch it, s",
+    )
+    unblock_margin: float = Field(
+        10.0,
+        ge=0,
+        description="Algorithm 4: while passing an obstacle, the goal counts as clear only this far "
+        "outside its cone, deg",
+    )
+    out_of_view_rules: bool = Field(
+        True,
+        description="an obstacle that runs out of the field of view hides how far it reaches: a goal beyond the "
+        "view's edge past it counts as blocked, and it is passed on its other side",
+    )
+    back_away_when_surrounded: bool = Field(
+        True,
+        description="a drone whose every heading is blocked backs away from its nearest return (off: Algorithm 4 "
+        "treats it as an obstacle with no visible edge)",
+    )
+    paper_gap_rule: bool = Field(
+        False,
+        description="Algorithm 4 line 6 as written: fly through a gap only when D_fs > R_c; off: when "
+        "D_fs >= 2 f_s + d_u, the width a drone needs",
+    )
+    gap_edge_uncertainty: float = Field(
+        0.5,
+        ge=0,
+        description="the gap rule measures D_fs less this many beam spacings of arc at each inner edge "
+        "(a true edge lies between the last return and the first miss; 0 is the paper's rule as written)",
+    )
+    edge_margin_beams: float = Field(
+        1.0,
+        ge=0,
+        description="extra clearance past a visible edge, in beam spacings (the edge lies "
+        "somewhere between the last return and the first miss; 0: f_s + d_u/2 only, the paper's)",
+    )
+    merge_unseen_gaps: bool = Field(
+        True,
+        description="a gap whose inner edges were not both seen to end is closed, unless the free beams between "
+        "them span the gap needed",
+    )
+    # --- our extras: other drones -----------------------------------------------------------
+    track_movers: bool = Field(
+        True,
+        description="drone-sized returns are tracked from scan to scan, and a moving one is avoided where it "
+        "will be (controllers.tracking)",
     )
     predict_horizon: float = Field(
         2.0,
@@ -143,16 +295,6 @@ class CoawareParams(ControllerParams):
         "of the relative velocity (the drone's right when they meet), so that two drones meeting head-on "
         "both keep right, m",
     )
-    keep_off_tracks: bool = Field(
-        True,
-        description="a drone caps its speed of approach to every confirmed track as to its leader "
-        "(leader_gap, relative to the track's velocity)",
-    )
-    keep_off_movers_only: bool = Field(
-        False,
-        description="keep_off_tracks only for tracks moving faster than moving_speed (still ones are left "
-        "to the stopping-distance rule)",
-    )
     track_confirm: float = Field(3.0, ge=1, description="observations of a track before its velocity is trusted")
     track_memory: float = Field(
         8.0,
@@ -160,132 +302,51 @@ class CoawareParams(ControllerParams):
         description="the track filter fits a line over at most this many observations "
         "(more: steadier velocity, slower to follow a turn)",
     )
-    leader_gap: float = Field(
+    keep_off_tracks: bool = Field(
+        True,
+        description="a drone caps its speed of approach to every confirmed track, relative to the track's "
+        "velocity, so that it could stop track_keepout from it",
+    )
+    track_keepout: float = Field(
         3.0,
         ge=0,
-        description="a follower approaches its leader no faster than it could brake to a stop this far "
-        "from it (centre to centre; 0 turns the guard off), m",
+        description="keep_off_tracks: the distance a drone could still stop at from a tracked drone (centre to "
+        "centre; 0: off), m",
     )
-    brake_share: float = Field(
-        0.5,
-        gt=0,
-        le=1,
-        description="share of max_accel assumed for braking: in every mode the speed "
-        "is kept low enough to stop before the nearest return in front, v <= sqrt(2 b (D - f_s - d_u/2))",
-    )
-    corridor_extra: float = Field(
-        0.0,
-        ge=0,
-        description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
-    )
-    min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
-    edge_margin_beams: float = Field(
-        1.0,
-        ge=0,
-        description="extra clearance past a visible edge, in beam spacings (the edge lies "
-        "somewhere between the last return and the first miss)",
-    )
-    gap_edge_uncertainty: float = Field(
-        0.5,
-        ge=0,
-        description="the gap rule measures D_fs less this many beam spacings of arc at each inner edge "
-        "(a true edge lies between the last return and the first miss; 0 is the paper's rule as written)",
-    )
-    collinear_tolerance: float = Field(
-        0.5,
-        ge=0,
-        description="detect_edges: a return this close to the line of the two before it continues the same surface, m",
-    )
-    leader_mask: float = Field(
-        1.0,
-        ge=0,
-        description="returns within width/2 + this of the tracked leader are the leader, m",
-    )
-    side_hysteresis: float = Field(
-        45.0,
-        ge=0,
-        description="Algorithm 4: keep the side chosen before unless the other deviates this much less, deg",
-    )
-    side_memory: float = Field(
-        2.0,
-        ge=0,
-        description="seconds without a blocking obstacle before the chosen side is forgotten",
-    )
-    side_dwell: float = Field(
-        0.5,
-        ge=0,
-        description="Algorithm 4: a side taken is kept at least this long before an obstacle running out "
-        "of the view's edge may switch it, s",
-    )
-    unblock_margin: float = Field(
-        10.0,
-        ge=0,
-        description="Algorithm 4: while passing an obstacle, the goal counts as clear only this far "
-        "outside its cone, deg",
-    )
-    gap_middle_below: float = Field(
-        60.0,
-        ge=0,
-        description="Algorithm 4: a free gap of headings narrower than this between two "
-        "obstacles is flown through its middle, deg",
+    keep_off_movers_only: bool = Field(
+        False,
+        description="keep_off_tracks only for tracks moving faster than moving_speed (still ones are left "
+        "to the stopping-distance rule)",
     )
 
-
-# per-drone memory
-SIDE, SIDE_TIME, LAST_BLOCKED, LEADER_HEADING, MOVER_BEAM, MOVER_SIDE = range(6)
-TRACKS_FROM = 6  # the tracks of moving returns follow (controllers.tracking)
 
 MAX_GROUPS = 64
 
 
-class Workspace(NamedTuple):
-    """Scratch arrays for one drone's decision, made once per kernel call and reused for every
-    drone (allocating them per drone and step cost more than the decision itself)."""
-
-    scan: np.ndarray  # the drone's returns, with where moving drones will be (track_movers)
-    valid: np.ndarray  # returns not masked as the leader
-    returns: np.ndarray  # the valid returns, inf elsewhere
-    course_returns: np.ndarray  # those nearer than the course horizon
-    course_valid: np.ndarray
-    points: np.ndarray  # float (2, beams): the hits relative to the drone (edges.hit_points)
-    directions: np.ndarray  # float (2, beams): cos and sin of the beam angles
-    groups: np.ndarray  # int (2, MAX_GROUPS): first and last beam of each group of returns
-    group_edges: np.ndarray  # bool (2, MAX_GROUPS): left and right edge seen
-    clusters: np.ndarray  # int (2, MAX_GROUPS): the groups after the gap rule
-    cluster_edges: np.ndarray
-    cones: np.ndarray  # float (3, MAX_GROUPS): right bound, left bound, nearest return
-    order: np.ndarray  # int (MAX_GROUPS): the cones by right bound
-    joined: np.ndarray  # float (3, MAX_GROUPS): the joined cones
-    joined_beams: np.ndarray  # int (3, MAX_GROUPS): nearest, first and last beam
-    joined_edges: np.ndarray  # bool (2, MAX_GROUPS)
-    blobs: np.ndarray  # float (2, MAX_BLOBS): drone-sized returns (tracking.find_blobs)
-    blob_taken: np.ndarray  # bool (MAX_BLOBS)
-
-
 @njit(cache=True, inline="always")
 def new_workspace(beam_angles):
-    """A :class:`Workspace` for a sensor with these beam angles."""
+    """A :class:`~swarmnav.records.CoawareWorkspace` for a sensor with these beam angles."""
     beams = beam_angles.shape[0]
-    return Workspace(
+    return CoawareWorkspace(
+        beam_angles,
+        beam_directions(beam_angles),
         np.empty(beams),
         np.empty(beams, np.bool_),
         np.empty(beams),
         np.empty(beams),
         np.empty(beams, np.bool_),
         np.empty((2, beams)),
-        beam_directions(beam_angles),
-        np.empty((2, MAX_GROUPS), np.int64),
-        np.empty((2, MAX_GROUPS), np.bool_),
-        np.empty((2, MAX_GROUPS), np.int64),
-        np.empty((2, MAX_GROUPS), np.bool_),
-        np.empty((3, MAX_GROUPS)),
+        new_groups(MAX_GROUPS),
+        new_groups(MAX_GROUPS),
+        new_cones(MAX_GROUPS),
         np.empty(MAX_GROUPS, np.int64),
-        np.empty((3, MAX_GROUPS)),
-        np.empty((3, MAX_GROUPS), np.int64),
-        np.empty((2, MAX_GROUPS), np.bool_),
+        new_cones(MAX_GROUPS),
         np.empty((2, MAX_BLOBS)),
         np.empty(MAX_BLOBS, np.bool_),
     )
+
+
+# --- small helpers -------------------------------------------------------------------------
 
 
 @borrowing
@@ -321,217 +382,91 @@ def sort_by(keys, m, order):
         order[b] = a
 
 
+# --- Algorithm 1 ---------------------------------------------------------------------------
+
+
 @borrowing
-def choose_course(r, beta, valid, goal, toward_destination, horizon, commit, config, params, memory, t, W):
-    """Algorithm 4's choice of course, relative to the heading.
-
-    Obstacles (after the gap rule) become cones of headings that would pass within
-    ``f_s + d_u/2`` of one of their returns; overlapping cones join, so a gap narrower than a
-    drone plus two safe distances closes by itself, and the free headings between cones are
-    the gaps one can fly through. The course is ``goal`` when it is free. Otherwise the drone
-    passes the cone that blocks it on the side deviating least from ``goal`` (kept with
-    hysteresis), through the middle of the gap when a gap lies on that side, or, when that
-    obstacle shows no edge, on the side of the tangent line to the destination
-    (``toward_destination``, relative to the heading), following its boundary.
-
-    ``commit`` is set in collision avoidance: the side chosen then is kept.
-    Only returns nearer than ``horizon`` can block: a follower's way leads to its slot, and
-    what lies well beyond the slot is its leader's to avoid.
-
-    ``W`` is the drone's scratch :class:`Workspace`.
-
-    Returns:
-        (course, distance of the blocking obstacle, side, no visible edge); side is 0 when
-        nothing blocks.
-    """
-    nb = r.shape[0]
-    margin = config.safe_distance + config.width / 2.0
-    gap_needed = 2.0 * config.safe_distance + config.width
-    beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
-    usable_returns(r, valid, horizon, W.course_returns, W.course_valid)
-    rr = W.course_returns
-    hit_points(rr, W.directions, W.points)
-    P = W.points
-    g_start, g_end = W.groups[0], W.groups[1]
-    g_lv, g_rv = W.group_edges[0], W.group_edges[1]
-    n = detect_edges(
-        rr,
-        beta,
-        P,
-        W.course_valid,
-        config.sensor_range,
-        gap_needed,
-        params.collinear_tolerance,
-        g_start,
-        g_end,
-        g_lv,
-        g_rv,
-    )
-    c_first, c_last = W.clusters[0], W.clusters[1]
-    c_lv, c_rv = W.cluster_edges[0], W.cluster_edges[1]
-    m = merge_close_obstacles(
-        rr,
-        beta,
-        P,
-        n,
-        g_start,
-        g_end,
-        g_lv,
-        g_rv,
-        gap_needed,
-        params.gap_edge_uncertainty * beam_step,
-        True,
-        c_first,
-        c_last,
-        c_lv,
-        c_rv,
-    )
-    # cones of the clusters, joined where they overlap (sweep in order of their right bound)
-    lo, hi, near = W.cones[0], W.cones[1], W.cones[2]
-    extra = params.edge_margin_beams * beam_step
-    for c in range(m):
-        lo[c], hi[c] = pass_headings(
-            rr,
-            beta,
-            c_first[c],
-            c_last[c],
-            margin,
-            extra if c_lv[c] else 0.0,
-            extra if c_rv[c] else 0.0,
-        )
-        d = np.inf
-        for b in range(c_first[c], c_last[c] + 1):
-            d = min(d, rr[b])
-        near[c] = d
-    sort_by(lo, m, W.order)
-    order = W.order
-    i_lo, i_hi, i_near = W.joined[0], W.joined[1], W.joined[2]
-    i_lv, i_rv = W.joined_edges[0], W.joined_edges[1]
-    i_beam, i_first, i_last = W.joined_beams[0], W.joined_beams[1], W.joined_beams[2]
-    k = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
-    for q in range(m):
-        c = order[q]
-        if k > 0 and lo[c] <= i_hi[k - 1]:
-            if hi[c] > i_hi[k - 1]:
-                i_hi[k - 1] = hi[c]
-                i_lv[k - 1] = c_lv[c]
-            if near[c] < i_near[k - 1]:
-                i_near[k - 1] = near[c]
-                i_beam[k - 1] = c_first[c]
-            i_first[k - 1] = min(i_first[k - 1], c_first[c])
-            i_last[k - 1] = max(i_last[k - 1], c_last[c])
-            continue
-        i_lo[k], i_hi[k], i_near[k] = lo[c], hi[c], near[c]
-        i_lv[k], i_rv[k], i_beam[k] = c_lv[c], c_rv[c], c_first[c]
-        i_first[k], i_last[k] = c_first[c], c_last[c]
-        k += 1
-    blocker = -1
-    # a drone already going round something needs the goal clear by a margin before it turns
-    # back to it, or it chatters on the cone's boundary
-    hold = math.radians(params.unblock_margin) if memory[SIDE] != 0.0 else 0.0
-    for q in range(k):
-        if i_lo[q] - hold < goal < i_hi[q] + hold:
-            blocker = q
-    # a goal beyond the edge of the view, past an obstacle that runs out of view on that side,
-    # is taken as blocked by it: nothing says the obstacle ends before the goal's bearing
-    if blocker < 0 and k > 0:
-        top = first_extreme(i_hi, k, 1.0)
-        bottom = first_extreme(i_lo, k, -1.0)
-        if goal > i_hi[top] and c_last[m - 1] == nb - 1 and not c_lv[m - 1] and goal > beta[nb - 1]:
-            blocker = top
-        elif goal < i_lo[bottom] and c_first[0] == 0 and not c_rv[0] and goal < beta[0]:
-            blocker = bottom
-    if blocker < 0:
-        if t - memory[LAST_BLOCKED] > params.side_memory:
-            memory[SIDE] = 0.0
-        return goal, np.inf, 0.0, False
-    memory[LAST_BLOCKED] = t
-    q = blocker
-    if i_lo[q] <= -math.pi and i_hi[q] >= math.pi:
-        # surrounded: back away from the nearest return
-        b_near = first_extreme(rr, rr.shape[0], -1.0)
-        return wrap_angle(beta[b_near] + math.pi), i_near[q], memory[SIDE], True
-    left = i_hi[q]
-    right = i_lo[q]
-    gap_width = math.radians(params.gap_middle_below)
-    if q + 1 < k and i_lo[q + 1] - left < gap_width:
-        left = 0.5 * (left + i_lo[q + 1])  # a gap on the left: through its middle
-    if q > 0 and right - i_hi[q - 1] < gap_width:
-        right = 0.5 * (right + i_hi[q - 1])
-    no_edge = not i_lv[q] and not i_rv[q]
-    side = memory[SIDE]
-    mover = int(memory[MOVER_BEAM])
-    if i_first[q] <= mover <= i_last[q]:
-        side = memory[MOVER_SIDE]  # a moving drone: the side that widens the miss (tracking.py)
-    elif no_edge:
-        if side == 0.0:
-            # the tangent line to the destination: pass on the side it points to, seen from
-            # the obstacle's nearest return
-            b_near = c_first[0]
-            best = np.inf
-            for b in range(nb):
-                if rr[b] < best and right - margin <= beta[b] <= left + margin:
-                    best = rr[b]
-                    b_near = b
-            side = LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
-    elif (i_last[q] == nb - 1) != (i_first[q] == 0) and (side == 0.0 or t - memory[SIDE_TIME] >= params.side_dwell):
-        # the obstacle runs out of the field of view on one side only: how far it reaches there
-        # is unknown (its cone ends at the edge of the view, not at the obstacle's), so the
-        # drone passes on the other side. Not within side_dwell of the last switch: a drone
-        # turning on the spot brings an obstacle into and out of the view's edge at every step,
-        # and switched sides at every step with it (a stress world where five drones deadlocked)
-        side = RIGHT if i_last[q] == nb - 1 else LEFT
+def formation_collision_coawareness(i, obs, params, memory, W, out):
+    """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity into
+    ``out.velocity``. ``W`` is the calling thread's :class:`~swarmnav.records.CoawareWorkspace`."""
+    config = obs.config
+    # line 4, and the fail-safe of lines 14-17: follow the leader while it is seen
+    s = situation(i, obs, params, memory)
+    # line 5
+    D_obstacle = obstacle_distance(s, obs, params, memory, W)
+    E_collision = config.collision_radius - D_obstacle
+    # lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
+    if E_collision > 0.0:
+        collision_avoidance(s, W, config, params, memory, out.velocity)
+        mode = AVOIDANCE
+    elif D_obstacle < np.inf:
+        collision_aware_formation(s, W, config, params, memory, out.velocity)
+        mode = COLLISION_AWARE
     else:
-        dev_left = abs(left - goal)
-        dev_right = abs(right - goal)
-        hysteresis = math.radians(params.side_hysteresis)
-        if side == 0.0:
-            side = LEFT if dev_left <= dev_right else RIGHT
-        elif not commit or (i_lv[q] and i_rv[q]):
-            # close to the obstacle (``commit``) the side taken is kept while it blocks (a drone
-            # that changes its mind halfway ends up in front of the obstacle's middle), unless,
-            # with the whole obstacle in view, the other side has become much shorter; farther
-            # away the choice is revised as more of the obstacle comes into view
-            if side == LEFT and dev_left > dev_right + hysteresis:
-                side = RIGHT
-            elif side == RIGHT and dev_right > dev_left + hysteresis:
-                side = LEFT
-    if side != memory[SIDE]:
-        memory[SIDE] = side
-        memory[SIDE_TIME] = t
-    course = left if side == LEFT else right
-    # a course past ±180° (turning away from a return closer than the margin) is the same turn
-    # the short way round for the dynamics; keep it on the chosen side instead
-    course = min(math.pi - 1e-3, max(-math.pi + 1e-3, course))
-    return course, i_near[q], side, no_edge
-
-
-# --- the paper's algorithms -----------------------------------------------------------------
+        forget_side(s, params, memory)
+        if not s.following:
+            lead_to(s, s.goal_x, s.goal_y, 1.0, 0.0, config, out.velocity)
+            return SELF_LEAD, False
+        mode = keep_formation(s, config, params, out.velocity)
+    if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        limit_to_stopping_distance(s, W, config, params, out.velocity)
+    if s.following:
+        keep_off_leader(s, config, params, out.velocity)
+    keep_off_tracks(i, s.x, s.y, s.t, memory.tracks[i], config, params, out.velocity)
+    return mode, s.following
 
 
 @borrowing
-def formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params):
-    """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
-    the bearing to the slot (eq. 2, atan2), as the unit vector of eq. 3."""
-    speed = leader_speed + params.formation_gain * distance_error
-    speed = min(config.max_speed, max(0.0, speed))
-    x = slot_x - px
-    y = slot_y - py
-    angle = math.atan2(y, x)  # eq. 2
-    dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
-    # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
-    speed = min(speed, leader_speed + params.formation_gain * norm(x, y))
-    return speed * dx, speed * dy
+def situation(i, obs, params, memory):
+    """Algorithm 1, line 4, for drone ``i``: ``E_formation`` and where the drone heads for, as a
+    :class:`~swarmnav.records.Situation`. Lines 14-17: without its leader in sight, the drone
+    leads itself to its destination."""
+    config = obs.config
+    px = obs.position[i, 0]
+    py = obs.position[i, 1]
+    h = obs.heading[i]
+    following = obs.leader_visible[i]
+    lx = obs.leader_position[i, 0]
+    ly = obs.leader_position[i, 1]
+    dest_x, dest_y = obs.destination[i, 0], obs.destination[i, 1]
+    if following:
+        psi_leader = smoothed_leader_heading(memory, i, obs.leader_heading[i], config.dt, params.heading_smoothing)
+        E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
+        lvx = obs.velocity[i, 0] + obs.leader_velocity[i, 0]
+        lvy = obs.velocity[i, 1] + obs.leader_velocity[i, 1]
+        leader_speed = norm(lvx, lvy)
+        slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
+        goal_x, goal_y = head_for((px, py), (px + lx, py + ly), (slot_x, slot_y), (lvx, lvy), params)
+    else:
+        memory.leader_heading[i] = np.nan
+        psi_leader = 0.0
+        slot_x, slot_y = px, py
+        E_formation, distance_error = 0.0, 0.0
+        lvx = lvy = leader_speed = 0.0
+        goal_x, goal_y = dest_x, dest_y
+    goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
+    # the tangent-line rule looks at the destination; a follower's destination is its slot, so
+    # that it passes a large obstacle on the side its leader took
+    toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
+    return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, lvx, lvy,
+                     leader_speed, psi_leader, distance_error, E_formation, slot_x, slot_y, goal_x, goal_y, goal,
+                     toward_destination, dest_x, dest_y)  # fmt: skip
 
 
 @borrowing
-def determine_new_formation(D_obstacle, side, config, params):
-    """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
-    side the obstacle will be passed on (away from it), more as it gets closer, and a speed
-    factor below one. Returns (shift, speed factor, weight)."""
-    span = max(1e-9, config.sensor_range - config.collision_radius)
-    weight = min(1.0, max(0.0, (config.sensor_range - D_obstacle) / span))
-    return side * params.max_shift * weight, 1.0 - params.aware_slowdown * weight, weight
+def obstacle_distance(s, obs, params, memory, W):
+    """Algorithm 1, line 5: ``D_obstacle``, the nearest of the drone's usable returns (inf: none),
+    which it leaves in ``W.returns`` for Algorithms 3 and 4. The leader's body is masked out
+    (``leader_mask``), and with ``track_movers`` moving drones are added where they will be."""
+    config = obs.config
+    i = s.i
+    r = obs.ranges[i]
+    mask_leader(r, W.directions, s.heading, s.following, s.leader_x, s.leader_y,
+                config.width / 2.0 + params.leader_mask, W.valid)  # fmt: skip
+    memory.mover_beam[i], memory.mover_side[i] = track_movers(s, r, W, memory.tracks[i], config, params)
+    usable_returns(W.scan, W.valid, np.inf, W.returns, W.valid)
+    rr = W.returns
+    return rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
 
 
 @borrowing
@@ -546,176 +481,61 @@ def calculate_formation_error(lx, ly, leader_heading, config, params):
     return max(E_distance, E_angular), distance_error
 
 
-@borrowing
-def formation_collision_coawareness(
-    i,
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    config,
-    params,
-    memory,
-    W,
-    out_velocity,
-):
-    """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity."""
-    px = position[i, 0]
-    py = position[i, 1]
-    h = heading[i]
-    r = ranges[i]
-    beta = beam_angles
-    mem = memory[i]
-    # Lines 14-17 (fail-safe): lead yourself while the leader is out of sight.
-    following = leader_visible[i]
-    lx = leader_position[i, 0]
-    ly = leader_position[i, 1]
-    # Line 4: E_formation, and where the drone is heading for.
-    if following:
-        psi_leader = smoothed_leader_heading(mem, leader_heading[i], config.dt, params.heading_smoothing)
-        E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
-        lvx = velocity[i, 0] + leader_velocity[i, 0]
-        lvy = velocity[i, 1] + leader_velocity[i, 1]
-        leader_speed = norm(lvx, lvy)
-        slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
-        goal_x, goal_y = head_for(px, py, px + lx, py + ly, slot_x, slot_y, lvx, lvy, params)
-    else:
-        mem[LEADER_HEADING] = np.nan
-        psi_leader = 0.0
-        slot_x, slot_y = px, py
-        E_formation, distance_error = 0.0, 0.0
-        lvx = lvy = leader_speed = 0.0
-        goal_x, goal_y = destination[i, 0], destination[i, 1]
-    # Line 5: D_obstacle and E_collision.
-    valid = W.valid
-    mask_leader(r, W.directions, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
-    own_vx = velocity[i, 0]
-    own_vy = velocity[i, 1]
-    scan, blobs, taken = W.scan, W.blobs, W.blob_taken
-    mem[MOVER_BEAM], mem[MOVER_SIDE] = track_movers(
-        px, py, h, own_vx, own_vy, r, beta, W.directions, valid, config, params, mem, TRACKS_FROM, t, scan, blobs, taken
-    )
-    r = W.scan
-    usable_returns(r, valid, np.inf, W.returns, valid)
-    rr = W.returns
-    D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
-    obstacle_probable = D_obstacle < np.inf
-    E_collision = config.collision_radius - D_obstacle
-    goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
-    # the tangent-line rule looks at the destination; a follower's destination is its slot, so
-    # that it passes a large obstacle on the side its leader took
-    toward_destination = (
-        goal if following else wrap_angle(math.atan2(destination[i, 1] - py, destination[i, 0] - px) - h)
-    )
-    # Lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
-    if E_collision > 0.0:
-        collision_avoidance(
-            i,
-            px,
-            py,
-            h,
-            r,
-            beta,
-            valid,
-            goal,
-            toward_destination,
-            following,
-            leader_speed,
-            distance_error,
-            goal_x,
-            goal_y,
-            config,
-            params,
-            mem,
-            t,
-            W,
-            out_velocity,
-        )
-        limit_to_stopping_distance(i, h, rr, W.directions, config, params, out_velocity)
-        mode = AVOIDANCE
-    elif obstacle_probable:
-        collision_aware_formation(
-            i,
-            px,
-            py,
-            h,
-            r,
-            beta,
-            valid,
-            goal,
-            toward_destination,
-            following,
-            leader_speed,
-            lvx,
-            lvy,
-            distance_error,
-            lx,
-            ly,
-            psi_leader,
-            D_obstacle,
-            goal_x,
-            goal_y,
-            config,
-            params,
-            mem,
-            t,
-            W,
-            out_velocity,
-        )
-        limit_to_stopping_distance(i, h, rr, W.directions, config, params, out_velocity)
-        mode = COLLISION_AWARE
-    else:
-        if t - mem[LAST_BLOCKED] > params.side_memory:
-            mem[SIDE] = 0.0
-        if not following:
-            lead_to_destination(i, px, py, goal_x, goal_y, 1.0, 0.0, config, out_velocity)
-            return SELF_LEAD, False
-        if E_formation > 0.0:
-            vx, vy = formation(px, py, goal_x, goal_y, leader_speed, distance_error, config, params)
-            out_velocity[i, 0] = vx
-            out_velocity[i, 1] = vy
-            mode = FORMATION
-        else:
-            out_velocity[i, 0] = lvx + params.cruise_gain * (slot_x - px)
-            out_velocity[i, 1] = lvy + params.cruise_gain * (slot_y - py)
-            mode = CRUISE
-    if following:
-        keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity)
-    keep_off_tracks(i, px, py, mem, TRACKS_FROM, t, config, params, out_velocity)
-    return mode, following
+# --- Algorithm 2 ---------------------------------------------------------------------------
 
 
 @borrowing
-def keep_off_leader(i, lx, ly, lvx, lvy, config, params, out_velocity):
-    """The follower's sensor ignores its leader's body, so nothing else keeps it off the
-    leader: cap the speed of approach to it (relative to the leader's velocity) so that the
-    follower could brake to a stop ``leader_gap`` from it, the stopping-distance rule applied to
-    the one drone whose position it knows."""
-    cap_approach(i, lx, ly, lvx, lvy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
+def formation(s, target_x, target_y, config, params):
+    """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
+    the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
+    speed = s.leader_speed + params.formation_gain * s.distance_error
+    speed = min(config.max_speed, max(0.0, speed))
+    x = target_x - s.x
+    y = target_y - s.y
+    angle = math.atan2(y, x)  # eq. 2
+    dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
+    # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
+    speed = min(speed, s.leader_speed + params.formation_gain * norm(x, y))
+    return speed * dx, speed * dy
 
 
 @borrowing
-def head_for(px, py, leader_x, leader_y, slot_x, slot_y, lvx, lvy, params):
-    """The point whose bearing Algorithm 2 follows: where the slot will be ``lead_time`` from
-    now, or, when the straight way to the slot passes closer than ``leader_keepout`` to the
-    leader (a drone joining from ahead or from the side), a waypoint beside the leader."""
-    way_x, way_y = around_leader(px, py, leader_x, leader_y, slot_x, slot_y, params.leader_keepout)
-    if way_x != slot_x or way_y != slot_y:
+def keep_formation(s, config, params, out_velocity):
+    """No obstacle sensed: Algorithm 2 while ``E_formation > 0``; else the formation is not
+    changed (with ``cruise``, the leader's velocity and a weak pull to the slot; without, the
+    drone's own velocity). Returns the mode."""
+    i = s.i
+    if s.E_formation > 0.0:
+        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.goal_x, s.goal_y, config, params)
+        return FORMATION
+    if not params.cruise:
+        out_velocity[i, 0] = s.vx
+        out_velocity[i, 1] = s.vy
+        return FORMATION
+    out_velocity[i, 0] = s.leader_vx + params.cruise_gain * (s.slot_x - s.x)
+    out_velocity[i, 1] = s.leader_vy + params.cruise_gain * (s.slot_y - s.y)
+    return CRUISE
+
+
+@borrowing
+def head_for(position, leader, slot, leader_velocity, params):
+    """The point whose bearing Algorithm 2 follows (all pairs (x, y)): where the slot will be
+    ``lead_time`` from now, or, when the straight way to the slot passes closer than
+    ``leader_keepout`` to the leader (a drone joining from ahead or from the side), a waypoint
+    beside the leader."""
+    way_x, way_y = around_leader(position, leader, slot, params.leader_keepout)
+    if way_x != slot[0] or way_y != slot[1]:
         return way_x, way_y
-    return slot_x + params.lead_time * lvx, slot_y + params.lead_time * lvy
+    return slot[0] + params.lead_time * leader_velocity[0], slot[1] + params.lead_time * leader_velocity[1]
 
 
 @borrowing
-def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
+def around_leader(position, leader, goal, keepout):
     """Where to head for ``goal`` without passing closer than ``keepout`` to the leader: the
     goal itself, or a waypoint beside the leader on the drone's side of the straight line."""
+    px, py = position
+    leader_x, leader_y = leader
+    goal_x, goal_y = goal
     ex = goal_x - px
     ey = goal_y - py
     length2 = ex * ex + ey * ey
@@ -737,38 +557,357 @@ def around_leader(px, py, leader_x, leader_y, goal_x, goal_y, keepout):
 
 
 @borrowing
-def smoothed_leader_heading(mem, measured, dt, time_constant):
-    """The drone's low-pass estimate of its leader's heading (first order, on the circle)."""
-    if math.isnan(mem[LEADER_HEADING]) or time_constant <= 0.0:
-        mem[LEADER_HEADING] = measured
+def smoothed_leader_heading(memory, i, measured, dt, time_constant):
+    """Drone ``i``'s low-pass estimate of its leader's heading (first order, on the circle)."""
+    estimate = memory.leader_heading
+    if math.isnan(estimate[i]) or time_constant <= 0.0:
+        estimate[i] = measured
     else:
         alpha = min(1.0, dt / time_constant)
-        mem[LEADER_HEADING] = wrap_angle(mem[LEADER_HEADING] + alpha * wrap_angle(measured - mem[LEADER_HEADING]))
-    return mem[LEADER_HEADING]
+        estimate[i] = wrap_angle(estimate[i] + alpha * wrap_angle(measured - estimate[i]))
+    return estimate[i]
 
 
 @borrowing
-def course_horizon(px, py, goal_x, goal_y, following, config):
+def keep_off_leader(s, config, params, out_velocity):
+    """The follower's sensor ignores its leader's body, so nothing else keeps it off the
+    leader: cap the speed of approach to it (relative to the leader's velocity) so that the
+    follower could brake to a stop ``leader_gap`` from it, the stopping-distance rule applied to
+    the one drone whose position it knows."""
+    cap_approach(s.i, s.leader_x, s.leader_y, s.leader_vx, s.leader_vy, params.leader_gap,
+                 params.brake_share * config.max_accel, out_velocity)  # fmt: skip
+
+
+@borrowing
+def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
+    """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
+    course turned by ``turn`` rad."""
+    dist = norm(dest_x - s.x, dest_y - s.y)
+    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    angle = math.atan2(dest_y - s.y, dest_x - s.x) + turn
+    out_velocity[s.i, 0] = speed * math.cos(angle)
+    out_velocity[s.i, 1] = speed * math.sin(angle)
+
+
+# --- Algorithm 3 ---------------------------------------------------------------------------
+
+
+@borrowing
+def collision_aware_formation(s, W, config, params, memory, out_velocity):
+    """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
+    formation toward the side it will be passed on and slow down; the drone's followers follow
+    the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
+    aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+    # np.bool_, not a literal: numba would compile choose_course once per literal value
+    course = choose_course(s, aim, np.bool_(False), W, config, params, memory)
+    if course.side == 0.0:
+        shift, factor, weight = 0.0, 1.0, 0.0
+    else:
+        shift, factor, weight = determine_new_formation(course.distance, course.side, config, params)
+    if not s.following:
+        lead_to(s, s.goal_x, s.goal_y, factor, weight * (course.heading - s.goal), config, out_velocity)
+        return
+    # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
+    leader = (s.x + s.leader_x, s.y + s.leader_y)
+    slot = slot_behind(leader[0], leader[1], s.leader_heading, config.spacing, shift)
+    target_x, target_y = head_for((s.x, s.y), leader, slot, (s.leader_vx, s.leader_vy), params)
+    out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
+
+
+@borrowing
+def determine_new_formation(D_obstacle, side, config, params):
+    """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
+    side the obstacle will be passed on (away from it), more as it gets closer, and a speed
+    factor below one. Returns (shift, speed factor, weight)."""
+    span = max(1e-9, config.sensor_range - config.collision_radius)
+    weight = min(1.0, max(0.0, (config.sensor_range - D_obstacle) / span))
+    return side * params.max_shift * weight, 1.0 - params.aware_slowdown * weight, weight
+
+
+# --- Algorithm 4 ---------------------------------------------------------------------------
+
+
+@borrowing
+def collision_avoidance(s, W, config, params, memory, out_velocity):
+    """Algorithm 4: the obstacle is critically close. Take the course of :func:`choose_course`
+    and brake to the free way along it. With ``avoid_toward_slot`` a follower keeps steering to
+    its slot at the formation's speed; without, the drone is oblivious of the formation and
+    heads for its destination, as the paper has it."""
+    toward_slot = s.following and params.avoid_toward_slot
+    if toward_slot or not s.following:
+        aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+    else:
+        to_destination = wrap_angle(math.atan2(s.dest_y - s.y, s.dest_x - s.x) - s.heading)
+        aim = Aim(to_destination, to_destination, np.inf)
+    # np.bool_, not a literal: numba would compile choose_course once per literal value
+    course = choose_course(s, aim, np.bool_(True), W, config, params, memory).heading
+    if toward_slot:
+        speed = s.leader_speed + params.formation_gain * s.distance_error
+    elif s.following:
+        speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
+    else:
+        speed = approach_speed(norm(s.goal_x - s.x, s.goal_y - s.y), config.cruise_speed, config.max_accel, 0.5)
+    speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
+    ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
+    margin = config.safe_distance + config.width / 2.0
+    brake = params.brake_share * config.max_accel
+    speed = min(speed, max(params.min_speed, math.sqrt(2.0 * brake * max(0.0, ahead - margin))))
+    out_velocity[s.i, 0] = speed * math.cos(s.heading + course)
+    out_velocity[s.i, 1] = speed * math.sin(s.heading + course)
+
+
+@borrowing
+def choose_course(s, aim, commit, W, config, params, memory):
+    """Algorithm 4's choice of course, relative to the heading, as a
+    :class:`~swarmnav.records.Course`: where to fly, the distance of the obstacle in the way,
+    the side it is passed on (0: nothing is in the way) and whether it shows no visible edge.
+
+    Obstacles (after the gap rule) become cones of headings that would pass within
+    ``f_s + d_u/2`` of one of their returns; overlapping cones join, so a gap narrower than a
+    drone plus two safe distances closes by itself, and the free headings between cones are the
+    gaps one can fly through. The course is ``aim.goal`` when it is free. ``commit`` is set in
+    collision avoidance: the side chosen then is kept (with ``remember_side``).
+    """
+    i = s.i
+    m, k = obstacles_in_view(aim.horizon, W, config, params)  # lines 2 and 4-10
+    q = obstacle_in_the_way(s, aim.goal, m, k, W, params, memory)  # a2 < d_u/2 + f_s
+    if q < 0:
+        forget_side(s, params, memory)
+        return Course(aim.goal, np.inf, 0.0, False)
+    memory.last_blocked[i] = s.t
+    cones = W.joined
+    side = memory.side[i] if params.remember_side else 0.0
+    if params.back_away_when_surrounded and cones.right[q] <= -math.pi and cones.left[q] >= math.pi:
+        rr = W.course_returns
+        b_near = first_extreme(rr, rr.shape[0], -1.0)
+        return Course(wrap_angle(W.beam_angles[b_near] + math.pi), cones.near[q], side, True)
+    left, right = passing_headings(q, k, cones, params)  # lines 5-7: a gap beside it is flown through its middle
+    no_edge = not cones.left_visible[q] and not cones.right_visible[q]
+    mover = int(memory.mover_beam[i])
+    if cones.first[q] <= mover <= cones.last[q]:
+        side = memory.mover_side[i]  # a moving drone: the side that widens the miss (tracking.py)
+    elif no_edge:
+        if side == 0.0:  # lines 14-16
+            side = tangent_line_side(aim.toward_destination, left, right, W, config)
+    elif (
+        params.out_of_view_rules
+        and runs_out_of_view_on_one_side(q, W)
+        and (side == 0.0 or s.t - memory.side_time[i] >= params.side_dwell)
+    ):
+        # how far it reaches there is unknown (its cone ends at the edge of the view, not at the
+        # obstacle's), so the drone passes on the other side. Not within side_dwell of the last
+        # switch: a drone turning on the spot brings an obstacle into and out of the view's edge
+        # at every step, and switched sides at every step with it (a stress world where five
+        # drones deadlocked)
+        side = RIGHT if cones.last[q] == W.beam_angles.shape[0] - 1 else LEFT
+    else:  # lines 11-13
+        side = least_deviation_side(aim.goal, left, right, side, commit and not (
+            cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
+    if side != memory.side[i]:
+        memory.side[i] = side
+        memory.side_time[i] = s.t
+    heading = left if side == LEFT else right
+    # a course past ±180° (turning away from a return closer than the margin) is the same turn
+    # the short way round for the dynamics; keep it on the chosen side instead
+    heading = min(math.pi - 1e-3, max(-math.pi + 1e-3, heading))
+    return Course(heading, cones.near[q], side, no_edge)
+
+
+@borrowing
+def obstacles_in_view(horizon, W, config, params):
+    """Algorithm 4, line 2 and lines 4-10: the returns nearer than ``horizon``, grouped into
+    obstacles with their visible edges, neighbours merged by the gap rule, and each cluster's
+    cone of headings, overlapping cones joined (into ``W.joined``). Returns (clusters, cones)."""
+    nb = W.beam_angles.shape[0]
+    beta = W.beam_angles
+    gap_needed = 2.0 * config.safe_distance + config.width
+    beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
+    usable_returns(W.scan, W.valid, horizon, W.course_returns, W.course_valid)
+    rr = W.course_returns
+    hit_points(rr, W.directions, W.points)
+    scan = Scan(rr, beta, W.points, W.course_valid)
+    n = detect_edges(scan, config.sensor_range, gap_needed, params.collinear_tolerance, W.groups)
+    # merge when D_fs < the threshold: 2 f_s + d_u; or D_fs <= R_c, Algorithm 4 line 6 as written
+    threshold = np.nextafter(config.collision_radius, np.inf) if params.paper_gap_rule else gap_needed
+    m = merge_close_obstacles(scan, W.groups, n, threshold, params.gap_edge_uncertainty * beam_step,
+                              params.merge_unseen_gaps, W.clusters)  # fmt: skip
+    cones_of_clusters(m, rr, beam_step, W, config, params)
+    return m, join_cones(m, W)
+
+
+@borrowing
+def cones_of_clusters(m, rr, beam_step, W, config, params):
+    """``W.cones``: for each of the ``m`` clusters, the headings that pass it by ``f_s + d_u/2``
+    (``edge_margin_beams`` more past a visible edge) and its nearest return."""
+    margin = config.safe_distance + config.width / 2.0
+    extra = params.edge_margin_beams * beam_step
+    clusters, cones = W.clusters, W.cones
+    for c in range(m):
+        first, last = clusters.first[c], clusters.last[c]
+        left_visible, right_visible = clusters.left_visible[c], clusters.right_visible[c]
+        cones.right[c], cones.left[c] = pass_headings(rr, W.beam_angles, first, last, margin,
+                                                      extra if left_visible else 0.0,
+                                                      extra if right_visible else 0.0)  # fmt: skip
+        d = np.inf
+        for b in range(first, last + 1):
+            d = min(d, rr[b])
+        cones.near[c] = d
+        cones.nearest[c] = first
+        cones.first[c] = first
+        cones.last[c] = last
+        cones.left_visible[c] = left_visible
+        cones.right_visible[c] = right_visible
+
+
+@borrowing
+def join_cones(m, W):
+    """``W.joined``: the ``m`` cones of ``W.cones`` joined where they overlap (a sweep in order of
+    their right bound); returns how many are left."""
+    cones, joined, order = W.cones, W.joined, W.order
+    sort_by(cones.right, m, order)
+    k = 0 * m  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
+    for q in range(m):
+        c = order[q]
+        if k > 0 and cones.right[c] <= joined.left[k - 1]:
+            if cones.left[c] > joined.left[k - 1]:
+                joined.left[k - 1] = cones.left[c]
+                joined.left_visible[k - 1] = cones.left_visible[c]
+            if cones.near[c] < joined.near[k - 1]:
+                joined.near[k - 1] = cones.near[c]
+                joined.nearest[k - 1] = cones.first[c]
+            joined.first[k - 1] = min(joined.first[k - 1], cones.first[c])
+            joined.last[k - 1] = max(joined.last[k - 1], cones.last[c])
+            continue
+        joined.right[k], joined.left[k], joined.near[k] = cones.right[c], cones.left[c], cones.near[c]
+        joined.left_visible[k], joined.right_visible[k] = cones.left_visible[c], cones.right_visible[c]
+        joined.nearest[k], joined.first[k], joined.last[k] = cones.first[c], cones.first[c], cones.last[c]
+        k += 1
+    return k
+
+
+@borrowing
+def obstacle_in_the_way(s, goal, m, k, W, params, memory):
+    """The joined cone that holds the heading ``goal`` (the paper's ``a2 < d_u/2 + f_s``: flying
+    that way would pass too close to one of its returns), or -1. A drone already going round
+    something (``remember_side``) needs the goal clear by ``unblock_margin`` before it turns back
+    to it, or it chatters on the cone's boundary. With ``out_of_view_rules``, a goal beyond the
+    edge of the view, past an obstacle that runs out of view on that side, is taken as blocked
+    by it: nothing says the obstacle ends before the goal's bearing."""
+    cones, clusters, beta = W.joined, W.clusters, W.beam_angles
+    nb = beta.shape[0]
+    remembering = params.remember_side and memory.side[s.i] != 0.0
+    hold = math.radians(params.unblock_margin) if remembering else 0.0
+    blocker = -1
+    for q in range(k):
+        if cones.right[q] - hold < goal < cones.left[q] + hold:
+            blocker = q
+    if blocker < 0 and k > 0 and params.out_of_view_rules:
+        top = first_extreme(cones.left, k, 1.0)
+        bottom = first_extreme(cones.right, k, -1.0)
+        if (
+            goal > cones.left[top]
+            and clusters.last[m - 1] == nb - 1
+            and not clusters.left_visible[m - 1]
+            and (goal > beta[nb - 1])
+        ):
+            blocker = top
+        elif (
+            goal < cones.right[bottom] and clusters.first[0] == 0 and not clusters.right_visible[0] and (goal < beta[0])
+        ):
+            blocker = bottom
+    return blocker
+
+
+@borrowing
+def passing_headings(q, k, cones, params):
+    """The headings that pass cone ``q`` on its left and on its right; where a gap narrower than
+    ``gap_middle_below`` separates it from the next cone, through the middle of that gap
+    (Algorithm 4, line 7: "align the UAV to pass through the obstacles")."""
+    left = cones.left[q]
+    right = cones.right[q]
+    gap_width = math.radians(params.gap_middle_below)
+    if q + 1 < k and cones.right[q + 1] - left < gap_width:
+        left = 0.5 * (left + cones.right[q + 1])
+    if q > 0 and right - cones.left[q - 1] < gap_width:
+        right = 0.5 * (right + cones.left[q - 1])
+    return left, right
+
+
+@borrowing
+def tangent_line_side(toward_destination, left, right, W, config):
+    """Algorithm 4, lines 14-16: an obstacle with no visible edge is passed on the side the
+    tangent line to the destination points to, seen from its nearest return. (The nearest return
+    is looked for within ``f_s + d_u/2`` *radians* of the cone: a wide window, kept as it was.)"""
+    margin = config.safe_distance + config.width / 2.0
+    rr, beta = W.course_returns, W.beam_angles
+    b_near = W.clusters.first[0]
+    best = np.inf
+    for b in range(beta.shape[0]):
+        if rr[b] < best and right - margin <= beta[b] <= left + margin:
+            best = rr[b]
+            b_near = b
+    return LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
+
+
+@borrowing
+def runs_out_of_view_on_one_side(q, W):
+    """Whether joined cone ``q``'s obstacle reaches the edge of the field of view on one side only."""
+    return (W.joined.last[q] == W.beam_angles.shape[0] - 1) != (W.joined.first[q] == 0)
+
+
+@borrowing
+def least_deviation_side(goal, left, right, side, commit, params):
+    """Algorithm 4, lines 11-13: pass on the side whose heading deviates least from ``goal``. A
+    side already taken (``side``) is kept unless the other deviates ``side_hysteresis`` less,
+    and not switched at all while ``commit`` (close to an obstacle not wholly in view: a drone
+    that changes its mind halfway ends up in front of the obstacle's middle)."""
+    dev_left = abs(left - goal)
+    dev_right = abs(right - goal)
+    hysteresis = math.radians(params.side_hysteresis)
+    if side == 0.0:
+        return LEFT if dev_left <= dev_right else RIGHT
+    if not commit:
+        if side == LEFT and dev_left > dev_right + hysteresis:
+            return RIGHT
+        if side == RIGHT and dev_right > dev_left + hysteresis:
+            return LEFT
+    return side
+
+
+@borrowing
+def forget_side(s, params, memory):
+    """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked."""
+    if s.t - memory.last_blocked[s.i] > params.side_memory:
+        memory.side[s.i] = 0.0
+
+
+@borrowing
+def course_horizon(s, config, params):
     """How far ahead obstacles matter for the course: the whole sensor range for a drone
-    leading itself; for a follower, the way to its slot plus the collision radius."""
-    if not following:
+    leading itself; for a follower (with ``slot_horizon``), the way to its slot plus R_c."""
+    if not s.following or not params.slot_horizon:
         return np.inf
-    return norm(goal_x - px, goal_y - py) + config.collision_radius
+    return norm(s.goal_x - s.x, s.goal_y - s.y) + config.collision_radius
 
 
 @borrowing
-def limit_to_stopping_distance(i, h, rr, directions, config, params, out_velocity):
+def limit_to_stopping_distance(s, W, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
     first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
     is a corridor a little wider than the safety margin along the current heading and along
     the commanded direction (the drone sweeps between them while it turns); a command leading
-    away from every return is left alone, so a drone that came too close can still leave."""
+    away from every return is left alone, so a drone that came too close can still leave.
+    Off without ``stopping_limit``."""
+    if not params.stopping_limit:
+        return
+    i = s.i
     speed = norm(out_velocity[i, 0], out_velocity[i, 1])
     if speed < 1e-12:
         return
-    direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - h)
+    direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
     margin = config.safe_distance + config.width / 2.0
     half_width = margin + params.corridor_extra
+    rr, directions = W.returns, W.directions
     ahead = min(free_way(rr, directions, 0.0, half_width), free_way(rr, directions, direction, half_width))
     if ahead == np.inf:
         return
@@ -779,253 +918,61 @@ def limit_to_stopping_distance(i, h, rr, directions, config, params, out_velocit
         out_velocity[i, 1] *= limit / speed
 
 
-@borrowing
-def lead_to_destination(i, px, py, dest_x, dest_y, speed_factor, turn, config, out_velocity):
-    """Fly to the destination at cruise speed (scaled), stopping on it, the course turned by
-    ``turn`` rad."""
-    dist = norm(dest_x - px, dest_y - py)
-    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
-    angle = math.atan2(dest_y - py, dest_x - px) + turn
-    out_velocity[i, 0] = speed * math.cos(angle)
-    out_velocity[i, 1] = speed * math.sin(angle)
-
-
-@borrowing
-def collision_aware_formation(
-    i,
-    px,
-    py,
-    h,
-    r,
-    beta,
-    valid,
-    goal,
-    toward_destination,
-    following,
-    leader_speed,
-    lvx,
-    lvy,
-    distance_error,
-    lx,
-    ly,
-    leader_heading,
-    D_obstacle,
-    goal_x,
-    goal_y,
-    config,
-    params,
-    mem,
-    t,
-    W,
-    out_velocity,
-):
-    """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
-    formation toward the side it will be passed on and slow down; the drone's followers follow
-    the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
-    course, D_block, side, _ = choose_course(
-        r,
-        beta,
-        valid,
-        goal,
-        toward_destination,
-        course_horizon(px, py, goal_x, goal_y, following, config),
-        np.bool_(False),  # not a literal: numba would compile choose_course once per literal value
-        config,
-        params,
-        mem,
-        t,
-        W,
-    )
-    if side == 0.0:
-        shift, factor, weight = 0.0, 1.0, 0.0
-    else:
-        shift, factor, weight = determine_new_formation(D_block, side, config, params)
-    if not following:
-        lead_to_destination(i, px, py, goal_x, goal_y, factor, weight * (course - goal), config, out_velocity)
-        return
-    # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
-    slot_x, slot_y = slot_behind(px + lx, py + ly, leader_heading, config.spacing, shift)
-    slot_x, slot_y = head_for(px, py, px + lx, py + ly, slot_x, slot_y, lvx, lvy, params)
-    vx, vy = formation(px, py, slot_x, slot_y, leader_speed, distance_error, config, params)
-    out_velocity[i, 0] = vx
-    out_velocity[i, 1] = vy
-
-
-@borrowing
-def collision_avoidance(
-    i,
-    px,
-    py,
-    h,
-    r,
-    beta,
-    valid,
-    goal,
-    toward_destination,
-    following,
-    leader_speed,
-    distance_error,
-    goal_x,
-    goal_y,
-    config,
-    params,
-    mem,
-    t,
-    W,
-    out_velocity,
-):
-    """Algorithm 4: the obstacle is critically close; the formation is ignored. Take the course
-    of :func:`choose_course` and brake to the free way along it."""
-    course, _, _, _ = choose_course(
-        r,
-        beta,
-        valid,
-        goal,
-        toward_destination,
-        course_horizon(px, py, goal_x, goal_y, following, config),
-        np.bool_(True),  # not a literal: numba would compile choose_course once per literal value
-        config,
-        params,
-        mem,
-        t,
-        W,
-    )
-    if following:
-        speed = leader_speed + params.formation_gain * distance_error
-    else:
-        dist = norm(goal_x - px, goal_y - py)
-        speed = approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
-    speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
-    rr = W.returns
-    ahead = free_way(rr, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
-    margin = config.safe_distance + config.width / 2.0
-    brake = params.brake_share * config.max_accel
-    speed = min(speed, max(params.min_speed, math.sqrt(2.0 * brake * max(0.0, ahead - margin))))
-    out_velocity[i, 0] = speed * math.cos(h + course)
-    out_velocity[i, 1] = speed * math.sin(h + course)
+# --- the kernels -----------------------------------------------------------------------------
 
 
 @njit(cache=True, inline="always")
-def coaware_kernel(
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
-    coaware_kernel_in(new_workspace(beam_angles), t, position, velocity, heading, destination, leader_visible,
-                      leader_position, leader_velocity, leader_heading, ranges, beam_angles, active, config, params,
-                      memory, out_velocity, out_mode, out_following)  # fmt: skip
+def coaware_kernel(obs, params, memory, out):
+    coaware_kernel_in(new_workspace(obs.beam_angles), obs, params, memory, out)
 
 
 @njit(cache=True, inline="always")
-def coaware_kernel_in(
-    W,
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
-    """:func:`coaware_kernel` in the :class:`Workspace` ``W`` (made once per advance() call:
-    making its arrays every step cost 5 % of `paper`'s run time)."""
-    n = position.shape[0]
+def coaware_kernel_in(W, obs, params, memory, out):
+    """:func:`coaware_kernel` in the :class:`~swarmnav.records.CoawareWorkspace` ``W`` (made once
+    per advance() call: making its arrays every step cost 5 % of `paper`'s run time)."""
+    n = obs.position.shape[0]
     # 0 * n: numba would compile _decide_chunk once more for a literal 0
-    _decide_chunk(W, 0 * n, n, t, position, velocity, heading, destination, leader_visible, leader_position,
-                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
-                  out_mode, out_following)  # fmt: skip
+    _decide_chunk(W, 0 * n, n, obs, params, memory, out)
 
 
-@njit(cache=True, parallel=True)
-def coaware_kernel_parallel(
-    chunks,
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
+@njit(cache=True)
+def coaware_kernel_parallel(chunks, obs, params, memory, out):
     """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
+    _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
+                    obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
+                    obs.active, obs.config, params, memory, out)  # fmt: skip
+
+
+# Seventeen parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# record that holds a record (the observations hold the drones' config), so the observations come
+# in field by field and are made into a record again inside the loop.
+@njit(cache=True, parallel=True)
+def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
+                    leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
+                    out):  # fmt: skip
     n = position.shape[0]
     for c in prange(chunks):
-        _decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, t, position, velocity,
-                      heading, destination, leader_visible, leader_position, leader_velocity, leader_heading, ranges,
-                      beam_angles, active, config, params, memory, out_velocity, out_mode, out_following)  # fmt: skip
+        obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
+                           leader_velocity, leader_heading, ranges, beam_angles, active, config)  # fmt: skip
+        decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
 
 
-@njit(cache=True, inline="always")
-def _decide_chunk(W, first, last, t, position, velocity, heading, destination, leader_visible, leader_position,
-                  leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory, out_velocity,
-                  out_mode, out_following):  # fmt: skip
-    """Algorithm 1 for drones ``first`` .. ``last - 1`` in the :class:`Workspace` ``W`` (one per thread)."""
+@borrowing
+def decide_chunk(W, first, last, obs, params, memory, out):
+    """Algorithm 1 for drones ``first`` .. ``last - 1`` in the workspace ``W`` (one per thread)."""
     for i in range(first, last):
-        if not active[i]:
+        if not obs.active[i]:
             continue
-        mode, following = formation_collision_coawareness(
-            i,
-            t,
-            position,
-            velocity,
-            heading,
-            destination,
-            leader_visible,
-            leader_position,
-            leader_velocity,
-            leader_heading,
-            ranges,
-            beam_angles,
-            config,
-            params,
-            memory,
-            W,
-            out_velocity,
-        )
-        out_mode[i] = mode
-        out_following[i] = following
+        mode, following = formation_collision_coawareness(i, obs, params, memory, W, out)
+        out.mode[i] = mode
+        out.following[i] = following
 
 
-@register
+_decide_chunk = inlined_copy(decide_chunk)
+
+
 class Coaware(CompiledController):
-    """The paper's formation/collision co-awareness."""
+    """The paper's formation/collision co-awareness, with our documented extras."""
 
     name = "coaware"
     Params = CoawareParams
@@ -1033,13 +980,17 @@ class Coaware(CompiledController):
     parallel_kernel = coaware_kernel_parallel
     new_scratch = new_workspace
     scratch_kernel = coaware_kernel_in
-    memory_width = TRACKS_FROM + TRACKS * TRACK_FIELDS
 
-    def reset(self, n_drones, config) -> None:
-        super().reset(n_drones, config)
-        self.memory[:, LAST_BLOCKED] = -np.inf
-        self.memory[:, LEADER_HEADING] = np.nan
-        reset_tracks(self.memory, TRACKS_FROM)
+    def new_memory(self, n_drones: int) -> CoawareMemory:
+        return CoawareMemory(
+            side=np.zeros(n_drones),
+            side_time=np.zeros(n_drones),
+            last_blocked=np.full(n_drones, -np.inf),
+            leader_heading=np.full(n_drones, np.nan),
+            mover_beam=np.zeros(n_drones),
+            mover_side=np.zeros(n_drones),
+            tracks=new_tracks(n_drones),
+        )
 
 
 __all__ = ["Coaware", "CoawareParams", "unit"]

@@ -12,7 +12,6 @@ import math
 from numba import njit, prange
 from pydantic import Field
 
-from swarmnav.controllers import register
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import approach_speed, slot_behind, unit
 from swarmnav.geometry import norm
@@ -23,26 +22,18 @@ class DirectParams(ControllerParams):
 
 
 @njit(cache=True, parallel=False)
-def direct_kernel(
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
+def direct_kernel(obs, params, memory, out):
+    """Every active drone straight at its slot, or at its destination when it leads itself."""
+    position, velocity, destination, active, config = (
+        obs.position,
+        obs.velocity,
+        obs.destination,
+        obs.active,
+        obs.config,
+    )
+    leader_visible, leader_position, leader_velocity = obs.leader_visible, obs.leader_position, obs.leader_velocity
+    leader_heading = obs.leader_heading
+    out_velocity, out_mode, out_following = out
     for i in prange(position.shape[0]):
         if not active[i]:
             continue
@@ -74,7 +65,6 @@ def direct_kernel(
             out_following[i] = False
 
 
-@register
 class Direct(CompiledController):
     """Straight to the destination or the slot; no obstacle avoidance."""
 

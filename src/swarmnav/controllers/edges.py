@@ -3,7 +3,8 @@ group returns into obstacles and find their visible edges, merge neighbours whos
 narrow, and turn an obstacle into the cone of headings that would pass too close to it.
 
 All functions work on one drone's returns ``r`` (inf = none) and beam angles ``beta``
-(relative to the heading, rightmost first), as numba kernels.
+(relative to the heading, rightmost first), as numba kernels; the grouping ones on a
+:class:`~swarmnav.records.Scan` and :class:`~swarmnav.records.Groups`.
 """
 
 from __future__ import annotations
@@ -14,22 +15,11 @@ import numpy as np
 from numba import njit
 
 from swarmnav.geometry import borrowing, norm
+from swarmnav.records import Cones, Groups
 
 
 @borrowing
-def detect_edges(
-    r,
-    beta,
-    P,
-    valid,
-    sensor_range,
-    link,
-    collinear_tolerance,
-    g_start,
-    g_end,
-    g_left_visible,
-    g_right_visible,
-):
+def detect_edges(scan, sensor_range, link, collinear_tolerance, groups):
     """Group consecutive returns into obstacles (Algorithm 4, line 2).
 
     Beams ``b`` and ``b + 1`` see the same obstacle when both return and their hit points are
@@ -41,14 +31,15 @@ def detect_edges(
     obstacle, is not visible.
 
     Args:
-        r: returns of one drone, inf for none. beta: beam angles relative to the heading.
-        P: the hits as points relative to the drone, heading along x (:func:`hit_points`).
-        valid: returns to use (False for masked ones).
+        scan: the returns to use (:class:`~swarmnav.records.Scan`: ``valid`` False for masked ones).
+        groups: filled with each group's first and last beam and edge visibility (the left edge
+            is the group's last beam, angles growing counter-clockwise).
 
     Returns:
-        The number of groups; ``g_*`` hold first and last beam and edge visibility (the
-        left edge is the group's last beam, angles growing counter-clockwise).
+        The number of groups.
     """
+    r, valid = scan.r, scan.valid
+    g_start, g_end = groups.first, groups.last
     nb = r.shape[0]
     n = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     b = 0 * nb
@@ -57,7 +48,7 @@ def detect_edges(
             b += 1
             continue
         start = b
-        while b + 1 < nb and valid[b + 1] and _same_surface(r, P, start, b, link, collinear_tolerance):
+        while b + 1 < nb and valid[b + 1] and _same_surface(scan, start, b, link, collinear_tolerance):
             b += 1
         if n < g_start.shape[0]:
             g_start[n] = start
@@ -66,8 +57,8 @@ def detect_edges(
         b += 1
     for g in range(n):
         outward = 1 + 0 * nb  # one specialisation of _edge_visible, not one per literal step
-        g_left_visible[g] = _edge_visible(r, beta, P, valid, g_end[g], g_start[g], outward, sensor_range)
-        g_right_visible[g] = _edge_visible(r, beta, P, valid, g_start[g], g_end[g], -outward, sensor_range)
+        groups.left_visible[g] = _edge_visible(scan, g_end[g], g_start[g], outward, sensor_range)
+        groups.right_visible[g] = _edge_visible(scan, g_start[g], g_end[g], -outward, sensor_range)
     return n
 
 
@@ -86,10 +77,11 @@ def _point(P, b):
 
 
 @borrowing
-def _same_surface(r, P, start, b, link, collinear_tolerance):
+def _same_surface(scan, start, b, link, collinear_tolerance):
     """Whether the hits of beams b and b + 1 lie on one surface: closer together than
     ``link``, or at a range step below ``2 link`` (nothing seen between them), or in line with
     the two hits before or after them (an oblique wall)."""
+    r, P = scan.r, scan.points
     x1, y1 = _point(P, b)
     x2, y2 = _point(P, b + 1)
     if norm(x2 - x1, y2 - y1) < link or abs(r[b + 1] - r[b]) < 2.0 * link:
@@ -119,9 +111,10 @@ def _in_line(P, a, b, c, tolerance):
 
 
 @borrowing
-def _edge_visible(r, beta, P, valid, edge, inner, step, sensor_range):
+def _edge_visible(scan, edge, inner, step, sensor_range):
     """Whether the group's edge at beam ``edge`` (``inner`` is its other end, ``step`` the
     outward direction) is where the obstacle really ends."""
+    r, beta, P, valid = scan
     nxt = edge + step
     if nxt < 0 or nxt >= r.shape[0]:
         return False
@@ -170,40 +163,26 @@ def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
 
 
 @borrowing
-def merge_close_obstacles(
-    r,
-    beta,
-    P,
-    n,
-    g_start,
-    g_end,
-    g_left_visible,
-    g_right_visible,
-    gap_needed,
-    edge_uncertainty,
-    merge_unseen,
-    c_first,
-    c_last,
-    c_left_visible,
-    c_right_visible,
-):
+def merge_close_obstacles(scan, groups, n, gap_needed, edge_uncertainty, merge_unseen, clusters):
     """Apply the gap rule to neighbouring obstacles (Algorithm 4, lines 4-10).
 
-    ``D_fs`` is the distance between the inner edges of two neighbouring obstacles; below
-    ``gap_needed = 2 f_s + d_u`` they become one obstacle, bypassed by its outer edges (θ11,
-    θ22). A true edge lies up to one beam spacing beyond the last return, so ``D_fs`` is
-    measured conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge. With
+    ``D_fs`` is the distance between the inner edges of two neighbouring ``groups``; below
+    ``gap_needed`` they become one obstacle, bypassed by its outer edges (θ11, θ22). A true edge
+    lies up to one beam spacing beyond the last return, so ``D_fs`` may be measured
+    conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge. With
     ``merge_unseen`` a gap whose inner edges were not both seen to end is closed too, unless the
     free beams between them span at least ``gap_needed`` at the obstacles' distance.
 
     Returns:
-        The number of clusters.
+        The number of clusters written into ``clusters``.
     """
+    r, beta, P = scan.r, scan.beta, scan.points
+    c_first, c_last, c_left_visible, c_right_visible = clusters
     m = 0
     for g in range(n):
         if m > 0:
             a = c_last[m - 1]
-            b = g_start[g]
+            b = groups.first[g]
             xa, ya = _point(P, a)
             xb, yb = _point(P, b)
             D_fs = norm(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
@@ -211,16 +190,16 @@ def merge_close_obstacles(
             # hides how wide the gap is, so the two are taken as one obstacle, unless the beams
             # between them, all free to the sensor's range, already leave the gap open where
             # the obstacles are (a hidden surface lies beyond those beams' range)
-            seen = c_left_visible[m - 1] and g_right_visible[g]
+            seen = c_left_visible[m - 1] and groups.right_visible[g]
             free_arc = (beta[b - 1] - beta[a + 1]) * min(r[a], r[b]) if b - a >= 2 else -np.inf
             if D_fs < gap_needed or (merge_unseen and not seen and free_arc < gap_needed):
-                c_last[m - 1] = g_end[g]
-                c_left_visible[m - 1] = g_left_visible[g]
+                c_last[m - 1] = groups.last[g]
+                c_left_visible[m - 1] = groups.left_visible[g]
                 continue
-        c_first[m] = g_start[g]
-        c_last[m] = g_end[g]
-        c_right_visible[m] = g_right_visible[g]
-        c_left_visible[m] = g_left_visible[g]
+        c_first[m] = groups.first[g]
+        c_last[m] = groups.last[g]
+        c_right_visible[m] = groups.right_visible[g]
+        c_left_visible[m] = groups.left_visible[g]
         m += 1
     return m
 
@@ -279,3 +258,17 @@ def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
             hy = r[b] * (directions[1, b] * ch + directions[0, b] * sh) - ly
             if hx * hx + hy * hy < reach * reach:
                 valid[b] = False
+
+
+@njit(cache=True)
+def new_groups(size):
+    """Room for ``size`` obstacles read out of a scan (:class:`~swarmnav.records.Groups`)."""
+    return Groups(np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.bool_),
+                  np.empty(size, np.bool_))  # fmt: skip
+
+
+@njit(cache=True)
+def new_cones(size):
+    """Room for ``size`` cones (:class:`~swarmnav.records.Cones`)."""
+    return Cones(np.empty(size), np.empty(size), np.empty(size), np.empty(size, np.int64), np.empty(size, np.int64),
+                 np.empty(size, np.int64), np.empty(size, np.bool_), np.empty(size, np.bool_))  # fmt: skip

@@ -27,7 +27,6 @@ import numpy as np
 from numba import njit, prange
 from pydantic import Field
 
-from swarmnav.controllers import register
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import approach_speed, slot_behind
 from swarmnav.controllers.edges import (
@@ -36,8 +35,10 @@ from swarmnav.controllers.edges import (
     hit_points,
     mask_leader,
     merge_close_obstacles,
+    new_groups,
 )
 from swarmnav.geometry import beam_directions, norm
+from swarmnav.records import ForcefieldMemory, Scan
 
 MAX_GROUPS = 64
 
@@ -81,23 +82,17 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
     every obstacle while ``engaged`` (both edges of one were seen lately), otherwise only those
     with both edges in view, and any return closer than ``always_within``. Returns the force
     and whether an obstacle with both edges in view was seen."""
-    g_start = np.empty(MAX_GROUPS, np.int64)
-    g_end = np.empty(MAX_GROUPS, np.int64)
-    g_lv = np.empty(MAX_GROUPS, np.bool_)
-    g_rv = np.empty(MAX_GROUPS, np.bool_)
     rr = np.where(valid, r, np.inf)
     P = np.empty((2, rr.shape[0]))
     hit_points(rr, directions, P)
+    scan = Scan(rr, beta, P, valid)
     gap_link = 2.0 * config.safe_distance + config.width
-    n = detect_edges(rr, beta, P, valid, config.sensor_range, gap_link, 0.5, g_start, g_end, g_lv, g_rv)
+    groups = new_groups(MAX_GROUPS)
+    n = detect_edges(scan, config.sensor_range, gap_link, 0.5, groups)
     # merge neighbours closer than merge_distance, whatever the gap between them
-    c_first = np.empty(MAX_GROUPS, np.int64)
-    c_last = np.empty(MAX_GROUPS, np.int64)
-    c_lv = np.empty(MAX_GROUPS, np.bool_)
-    c_rv = np.empty(MAX_GROUPS, np.bool_)
-    m = merge_close_obstacles(
-        rr, beta, P, n, g_start, g_end, g_lv, g_rv, params.merge_distance, 0.0, False, c_first, c_last, c_lv, c_rv
-    )
+    clusters = new_groups(MAX_GROUPS)
+    m = merge_close_obstacles(scan, groups, n, params.merge_distance, 0.0, False, clusters)
+    c_first, c_last, c_lv, c_rv = clusters
     fx = 0.0
     fy = 0.0
     half = config.width / 2.0
@@ -133,26 +128,14 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
 
 
 @njit(cache=True, parallel=False)
-def forcefield_kernel(
-    t,
-    position,
-    velocity,
-    heading,
-    destination,
-    leader_visible,
-    leader_position,
-    leader_velocity,
-    leader_heading,
-    ranges,
-    beam_angles,
-    active,
-    config,
-    params,
-    memory,
-    out_velocity,
-    out_mode,
-    out_following,
-):
+def forcefield_kernel(obs, params, memory, out):
+    """Every active drone's sum of attraction, repulsion and tangential term, saturated."""
+    t, position, velocity, heading, destination = obs.t, obs.position, obs.velocity, obs.heading, obs.destination
+    leader_visible, leader_position, leader_velocity = obs.leader_visible, obs.leader_position, obs.leader_velocity
+    leader_heading, ranges, beam_angles, active, config = (obs.leader_heading, obs.ranges, obs.beam_angles, obs.active,
+                                                           obs.config)  # fmt: skip
+    out_velocity, out_mode, out_following = out
+    engaged_at, tangent_side = memory
     directions = beam_directions(beam_angles)
     for i in prange(position.shape[0]):
         if not active[i]:
@@ -180,10 +163,10 @@ def forcefield_kernel(
             top = config.cruise_speed
         valid = np.empty(ranges.shape[1], np.bool_)
         mask_leader(ranges[i], directions, h, following, lx, ly, config.width / 2.0 + params.leader_mask, valid)
-        engaged = t - memory[i, 0] <= params.engaged_memory
+        engaged = t - engaged_at[i] <= params.engaged_memory
         rx, ry, both_seen = repulsive_field(ranges[i], beam_angles, directions, valid, config, params, engaged)
         if both_seen:
-            memory[i, 0] = t
+            engaged_at[i] = t
         # into the world frame
         c = math.cos(h)
         s = math.sin(h)
@@ -192,13 +175,13 @@ def forcefield_kernel(
         if wx != 0.0 or wy != 0.0:
             # tangential term: the repulsion turned 90° toward the side the goal lay on when the
             # drone met the obstacle; the side is kept until it is clear, so it slides round
-            if memory[i, 1] == 0.0:
-                memory[i, 1] = 1.0 if ax * wy - ay * wx < 0.0 else -1.0
-            side = memory[i, 1]
+            if tangent_side[i] == 0.0:
+                tangent_side[i] = 1.0 if ax * wy - ay * wx < 0.0 else -1.0
+            side = tangent_side[i]
             wx, wy = wx - side * params.k_tangent * wy, wy + side * params.k_tangent * wx
             out_mode[i] = AVOIDANCE
         else:
-            memory[i, 1] = 0.0
+            tangent_side[i] = 0.0
             out_mode[i] = FORMATION if following else SELF_LEAD
         vx = ax + wx
         vy = ay + wy
@@ -211,15 +194,12 @@ def forcefield_kernel(
         out_following[i] = following
 
 
-@register
 class Forcefield(CompiledController):
     """Attraction to the slot, Khatib repulsion from what is sensed, as [9] does."""
 
     name = "forcefield"
     Params = ForcefieldParams
     kernel = forcefield_kernel
-    memory_width = 2  # when both edges of an obstacle were last seen; the tangential side
 
-    def reset(self, n_drones, config) -> None:
-        super().reset(n_drones, config)
-        self.memory[:, 0] = -np.inf
+    def new_memory(self, n_drones: int) -> ForcefieldMemory:
+        return ForcefieldMemory(engaged_at=np.full(n_drones, -np.inf), side=np.zeros(n_drones))

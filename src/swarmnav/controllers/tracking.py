@@ -47,58 +47,56 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from swarmnav.controllers.common import cap_approach
-from swarmnav.geometry import borrowing, norm, wrap_angle
+from swarmnav.geometry import borrowing, borrowing_inline, norm, wrap_angle
+from swarmnav.records import Pose
 
 TRACKS = 4
 LEFT, RIGHT = 1.0, -1.0  # sides to pass on, as in coaware
-# a track's fields in a drone's memory row
+# a track's fields (the last axis of CoawareMemory.tracks)
 TRACK_X, TRACK_Y, TRACK_VX, TRACK_VY, TRACK_SEEN, TRACK_HITS = range(6)
 TRACK_FIELDS = 6
 MAX_BLOBS = 16
 
 
-def reset_tracks(memory: np.ndarray, first_column: int) -> None:
-    """No drone tracks anything yet (``memory`` is the controller's per-drone memory)."""
-    for k in range(TRACKS):
-        base = first_column + k * TRACK_FIELDS
-        memory[:, base : base + TRACK_FIELDS] = 0.0
-        memory[:, base + TRACK_SEEN] = -np.inf
+def new_tracks(n_drones: int) -> np.ndarray:
+    """``(n_drones, TRACKS, TRACK_FIELDS)`` tracks of which none is in use yet."""
+    tracks = np.zeros((n_drones, TRACKS, TRACK_FIELDS))
+    tracks[:, :, TRACK_SEEN] = -np.inf
+    return tracks
 
 
-# small rules about one track, inlined where they are used (no compile of their own)
-track_rule = njit(cache=True, _nrt=False, inline="always")
+# small rules about one track (``track``: its TRACK_FIELDS floats), inlined where they are used
 
 
-@track_rule
-def coasted(mem, base, t):
-    """Where the track at ``mem[base:]`` puts its object at ``t``: it coasts on its velocity."""
-    age = t - mem[base + TRACK_SEEN]
-    return mem[base + TRACK_X] + mem[base + TRACK_VX] * age, mem[base + TRACK_Y] + mem[base + TRACK_VY] * age
+@borrowing_inline
+def coasted(track, t):
+    """Where ``track`` puts its object at ``t``: it coasts on its velocity."""
+    age = t - track[TRACK_SEEN]
+    return track[TRACK_X] + track[TRACK_VX] * age, track[TRACK_Y] + track[TRACK_VY] * age
 
 
-@track_rule
+@borrowing_inline
 def expired(age, config, params):
     """Whether a track last seen ``age`` ago is dropped (``track_gap``, to half a step)."""
     return age > params.track_gap + 0.5 * config.dt
 
 
-@track_rule
-def confirmed(mem, base, params):
-    """Whether the track at ``mem[base:]`` exists and was seen ``track_confirm`` times."""
-    return mem[base + TRACK_SEEN] != -np.inf and mem[base + TRACK_HITS] >= params.track_confirm
+@borrowing_inline
+def confirmed(track, params):
+    """Whether ``track`` exists and was seen ``track_confirm`` times."""
+    return track[TRACK_SEEN] != -np.inf and track[TRACK_HITS] >= params.track_confirm
 
 
 @borrowing
-def find_blobs(px, py, h, r, directions, valid, size, blobs):
+def find_blobs(pose, r, directions, valid, size, blobs):
     """The drone-sized blobs of one scan (see the module's docstring), as world positions (the
-    mean of their hit points) in ``blobs[0]``, ``blobs[1]``; returns how many. ``directions``
-    holds the cos and sin of the beam angles (relative to the heading ``h``)."""
+    mean of their hit points) in ``blobs[0]``, ``blobs[1]``; returns how many. ``pose`` is the
+    drone's (:class:`~swarmnav.records.Pose`); ``directions`` holds the cos and sin of the beam
+    angles (relative to its heading)."""
     nb = r.shape[0]
-    ch = math.cos(h)
-    sh = math.sin(h)
+    px, py, ch, sh = pose
     m = 0 * nb  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     b = 0 * nb
     while b < nb and m < blobs.shape[1]:
@@ -135,9 +133,12 @@ def find_blobs(px, py, h, r, directions, valid, size, blobs):
 
 
 @borrowing
-def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params):
-    """Pair this scan's ``m`` blobs with the drone's tracks, update those, start tracks for the
-    rest and drop tracks not seen for ``track_gap``."""
+def update_tracks(px, py, tracks, blobs, m, taken, t, config, params):
+    """Pair this scan's ``m`` blobs with the drone's ``tracks`` (TRACKS, TRACK_FIELDS), update
+    those, start tracks for the rest and drop tracks not seen for ``track_gap``.
+
+    Nine parameters: the drone's position, its tracks, the scan's blobs, the time and the two
+    parameter tuples are all the filter reads."""
     size = params.mover_size
     for j in range(m):
         taken[j] = False
@@ -147,14 +148,14 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         best_k = -1
         best_j = -1
         for k in range(TRACKS):
-            base = first_column + k * TRACK_FIELDS
-            age = t - mem[base + TRACK_SEEN]
+            track = tracks[k]
+            age = t - track[TRACK_SEEN]
             if age <= 0.0 or expired(age, config, params):
                 continue  # already paired this scan, or no track
-            x, y = coasted(mem, base, t)
+            x, y = coasted(track, t)
             # a new track's velocity is unknown: it may have moved at up to twice max_speed
             # (both drones flying); a tracked one only by what its velocity is off by
-            spread = 2.0 * config.max_speed if mem[base + TRACK_HITS] < 2.0 else config.max_speed / 2.0
+            spread = 2.0 * config.max_speed if track[TRACK_HITS] < 2.0 else config.max_speed / 2.0
             gate = size + spread * age
             for j in range(m):
                 if taken[j]:
@@ -167,10 +168,10 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
         if best_k < 0:
             break
         taken[best_j] = True
-        base = first_column + best_k * TRACK_FIELDS
-        age = t - mem[base + TRACK_SEEN]
-        x, y = coasted(mem, base, t)
-        n = min(mem[base + TRACK_HITS] + 1.0, max(2.0, params.track_memory))
+        track = tracks[best_k]
+        age = t - track[TRACK_SEEN]
+        x, y = coasted(track, t)
+        n = min(track[TRACK_HITS] + 1.0, max(2.0, params.track_memory))
         alpha = 2.0 * (2.0 * n - 1.0) / (n * (n + 1.0))
         beta = 6.0 / (n * (n + 1.0))
         ex = blobs[0, best_j] - x
@@ -186,36 +187,35 @@ def update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
             across = math.copysign(max(0.0, abs(across) - 0.5 * config.width), across)
             ex = along * ux - across * uy
             ey = along * uy + across * ux
-        mem[base + TRACK_X] = x + alpha * ex
-        mem[base + TRACK_Y] = y + alpha * ey
-        mem[base + TRACK_VX] += beta * ex / age
-        mem[base + TRACK_VY] += beta * ey / age
-        mem[base + TRACK_SEEN] = t
-        mem[base + TRACK_HITS] = mem[base + TRACK_HITS] + 1.0
+        track[TRACK_X] = x + alpha * ex
+        track[TRACK_Y] = y + alpha * ey
+        track[TRACK_VX] += beta * ex / age
+        track[TRACK_VY] += beta * ey / age
+        track[TRACK_SEEN] = t
+        track[TRACK_HITS] = track[TRACK_HITS] + 1.0
     # drop what was not seen for too long; start tracks for unpaired blobs in the free slots,
     # or in place of the track seen longest ago
     for k in range(TRACKS):
-        base = first_column + k * TRACK_FIELDS
-        if expired(t - mem[base + TRACK_SEEN], config, params):
-            mem[base + TRACK_SEEN] = -np.inf
+        if expired(t - tracks[k, TRACK_SEEN], config, params):
+            tracks[k, TRACK_SEEN] = -np.inf
     for j in range(m):
         if taken[j]:
             continue
         oldest = -1
         oldest_seen = t
         for k in range(TRACKS):
-            seen = mem[first_column + k * TRACK_FIELDS + TRACK_SEEN]
+            seen = tracks[k, TRACK_SEEN]
             if seen < oldest_seen:
                 oldest, oldest_seen = k, seen
         if oldest < 0:
             break  # every track was seen in this scan
-        base = first_column + oldest * TRACK_FIELDS
-        mem[base + TRACK_X] = blobs[0, j]
-        mem[base + TRACK_Y] = blobs[1, j]
-        mem[base + TRACK_VX] = 0.0
-        mem[base + TRACK_VY] = 0.0
-        mem[base + TRACK_SEEN] = t
-        mem[base + TRACK_HITS] = 1.0
+        track = tracks[oldest]
+        track[TRACK_X] = blobs[0, j]
+        track[TRACK_Y] = blobs[1, j]
+        track[TRACK_VX] = 0.0
+        track[TRACK_VY] = 0.0
+        track[TRACK_SEEN] = t
+        track[TRACK_HITS] = 1.0
 
 
 @borrowing
@@ -237,52 +237,53 @@ def add_return(scan, valid, beta, h, ex, ey):
 
 
 @borrowing
-def track_movers(
-    px, py, h, vx, vy, r, beta, directions, valid, config, params, mem, first_column, t, scan, blobs, taken
-):
-    """Update the drone's tracks from this scan (``r``, ``valid``) and write ``scan``: a copy of
-    ``r`` with the returns of moving tracks added (``valid`` marks them); see the module's
-    docstring. The tracks live in ``mem[first_column:]``.
+def track_movers(s, r, W, tracks, config, params):
+    """Update drone ``s.i``'s ``tracks`` from this scan (``r``, ``W.valid``) and write ``W.scan``:
+    a copy of ``r`` with the returns of moving tracks added (``W.valid`` marks them); see the
+    module's docstring. ``s`` is the drone's :class:`~swarmnav.controllers.coaware.Situation`,
+    ``W`` its :class:`~swarmnav.records.CoawareWorkspace`.
 
     Returns:
         (beam, side): the beam of the most urgent mover's predicted return (-1: none) and the side
         to pass it on, 1.0 left or -1.0 right.
     """
+    scan, valid, beta = W.scan, W.valid, W.beam_angles
     nb = r.shape[0]
+    px, py, h, t = s.x, s.y, s.heading, s.t
     any_return = False
     for b in range(nb):
         scan[b] = r[b]
         any_return = any_return or valid[b]
     urgent_beam = -1 + 0 * nb
     urgent_side = 0.0
-    if params.predict_horizon <= 0.0:
+    if not params.track_movers or params.predict_horizon <= 0.0:
         return urgent_beam, urgent_side
     if not any_return:
         tracking = False
         for k in range(TRACKS):
-            tracking = tracking or mem[first_column + k * TRACK_FIELDS + TRACK_SEEN] != -np.inf
+            tracking = tracking or tracks[k, TRACK_SEEN] != -np.inf
         if not tracking:
             return urgent_beam, urgent_side  # nothing seen, nothing followed (most scans in the open)
-    m = find_blobs(px, py, h, r, directions, valid, params.mover_size, blobs)
-    update_tracks(px, py, mem, first_column, blobs, m, taken, t, config, params)
+    m = find_blobs(Pose(px, py, math.cos(h), math.sin(h)), r, W.directions, valid, params.mover_size, W.blobs)
+    update_tracks(px, py, tracks, W.blobs, m, W.blob_taken, t, config, params)
     margin = config.safe_distance + config.width / 2.0
     urgent_tau = np.inf
     for k in range(TRACKS):
-        base = first_column + k * TRACK_FIELDS
-        if not confirmed(mem, base, params):
+        track = tracks[k]
+        if not confirmed(track, params):
             continue
-        ox = mem[base + TRACK_VX]
-        oy = mem[base + TRACK_VY]
+        ox = track[TRACK_VX]
+        oy = track[TRACK_VY]
         speed = norm(ox, oy)
         if speed < params.moving_speed or speed > 2.0 * config.max_speed:
             continue
-        x, y = coasted(mem, base, t)
+        x, y = coasted(track, t)
         rx = x - px
         ry = y - py
-        if t > mem[base + TRACK_SEEN]:
+        if t > track[TRACK_SEEN]:
             add_return(scan, valid, beta, h, rx, ry)  # between beams this scan: still there
-        wx = ox - vx
-        wy = oy - vy
+        wx = ox - s.vx
+        wy = oy - s.vy
         w2 = wx * wx + wy * wy
         tau = -(rx * wx + ry * wy) / w2 if w2 > 1e-9 else 0.0
         if tau <= 0.0 or tau > params.predict_horizon:
@@ -302,20 +303,22 @@ def track_movers(
 
 
 @borrowing
-def keep_off_tracks(i, px, py, mem, first_column, t, config, params, out_velocity):
+def keep_off_tracks(i, px, py, t, tracks, config, params, out_velocity):
     """The stopping-distance rule takes every return for standing still; a drone coming the
     other way closes faster than that. Cap drone ``i``'s speed of approach to every confirmed
-    track (relative to its velocity) so that it could brake to a stop ``leader_gap`` from it,
-    as a follower does toward its leader (0: off)."""
-    if params.leader_gap <= 0.0 or not params.keep_off_tracks:
+    track of its ``tracks`` (relative to the track's velocity) so that it could brake to a stop
+    ``track_keepout`` from it, as a follower does toward its leader (``keep_off_tracks`` off, or
+    ``track_keepout`` 0: not at all)."""
+    if not params.keep_off_tracks or params.track_keepout <= 0.0:
         return
     for k in range(TRACKS):
-        base = first_column + k * TRACK_FIELDS
-        if not confirmed(mem, base, params):
+        track = tracks[k]
+        if not confirmed(track, params):
             continue
-        ox = mem[base + TRACK_VX]
-        oy = mem[base + TRACK_VY]
+        ox = track[TRACK_VX]
+        oy = track[TRACK_VY]
         if params.keep_off_movers_only and ox * ox + oy * oy < params.moving_speed * params.moving_speed:
             continue
-        x, y = coasted(mem, base, t)
-        cap_approach(i, x - px, y - py, ox, oy, params.leader_gap, params.brake_share * config.max_accel, out_velocity)
+        x, y = coasted(track, t)
+        cap_approach(i, x - px, y - py, ox, oy, params.track_keepout, params.brake_share * config.max_accel,
+                     out_velocity)  # fmt: skip

@@ -6,7 +6,6 @@ validated :class:`~swarmnav.scenarios.model.Scenario`. Every problem becomes one
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
@@ -15,15 +14,8 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from swarmnav.errors import ScenarioError, format_validation_error, kind_of
 from swarmnav.scenarios.model import Scenario
-
-
-class ScenarioError(ValueError):
-    """A scenario (or the file holding it) is unusable. ``problems`` holds one line each."""
-
-    def __init__(self, problems: Iterable[str]) -> None:
-        self.problems = list(problems)
-        super().__init__("\n".join(self.problems))
 
 
 def builtin_names() -> list[str]:
@@ -71,7 +63,7 @@ def read_raw(path_or_name: str | Path) -> dict[str, Any]:
     if data is None:
         raise ScenarioError([f"{where}: empty file, expected a scenario mapping"])
     if not isinstance(data, dict):
-        raise ScenarioError([f"{where}: expected a mapping of scenario keys, got {_kind(data)}"])
+        raise ScenarioError([f"{where}: expected a mapping of scenario keys, got {kind_of(data)}"])
     return data
 
 
@@ -119,7 +111,7 @@ def _set_path(node: Any, parts: list[str], value: Any) -> None:
                     node[part] = {}
                 node = node[part]
         else:
-            raise TypeError(f"cannot set {part!r} inside a {_kind(node)}")
+            raise TypeError(f"cannot set {part!r} inside a {kind_of(node)}")
 
 
 def validate(data: Mapping[str, Any]) -> Scenario:
@@ -153,92 +145,12 @@ def load_scenario(path_or_name: str | Path | Scenario, overrides: Iterable[str] 
     return validate(apply_overrides(data, overrides))
 
 
-def format_location(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "(scenario)"
-
-
-def format_validation_error(exc: ValidationError) -> list[str]:
-    """One ``field: what is wrong`` line per pydantic error, in words a user can act on."""
-    lines = []
-    for err in exc.errors(include_url=False):
-        loc = tuple(p for p in err["loc"] if p not in _UNION_TAGS)
-        message = _describe(err)
-        sub, sep, rest = message.partition(": ")
-        if err["type"] == "value_error" and sep and sub.isidentifier():
-            loc, message = (*loc, sub), rest
-        lines.append(f"{format_location(loc)}: {message}")
-    return sorted(set(lines), key=lines.index)
-
-
-# pydantic names the branch of a union or an Annotated constraint in the location; drop those.
-_UNION_TAGS = {
-    "tuple[float, float]",
-    "list[tuple[float, float]]",
-    "constrained-int",
-    "function-after[_exactly_one_shape(), Obstacle]",
-}
-
-
-def _describe(err: Mapping[str, Any]) -> str:
-    kind = err["type"]
-    ctx = err.get("ctx") or {}
-    got = err.get("input")
-    shown = _show(got)
-    if kind == "greater_than":
-        return f"must be > {_num(ctx['gt'])}, got {shown}"
-    if kind == "greater_than_equal":
-        return f"must be >= {_num(ctx['ge'])}, got {shown}"
-    if kind == "less_than_equal":
-        return f"must be <= {_num(ctx['le'])}, got {shown}"
-    if kind == "less_than":
-        return f"must be < {_num(ctx['lt'])}, got {shown}"
-    if kind == "finite_number":
-        return f"must be a finite number, got {shown}"
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "missing":
-        return "required"
-    if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
-        return f"must be a number, got {shown}"
-    if kind == "literal_error":
-        return f"must be one of {ctx.get('expected')}, got {shown}"
-    if kind in ("tuple_type", "list_type"):
-        return f"must be a list, got {shown}"
-    if kind == "too_short":
-        return f"needs at least {ctx.get('min_length')} items, got {shown}"
-    if kind in ("too_long",):
-        return f"needs exactly {ctx.get('max_length')} items, got {shown}"
-    if kind == "model_type" or kind == "dict_type":
-        return f"must be a mapping, got {shown}"
-    if kind == "string_type":
-        return f"must be a string, got {shown}"
-    if kind == "value_error":
-        return str(ctx.get("error", err["msg"]))
-    return f"{err['msg']}, got {shown}"
-
-
-def _num(value: Any) -> str:
-    return f"{value:g}" if isinstance(value, float) else str(value)
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    text = repr(value) if isinstance(value, str) else str(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _kind(value: Any) -> str:
-    return {
-        list: "a list",
-        str: "a string",
-        int: "a number",
-        float: "a number",
-        bool: "a boolean",
-    }.get(type(value), type(value).__name__)
+__all__ = [
+    "ScenarioError",
+    "apply_overrides",
+    "builtin_names",
+    "format_validation_error",
+    "load_scenario",
+    "read_raw",
+    "validate",
+]

@@ -1,0 +1,26 @@
+"""The integer codes the kernels use, and their names: controller modes, drone statuses, fault
+kinds and event kinds. The names are what users see (``trajectory.parquet``'s ``mode``,
+``events.jsonl``); a new code goes at the end of its list, so that codes already written stay."""
+
+from __future__ import annotations
+
+MODES: tuple[str, ...] = (
+    "cruise",  # a follower within tolerance of its slot: keeps the leader's velocity
+    "formation",  # Algorithm 2: steering to the slot behind the leader
+    "collision_aware",  # Algorithm 3: obstacle sensed, slot shifted away from it
+    "avoidance",  # Algorithm 4: obstacle within the collision radius, formation ignored
+    "self_lead",  # leading itself to the destination (drone 1, or the fail-safe)
+    "lost",  # set by the engine: the drone is gone
+    "stuck",  # set by the engine: the drone stopped and became an obstacle
+    "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
+)
+CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE = range(len(MODES))
+
+# a drone's status
+ACTIVE, LOST, STUCK = range(3)
+
+FAULT_KINDS: tuple[str, ...] = ("lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck")
+F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT_KINDS))
+
+# event kinds (events.encode writes each)
+EV_MODE, EV_FAULT, EV_OBSTACLE_COLLISION, EV_DRONE_COLLISION, EV_ARRIVAL, EV_LEADER, EV_FAULT_END = range(7)
