@@ -41,8 +41,8 @@ def test_turn_rate_is_limited_and_reversal_stops_first():
 
 
 def test_hover_power_and_energy():
-    # at V = 0: P0 + Pi (SPEC 6)
-    assert propulsion_power(0.0, 79.86, 88.63, 120, 4.03, 0.6, 1.225, 0.05, 0.503) == pytest.approx(79.86 + 88.63)
+    # at V = 0: P0 + Pi (docs/energy.md)
+    assert propulsion_power(0.0, DroneParams.from_spec(DroneSpec())) == pytest.approx(79.86 + 88.63)
     _, _, _, _, energy, _ = step((0.0, 0.0), steps=20)
     assert energy == pytest.approx((79.86 + 88.63) * 1.0)
 

@@ -1,4 +1,4 @@
-"""The run contract (SPEC §3), determinism, the built-ins, plug-in controllers, and how runs end."""
+"""The run contract (docs/outputs.md), determinism, the built-ins, plug-in controllers, and how runs end."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""Collision counting and every SPEC §3 metric on constructed trajectories."""
+"""Collision counting and every metric of docs/outputs.md on constructed trajectories."""
 
 import numpy as np
 import pytest

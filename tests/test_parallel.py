@@ -31,10 +31,10 @@ def fleet_state():
     captured = []
     real = engine.advance
 
-    def spy(split, first, last, system, state, control, output):
+    def spy(split, first, last, system, state, control, output, scratch):
         if first > 0 and not captured:
             captured.append(copy.deepcopy((system, state, control)))
-        return real(split, first, last, system, state, control, output)
+        return real(split, first, last, system, state, control, output, scratch)
 
     scn = swarmnav.load_scenario("fleet", [f"swarm.count={N}", "obstacle_field.count=300", "duration=20"])
     with pytest.MonkeyPatch.context() as patch:

@@ -1,4 +1,4 @@
-"""Validation: every bad-input kind of SPEC §2 fails with a message naming its field."""
+"""Validation: every bad-input kind of docs/scenario-format.md fails with a message naming its field."""
 
 import subprocess
 import sys

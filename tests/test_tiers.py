@@ -34,7 +34,10 @@ def test_interpreted_run_writes_what_the_compiled_run_writes(tmp_path):
     compiled = cli(*common, "--jit", "always", "--out", str(tmp_path / "b"))
     assert interpreted.returncode == 0, interpreted.stderr
     assert compiled.returncode == 0, compiled.stderr
-    assert "interpreted" in interpreted.stdout and "interpreted" not in compiled.stdout
+    # the summary's own row says which tier ran (not the output path, which may hold any word)
+    rows = [[line for line in done.stdout.splitlines() if "execution" in line] for done in (interpreted, compiled)]
+    assert len(rows[0]) == 1 and "interpreted" in rows[0][0]
+    assert len(rows[1]) == 1 and "compiled" in rows[1][0] and "interpreted" not in rows[1][0]
     a, b = tmp_path / "a", tmp_path / "b"
     assert pq.read_table(a / "trajectory.parquet").equals(pq.read_table(b / "trajectory.parquet"))
     assert (a / "events.jsonl").read_bytes() == (b / "events.jsonl").read_bytes()

@@ -1,21 +1,26 @@
-"""The ``swarmnav`` command line (SPEC §1). Exit status: 0 success, 2 bad input, 1 internal
-error; a run stopped by a controller error exits 1, one interrupted by Ctrl-C exits 130, both
-after writing what they had."""
+"""The ``swarmnav`` command line (docs/commands.md). Exit status: 0 success, 2 bad input (a usage
+error, a scenario that does not validate, an unknown name, an output folder that cannot be
+made), 1 internal error; a run stopped by a controller error exits 1, one interrupted by Ctrl-C
+exits 130, both after writing what they had."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+import yaml
 from rich.table import Table
 
-from swarmnav.scenarios.load import ScenarioError, builtin_names, load_scenario, read_raw, validate
+from swarmnav.console import Progress, err, out, print_errors, stage
+from swarmnav.errors import ScenarioError
+from swarmnav.scenarios.load import builtin_names, load_scenario, read_raw, validate
 from swarmnav.world import WorldError
 
 app = typer.Typer(
@@ -23,13 +28,22 @@ app = typer.Typer(
     no_args_is_help=True,
     help="Simulate drone swarms that keep a formation and avoid collisions, and measure them.",
 )
-out = Console()
-err = Console(stderr=True)
 
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", help="override a scenario field: KEY=VALUE, VALUE read as YAML"),
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="override a scenario field by its dotted path, VALUE read as YAML "
+        "(--set swarm.count=12 --set 'destination=[600, 100]'); repeat it for several",
+    ),
 ]
+
+
+def _controller_help(prefix: str) -> str:
+    from swarmnav.controllers import controller_names
+
+    return f"{prefix}; one of {', '.join(controller_names())}"
 
 
 class BadInput(Exception):
@@ -39,9 +53,27 @@ class BadInput(Exception):
         self.lines = lines
 
 
+def _version(value: bool) -> None:
+    if value:
+        from swarmnav import __version__
+
+        out.print(f"swarmnav {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version and exit")
+    ] = False,
+) -> None:
+    """Simulate drone swarms that keep a formation and avoid collisions, and measure them."""
+
+
 def _check_out(directory: Path) -> Path:
     """Refuse an output folder that cannot be made or written, before anything runs (a run that
-    only fails when it saves has been lost); returns it."""
+    only fails when it saves has been lost); returns it. Nothing is created: a trial folder is
+    made and removed in the nearest folder that exists."""
     existing = directory
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
@@ -49,9 +81,37 @@ def _check_out(directory: Path) -> Path:
         raise BadInput([f"--out: {directory} exists and is not a folder"])
     if not existing.is_dir():
         raise BadInput([f"--out: {existing} is a file, so {directory} cannot be made"])
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise BadInput([f"--out: no permission to write in {existing}"])
+    try:
+        os.rmdir(tempfile.mkdtemp(dir=existing, prefix=".swarmnav-check-"))
+    except OSError as exc:
+        raise BadInput([f"--out: {directory} cannot be made: cannot write in {existing} ({exc.strerror})"]) from None
     return directory
+
+
+def _check_replace(directory: Path, scenario_yaml: str, overwrite: bool) -> None:
+    """Refuse to replace a run of another scenario, controller or seed in ``directory`` unless
+    ``--overwrite`` (the same run again is replaced: it gives the same files)."""
+    old = directory / "scenario.yaml"
+    if overwrite or not old.is_file():
+        return
+    if old.read_text() != scenario_yaml:
+        raise BadInput(
+            [
+                f"--out: {directory} holds another run (its scenario.yaml differs); "
+                "pass --overwrite to replace it, or give another --out"
+            ]
+        )
+
+
+def default_run_folder(scenario: str, controller: str, seed: int, overrides: list[str] | None) -> Path:
+    """``runs/<scenario>-<controller>-<seed>``, and with ``--set`` overrides a short digest of
+    them (``runs/fleet-coaware-1-set-3f9a2c1b``), so that differently sized runs do not land in
+    one folder."""
+    name = f"{scenario}-{controller}-{seed}"
+    if overrides:
+        digest = hashlib.sha256("\n".join(overrides).encode()).hexdigest()[:8]
+        name += f"-set-{digest}"
+    return Path("runs") / name
 
 
 def _load(scenario: str, overrides: list[str] | None):
@@ -61,38 +121,7 @@ def _load(scenario: str, overrides: list[str] | None):
         raise BadInput([f"{scenario}: " + p if not p.startswith(str(scenario)) else p for p in exc.problems]) from None
 
 
-class LazyProgress:
-    """A progress bar that only appears once a run has taken more than ``delay`` seconds."""
-
-    def __init__(self, label: str, delay: float = 2.0) -> None:
-        self.label = label
-        self.delay = delay
-        self.start = time.perf_counter()
-        self.bar: Progress | None = None
-        self.task = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if self.bar is None:
-            if time.perf_counter() - self.start < self.delay or not err.is_terminal:
-                return
-            self.bar = Progress(
-                TextColumn(self.label),
-                BarColumn(),
-                TextColumn("{task.completed}/{task.total} steps"),
-                TimeRemainingColumn(),
-                console=err,
-                transient=True,
-            )
-            self.bar.start()
-            self.task = self.bar.add_task(self.label, total=total)
-        self.bar.update(self.task, completed=done)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.stop()
-
-
-def _summary(metrics: dict, directory: Path) -> Table:
+def _summary(metrics: dict) -> Table:
     table = Table(
         title=f"{metrics['scenario']} · {metrics['controller']} · seed {metrics['seed']}",
         show_header=False,
@@ -107,6 +136,7 @@ def _summary(metrics: dict, directory: Path) -> Table:
             return f"{value:.3g}{unit}"
         return f"{value}{unit}"
 
+    interpreted = metrics.get("execution") == "interpreted"
     rows = [
         ("status", metrics["status"]),
         (
@@ -123,16 +153,12 @@ def _summary(metrics: dict, directory: Path) -> Table:
         ("formation time", fmt(metrics["formation_time_s"], " s")),
         ("formation kept", fmt(metrics["formation_kept_fraction"])),
         ("energy", fmt(metrics["energy_J"] / 1000.0, " kJ")),
-        (
-            "steps (wall time)",
-            f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s"
-            + (", interpreted)" if metrics.get("execution") == "interpreted" else ")"),
-        ),
+        ("steps (wall time)", f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s)"),
+        ("execution", "interpreted (kernels still compiling)" if interpreted else "compiled"),
         (
             "decision mean / p99",
             f"{fmt(metrics['decision_us_mean'])} / {fmt(metrics['decision_us_p99'])} µs",
         ),
-        ("outputs", str(directory)),
     ]
     if "error" in metrics:
         rows.insert(1, ("error", metrics["error"]))
@@ -144,11 +170,17 @@ def _summary(metrics: dict, directory: Path) -> Table:
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
-    controller: Annotated[str | None, typer.Option(help="controller name (default: the scenario's)")] = None,
+    controller: Annotated[
+        str | None, typer.Option(help=_controller_help("the controller (default: the scenario's)"))
+    ] = None,
     seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
-    out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
+    out_dir: Annotated[
+        Path | None,
+        typer.Option("--out", help="output folder (default: runs/<scenario>-<controller>-<seed>[-set-<digest>])"),
+    ] = None,
     set_: SetOption = None,
     record_every: Annotated[int | None, typer.Option(min=1, help="record every N steps")] = None,
+    overwrite: Annotated[bool, typer.Option(help="replace a run of another scenario already in --out")] = False,
     jit: Annotated[
         str,
         typer.Option(
@@ -161,6 +193,7 @@ def run(
     """Simulate one scenario and write metrics.json, trajectory.parquet, scenario.yaml, events.jsonl."""
     from swarmnav.controllers import make_controller
     from swarmnav.engine import Simulation
+    from swarmnav.result import scenario_text
     from swarmnav.tiers import JIT_MODES
 
     if jit not in JIT_MODES:
@@ -175,39 +208,45 @@ def run(
             [p.replace("controller.name", "--controller") if controller else p for p in exc.problems]
         ) from None
     run_seed = scn.seed if seed is None else seed
-    directory = _check_out(out_dir or Path("runs") / f"{scn.name}-{name}-{run_seed}")
+    directory = _check_out(out_dir or default_run_folder(scn.name, name, run_seed, set_))
+    ran = scn.model_copy(update={"seed": run_seed}, deep=True)
+    ran.controller = type(ran.controller)(name=name, params=ctrl.params.model_dump(mode="json"))
+    _check_replace(directory, scenario_text(ran), overwrite)
     metrics = _run_interpreted(scn, name, ctrl.params.model_dump(mode="json"), run_seed, record_every, jit, directory)
     if metrics is None:
-        from swarmnav import tiers
+        from swarmnav.jitcache import will_compile
 
-        if tiers.will_compile(name, scn.swarm.count):
-            err.print(f"[dim]compiling the {name} kernels first (once per machine, about a minute)[/dim]")
-        progress = LazyProgress(f"{scn.name} · {name}")
+        if will_compile(name, scn.swarm.count):
+            stage(f"compiling the {name} kernels first (once per machine, about a minute)")
+        progress = Progress(f"{scn.name} · {name}", scn.steps, "steps")
         try:
-            result = Simulation(scn, ctrl, run_seed, record_every).run(progress)
+            result = Simulation(scn, ctrl, run_seed, record_every).run(progress.update)
         except WorldError as exc:
             raise BadInput([str(exc)]) from None
         finally:
-            progress.close()
+            progress.finish(_ended_early(progress, scn))
         result.save(directory)
         metrics = result.metrics
-    out.print(_summary(metrics, directory))
+    out.print(_summary(metrics))
+    out.print(f"outputs: {directory}", highlight=False, soft_wrap=True)
     if metrics["status"] == "interrupted":
         err.print("[yellow]interrupted: the outputs hold what ran until then[/yellow]")
         raise typer.Exit(130)
     if metrics["status"] == "error":
-        err.print(f"[red]error:[/red] {metrics.get('error')}")
+        print_errors([str(metrics.get("error"))])
         raise typer.Exit(1)
+
+
+def _ended_early(progress: Progress, scn) -> str:
+    if 0 < progress.done < scn.steps:
+        return f"ended at step {progress.done:,} of at most {scn.steps:,}: every live drone arrived, or it stopped"
+    return ""
 
 
 def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every: int | None, jit: str,
                      directory: Path) -> dict | None:  # fmt: skip
     """Run interpreted into ``directory`` if ``--jit`` says so (see :mod:`swarmnav.tiers`) and
     return its metrics; None if the run is left to the caller to run compiled."""
-    import json
-
-    import yaml
-
     from swarmnav import tiers
 
     if not tiers.wants_interpreted(jit, controller, scn.swarm.count, scn.steps):
@@ -216,15 +255,16 @@ def _run_interpreted(scn, controller: str, params: dict, seed: int, record_every
     if jit == "auto":
         started = tiers.start_compiling(text, controller, params, scn.swarm.count)
         what = "compiling" if started is not None else "an earlier run is still compiling"
-        err.print(
-            f"[dim]{what} the {controller} kernels in the background (once, about a minute); "
-            "this run is interpreted meanwhile, with the same results[/dim]"
+        stage(
+            f"{what} the {controller} kernels in the background (once per machine, about a minute); "
+            "this run is interpreted meanwhile, with the same results"
         )
     folder = directory.parent / f".{directory.name}.interpreting-{os.getpid()}"
     child = tiers.start_interpreted(folder, text, controller, params, seed, record_every)
     code = tiers.race(child, controller if jit == "auto" else None, scn.swarm.count)
     if code is None:
         tiers.discard(folder)
+        stage(f"the {controller} kernels are compiled: the run goes on compiled")
         return None  # the compiled code arrived first
     if code != 0 or not (folder / "metrics.json").exists():
         tiers.discard(folder)
@@ -248,6 +288,14 @@ def scenarios() -> None:
     out.print(table)
 
 
+def _obstacles_in_words(scn) -> str:
+    words = f"{len(scn.obstacles)} obstacle{'s' if len(scn.obstacles) != 1 else ''}"
+    field = scn.obstacle_field
+    if field is not None and field.count:
+        words += f" and a field of {field.count} random circles"
+    return words
+
+
 @app.command(name="validate")
 def validate_command(
     file: Annotated[str, typer.Argument(help="scenario YAML file (or built-in name)")],
@@ -263,7 +311,7 @@ def validate_command(
         build_world(scn, scn.seed)
     except WorldError as exc:
         raise BadInput([f"{file}: {exc}"]) from None
-    out.print(f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {len(scn.obstacles)} obstacles)")
+    out.print(f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {_obstacles_in_words(scn)})")
 
 
 @app.command()
@@ -283,13 +331,31 @@ def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")
 
 
 def _comparison_console(rows, controllers, title: str) -> Table:
-    table = Table(title=title)
+    table = Table(title=title, caption="mean ± 95 % confidence half-width over seeds (Student's t)")
     table.add_column("measure")
     table.add_column("unit")
     for c in controllers:
         table.add_column(c, justify="right")
     for row in rows:
         table.add_row(str(row["measure"]), str(row["unit"]), *[row[c].text() for c in controllers])
+    return table
+
+
+def _table2_console(rows, controllers) -> Table:
+    table = Table(title="Table 2: σ1 and σ2 (m)", caption="ours: mean ± standard deviation over seeds")
+    table.add_column("UAV")
+    table.add_column("paper σ1", justify="right")
+    table.add_column("paper σ2", justify="right")
+    for c in controllers:
+        table.add_column(f"{c} σ1", justify="right")
+        table.add_column(f"{c} σ2", justify="right")
+    from swarmnav.experiments import table2_cell
+
+    for row in rows:
+        cells = [str(row["drone"]), f"{row['paper_sigma1']:.2f}", f"{row['paper_sigma2']:.2f}"]
+        for c in controllers:
+            cells += [table2_cell(row, c, "sigma1"), table2_cell(row, c, "sigma2")]
+        table.add_row(*cells)
     return table
 
 
@@ -304,24 +370,34 @@ def _check_controllers(names: list[str]) -> None:
         )
 
 
+def _batch(scn, names: list[str], seeds: list[int], workers: int | None, label: str):
+    from swarmnav.experiments import run_batch
+
+    runs = len(names) * len(seeds)
+    stage(f"{label}: {len(names)} controller{'s' * (len(names) > 1)} × {len(seeds)} seeds, {runs} runs")
+    with Progress(label, runs, "runs", delay=0.0) as progress:
+        return run_batch(scn, names, seeds, workers, progress=progress.update)
+
+
 @app.command()
 def compare(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
-    controllers: Annotated[str, typer.Option(help="comma-separated controller names")] = "coaware,forcefield",
+    controllers: Annotated[str, typer.Option(help=_controller_help("comma-separated controller names"))] = (
+        "coaware,forcefield"
+    ),
     seeds: Annotated[int, typer.Option(min=1, help="number of seeds (0 .. K-1)")] = 10,
     out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     set_: SetOption = None,
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
 ) -> None:
     """Run each controller on the same seeds; print and write compare.csv and compare.md."""
-    from swarmnav.experiments import comparison_table, run_batch, write_comparison
+    from swarmnav.experiments import comparison_table, write_comparison
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
     _check_controllers(names)
     scn = _load(scenario, set_)
     directory = _check_out(out_dir or Path("runs") / f"compare-{scn.name}")
-    with err.status(f"running {len(names)} controllers × {seeds} seeds"):
-        results = run_batch(scn, names, list(range(seeds)), workers)
+    results = _batch(scn, names, list(range(seeds)), workers, f"compare {scn.name}")
     rows = comparison_table(results)
     paths = write_comparison(rows, names, directory, "compare")
     out.print(_comparison_console(rows, names, f"{scn.name}: {', '.join(names)} on seeds 0..{seeds - 1}"))
@@ -340,7 +416,6 @@ def paper(
         comparison_table,
         paper_figures,
         paper_report,
-        run_batch,
         table2,
         write_comparison,
         write_table2,
@@ -350,9 +425,9 @@ def paper(
     _check_out(out_dir)
     names = ["coaware", "forcefield"]
     t0 = time.perf_counter()
-    with err.status(f"running the paper scenario: {len(names)} controllers × {seeds} seeds"):
-        results = run_batch(scn, names, list(range(seeds)), workers)
+    results = _batch(scn, names, list(range(seeds)), workers, "paper")
     out_dir.mkdir(parents=True, exist_ok=True)
+    stage("writing the tables, figures and report")
     rows2 = table2(results)
     comparison = comparison_table(results)
     paths = write_table2(rows2, names, out_dir) + write_comparison(comparison, names, out_dir, "compare")
@@ -360,7 +435,7 @@ def paper(
     report = out_dir / "report.md"
     report.write_text(paper_report(results, rows2, comparison))
     paths.append(report)
-    out.print((out_dir / "table2.md").read_text())
+    out.print(_table2_console(rows2, names))
     out.print(_comparison_console(comparison, names, f"paper: {', '.join(names)} on seeds 0..{seeds - 1}"))
     for path in paths:
         out.print(f"wrote {path}")
@@ -371,20 +446,19 @@ def paper(
 def stress(
     trials: Annotated[int, typer.Option(min=1, help="number of random worlds")] = 50,
     noise: Annotated[float, typer.Option(min=0.0, help="range-sensor noise_std, m")] = 0.0,
-    controller: Annotated[str, typer.Option(help="controller name")] = "coaware",
+    controller: Annotated[str, typer.Option(help=_controller_help("the controller"))] = "coaware",
     first_seed: Annotated[int, typer.Option(help="seed of the first world")] = 0,
     out_dir: Annotated[Path, typer.Option("--out", help="where failing worlds are written")] = Path("runs/stress"),
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
 ) -> None:
     """Run random worlds in parallel and summarise; failing worlds are written out to replay."""
-    import json
-
     from swarmnav.stress import run_stress
 
     _check_controllers([controller])
     _check_out(out_dir)
-    with err.status(f"{trials} random worlds with {controller}"):
-        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir)
+    stage(f"stress: {trials} random worlds with {controller}")
+    with Progress("stress", trials, "worlds", delay=0.0) as progress:
+        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir, progress=progress.update)
     table = Table(title=f"stress: {controller}, noise_std {noise:g}, {trials} worlds", show_header=False)
     for key, value in summary.items():
         table.add_row(key, json.dumps(value) if isinstance(value, list) else str(value))
@@ -395,25 +469,27 @@ def stress(
         out.print(f"failing worlds written to {out_dir / 'failing'}; replay one with swarmnav run <file>")
 
 
+def _usage_error(exc: BaseException) -> bool:
+    """Whether ``exc`` is one of the CLI library's own usage errors (typer's, or click's: both
+    carry an exit code and show themselves), recognised without importing click, which a typer
+    may or may not bring."""
+    return isinstance(getattr(exc, "exit_code", None), int) and callable(getattr(exc, "show", None))
+
+
 def main() -> None:
     """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
     try:
-        code = app(standalone_mode=False)  # click returns typer.Exit's code here
+        code = app(standalone_mode=False)  # the CLI library returns typer.Exit's code here
     except BadInput as exc:
-        for line in exc.lines:
-            err.print(f"[red]error:[/red] {line}", highlight=False, soft_wrap=True)
+        print_errors(exc.lines)
         sys.exit(2)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
-    except typer.Abort:
+    except (typer.Abort, KeyboardInterrupt):
         err.print("aborted")
         sys.exit(130)
-    except KeyboardInterrupt:
-        sys.exit(130)
-    except Exception as exc:  # click usage errors carry their own exit code
-        import click
-
-        if isinstance(exc, click.ClickException):
+    except Exception as exc:
+        if _usage_error(exc):
             exc.show()
             sys.exit(exc.exit_code)
         raise

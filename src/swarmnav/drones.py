@@ -1,4 +1,4 @@
-"""Drones: the kinematic point mass with heading, and its energy (SPEC §6).
+"""Drones: the kinematic point mass with heading, and its energy (docs/energy.md).
 
 A drone flies along its heading. Each step the heading turns toward the commanded velocity's
 direction by at most ``max_turn_rate·dt``; the speed moves toward the commanded speed by at most
@@ -24,8 +24,10 @@ from swarmnav.records import DroneParams, SwarmState
 
 
 @njit(cache=True)
-def propulsion_power(v, P0, Pi, U_tip, v0, d0, rho, s, A):
-    """P(V) in watts for horizontal speed ``v`` (SPEC §6)."""
+def propulsion_power(v, power):
+    """P(V) in watts for horizontal speed ``v`` (docs/energy.md), with the model's parameters in
+    ``power`` (a :class:`~swarmnav.records.DroneParams`)."""
+    P0, Pi, U_tip, v0, d0, rho, s, A = power.P0, power.Pi, power.U_tip, power.v0, power.d0, power.rho, power.s, power.A
     v2 = v * v
     blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
     induced = Pi * math.sqrt(math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
@@ -98,7 +100,7 @@ def _integrate_one(i, dt, command, active, swarm, p):
     pos[i, 0] += vel[i, 0] * dt
     pos[i, 1] += vel[i, 1] * dt
     path_length[i] += v_new * dt
-    energy[i] += propulsion_power(v_new, p.P0, p.Pi, p.U_tip, p.v0, p.d0, p.rho, p.s, p.A) * dt
+    energy[i] += propulsion_power(v_new, p) * dt
     energy[i] += max(0.0, 0.5 * p.mass * (v_new * v_new - v_old * v_old))
 
 

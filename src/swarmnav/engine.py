@@ -36,6 +36,7 @@ from swarmnav.records import (
     Observations,
     Output,
     Params,
+    Scratch,
     State,
     SwarmState,
     System,
@@ -44,7 +45,7 @@ from swarmnav.records import (
 from swarmnav.result import Result
 from swarmnav.scenarios.load import load_scenario
 from swarmnav.scenarios.model import ControllerSpec, Scenario
-from swarmnav.sensors import new_sensed, new_sensor_scratch, sensor_params
+from swarmnav.sensors import new_sensed, sensor_params
 from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
@@ -53,7 +54,7 @@ from swarmnav.stepping import (
     bad_command,
     begin_step,
     finish_step,
-    new_step_scratch,
+    new_scratch,
     record,
 )
 from swarmnav.world import World, build_world, drone_grid
@@ -172,17 +173,20 @@ class Simulation:
         steps_done = 0
         total = scn.steps
         t_start = time.perf_counter()
+        control = Control(getattr(self.controller, "kernel_params", None), getattr(self.controller, "memory", None),
+                          Commands.empty(n))  # fmt: skip
+        scratch = new_scratch(system, state, control) if compiled else new_scratch(system, state, None)
         if compiled:
-            control = Control(self.controller.kernel_params, self.controller.memory, Commands.empty(n))
-            self._warm_up(split, system, state, control, Output(events, recorder.buffers()))
+            self._warm_up(split, system, state, control, Output(events, recorder.buffers()), scratch)
             note_compiled(self.controller.name, n)
             t_start = time.perf_counter()
         try:
             if compiled:
-                steps_done = self._run_compiled(split, system, state, control, events, recorder, log, decision_ns,
-                                                progress)  # fmt: skip
+                run = self._run_compiled
+                steps_done = run(split, (system, state, control, scratch), events, recorder, log, decision_ns, progress)
             else:
-                steps_done = self._run_stepwise(split, system, state, events, recorder, log, decision_ns, progress)
+                steps_done = self._run_stepwise(split, (system, state, scratch), events, recorder, log, decision_ns,
+                                                progress)  # fmt: skip
         except KeyboardInterrupt:
             status = "interrupted"
             steps_done = max(steps_done, self._steps_so_far)
@@ -204,16 +208,12 @@ class Simulation:
 
     _steps_so_far = 0
 
-    def _run_stepwise(self, split, system, state, events, recorder, log, decision_ns, progress) -> int:
-        """Any controller, called from Python every step around the same compiled phases.
-
-        Nine parameters: the run's records and its Python-side sinks (events, recording, log,
-        timings, progress), as :meth:`_run_compiled`."""
+    def _run_stepwise(self, split, records, events, recorder, log, decision_ns, progress) -> int:
+        """Any controller, called from Python every step around the same compiled phases;
+        ``records`` are the run's (system, state, scratch)."""
         scn = self.scenario
-        n = state.swarm.position.shape[0]
-        sense_scratch = new_sensor_scratch(system.params.sensor.beam_angles, system.obstacles.count)
-        grid = state.drone_grid
-        scratch = new_step_scratch(n, grid.nx * grid.ny)
+        system, state, all_scratch = records
+        sense_scratch, scratch = all_scratch.sensor, all_scratch.step
         total = scn.steps
         last_progress = time.perf_counter()
         steps_done = 0
@@ -258,11 +258,10 @@ class Simulation:
                 f"drone {i + 1} at step {step} (t = {step * self.scenario.dt:g} s)"
             )
 
-    def _run_compiled(self, split, system, state, control, events, recorder, log, decision_ns, progress) -> int:
+    def _run_compiled(self, split, records, events, recorder, log, decision_ns, progress) -> int:
         """Chunks of steps in compiled code; between chunks: events, progress, a timing sample.
-
-        Nine parameters: the run's records and its Python-side sinks (events, recording, log,
-        timings, progress)."""
+        ``records`` are the run's (system, state, control, scratch)."""
+        system, state, control, scratch = records
         scn = self.scenario
         n = state.swarm.position.shape[0]
         chunk = int(min(256, max(16, 400_000 // max(1, n))))
@@ -272,7 +271,7 @@ class Simulation:
             self._steps_so_far = step
             # the recorder's buffers may have grown
             done, why = advance(split, step, min(total, step + chunk), system, state, control,
-                                Output(events, recorder.buffers()))  # fmt: skip
+                                Output(events, recorder.buffers()), scratch)  # fmt: skip
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
@@ -281,32 +280,36 @@ class Simulation:
                 _drain(events, log)
             if recorder.full:
                 recorder.grow()
-            decision_ns.append(self._time_decision(system, state, control))
+            decision_ns.append(self._time_decision(system, state, control, scratch))
             if why == ALL_ARRIVED:
                 break
             if progress is not None:
                 progress(step, total)
         return step
 
-    def _warm_up(self, split, system, state, control, output) -> None:
+    def _warm_up(self, split, system, state, control, output, scratch) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
-        advance(split, 0, 0, system, state, control, output)
-        self._time_decision(system, state, control)  # loads the kernel as called on its own, too
+        advance(split, 0, 0, system, state, control, output, scratch)
+        self._time_decision(system, state, control, scratch)  # loads the kernel as called on its own, too
 
-    def _time_decision(self, system: System, state: State, control: Control) -> float:
+    def _time_decision(self, system: System, state: State, control: Control, scratch: Scratch) -> float:
         """Wall time of one decision per active drone, sampled on the current observations
-        (a copy of the controller's memory, so the run is not disturbed)."""
+        (a copy of the controller's memory, so the run is not disturbed), with the kernel the
+        compiled loop calls where the controller has one that works in the run's scratch."""
         active = state.swarm.status == ACTIVE
         count = int(active.sum())
         if count == 0:
             return float("nan")
         memory = copy_memory(control.memory)
-        scratch = Commands.empty(active.shape[0])
-        kernel = type(self.controller).kernel
+        out = Commands.empty(active.shape[0])
+        cls = type(self.controller)
         obs = observations(0.0, system, state, active)
         tick = time.perf_counter_ns()
-        kernel(obs, control.params, memory, scratch)
+        if cls.scratch_kernel is not None and scratch.decision is not None:
+            cls.scratch_kernel(scratch.decision, obs, control.params, memory, out)
+        else:
+            cls.kernel(obs, control.params, memory, out)
         return (time.perf_counter_ns() - tick) / count
 
     def _metrics(self, world, state, steps, wall, decision_ns, status, error) -> dict:

@@ -3,11 +3,13 @@ one ``field: what is wrong`` line each (``obstacles[3].circle.radius: must be > 
 
 from __future__ import annotations
 
+import difflib
 import math
+import typing
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 
 class ScenarioError(ValueError):
@@ -28,8 +30,9 @@ def format_location(loc: tuple[Any, ...]) -> str:
     return out or "(scenario)"
 
 
-def format_validation_error(exc: ValidationError) -> list[str]:
-    """One ``field: what is wrong`` line per pydantic error, in words a user can act on."""
+def format_validation_error(exc: ValidationError, model: type[BaseModel] | None = None) -> list[str]:
+    """One ``field: what is wrong`` line per pydantic error, in words a user can act on; with the
+    ``model`` that was validated, an unknown key near a known one gets "did you mean ...?"."""
     lines = []
     for err in exc.errors(include_url=False):
         loc = tuple(p for p in err["loc"] if p not in _UNION_TAGS)
@@ -37,8 +40,38 @@ def format_validation_error(exc: ValidationError) -> list[str]:
         sub, sep, rest = message.partition(": ")
         if err["type"] == "value_error" and sep and sub.isidentifier():
             loc, message = (*loc, sub), rest
+        if err["type"] == "extra_forbidden" and model is not None and loc and isinstance(loc[-1], str):
+            guess = difflib.get_close_matches(loc[-1], known_keys(model, loc[:-1]), n=1, cutoff=0.7)
+            if guess:
+                message += f"; did you mean {guess[0]!r}?"
         lines.append(f"{format_location(loc)}: {message}")
     return sorted(set(lines), key=lines.index)
+
+
+def known_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """The keys the model nested at ``loc`` in ``model`` accepts (list indices skipped), or none."""
+    current: Any = model
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        fields = getattr(current, "model_fields", None)
+        if not fields or part not in fields:
+            return []
+        current = _model_in(fields[part].annotation)
+        if current is None:
+            return []
+    return list(getattr(current, "model_fields", {}))
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The pydantic model an annotation holds (through Optional, list, Annotated), if any."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
 
 
 # pydantic names the branch of a union or an Annotated constraint in the location; drop those.

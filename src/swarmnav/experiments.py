@@ -1,5 +1,5 @@
 """Many runs and what they add up to: ``compare`` (controllers head to head on the same seeds)
-and ``paper`` (the paper's experiment, SPEC §5: Table 2, Figures 4-7 and a plain report).
+and ``paper`` (the paper's experiment, docs/paper.md: Table 2, Figures 4-7 and a plain report).
 
 Running is kept apart from recording (Mesa's ``batch_run``): :func:`run_batch` returns the
 :class:`~swarmnav.result.Result` of each (controller, seed), and the functions below turn those
@@ -11,8 +11,8 @@ from __future__ import annotations
 import csv
 import math
 import os
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +45,11 @@ def _one(job: tuple[Scenario, str, int]) -> Result:
 
 
 def run_batch(
-    scenario: Scenario, controllers: Sequence[str], seeds: Sequence[int], workers: int | None = None
+    scenario: Scenario,
+    controllers: Sequence[str],
+    seeds: Sequence[int],
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, list[Result]]:
     """Every controller on every seed, in parallel over local cores; results in seed order.
 
@@ -54,17 +58,26 @@ def run_batch(
         controllers: registered controller names.
         seeds: the seeds, the same for every controller.
         workers: processes to use (default: the number of cores; 1 runs in this process).
+        progress: called as ``progress(runs_done, runs_total)`` as runs finish.
     """
     # seed by seed, the controllers taking turns: the first jobs, one per worker, then compile
     # different controllers side by side (a worker later loads the others' from numba's cache),
     # not the same one on every core at once
     jobs = [(scenario, c, s) for s in seeds for c in controllers]
     workers = workers or os.cpu_count() or 1
+    results: list[Result | None] = [None] * len(jobs)
     if workers <= 1 or len(jobs) == 1:
-        results = [_one(j) for j in jobs]
+        for k, job in enumerate(jobs):
+            results[k] = _one(job)
+            if progress is not None:
+                progress(k + 1, len(jobs))
     else:
         with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-            results = list(pool.map(_one, jobs))
+            futures = {pool.submit(_one, job): k for k, job in enumerate(jobs)}
+            for done, future in enumerate(as_completed(futures), start=1):
+                results[futures[future]] = future.result()
+                if progress is not None:
+                    progress(done, len(jobs))
     out: dict[str, list[Result]] = {c: [] for c in controllers}
     for (_, c, _), r in zip(jobs, results, strict=True):
         out[c].append(r)
@@ -140,6 +153,11 @@ def comparison_table(results: dict[str, list[Result]]) -> list[dict[str, object]
     return rows
 
 
+def markdown_cell(text: object) -> str:
+    """``text`` as a Markdown table cell: a ``|`` in it would end the cell."""
+    return str(text).replace("|", "\\|")
+
+
 def write_comparison(
     rows: list[dict[str, object]], controllers: Sequence[str], directory: Path, stem: str
 ) -> list[Path]:
@@ -165,8 +183,11 @@ def write_comparison(
         "| --- | --- | " + " | ".join("---" for _ in controllers) + " |",
     ]
     for row in rows:
-        lines.append(f"| {row['measure']} | {row['unit']} | " + " | ".join(row[c].text() for c in controllers) + " |")
-    md_path.write_text("\n".join(lines) + "\n\nMean ± 95 % confidence half-width over seeds (Student's t).\n")
+        cells = [markdown_cell(row["measure"]), markdown_cell(row["unit"])] + [row[c].text() for c in controllers]
+        lines.append("| " + " | ".join(cells) + " |")
+    md_path.write_text(
+        "\n".join(lines) + "\n\n± is the 95 % confidence half-width of the mean over seeds (Student's t).\n"
+    )
     return [csv_path, md_path]
 
 
@@ -193,6 +214,14 @@ def table2(results: dict[str, list[Result]]) -> list[dict[str, object]]:
     return rows
 
 
+def table2_cell(row: dict[str, object], controller: str, label: str) -> str:
+    """One cell of Table 2: mean ± standard deviation over seeds (— where no seed has the value)."""
+    m, sd = row[f"{controller}_{label}_mean"], row[f"{controller}_{label}_sd"]
+    if m is None:
+        return "—"
+    return f"{m:.2f} ± {sd:.2f}" if sd is not None else f"{m:.2f}"
+
+
 def write_table2(rows: list[dict[str, object]], controllers: Sequence[str], directory: Path) -> list[Path]:
     csv_path = directory / "table2.csv"
     keys = list(rows[0])
@@ -202,12 +231,7 @@ def write_table2(rows: list[dict[str, object]], controllers: Sequence[str], dire
         for row in rows:
             w.writerow({k: "" if v is None else v for k, v in row.items()})
 
-    def cell(row, c, label):
-        m, sd = row[f"{c}_{label}_mean"], row[f"{c}_{label}_sd"]
-        if m is None:
-            return "—"
-        return f"{m:.2f} ± {sd:.2f}" if sd is not None else f"{m:.2f}"
-
+    cell = table2_cell
     head = "| UAV | paper σ1 | paper σ2 | " + " | ".join(f"{c} σ1 | {c} σ2" for c in controllers) + " |"
     lines = [head, "|" + " --- |" * (3 + 2 * len(controllers))]
     for row in rows:
@@ -220,7 +244,7 @@ def write_table2(rows: list[dict[str, object]], controllers: Sequence[str], dire
     md_path.write_text(
         "\n".join(lines)
         + "\n\nσ1: standard deviation of each follower's distance to its leader from the start to arrival; "
-        "σ2: the same from `formation_time_s` on. Ours: mean ± standard deviation over seeds (m).\n"
+        "σ2: the same from `formation_time_s` on. Ours: mean ± standard deviation (SD) over seeds (m).\n"
     )
     return [csv_path, md_path]
 
@@ -335,7 +359,14 @@ def paper_report(
         + ", ".join(f"{row['paper_sigma1']:.2f}" for row in rows2)
         + " m. σ1 is dominated by how far apart the drones spawn, which is random and not given in the paper."
     )
-    lines += ["", "## Figures 6 and 7: distance keeping, coaware against forcefield", ""]
+    lines += [
+        "",
+        "## Figures 6 and 7: distance keeping, coaware against forcefield",
+        "",
+        "Here and below, ± is the 95 % confidence half-width of the mean over seeds (Student's t); in Table 2 "
+        "it is the standard deviation over seeds.",
+        "",
+    ]
     if "forcefield" in results:
         whole = by["mean |d - spacing|"]
         after = by["mean |d - spacing| after formation"]

@@ -128,6 +128,9 @@ def install() -> None:
         def __init__(self, inner) -> None:
             self._inner = inner
 
+        def __getattr__(self, name: str):
+            return getattr(self._inner, name)  # what else numba reads of a locator (its file, line)
+
         def ensure_cache_path(self) -> None:
             self._inner.ensure_cache_path()
 

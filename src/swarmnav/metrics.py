@@ -1,7 +1,7 @@
-"""Metrics of a run (SPEC §3), accumulated online every step so that they are exact whatever
+"""Metrics of a run (docs/outputs.md), accumulated online every step so that they are exact whatever
 the recording interval, then finalised into the ``metrics.json`` mapping.
 
-Definitions (where SPEC leaves room, the choice is written here):
+Definitions (where the definition leaves room, the choice is written here):
 
 - A follower's *leader* for the metrics is the nearest active drone ahead of it in its
   squad's queue (the queue closes up over lost or stuck drones). This is structural and does

@@ -1,4 +1,4 @@
-"""Figures of a finished run (SPEC §5), drawn from its output files with matplotlib (Agg).
+"""Figures of a finished run (docs/paper.md), drawn from its output files with matplotlib (Agg).
 
 - ``fig4.png``: each follower's distance to its leader (a) and each drone's speed (b) over time.
 - ``fig5.png``: the distance of every drone to every other over time.
@@ -18,7 +18,7 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle as CirclePatch  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
-from swarmnav.controllers.base import MODES  # noqa: E402
+from swarmnav.codes import MODES  # noqa: E402
 from swarmnav.scenarios.model import Scenario  # noqa: E402
 from swarmnav.world import build_world, rectangle_corners  # noqa: E402
 
@@ -28,7 +28,7 @@ MODE_COLOURS = {
     "collision_aware": "#ff7f0e",
     "avoidance": "#d62728",
     "self_lead": "#9467bd",
-    "lost": "#7f7f7f",
+    "lost": "#e377c2",  # pink: the obstacles are grey
     "stuck": "#000000",
     "hold": "#bcbd22",
 }
@@ -128,8 +128,12 @@ def path_map(per_drone: dict, scenario: Scenario, path: Path, title: str = "") -
         ax.plot(pts[0, 0], pts[0, 1], "o", ms=3, color="k")
         if len(per_drone) <= 12:
             ax.annotate(str(d), pts[0], fontsize=8)
-    for name in MODES:
-        ax.plot([], [], color=MODE_COLOURS[name], label=name)
+    seen = set()
+    for s in per_drone.values():
+        seen.update(np.unique(s["mode"]).tolist())
+    for code, name in enumerate(MODES):
+        if code in seen:  # only the modes that occur in this run
+            ax.plot([], [], color=MODE_COLOURS[name], label=name)
     ax.set_xlim(0, scenario.arena.width)
     ax.set_ylim(0, scenario.arena.height)
     ax.set_aspect("equal")

@@ -114,7 +114,7 @@ class FaultTable(NamedTuple):
 
 
 class DroneParams(NamedTuple):
-    """One drone type's limits and power model (SPEC §6), as the dynamics take them."""
+    """One drone type's limits and power model (docs/energy.md), as the dynamics take them."""
 
     width: float  # m, the body's diameter
     cruise_speed: float  # m/s
@@ -417,6 +417,14 @@ class StepScratch(NamedTuple):
     fill: np.ndarray  # (C,) int64: binning scratch, C the drones' grid's cells
     touching: np.ndarray  # (SLOTS,) int64: one drone's contacts being checked
     error: np.ndarray  # (N,) float64, m: each follower's distance error this step
+
+
+class Scratch(NamedTuple):
+    """All the scratch of the compiled loop, made once per call of it (stepping.advance)."""
+
+    decision: object  # the controller's (its new_scratch), or None
+    sensor: SensorScratch
+    step: StepScratch
 
 
 class SensorScratch(NamedTuple):

@@ -1,4 +1,4 @@
-"""The result of a run and its files (SPEC §3): ``metrics.json``, ``trajectory.parquet``,
+"""The result of a run and its files (docs/outputs.md): ``metrics.json``, ``trajectory.parquet``,
 ``scenario.yaml`` and ``events.jsonl``."""
 
 from __future__ import annotations
@@ -51,19 +51,18 @@ class Result:
         return self.metrics["status"]
 
     def save(self, directory: str | Path) -> Path:
-        """Write the four files into ``directory`` (created if needed); returns it."""
+        """Write the four files into ``directory`` (created if needed); returns it. Each file
+        is written whole under a temporary name, then moved into place, with the permissions
+        the user's umask gives a new file."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         _atomic_write(out / "metrics.json", json.dumps(_json_safe(self.metrics), indent=2, allow_nan=False) + "\n")
-        _atomic_write(
-            out / "scenario.yaml",
-            yaml.safe_dump(self.scenario.model_dump(mode="json"), sort_keys=False),
-        )
+        _atomic_write(out / "scenario.yaml", scenario_text(self.scenario))
         fd, tmp = tempfile.mkstemp(dir=out, prefix=".events.")
         try:
             with os.fdopen(fd, "w") as handle:
                 self.event_log.write_jsonl(handle)
-            os.replace(tmp, out / "events.jsonl")
+            _publish(tmp, out / "events.jsonl")
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
@@ -71,11 +70,31 @@ class Result:
         os.close(fd)
         try:
             pq.write_table(self.trajectory, tmp, compression="zstd")
-            os.replace(tmp, out / "trajectory.parquet")
+            _publish(tmp, out / "trajectory.parquet")
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
         return out
+
+
+def scenario_text(scenario: Scenario) -> str:
+    """The YAML of ``scenario`` as ``scenario.yaml`` holds it: every value that is set (defaults
+    filled in), none of the keys left unset; it loads back to the same scenario."""
+    return yaml.safe_dump(scenario.model_dump(mode="json", exclude_none=True), sort_keys=False)
+
+
+def _file_mode() -> int:
+    """The mode a new file gets under the process's umask (read without changing it for good)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _publish(tmp: str, path: Path) -> None:
+    """Give the temporary file ``tmp`` a new file's permissions and move it to ``path``
+    (``tempfile.mkstemp`` makes it readable by its owner only)."""
+    os.chmod(tmp, _file_mode())
+    os.replace(tmp, path)
 
 
 def _json_safe(value):
@@ -95,7 +114,7 @@ def _atomic_write(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
-        os.replace(tmp, path)
+        _publish(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -29,9 +29,9 @@ from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import move
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
-from swarmnav.geometry import Parallel, bin_points, borrowing
+from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline
 from swarmnav.metrics import accumulate, note_fault
-from swarmnav.records import Observations, Scene, StepScratch
+from swarmnav.records import Observations, Scene, Scratch, StepScratch
 from swarmnav.sensors import new_sensor_scratch, sense_all
 
 # Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
@@ -49,25 +49,9 @@ CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
 
 def decision_scratch(params, beam_angles):
     """The scratch the built-in controller whose parameter tuple ``params`` is works in (its
-    ``new_scratch``), made once per :func:`advance` call; None if it has none."""
+    ``new_scratch``), made once per run; None if it has none."""
     cls = _CONTROLLER_OF_PARAMS[type(params)]
     return None if cls.new_scratch is None else cls.new_scratch(beam_angles)
-
-
-@overload(decision_scratch, inline="always")
-def _decision_scratch_compiled(params, beam_angles):
-    new_scratch = _CONTROLLER_OF_PARAMS[params.instance_class].new_scratch
-    if new_scratch is None:
-
-        def impl(params, beam_angles):
-            return None
-
-    else:
-
-        def impl(params, beam_angles):
-            return new_scratch(beam_angles)
-
-    return impl
 
 
 def decide(split, scratch, obs, control):
@@ -195,7 +179,7 @@ def finish_step(split, step, system, state, commands, output, scratch):
     return everyone_arrived
 
 
-@borrowing
+@borrowing_inline
 def adopt_modes(step, swarm, commands, hold_when_blind, events):
     """Take the decided modes and following flags, an event for every switch. A drone whose range
     sensor is down hovers (the autopilot's failsafe below the controller) when ``hold_when_blind``;
@@ -223,7 +207,7 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
 
 @borrowing
 def arrivals(step, swarm, destination, params, events):
-    """Mark the drones that arrive at ``step`` (SPEC §3): a drone leading itself within
+    """Mark the drones that arrive at ``step`` (docs/outputs.md): a drone leading itself within
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
     its place within ``spacing + tolerance`` of it. In queue order, so that a whole queue can
     arrive in one step. Returns whether every active drone has arrived (or none is left)."""
@@ -276,26 +260,36 @@ def record(t, swarm, recording):
     recording.count[0] = k + 1
 
 
-@njit(cache=True)
-def advance(split, first, last, system, state, control, output):
+def new_scratch(system, state, control) -> Scratch:
+    """A run's scratch (:class:`~swarmnav.records.Scratch`), made once: the built-in controller's
+    (its ``new_scratch``; None for another ``control``), the sensor's and the step's."""
+    beam_angles = system.params.sensor.beam_angles
+    grid = state.drone_grid
+    builtin = control is not None and type(control.params) in _CONTROLLER_OF_PARAMS
+    return Scratch(decision_scratch(control.params, beam_angles) if builtin else None,
+                   new_sensor_scratch(beam_angles, system.obstacles.count),
+                   new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny))  # fmt: skip
+
+
+# advance borrows: every record field it reads in compiled code would otherwise cost a reference
+# count up and down (the controller's per-drone code, inlined here, did, at a fifth of `paper`'s
+# run time), so its scratch is made outside, once per run (new_scratch).
+@borrowing
+def advance(split, first, last, system, state, control, output, scratch):
     """Steps ``first`` .. ``last - 1`` in compiled code with the built-in controller whose
     parameter tuple ``control.params`` is, its per-drone loops split as ``split`` says (compiled
-    once per controller and class of ``split``).
+    once per controller and class of ``split``), in the run's ``scratch`` (:func:`new_scratch`).
 
     Returns:
         (steps done, why it stopped): :data:`CHUNK_DONE`, :data:`ALL_ARRIVED`,
         :data:`BAD_COMMAND` (the step was not taken) or :data:`EVENTS_FULL`.
     """
-    beam_angles = system.params.sensor.beam_angles
-    scratch = decision_scratch(control.params, beam_angles)
-    sense_scratch = new_sensor_scratch(beam_angles, system.obstacles.kind.shape[0])
-    grid = state.drone_grid
-    step_scratch = new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny)
+    step_scratch = scratch.step
     events, recording = output
     for step in range(first, last):
-        begin_step(split, sense_scratch, step, system, state, events, step_scratch)
+        begin_step(split, scratch.sensor, step, system, state, events, step_scratch)
         obs = observe(step, system, state, step_scratch.active)
-        decide(split, scratch, obs, control)
+        decide(split, scratch.decision, obs, control)
         if bad_command(control.commands, step_scratch.active) >= 0:
             return step - first, BAD_COMMAND
         if finish_step(split, step, system, state, control.commands, output, step_scratch):

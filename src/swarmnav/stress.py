@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,7 +132,7 @@ def _trial(job: tuple[int, float, str]) -> Trial:
         m["min_obstacle_clearance_m"],
         m.get("formation_recovery_s"),
         m["status"],
-        scn.model_dump(mode="json"),
+        scn.model_dump(mode="json", exclude_none=True),
     )
 
 
@@ -147,16 +148,25 @@ def run_stress(
     first_seed: int = 0,
     workers: int | None = None,
     out: Path | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> tuple[dict, list[Trial]]:
     """Run ``trials`` random worlds; returns the summary and every trial. Failing worlds are
-    written to ``out/failing/`` as scenario files."""
+    written to ``out/failing/`` as scenario files; ``progress(done, total)`` is called as worlds
+    finish."""
     jobs = [(first_seed + k, noise, controller) for k in range(trials)]
     workers = workers or os.cpu_count() or 1
+    results = []
     if workers <= 1:
-        results = [_trial(j) for j in jobs]
+        for job in jobs:
+            results.append(_trial(job))
+            if progress is not None:
+                progress(len(results), trials)
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            results = list(pool.map(_trial, jobs, chunksize=4))
+            for trial in pool.map(_trial, jobs, chunksize=4):
+                results.append(trial)
+                if progress is not None:
+                    progress(len(results), trials)
     failing = [t for t in results if not t.clean]
     if out is not None and failing:
         folder = out / "failing"

@@ -158,7 +158,7 @@ def score_trajectory(
     return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
 
 
-# What run_digests covers: the trajectory columns and metrics of SPEC §3 as they were when the golden
+# What run_digests covers: the trajectory columns and metrics of docs/outputs.md as they were when the golden
 # digests were first recorded (tests/test_golden.py). Keys added later do not enter the digests, so
 # adding a metric or a column never invalidates them; changing one of these values does.
 DIGEST_COLUMNS = ("t", "drone", "x", "y", "vx", "vy", "heading", "mode", "leader", "speed")

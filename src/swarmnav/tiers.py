@@ -167,7 +167,7 @@ def _scenario_of(spec: dict):
 
 
 def _interpret(spec_path: Path) -> int:
-    from swarmnav.cli import LazyProgress, err
+    from swarmnav.console import Progress, print_errors
     from swarmnav.controllers import make_controller
     from swarmnav.engine import Simulation
     from swarmnav.world import WorldError
@@ -178,14 +178,14 @@ def _interpret(spec_path: Path) -> int:
     spec = json.loads(spec_path.read_text())
     scn = _scenario_of(spec)
     controller = make_controller(spec["controller"], spec["params"])
-    progress = LazyProgress(f"{scn.name} · {spec['controller']} (interpreted)")
+    progress = Progress(f"{scn.name} · {spec['controller']} (interpreted)", scn.steps, "steps")
     try:
-        result = Simulation(scn, controller, spec["seed"], spec["record_every"]).run(progress)
+        result = Simulation(scn, controller, spec["seed"], spec["record_every"]).run(progress.update)
     except WorldError as exc:
-        err.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
+        print_errors([str(exc)])
         return 2
     finally:
-        progress.close()
+        progress.finish()
     result.save(spec_path.parent)
     return 0
 

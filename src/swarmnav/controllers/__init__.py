@@ -67,7 +67,7 @@ def controller_problems(name: str, params: Mapping[str, Any]) -> list[str]:
     try:
         controller_class(name).Params(**dict(params))
     except ValidationError as exc:
-        return [f"controller.params.{line}" for line in format_validation_error(exc)]
+        return [f"controller.params.{line}" for line in format_validation_error(exc, controller_class(name).Params)]
     return []
 
 

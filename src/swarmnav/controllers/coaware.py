@@ -87,12 +87,14 @@ from swarmnav.controllers.edges import (
     pass_headings,
 )
 from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, keep_off_tracks, new_tracks, track_movers
-from swarmnav.geometry import beam_directions, borrowing, inlined_copy, norm, wrap_angle
+from swarmnav.geometry import beam_directions, borrowing, borrowing_inline, inlined_copy, norm, wrap_angle
 from swarmnav.records import (
     Aim,
     CoawareMemory,
     CoawareWorkspace,
+    Cones,
     Course,
+    Groups,
     Observations,
     Scan,
     Situation,
@@ -323,6 +325,38 @@ class CoawareParams(ControllerParams):
 MAX_GROUPS = 64
 
 
+def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
+    """A :class:`~swarmnav.records.CoawareWorkspace` for a sensor with these beam angles, made in
+    Python for a run (:func:`new_workspace` makes the same in compiled code, for each thread of
+    the parallel kernel; this one spares a compilation)."""
+    beams = beam_angles.shape[0]
+
+    def groups():
+        return Groups(*(np.empty(MAX_GROUPS, dtype) for dtype in (np.int64, np.int64, np.bool_, np.bool_)))
+
+    def cones():
+        dtypes = (np.float64,) * 3 + (np.int64,) * 3 + (np.bool_,) * 2
+        return Cones(*(np.empty(MAX_GROUPS, dtype) for dtype in dtypes))
+
+    return CoawareWorkspace(
+        beam_angles,
+        beam_directions(beam_angles),  # the sensor's own, bit for bit (numpy's cos may round otherwise)
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty(beams),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty((2, beams)),
+        groups(),
+        groups(),
+        cones(),
+        np.empty(MAX_GROUPS, np.int64),
+        cones(),
+        np.empty((2, MAX_BLOBS)),
+        np.empty(MAX_BLOBS, np.bool_),
+    )
+
+
 @njit(cache=True, inline="always")
 def new_workspace(beam_angles):
     """A :class:`~swarmnav.records.CoawareWorkspace` for a sensor with these beam angles."""
@@ -349,7 +383,7 @@ def new_workspace(beam_angles):
 # --- small helpers -------------------------------------------------------------------------
 
 
-@borrowing
+@borrowing_inline
 def usable_returns(r, valid, limit, out, out_valid):
     """``out`` = the returns that are valid and nearer than ``limit``, inf elsewhere;
     ``out_valid`` marks them."""
@@ -358,7 +392,7 @@ def usable_returns(r, valid, limit, out, out_valid):
         out[b] = r[b] if out_valid[b] else np.inf
 
 
-@borrowing
+@borrowing_inline
 def first_extreme(values, n, sign):
     """Index of the first largest (``sign`` 1) or smallest (-1) of ``values[:n]``, as
     ``np.argmax``/``np.argmin`` (which are not for functions compiled without reference counting)."""
@@ -369,7 +403,7 @@ def first_extreme(values, n, sign):
     return best
 
 
-@borrowing
+@borrowing_inline
 def sort_by(keys, m, order):
     """``order[:m]`` = the indices of ``keys[:m]`` in increasing order (insertion sort: m is a
     handful of cones)."""
@@ -416,7 +450,7 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     return mode, s.following
 
 
-@borrowing
+@borrowing_inline
 def situation(i, obs, params, memory):
     """Algorithm 1, line 4, for drone ``i``: ``E_formation`` and where the drone heads for, as a
     :class:`~swarmnav.records.Situation`. Lines 14-17: without its leader in sight, the drone
@@ -453,7 +487,7 @@ def situation(i, obs, params, memory):
                      toward_destination, dest_x, dest_y)  # fmt: skip
 
 
-@borrowing
+@borrowing_inline
 def obstacle_distance(s, obs, params, memory, W):
     """Algorithm 1, line 5: ``D_obstacle``, the nearest of the drone's usable returns (inf: none),
     which it leaves in ``W.returns`` for Algorithms 3 and 4. The leader's body is masked out
@@ -469,7 +503,7 @@ def obstacle_distance(s, obs, params, memory, W):
     return rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
 
 
-@borrowing
+@borrowing_inline
 def calculate_formation_error(lx, ly, leader_heading, config, params):
     """E_formation: distance error beyond tolerance, or the angular error beyond its
     tolerance expressed along the arc at the spacing, whichever is larger (m)."""
@@ -499,7 +533,7 @@ def formation(s, target_x, target_y, config, params):
     return speed * dx, speed * dy
 
 
-@borrowing
+@borrowing_inline
 def keep_formation(s, config, params, out_velocity):
     """No obstacle sensed: Algorithm 2 while ``E_formation > 0``; else the formation is not
     changed (with ``cruise``, the leader's velocity and a weak pull to the slot; without, the
@@ -556,7 +590,7 @@ def around_leader(position, leader, goal, keepout):
     return leader_x + 1.5 * keepout * nx, leader_y + 1.5 * keepout * ny
 
 
-@borrowing
+@borrowing_inline
 def smoothed_leader_heading(memory, i, measured, dt, time_constant):
     """Drone ``i``'s low-pass estimate of its leader's heading (first order, on the circle)."""
     estimate = memory.leader_heading
@@ -568,7 +602,7 @@ def smoothed_leader_heading(memory, i, measured, dt, time_constant):
     return estimate[i]
 
 
-@borrowing
+@borrowing_inline
 def keep_off_leader(s, config, params, out_velocity):
     """The follower's sensor ignores its leader's body, so nothing else keeps it off the
     leader: cap the speed of approach to it (relative to the leader's velocity) so that the
@@ -578,7 +612,7 @@ def keep_off_leader(s, config, params, out_velocity):
                  params.brake_share * config.max_accel, out_velocity)  # fmt: skip
 
 
-@borrowing
+@borrowing_inline
 def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
     """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
     course turned by ``turn`` rad."""
@@ -614,7 +648,7 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
     out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
 
 
-@borrowing
+@borrowing_inline
 def determine_new_formation(D_obstacle, side, config, params):
     """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
     side the obstacle will be passed on (away from it), more as it gets closer, and a speed
@@ -713,7 +747,7 @@ def choose_course(s, aim, commit, W, config, params, memory):
     return Course(heading, cones.near[q], side, no_edge)
 
 
-@borrowing
+@borrowing_inline
 def obstacles_in_view(horizon, W, config, params):
     """Algorithm 4, line 2 and lines 4-10: the returns nearer than ``horizon``, grouped into
     obstacles with their visible edges, neighbours merged by the gap rule, and each cluster's
@@ -735,7 +769,7 @@ def obstacles_in_view(horizon, W, config, params):
     return m, join_cones(m, W)
 
 
-@borrowing
+@borrowing_inline
 def cones_of_clusters(m, rr, beam_step, W, config, params):
     """``W.cones``: for each of the ``m`` clusters, the headings that pass it by ``f_s + d_u/2``
     (``edge_margin_beams`` more past a visible edge) and its nearest return."""
@@ -759,7 +793,7 @@ def cones_of_clusters(m, rr, beam_step, W, config, params):
         cones.right_visible[c] = right_visible
 
 
-@borrowing
+@borrowing_inline
 def join_cones(m, W):
     """``W.joined``: the ``m`` cones of ``W.cones`` joined where they overlap (a sweep in order of
     their right bound); returns how many are left."""
@@ -785,7 +819,7 @@ def join_cones(m, W):
     return k
 
 
-@borrowing
+@borrowing_inline
 def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     """The joined cone that holds the heading ``goal`` (the paper's ``a2 < d_u/2 + f_s``: flying
     that way would pass too close to one of its returns), or -1. A drone already going round
@@ -818,7 +852,7 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     return blocker
 
 
-@borrowing
+@borrowing_inline
 def passing_headings(q, k, cones, params):
     """The headings that pass cone ``q`` on its left and on its right; where a gap narrower than
     ``gap_middle_below`` separates it from the next cone, through the middle of that gap
@@ -833,7 +867,7 @@ def passing_headings(q, k, cones, params):
     return left, right
 
 
-@borrowing
+@borrowing_inline
 def tangent_line_side(toward_destination, left, right, W, config):
     """Algorithm 4, lines 14-16: an obstacle with no visible edge is passed on the side the
     tangent line to the destination points to, seen from its nearest return. (The nearest return
@@ -849,13 +883,13 @@ def tangent_line_side(toward_destination, left, right, W, config):
     return LEFT if wrap_angle(toward_destination - beta[b_near]) >= 0.0 else RIGHT
 
 
-@borrowing
+@borrowing_inline
 def runs_out_of_view_on_one_side(q, W):
     """Whether joined cone ``q``'s obstacle reaches the edge of the field of view on one side only."""
     return (W.joined.last[q] == W.beam_angles.shape[0] - 1) != (W.joined.first[q] == 0)
 
 
-@borrowing
+@borrowing_inline
 def least_deviation_side(goal, left, right, side, commit, params):
     """Algorithm 4, lines 11-13: pass on the side whose heading deviates least from ``goal``. A
     side already taken (``side``) is kept unless the other deviates ``side_hysteresis`` less,
@@ -874,14 +908,14 @@ def least_deviation_side(goal, left, right, side, commit, params):
     return side
 
 
-@borrowing
+@borrowing_inline
 def forget_side(s, params, memory):
     """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked."""
     if s.t - memory.last_blocked[s.i] > params.side_memory:
         memory.side[s.i] = 0.0
 
 
-@borrowing
+@borrowing_inline
 def course_horizon(s, config, params):
     """How far ahead obstacles matter for the course: the whole sensor range for a drone
     leading itself; for a follower (with ``slot_horizon``), the way to its slot plus R_c."""
@@ -890,7 +924,7 @@ def course_horizon(s, config, params):
     return norm(s.goal_x - s.x, s.goal_y - s.y) + config.collision_radius
 
 
-@borrowing
+@borrowing_inline
 def limit_to_stopping_distance(s, W, config, params, out_velocity):
     """Scale the command down so the drone could brake to a stop ``f_s + d_u/2`` short of the
     first return in its way (the paper's "starts to decelerate" as D_obstacle falls). The way
@@ -926,10 +960,11 @@ def coaware_kernel(obs, params, memory, out):
     coaware_kernel_in(new_workspace(obs.beam_angles), obs, params, memory, out)
 
 
-@njit(cache=True, inline="always")
+@borrowing
 def coaware_kernel_in(W, obs, params, memory, out):
     """:func:`coaware_kernel` in the :class:`~swarmnav.records.CoawareWorkspace` ``W`` (made once
-    per advance() call: making its arrays every step cost 5 % of `paper`'s run time)."""
+    per run: making its arrays every step cost 5 % of `paper`'s run time). The compiled loop and
+    the engine's timing of a decision call this one compiled function."""
     n = obs.position.shape[0]
     # 0 * n: numba would compile _decide_chunk once more for a literal 0
     _decide_chunk(W, 0 * n, n, obs, params, memory, out)
@@ -946,7 +981,9 @@ def coaware_kernel_parallel(chunks, obs, params, memory, out):
 # Seventeen parameters: numba's parallel loops take arrays, scalars and records of those, but not a
 # record that holds a record (the observations hold the drones' config), so the observations come
 # in field by field and are made into a record again inside the loop.
-@njit(cache=True, parallel=True)
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
+# from stepping's borrowing loop, yet makes each thread's workspace
+@njit(cache=True, parallel=True, _nrt=True)
 def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
                     leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
                     out):  # fmt: skip
@@ -978,7 +1015,7 @@ class Coaware(CompiledController):
     Params = CoawareParams
     kernel = coaware_kernel
     parallel_kernel = coaware_kernel_parallel
-    new_scratch = new_workspace
+    new_scratch = workspace
     scratch_kernel = coaware_kernel_in
 
     def new_memory(self, n_drones: int) -> CoawareMemory:

@@ -127,7 +127,9 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
     return fx, fy, both_seen
 
 
-@njit(cache=True, parallel=False)
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
+# from stepping's borrowing loop, yet makes each drone's scratch
+@njit(cache=True, parallel=False, _nrt=True)
 def forcefield_kernel(obs, params, memory, out):
     """Every active drone's sum of attraction, repulsion and tangential term, saturated."""
     t, position, velocity, heading, destination = obs.t, obs.position, obs.velocity, obs.heading, obs.destination

@@ -1,4 +1,4 @@
-"""Checks that relate one scenario field to another (SPEC §2 "Invalid input"), each problem
+"""Checks that relate one scenario field to another (docs/scenario-format.md, "Invalid input"), each problem
 reported with the field it concerns. Geometry is checked with shapely."""
 
 from __future__ import annotations

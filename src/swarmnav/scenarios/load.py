@@ -119,7 +119,7 @@ def validate(data: Mapping[str, Any]) -> Scenario:
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise ScenarioError(format_validation_error(exc)) from None
+        raise ScenarioError(format_validation_error(exc, Scenario)) from None
     from swarmnav.scenarios.checks import check_scenario
 
     problems = check_scenario(scenario)

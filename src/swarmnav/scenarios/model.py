@@ -1,4 +1,4 @@
-"""The scenario schema (SPEC §2): pydantic models that reject unknown keys and non-finite numbers.
+"""The scenario schema (docs/scenario-format.md): pydantic models that reject unknown keys and non-finite numbers.
 
 Only the shape and ranges of single fields are checked here; checks that relate fields to one
 another (obstacles inside the arena, a destination inside an obstacle, ...) live in
@@ -29,7 +29,7 @@ class Arena(Strict):
 
 
 class PowerModel(Strict):
-    """Rotary-wing propulsion power (Zeng, Xu and Zhang 2019), SPEC §6, plus the drone's mass
+    """Rotary-wing propulsion power (Zeng, Xu and Zhang 2019), docs/energy.md, plus the drone's mass
     for the work of acceleration."""
 
     P0: NonNegativeFloat = 79.86

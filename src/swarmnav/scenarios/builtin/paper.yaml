@@ -1,5 +1,5 @@
 name: paper
-description: The paper's experiment (SPEC 5) - five drones past a single obstacle, a passable gap, a too narrow gap and a wall larger than the sensor's view.
+description: The paper's experiment - five drones past a single obstacle, a passable gap, a too narrow gap and a wall larger than the sensor's view.
 seed: 1
 arena: {width: 700, height: 500}
 dt: 0.05
