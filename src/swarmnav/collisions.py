@@ -260,8 +260,15 @@ def _contacts_threads(chunks, step, kind, circle, segments, seg_start, seg_end, 
         touching, thread_visited = _contact_scratch(kind.shape[0])
         obstacles = Obstacles(kind, circle, segments, seg_start, seg_end, bound, obstacle_grid)
         scene = Scene(obstacles, drones, position, present)
-        for i in range(c * n // chunks, (c + 1) * n // chunks):
-            drone_contacts(i, step, scene, active, body_width, memory, touching, thread_visited)
+        chunk = (c * n // chunks, (c + 1) * n // chunks)
+        contacts_chunk(chunk, step, scene, active, body_width, memory, touching, thread_visited)
+
+
+@borrowing
+def contacts_chunk(chunk, step, scene, active, body_width, memory, touching, visited):
+    """:func:`drone_contacts` for the drones ``chunk[0]`` .. ``chunk[1] - 1``, on one thread."""
+    for i in range(chunk[0], chunk[1]):
+        _drone_contacts_inline(i, step, scene, active, body_width, memory, touching, visited)
 
 
 def contacts(split, step, scene, active, body_width, memory, events, touching):

@@ -19,7 +19,7 @@ from numba import njit, prange
 from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, LOST, STUCK
-from swarmnav.geometry import Parallel, borrowing, inlined_copy, wrap_angle
+from swarmnav.geometry import Parallel, borrowing, borrowing_inline, inlined_copy, wrap_angle
 from swarmnav.records import DroneParams, SwarmState
 
 
@@ -40,15 +40,23 @@ def integrate(dt, command, active, swarm, p):
     """Advance every active drone of ``swarm`` (:class:`~swarmnav.records.SwarmState`) by one
     step toward its commanded velocity ``command`` (N, 2), with the limits of ``p``
     (:class:`~swarmnav.records.DroneParams`)."""
-    for i in range(swarm.position.shape[0]):
-        _integrate_one_inline(i, dt, command, active, swarm, p)
+    _integrate_chunk_inline(0 * swarm.position.shape[0], swarm.position.shape[0], dt, command, active, swarm, p)
 
 
 # _nrt=True said outright: numba's callees inherit the caller's setting (stepping's phases borrow)
 @njit(cache=True, parallel=True, _nrt=True)
-def integrate_parallel(dt, command, active, swarm, p):
-    """:func:`integrate` on numba's threads: each drone moves on its own, so the result is the same."""
-    for i in prange(swarm.position.shape[0]):
+def integrate_parallel(chunks, dt, command, active, swarm, p):
+    """:func:`integrate` on numba's threads, the drones split into ``chunks`` chunks: each drone
+    moves on its own, so the result is the same."""
+    n = swarm.position.shape[0]
+    for c in prange(chunks):
+        integrate_chunk(c * n // chunks, (c + 1) * n // chunks, dt, command, active, swarm, p)
+
+
+@borrowing
+def integrate_chunk(first, last, dt, command, active, swarm, p):
+    """Drones ``first`` .. ``last - 1`` of :func:`integrate`."""
+    for i in range(first, last):
         _integrate_one(i, dt, command, active, swarm, p)
 
 
@@ -57,7 +65,7 @@ def move(split, dt, command, active, swarm, p):
     :class:`~swarmnav.records.Parallel` (on one thread it held the other one up: a
     10,000-drone fleet runs 3 % faster on both)."""
     if isinstance(split, Parallel):
-        integrate_parallel(dt, command, active, swarm, p)
+        integrate_parallel(split.chunks, dt, command, active, swarm, p)
     else:
         integrate(dt, command, active, swarm, p)
 
@@ -67,7 +75,7 @@ def _move_compiled(split, dt, command, active, swarm, p):
     if split.instance_class is Parallel:
 
         def impl(split, dt, command, active, swarm, p):
-            integrate_parallel(dt, command, active, swarm, p)
+            integrate_parallel(split.chunks, dt, command, active, swarm, p)
 
     else:
 
@@ -77,7 +85,7 @@ def _move_compiled(split, dt, command, active, swarm, p):
     return impl
 
 
-@borrowing
+@borrowing_inline
 def _integrate_one(i, dt, command, active, swarm, p):
     if not active[i]:
         return
@@ -129,7 +137,7 @@ def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.n
     )
 
 
-_integrate_one_inline = inlined_copy(_integrate_one)
+_integrate_chunk_inline = inlined_copy(integrate_chunk)
 
 
 def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:

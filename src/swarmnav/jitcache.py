@@ -67,9 +67,12 @@ def stamp_path(controller: str, drones: int) -> Path:
     decides between the one-thread and the all-threads loops) is in numba's cache."""
     from swarmnav.geometry import drone_split
     from swarmnav.records import Parallel
+    from swarmnav.stepping import COMPILED
 
     kind = "parallel" if isinstance(drone_split(drones), Parallel) else "serial"
-    return _cache_dir() / f"swarmnav-compiled-{controller}-{kind}-{_source_digest()}"
+    # controllers that share their compiled code (coaware-literal, coaware's) share a stamp
+    family = COMPILED[controller].ParamsTuple.__name__ if controller in COMPILED else controller
+    return _cache_dir() / f"swarmnav-compiled-{family}-{kind}-{_source_digest()}"
 
 
 def is_compiled(controller: str, drones: int) -> bool:

@@ -23,7 +23,7 @@ from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, EV_ARRIVAL, EV_LEADER, EV_MODE, HOLD_MODE, LOST, LOST_MODE, MODES, STUCK_MODE
 from swarmnav.collisions import SLOTS, contacts
-from swarmnav.controllers.coaware import Coaware
+from swarmnav.controllers.coaware import Coaware, CoawareLiteral
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import move
@@ -38,10 +38,11 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 ABSURD_SPEED = 1e6
 
 # the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, Forcefield)}
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
-# (see `decide`), so that a run compiles only the controller it uses, not all of them
-_CONTROLLER_OF_PARAMS = {cls.ParamsTuple: cls for cls in COMPILED.values()}
+# (see `decide`), so that a run compiles only the controller it uses, not all of them (a
+# controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)
+_CONTROLLER_OF_PARAMS = {cls.ParamsTuple: cls for cls in COMPILED.values() if cls.__base__ not in COMPILED.values()}
 
 # why advance() stopped
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)

@@ -28,6 +28,7 @@ from swarmnav.errors import ScenarioError, format_validation_error
 # name -> "module:class" of every built-in controller
 BUILTINS = {
     "coaware": "swarmnav.controllers.coaware:Coaware",
+    "coaware-literal": "swarmnav.controllers.coaware:CoawareLiteral",
     "direct": "swarmnav.controllers.direct:Direct",
     "forcefield": "swarmnav.controllers.forcefield:Forcefield",
 }

@@ -100,6 +100,9 @@ class CompiledController(Controller):
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         fields = [(name, float) for name in cls.Params.model_fields]
+        inherited = getattr(cls, "ParamsTuple", None)
+        if inherited is not None and list(inherited._fields) == [name for name, _ in fields]:
+            return  # the same fields as the parent's (other defaults): the parent's compiled code serves
         name = f"{cls.Params.__name__}Tuple"
         tuple_type = NamedTuple(name, fields)  # type: ignore[misc]
         # numba's on-disk cache pickles the type by reference: give it an importable home

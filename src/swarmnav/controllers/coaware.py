@@ -64,7 +64,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
-from pydantic import Field
+from pydantic import Field, create_model
 
 from swarmnav.controllers.base import (
     AVOIDANCE,
@@ -323,6 +323,15 @@ class CoawareParams(ControllerParams):
 
 
 MAX_GROUPS = 64
+
+
+def _constraints(name: str) -> dict:
+    """The description and bounds of coaware's parameter ``name``, for a model that changes its default."""
+    field = CoawareParams.model_fields[name]
+    keep = {"description": field.description}
+    for bound in field.metadata:
+        keep.update({k: getattr(bound, k) for k in ("gt", "ge", "lt", "le") if getattr(bound, k, None) is not None})
+    return keep
 
 
 def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
@@ -710,7 +719,9 @@ def choose_course(s, aim, commit, W, config, params, memory):
         return Course(aim.goal, np.inf, 0.0, False)
     memory.last_blocked[i] = s.t
     cones = W.joined
-    side = memory.side[i] if params.remember_side else 0.0
+    # the side taken before: the tangent line's (lines 14-16: "the path is followed accordingly")
+    # is kept while the obstacle blocks; the others only with remember_side
+    side = memory.side[i]
     if params.back_away_when_surrounded and cones.right[q] <= -math.pi and cones.left[q] >= math.pi:
         rr = W.course_returns
         b_near = first_extreme(rr, rr.shape[0], -1.0)
@@ -735,7 +746,8 @@ def choose_course(s, aim, commit, W, config, params, memory):
         # drones deadlocked)
         side = RIGHT if cones.last[q] == W.beam_angles.shape[0] - 1 else LEFT
     else:  # lines 11-13
-        side = least_deviation_side(aim.goal, left, right, side, commit and not (
+        taken = side if params.remember_side else 0.0
+        side = least_deviation_side(aim.goal, left, right, taken, commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
     if side != memory.side[i]:
         memory.side[i] = side
@@ -1030,4 +1042,44 @@ class Coaware(CompiledController):
         )
 
 
-__all__ = ["Coaware", "CoawareParams", "unit"]
+# The paper's rules: every extra of coaware off (docs/method.md lists them)
+LITERAL = {
+    "cruise": False,
+    "lead_time": 0.0,
+    "heading_smoothing": 0.0,
+    "leader_keepout": 0.0,
+    "leader_gap": 0.0,
+    "avoid_toward_slot": False,
+    "slot_horizon": False,
+    "stopping_limit": False,
+    "remember_side": False,
+    "out_of_view_rules": False,
+    "back_away_when_surrounded": False,
+    "paper_gap_rule": True,
+    "gap_edge_uncertainty": 0.0,
+    "edge_margin_beams": 0.0,
+    "merge_unseen_gaps": False,
+    "track_movers": False,
+    "keep_off_tracks": False,
+}
+
+CoawareLiteralParams = create_model(
+    "CoawareLiteralParams",
+    __base__=CoawareParams,
+    __doc__="coaware's parameters with every extra off by default: the paper's Algorithms 1-4 as written.",
+    **{
+        name: (CoawareParams.model_fields[name].annotation, Field(value, **_constraints(name)))
+        for name, value in LITERAL.items()
+    },
+)
+
+
+class CoawareLiteral(Coaware):
+    """The paper's Algorithms 1-4 as written: coaware with every extra off (the same compiled
+    code; only the defaults of its parameters differ, and any can still be set)."""
+
+    name = "coaware-literal"
+    Params = CoawareLiteralParams
+
+
+__all__ = ["LITERAL", "Coaware", "CoawareLiteral", "CoawareLiteralParams", "CoawareParams", "unit"]
