@@ -18,7 +18,7 @@ from swarmnav.controllers.tracking import (
     track_movers,
 )
 from swarmnav.geometry import beam_directions
-from swarmnav.records import Pose, Situation
+from swarmnav.records import Pose, Situation, Slot
 from swarmnav.sensors import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
 
@@ -28,7 +28,9 @@ DIRECTIONS = beam_directions(BETA)
 
 def situation(position, heading, velocity, t):
     """A drone's Situation with only what tracking reads filled in."""
-    return Situation(0, t, *map(float, position), float(heading), *map(float, velocity), False, *([0.0] * 16))
+    slot = Slot(*([0.0] * 10))
+    return Situation(0, t, *map(float, position), float(heading), *map(float, velocity), False, 0.0, 0.0, 0.0, 0.0,
+                     slot, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
 
 
 class Tracker:

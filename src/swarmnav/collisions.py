@@ -17,7 +17,7 @@ from numba.extending import overload
 
 from swarmnav.codes import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
 from swarmnav.events import raise_event
-from swarmnav.geometry import Parallel, borrowing, cell_of, inlined_copy, signed_distance
+from swarmnav.geometry import Parallel, borrowing, cell_of, compiled_only, inlined_copy, signed_distance
 from swarmnav.records import ContactMemory, Obstacles, Scene
 
 SLOTS = 4
@@ -62,7 +62,7 @@ def _forget_absent(slots, i, touching, n_touching):
             slots[i, s] = -1
 
 
-@borrowing
+@compiled_only
 def nearest_obstacle(px, py, obstacles, touch, touching, visited, stamp):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
     ids of obstacles closer than ``touch`` written into ``touching``; returns (distance, count).
@@ -117,7 +117,7 @@ def nearest_obstacle(px, py, obstacles, touch, touching, visited, stamp):
     return best, count
 
 
-@borrowing
+@compiled_only
 def drone_contacts(i, step, scene, active, body_width, memory, touching, visited):
     """Drone ``i``'s share of :func:`check_contacts`, which touches only its own rows of
     ``memory`` (:class:`~swarmnav.records.ContactMemory`): its clearance and separation, its
@@ -190,7 +190,7 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
 _drone_contacts_inline = inlined_copy(drone_contacts)
 
 
-@borrowing
+@compiled_only
 def count_contacts(step, present, active, memory, events):
     """Events for the new contacts in drone order (obstacles first, then drones, as one drone
     at a time would raise them); returns (min clearance, min separation, new obstacle
@@ -264,7 +264,7 @@ def _contacts_threads(chunks, step, kind, circle, segments, seg_start, seg_end, 
         contacts_chunk(chunk, step, scene, active, body_width, memory, touching, thread_visited)
 
 
-@borrowing
+@compiled_only
 def contacts_chunk(chunk, step, scene, active, body_width, memory, touching, visited):
     """:func:`drone_contacts` for the drones ``chunk[0]`` .. ``chunk[1] - 1``, on one thread."""
     for i in range(chunk[0], chunk[1]):

@@ -19,7 +19,7 @@ from numba import njit, prange
 from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, LOST, STUCK
-from swarmnav.geometry import Parallel, borrowing, borrowing_inline, inlined_copy, wrap_angle
+from swarmnav.geometry import Parallel, borrowing, borrowing_inline, compiled_only, inlined_copy, wrap_angle
 from swarmnav.records import DroneParams, SwarmState
 
 
@@ -53,7 +53,7 @@ def integrate_parallel(chunks, dt, command, active, swarm, p):
         integrate_chunk(c * n // chunks, (c + 1) * n // chunks, dt, command, active, swarm, p)
 
 
-@borrowing
+@compiled_only
 def integrate_chunk(first, last, dt, command, active, swarm, p):
     """Drones ``first`` .. ``last - 1`` of :func:`integrate`."""
     for i in range(first, last):

@@ -52,8 +52,8 @@ from swarmnav.stepping import (
     COMPILED,
     advance,
     bad_command,
-    begin_step,
-    finish_step,
+    begin_step_from_python,
+    finish_step_from_python,
     new_scratch,
     record,
 )
@@ -219,7 +219,7 @@ class Simulation:
         steps_done = 0
         for step in range(total):
             self._steps_so_far = step
-            begin_step(split, sense_scratch, step, system, state, events, scratch)
+            begin_step_from_python(split, sense_scratch, step, system, state, events, scratch)
             obs = observations(step * scn.dt, system, state, scratch.active)
             tick = time.perf_counter_ns()
             try:
@@ -236,7 +236,9 @@ class Simulation:
             if n_active:
                 decision_ns.append(elapsed / n_active)
             self._check(commands, scratch.active, step)
-            done = finish_step(split, step, system, state, commands, Output(events, recorder.buffers()), scratch)
+            done = finish_step_from_python(
+                split, step, system, state, commands, Output(events, recorder.buffers()), scratch
+            )
             steps_done = step + 1
             if events.count[0] > system.params.event_limit:
                 _drain(events, log)

@@ -26,7 +26,7 @@ from swarmnav.codes import (
     STUCK,
 )
 from swarmnav.events import raise_event
-from swarmnav.geometry import borrowing
+from swarmnav.geometry import compiled_only
 from swarmnav.records import FaultTable
 from swarmnav.scenarios.model import Scenario
 
@@ -45,7 +45,7 @@ def fault_table(scn: Scenario) -> FaultTable:
     return table
 
 
-@borrowing
+@compiled_only
 def apply_faults(step, faults, swarm, base_noise, events):
     """Set this step's fault state of ``swarm`` (its links, sensors and noise, from ``base_noise``
     where no fault changes it), raising an event as each fault begins and ends; returns whether
@@ -83,7 +83,7 @@ def apply_faults(step, faults, swarm, base_noise, events):
     return changed
 
 
-@borrowing
+@compiled_only
 def queue_links(swarm, designated, reattach):
     """Recompute, after a status change, whom each drone tracks and whom the metrics measure
     it against: the nearest active drone ahead in its queue. Without ``reattach`` (the paper's

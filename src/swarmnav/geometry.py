@@ -12,6 +12,7 @@ and the range ``seg_start[k]:seg_end[k]`` of its edges in ``segments`` (rows ``x
 from __future__ import annotations
 
 import math
+import types
 
 import numba
 import numpy as np
@@ -37,6 +38,33 @@ borrowing = njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
 borrowing_inline = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, inline="always")
 
 
+# For the functions that only compiled code calls: no CPython wrapper either. A wrapper unboxes every
+# array of every record argument, and compiling those wrappers cost the cold compile seconds for
+# nothing; calling such a function from Python crashes, so only kernels call them.
+compiled_only = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True)
+
+
+def _twin(function, suffix: str):
+    """The Python function behind ``function`` under another name: numba's cache keys a compiled
+    function on its name (not on how it was compiled), so a twin of the same name would load the
+    other's machine code, without the wrapper Python needs to call it (a crash)."""
+    source = getattr(function, "py_func", function)
+    twin = types.FunctionType(source.__code__, source.__globals__, source.__name__ + suffix, source.__defaults__,
+                              source.__closure__)  # fmt: skip
+    twin.__qualname__ = source.__qualname__ + suffix
+    twin.__doc__ = source.__doc__
+    twin.__module__ = source.__module__
+    return twin
+
+
+def callable_copy(function):
+    """A twin of the ``compiled_only`` ``function`` that Python can call too (for the engine's
+    step-by-step path around a Python controller), compiled only if Python calls it."""
+    if numba.config.DISABLE_JIT:
+        return function
+    return borrowing(_twin(function, "_from_python"))
+
+
 def inlined_copy(function):
     """An inlined twin of the borrowing ``function``, for the one-thread loops (a call per drone
     costs; inlining the whole chunk into its one caller does not).
@@ -45,7 +73,9 @@ def inlined_copy(function):
     record's fields in their body: numba 0.68 loses what a parallel loop's body writes into an
     array reached through a record (a field of a tuple argument, or of a tuple built in the
     body), while a function called from the body writes through the same record as it should."""
-    return borrowing_inline(getattr(function, "py_func", function))  # a plain function under NUMBA_DISABLE_JIT
+    if numba.config.DISABLE_JIT:
+        return function  # a plain function
+    return borrowing_inline(_twin(function, "_inline"))
 
 
 @njit(cache=True)

@@ -495,6 +495,22 @@ class CoawareWorkspace(NamedTuple):
     blob_taken: np.ndarray  # (MAX_BLOBS,) bool
 
 
+class Slot(NamedTuple):
+    """Where a follower's place in the queue is this step, and where it heads for
+    (controllers.slots); positions and velocities absolute."""
+
+    leader_x: float  # m, the leader
+    leader_y: float  # m
+    leader_vx: float  # m/s, the leader's velocity
+    leader_vy: float  # m/s
+    leader_speed: float  # m/s
+    leader_heading: float  # rad, the follower's smoothed estimate of it
+    slot_x: float  # m, the slot, spacing behind the leader along that heading
+    slot_y: float  # m
+    target_x: float  # m, where the follower heads for: the slot lead_time ahead, or a waypoint round the leader
+    target_y: float  # m
+
+
 class Situation(NamedTuple):
     """What one ``coaware`` drone has worked out this step before it decides (Algorithm 1, line 4,
     and the fail-safe); positions and velocities absolute, bearings relative to its heading."""
@@ -509,17 +525,10 @@ class Situation(NamedTuple):
     following: bool  # it sees its leader (else the fail-safe: it leads itself)
     leader_x: float  # m, the leader relative to the drone (0 when not following)
     leader_y: float  # m
-    leader_vx: float  # m/s, the leader's velocity
-    leader_vy: float  # m/s
-    leader_speed: float  # m/s
-    leader_heading: float  # rad, the drone's smoothed estimate of it
     distance_error: float  # m, its distance to the leader less the spacing
     E_formation: float  # m, the formation error beyond tolerance (line 4)
-    slot_x: float  # m, its slot behind the leader
-    slot_y: float  # m
-    goal_x: float  # m, where it heads for: the slot (or a waypoint to it), or its destination
-    goal_y: float  # m
-    goal: float  # rad, the bearing of that point
+    slot: Slot  # its slot; leading itself, its own position, and its target the destination
+    goal: float  # rad, the bearing of the slot's target point
     toward_destination: float  # rad, the bearing the tangent-line rule looks at (the goal's, for a follower)
     dest_x: float  # m, its destination
     dest_y: float  # m
@@ -562,6 +571,7 @@ class ForcefieldMemory(NamedTuple):
 
     engaged_at: np.ndarray  # (N,) float64, s: when it last saw both edges of an obstacle (-inf: never)
     side: np.ndarray  # (N,) float64: the tangential field's side, +1 or -1, 0 while nothing repels
+    leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
 
 
 def copy_memory(memory):

@@ -28,6 +28,7 @@ from swarmnav.geometry import (
     borrowing,
     borrowing_inline,
     cell_span,
+    compiled_only,
     inlined_copy,
     inside_polygon,
     norm,
@@ -236,7 +237,7 @@ def cast_beams(i, stamp, heading, scene, sensor, scratch, out):
             out[b] = np.inf
 
 
-@borrowing
+@compiled_only
 def _cast_at_obstacle(k, pose, obstacles, sensor, scratch, out):
     """Lower the returns ``out`` of the drone at ``pose`` to where its beams (directions in
     ``scratch.ux``, ``scratch.uy``) meet obstacle ``k``."""
@@ -358,7 +359,7 @@ def _sense_threads(chunks, step, kind, circle, segments, seg_start, seg_end, bou
 
 
 # Nine parameters: the drone range of a thread and its scratch on top of sense_one's.
-@borrowing
+@compiled_only
 def sense_chunk(scratch, first, last, step, scene, swarm, active, sensor, sensed):
     """Drones ``first`` .. ``last - 1``, in one set of :func:`cast_beams`' scratch (one per thread,
     from :func:`new_sensor_scratch`)."""
@@ -370,7 +371,7 @@ _sense_chunk = inlined_copy(sense_chunk)
 
 
 # a function of its own, not inlined: inlined into the parallel loop it would count references
-@borrowing
+@compiled_only
 def sense_one(i, step, scene, swarm, active, sensor, scratch, sensed):
     """Drone ``i``'s observations: its beam returns, with noise and dropout, and its leader."""
     ranges = sensed.ranges

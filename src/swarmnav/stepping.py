@@ -29,7 +29,7 @@ from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.drones import move
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
-from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline
+from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline, callable_copy, compiled_only
 from swarmnav.metrics import accumulate, note_fault
 from swarmnav.records import Observations, Scene, Scratch, StepScratch
 from swarmnav.sensors import new_sensor_scratch, sense_all
@@ -123,7 +123,7 @@ def observe(step, system, state, active):
 
 # begin_step and finish_step borrow (no reference counting): unpacking the records in them then
 # costs no reference-count updates, which were a tenth of `paper`'s run time.
-@borrowing
+@compiled_only
 def begin_step(split, sense_scratch, step, system, state, events, scratch):
     """Apply the step's faults, fill the scratch's present and active masks, and sense: the
     observation arrays ``state.sensed`` (sensing split as ``split`` says, in ``sense_scratch``
@@ -154,7 +154,7 @@ def bad_command(commands, active):
     return -1
 
 
-@borrowing
+@compiled_only
 def finish_step(split, step, system, state, commands, output, scratch):
     """Everything after the decision (contact checks split as ``split`` says), with the masks
     :func:`begin_step` left in ``scratch``; returns whether every active drone has arrived (or
@@ -206,7 +206,7 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
         following[i] = new_following
 
 
-@borrowing
+@compiled_only
 def arrivals(step, swarm, destination, params, events):
     """Mark the drones that arrive at ``step`` (docs/outputs.md): a drone leading itself within
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
@@ -237,6 +237,11 @@ def arrivals(step, swarm, destination, params, events):
                 raise_event(events, step, EV_ARRIVAL, i, j, 0.0)
         everyone = everyone and arrived[i]
     return everyone or not any_active
+
+
+# the phases as Python calls them around a Python controller (the engine's step-by-step path)
+begin_step_from_python = callable_copy(begin_step)
+finish_step_from_python = callable_copy(finish_step)
 
 
 @borrowing

@@ -75,7 +75,7 @@ from swarmnav.controllers.base import (
     CompiledController,
     ControllerParams,
 )
-from swarmnav.controllers.common import approach_speed, cap_approach, slot_behind, unit
+from swarmnav.controllers.common import approach_speed
 from swarmnav.controllers.edges import (
     detect_edges,
     free_way,
@@ -86,8 +86,17 @@ from swarmnav.controllers.edges import (
     new_groups,
     pass_headings,
 )
+from swarmnav.controllers.slots import head_for, keep_off_leader, no_leader_heading, slot_behind, track_slot
 from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, keep_off_tracks, new_tracks, track_movers
-from swarmnav.geometry import beam_directions, borrowing, borrowing_inline, inlined_copy, norm, wrap_angle
+from swarmnav.geometry import (
+    beam_directions,
+    borrowing,
+    borrowing_inline,
+    compiled_only,
+    inlined_copy,
+    norm,
+    wrap_angle,
+)
 from swarmnav.records import (
     Aim,
     CoawareMemory,
@@ -98,6 +107,7 @@ from swarmnav.records import (
     Observations,
     Scan,
     Situation,
+    Slot,
 )
 
 
@@ -428,7 +438,7 @@ def sort_by(keys, m, order):
 # --- Algorithm 1 ---------------------------------------------------------------------------
 
 
-@borrowing
+@compiled_only
 def formation_collision_coawareness(i, obs, params, memory, W, out):
     """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity into
     ``out.velocity``. ``W`` is the calling thread's :class:`~swarmnav.records.CoawareWorkspace`."""
@@ -448,13 +458,13 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     else:
         forget_side(s, params, memory)
         if not s.following:
-            lead_to(s, s.goal_x, s.goal_y, 1.0, 0.0, config, out.velocity)
+            lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
             return SELF_LEAD, False
         mode = keep_formation(s, config, params, out.velocity)
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
         limit_to_stopping_distance(s, W, config, params, out.velocity)
     if s.following:
-        keep_off_leader(s, config, params, out.velocity)
+        keep_off_leader(i, s.leader_x, s.leader_y, s.slot, config, params, out.velocity)
     keep_off_tracks(i, s.x, s.y, s.t, memory.tracks[i], config, params, out.velocity)
     return mode, s.following
 
@@ -473,27 +483,18 @@ def situation(i, obs, params, memory):
     ly = obs.leader_position[i, 1]
     dest_x, dest_y = obs.destination[i, 0], obs.destination[i, 1]
     if following:
-        psi_leader = smoothed_leader_heading(memory, i, obs.leader_heading[i], config.dt, params.heading_smoothing)
-        E_formation, distance_error = calculate_formation_error(lx, ly, psi_leader, config, params)
-        lvx = obs.velocity[i, 0] + obs.leader_velocity[i, 0]
-        lvy = obs.velocity[i, 1] + obs.leader_velocity[i, 1]
-        leader_speed = norm(lvx, lvy)
-        slot_x, slot_y = slot_behind(px + lx, py + ly, psi_leader, config.spacing, 0.0)
-        goal_x, goal_y = head_for((px, py), (px + lx, py + ly), (slot_x, slot_y), (lvx, lvy), params)
+        slot = track_slot(i, obs, memory.leader_heading, params)
+        E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, config, params)
     else:
         memory.leader_heading[i] = np.nan
-        psi_leader = 0.0
-        slot_x, slot_y = px, py
+        slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, dest_x, dest_y)  # no leader: the destination
         E_formation, distance_error = 0.0, 0.0
-        lvx = lvy = leader_speed = 0.0
-        goal_x, goal_y = dest_x, dest_y
-    goal = wrap_angle(math.atan2(goal_y - py, goal_x - px) - h)
+    goal = wrap_angle(math.atan2(slot.target_y - py, slot.target_x - px) - h)
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
     toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
-    return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, lvx, lvy,
-                     leader_speed, psi_leader, distance_error, E_formation, slot_x, slot_y, goal_x, goal_y, goal,
-                     toward_destination, dest_x, dest_y)  # fmt: skip
+    return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y)  # fmt: skip
 
 
 @borrowing_inline
@@ -531,14 +532,14 @@ def calculate_formation_error(lx, ly, leader_heading, config, params):
 def formation(s, target_x, target_y, config, params):
     """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
     the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
-    speed = s.leader_speed + params.formation_gain * s.distance_error
+    speed = s.slot.leader_speed + params.formation_gain * s.distance_error
     speed = min(config.max_speed, max(0.0, speed))
     x = target_x - s.x
     y = target_y - s.y
     angle = math.atan2(y, x)  # eq. 2
     dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
     # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
-    speed = min(speed, s.leader_speed + params.formation_gain * norm(x, y))
+    speed = min(speed, s.slot.leader_speed + params.formation_gain * norm(x, y))
     return speed * dx, speed * dy
 
 
@@ -549,76 +550,15 @@ def keep_formation(s, config, params, out_velocity):
     drone's own velocity). Returns the mode."""
     i = s.i
     if s.E_formation > 0.0:
-        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.goal_x, s.goal_y, config, params)
+        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.slot.target_x, s.slot.target_y, config, params)
         return FORMATION
     if not params.cruise:
         out_velocity[i, 0] = s.vx
         out_velocity[i, 1] = s.vy
         return FORMATION
-    out_velocity[i, 0] = s.leader_vx + params.cruise_gain * (s.slot_x - s.x)
-    out_velocity[i, 1] = s.leader_vy + params.cruise_gain * (s.slot_y - s.y)
+    out_velocity[i, 0] = s.slot.leader_vx + params.cruise_gain * (s.slot.slot_x - s.x)
+    out_velocity[i, 1] = s.slot.leader_vy + params.cruise_gain * (s.slot.slot_y - s.y)
     return CRUISE
-
-
-@borrowing
-def head_for(position, leader, slot, leader_velocity, params):
-    """The point whose bearing Algorithm 2 follows (all pairs (x, y)): where the slot will be
-    ``lead_time`` from now, or, when the straight way to the slot passes closer than
-    ``leader_keepout`` to the leader (a drone joining from ahead or from the side), a waypoint
-    beside the leader."""
-    way_x, way_y = around_leader(position, leader, slot, params.leader_keepout)
-    if way_x != slot[0] or way_y != slot[1]:
-        return way_x, way_y
-    return slot[0] + params.lead_time * leader_velocity[0], slot[1] + params.lead_time * leader_velocity[1]
-
-
-@borrowing
-def around_leader(position, leader, goal, keepout):
-    """Where to head for ``goal`` without passing closer than ``keepout`` to the leader: the
-    goal itself, or a waypoint beside the leader on the drone's side of the straight line."""
-    px, py = position
-    leader_x, leader_y = leader
-    goal_x, goal_y = goal
-    ex = goal_x - px
-    ey = goal_y - py
-    length2 = ex * ex + ey * ey
-    if keepout <= 0.0 or length2 < 1e-12:
-        return goal_x, goal_y
-    u = ((leader_x - px) * ex + (leader_y - py) * ey) / length2
-    if u <= 0.0 or u >= 1.0:
-        return goal_x, goal_y
-    cx = px + u * ex - leader_x
-    cy = py + u * ey - leader_y
-    if cx * cx + cy * cy >= keepout * keepout:
-        return goal_x, goal_y
-    # the waypoint: keepout from the leader, perpendicular to the line, on the drone's side
-    nx, ny = -ey, ex
-    if nx * (px - leader_x) + ny * (py - leader_y) < 0.0:
-        nx, ny = -nx, -ny
-    nx, ny = unit(nx, ny)
-    return leader_x + 1.5 * keepout * nx, leader_y + 1.5 * keepout * ny
-
-
-@borrowing_inline
-def smoothed_leader_heading(memory, i, measured, dt, time_constant):
-    """Drone ``i``'s low-pass estimate of its leader's heading (first order, on the circle)."""
-    estimate = memory.leader_heading
-    if math.isnan(estimate[i]) or time_constant <= 0.0:
-        estimate[i] = measured
-    else:
-        alpha = min(1.0, dt / time_constant)
-        estimate[i] = wrap_angle(estimate[i] + alpha * wrap_angle(measured - estimate[i]))
-    return estimate[i]
-
-
-@borrowing_inline
-def keep_off_leader(s, config, params, out_velocity):
-    """The follower's sensor ignores its leader's body, so nothing else keeps it off the
-    leader: cap the speed of approach to it (relative to the leader's velocity) so that the
-    follower could brake to a stop ``leader_gap`` from it, the stopping-distance rule applied to
-    the one drone whose position it knows."""
-    cap_approach(s.i, s.leader_x, s.leader_y, s.leader_vx, s.leader_vy, params.leader_gap,
-                 params.brake_share * config.max_accel, out_velocity)  # fmt: skip
 
 
 @borrowing_inline
@@ -635,7 +575,7 @@ def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
 # --- Algorithm 3 ---------------------------------------------------------------------------
 
 
-@borrowing
+@compiled_only
 def collision_aware_formation(s, W, config, params, memory, out_velocity):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
     formation toward the side it will be passed on and slow down; the drone's followers follow
@@ -648,12 +588,12 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
     else:
         shift, factor, weight = determine_new_formation(course.distance, course.side, config, params)
     if not s.following:
-        lead_to(s, s.goal_x, s.goal_y, factor, weight * (course.heading - s.goal), config, out_velocity)
+        lead_to(s, s.slot.target_x, s.slot.target_y, factor, weight * (course.heading - s.goal), config, out_velocity)
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     leader = (s.x + s.leader_x, s.y + s.leader_y)
-    slot = slot_behind(leader[0], leader[1], s.leader_heading, config.spacing, shift)
-    target_x, target_y = head_for((s.x, s.y), leader, slot, (s.leader_vx, s.leader_vy), params)
+    slot = slot_behind(leader[0], leader[1], s.slot.leader_heading, config.spacing, shift)
+    target_x, target_y = head_for((s.x, s.y), leader, slot, (s.slot.leader_vx, s.slot.leader_vy), params)
     out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
 
 
@@ -670,7 +610,7 @@ def determine_new_formation(D_obstacle, side, config, params):
 # --- Algorithm 4 ---------------------------------------------------------------------------
 
 
-@borrowing
+@compiled_only
 def collision_avoidance(s, W, config, params, memory, out_velocity):
     """Algorithm 4: the obstacle is critically close. Take the course of :func:`choose_course`
     and brake to the free way along it. With ``avoid_toward_slot`` a follower keeps steering to
@@ -685,11 +625,12 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
     # np.bool_, not a literal: numba would compile choose_course once per literal value
     course = choose_course(s, aim, np.bool_(True), W, config, params, memory).heading
     if toward_slot:
-        speed = s.leader_speed + params.formation_gain * s.distance_error
+        speed = s.slot.leader_speed + params.formation_gain * s.distance_error
     elif s.following:
         speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
     else:
-        speed = approach_speed(norm(s.goal_x - s.x, s.goal_y - s.y), config.cruise_speed, config.max_accel, 0.5)
+        to_go = norm(s.slot.target_x - s.x, s.slot.target_y - s.y)
+        speed = approach_speed(to_go, config.cruise_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0
@@ -933,7 +874,7 @@ def course_horizon(s, config, params):
     leading itself; for a follower (with ``slot_horizon``), the way to its slot plus R_c."""
     if not s.following or not params.slot_horizon:
         return np.inf
-    return norm(s.goal_x - s.x, s.goal_y - s.y) + config.collision_radius
+    return norm(s.slot.target_x - s.x, s.slot.target_y - s.y) + config.collision_radius
 
 
 @borrowing_inline
@@ -1006,7 +947,7 @@ def _decide_threads(chunks, t, position, velocity, heading, destination, leader_
         decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
 
 
-@borrowing
+@compiled_only
 def decide_chunk(W, first, last, obs, params, memory, out):
     """Algorithm 1 for drones ``first`` .. ``last - 1`` in the workspace ``W`` (one per thread)."""
     for i in range(first, last):
@@ -1035,7 +976,7 @@ class Coaware(CompiledController):
             side=np.zeros(n_drones),
             side_time=np.zeros(n_drones),
             last_blocked=np.full(n_drones, -np.inf),
-            leader_heading=np.full(n_drones, np.nan),
+            leader_heading=no_leader_heading(n_drones),
             mover_beam=np.zeros(n_drones),
             mover_side=np.zeros(n_drones),
             tracks=new_tracks(n_drones),
@@ -1082,4 +1023,4 @@ class CoawareLiteral(Coaware):
     Params = CoawareLiteralParams
 
 
-__all__ = ["LITERAL", "Coaware", "CoawareLiteral", "CoawareLiteralParams", "CoawareParams", "unit"]
+__all__ = ["LITERAL", "Coaware", "CoawareLiteral", "CoawareLiteralParams", "CoawareParams"]

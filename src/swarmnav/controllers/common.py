@@ -18,15 +18,6 @@ def approach_speed(distance, cruise_speed, max_accel, stop_radius):
     return min(cruise_speed, math.sqrt(max_accel * (distance - stop_radius)))
 
 
-@njit(cache=True)
-def slot_behind(leader_x, leader_y, leader_heading, spacing, shift):
-    """The slot ``spacing`` behind the leader along its heading, moved ``shift`` metres to
-    the leader's left (negative: right)."""
-    c = math.cos(leader_heading)
-    s = math.sin(leader_heading)
-    return leader_x - spacing * c - shift * s, leader_y - spacing * s + shift * c
-
-
 @borrowing
 def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
     """Cap drone ``i``'s commanded speed of approach to a body at ``(rx, ry)`` (relative) moving

@@ -13,7 +13,8 @@ from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, slot_behind, unit
+from swarmnav.controllers.common import approach_speed, unit
+from swarmnav.controllers.slots import slot_behind
 from swarmnav.geometry import norm
 
 

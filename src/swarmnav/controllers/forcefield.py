@@ -28,7 +28,7 @@ from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, slot_behind
+from swarmnav.controllers.common import approach_speed
 from swarmnav.controllers.edges import (
     _point,
     detect_edges,
@@ -37,8 +37,9 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     new_groups,
 )
+from swarmnav.controllers.slots import keep_off_leader, no_leader_heading, preferred_velocity, track_slot
 from swarmnav.geometry import beam_directions, norm
-from swarmnav.records import ForcefieldMemory, Scan
+from swarmnav.records import ForcefieldMemory, Scan, Slot
 
 MAX_GROUPS = 64
 
@@ -63,6 +64,22 @@ class ForcefieldParams(ControllerParams):
     engaged_memory: float = Field(
         2.0, ge=0, description="seconds an obstacle stays engaged once both its edges were seen, s"
     )
+    # the slot tracker shared with coaware (controllers.slots); 0 is [9]'s plain slot
+    lead_time: float = Field(
+        0.0, ge=0, description="the follower heads for where its slot will be after this long (0: the slot), s"
+    )
+    heading_smoothing: float = Field(
+        0.0, ge=0, description="time constant of the follower's estimate of its leader's heading (0: as measured), s"
+    )
+    leader_keepout: float = Field(
+        0.0, ge=0, description="a follower whose way to its slot passes this near its leader goes round it (0: off), m"
+    )
+    leader_gap: float = Field(
+        0.0,
+        ge=0,
+        description="a follower approaches its leader no faster than it could stop this far from it (0: off), m",
+    )
+    brake_share: float = Field(0.5, gt=0, le=1, description="share of max_accel assumed for braking (leader_gap)")
 
 
 @njit(cache=True)
@@ -132,12 +149,11 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
 @njit(cache=True, parallel=False, _nrt=True)
 def forcefield_kernel(obs, params, memory, out):
     """Every active drone's sum of attraction, repulsion and tangential term, saturated."""
-    t, position, velocity, heading, destination = obs.t, obs.position, obs.velocity, obs.heading, obs.destination
-    leader_visible, leader_position, leader_velocity = obs.leader_visible, obs.leader_position, obs.leader_velocity
-    leader_heading, ranges, beam_angles, active, config = (obs.leader_heading, obs.ranges, obs.beam_angles, obs.active,
-                                                           obs.config)  # fmt: skip
+    t, position, heading, destination = obs.t, obs.position, obs.heading, obs.destination
+    leader_visible, leader_position = obs.leader_visible, obs.leader_position
+    ranges, beam_angles, active, config = obs.ranges, obs.beam_angles, obs.active, obs.config
     out_velocity, out_mode, out_following = out
-    engaged_at, tangent_side = memory
+    engaged_at, tangent_side, leader_heading_estimate = memory
     directions = beam_directions(beam_angles)
     for i in prange(position.shape[0]):
         if not active[i]:
@@ -149,13 +165,13 @@ def forcefield_kernel(obs, params, memory, out):
         lx = leader_position[i, 0]
         ly = leader_position[i, 1]
         if following:
-            lvx = velocity[i, 0] + leader_velocity[i, 0]
-            lvy = velocity[i, 1] + leader_velocity[i, 1]
-            sx, sy = slot_behind(px + lx, py + ly, leader_heading[i], config.spacing, 0.0)
-            ax = lvx + params.k_attract * (sx - px)
-            ay = lvy + params.k_attract * (sy - py)
+            # attraction to the slot tracker's target, with the leader's velocity fed forward
+            slot = track_slot(i, obs, leader_heading_estimate, params)
+            ax, ay = preferred_velocity(px, py, slot, params.k_attract, np.inf)
             top = config.max_speed
         else:
+            leader_heading_estimate[i] = np.nan
+            slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, destination[i, 0], destination[i, 1])
             dx = destination[i, 0] - px
             dy = destination[i, 1] - py
             dist = norm(dx, dy)
@@ -193,6 +209,8 @@ def forcefield_kernel(obs, params, memory, out):
             vy *= top / speed
         out_velocity[i, 0] = vx
         out_velocity[i, 1] = vy
+        if following:
+            keep_off_leader(i, lx, ly, slot, config, params, out_velocity)
         out_following[i] = following
 
 
@@ -204,4 +222,6 @@ class Forcefield(CompiledController):
     kernel = forcefield_kernel
 
     def new_memory(self, n_drones: int) -> ForcefieldMemory:
-        return ForcefieldMemory(engaged_at=np.full(n_drones, -np.inf), side=np.zeros(n_drones))
+        return ForcefieldMemory(
+            engaged_at=np.full(n_drones, -np.inf), side=np.zeros(n_drones), leader_heading=no_leader_heading(n_drones)
+        )

@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from swarmnav.controllers.common import cap_approach
-from swarmnav.geometry import borrowing, borrowing_inline, norm, wrap_angle
+from swarmnav.geometry import borrowing, borrowing_inline, compiled_only, norm, wrap_angle
 from swarmnav.records import Pose
 
 TRACKS = 4
@@ -132,7 +132,7 @@ def find_blobs(pose, r, directions, valid, size, blobs):
     return m
 
 
-@borrowing
+@compiled_only
 def update_tracks(px, py, tracks, blobs, m, taken, t, config, params):
     """Pair this scan's ``m`` blobs with the drone's ``tracks`` (TRACKS, TRACK_FIELDS), update
     those, start tracks for the rest and drop tracks not seen for ``track_gap``.
@@ -218,7 +218,7 @@ def update_tracks(px, py, tracks, blobs, m, taken, t, config, params):
         track[TRACK_HITS] = 1.0
 
 
-@borrowing
+@compiled_only
 def add_return(scan, valid, beta, h, ex, ey):
     """Add a return at ``(ex, ey)`` (relative to the drone) to the beam nearest its bearing,
     unless that beam sees something nearer; nothing outside the field of view. Returns the beam
