@@ -454,7 +454,6 @@ class Cones(NamedTuple):
     right: np.ndarray  # (G,) float64, rad: the heading that passes it on its right, relative to the drone's
     left: np.ndarray  # (G,) float64, rad: and on its left
     near: np.ndarray  # (G,) float64, m: its nearest return
-    nearest: np.ndarray  # (G,) int64: the first beam of the group holding that return
     first: np.ndarray  # (G,) int64: its rightmost beam
     last: np.ndarray  # (G,) int64: its leftmost beam
     left_visible: np.ndarray  # (G,) bool
@@ -488,9 +487,9 @@ class CoawareWorkspace(NamedTuple):
     points: np.ndarray  # (2, B) float64, m: the hits relative to the drone (edges.hit_points)
     groups: Groups  # the returns grouped into obstacles
     clusters: Groups  # the groups after the gap rule
-    cones: Cones  # the clusters' cones
-    order: np.ndarray  # (G,) int64: the cones by their right bound
-    joined: Cones  # overlapping cones joined
+    cluster_cones: np.ndarray  # (3, G) float64: each cluster's right and left passing headings (rad), nearest (m)
+    order: np.ndarray  # (G,) int64: the clusters by their right passing heading
+    joined: Cones  # the clusters' cones, those that overlap joined
     blobs: np.ndarray  # (2, MAX_BLOBS) float64, m: drone-sized returns (tracking.find_blobs)
     blob_taken: np.ndarray  # (MAX_BLOBS,) bool
 

@@ -354,7 +354,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         return Groups(*(np.empty(MAX_GROUPS, dtype) for dtype in (np.int64, np.int64, np.bool_, np.bool_)))
 
     def cones():
-        dtypes = (np.float64,) * 3 + (np.int64,) * 3 + (np.bool_,) * 2
+        dtypes = (np.float64,) * 3 + (np.int64,) * 2 + (np.bool_,) * 2
         return Cones(*(np.empty(MAX_GROUPS, dtype) for dtype in dtypes))
 
     return CoawareWorkspace(
@@ -368,7 +368,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         np.empty((2, beams)),
         groups(),
         groups(),
-        cones(),
+        np.empty((3, MAX_GROUPS)),
         np.empty(MAX_GROUPS, np.int64),
         cones(),
         np.empty((2, MAX_BLOBS)),
@@ -391,7 +391,7 @@ def new_workspace(beam_angles):
         np.empty((2, beams)),
         new_groups(MAX_GROUPS),
         new_groups(MAX_GROUPS),
-        new_cones(MAX_GROUPS),
+        np.empty((3, MAX_GROUPS)),
         np.empty(MAX_GROUPS, np.int64),
         new_cones(MAX_GROUPS),
         np.empty((2, MAX_BLOBS)),
@@ -724,50 +724,44 @@ def obstacles_in_view(horizon, W, config, params):
 
 @borrowing_inline
 def cones_of_clusters(m, rr, beam_step, W, config, params):
-    """``W.cones``: for each of the ``m`` clusters, the headings that pass it by ``f_s + d_u/2``
-    (``edge_margin_beams`` more past a visible edge) and its nearest return."""
+    """``W.cluster_cones``: for each of the ``m`` clusters, the headings that pass it by
+    ``f_s + d_u/2`` (``edge_margin_beams`` more past a visible edge) and its nearest return."""
     margin = config.safe_distance + config.width / 2.0
     extra = params.edge_margin_beams * beam_step
-    clusters, cones = W.clusters, W.cones
+    clusters, bounds = W.clusters, W.cluster_cones
     for c in range(m):
         first, last = clusters.first[c], clusters.last[c]
-        left_visible, right_visible = clusters.left_visible[c], clusters.right_visible[c]
-        cones.right[c], cones.left[c] = pass_headings(rr, W.beam_angles, first, last, margin,
-                                                      extra if left_visible else 0.0,
-                                                      extra if right_visible else 0.0)  # fmt: skip
+        bounds[0, c], bounds[1, c] = pass_headings(rr, W.beam_angles, first, last, margin,
+                                                   extra if clusters.left_visible[c] else 0.0,
+                                                   extra if clusters.right_visible[c] else 0.0)  # fmt: skip
         d = np.inf
         for b in range(first, last + 1):
             d = min(d, rr[b])
-        cones.near[c] = d
-        cones.nearest[c] = first
-        cones.first[c] = first
-        cones.last[c] = last
-        cones.left_visible[c] = left_visible
-        cones.right_visible[c] = right_visible
+        bounds[2, c] = d
 
 
 @borrowing_inline
 def join_cones(m, W):
-    """``W.joined``: the ``m`` cones of ``W.cones`` joined where they overlap (a sweep in order of
-    their right bound); returns how many are left."""
-    cones, joined, order = W.cones, W.joined, W.order
-    sort_by(cones.right, m, order)
+    """``W.joined``: the cones of the ``m`` clusters joined where they overlap (a sweep in order
+    of their right bound); returns how many are left."""
+    clusters, bounds, joined, order = W.clusters, W.cluster_cones, W.joined, W.order
+    right, left, near = bounds[0], bounds[1], bounds[2]
+    sort_by(right, m, order)
     k = 0 * m  # 0 * n, not 0: numba would compile the helpers it is passed to once more for a literal
     for q in range(m):
         c = order[q]
-        if k > 0 and cones.right[c] <= joined.left[k - 1]:
-            if cones.left[c] > joined.left[k - 1]:
-                joined.left[k - 1] = cones.left[c]
-                joined.left_visible[k - 1] = cones.left_visible[c]
-            if cones.near[c] < joined.near[k - 1]:
-                joined.near[k - 1] = cones.near[c]
-                joined.nearest[k - 1] = cones.first[c]
-            joined.first[k - 1] = min(joined.first[k - 1], cones.first[c])
-            joined.last[k - 1] = max(joined.last[k - 1], cones.last[c])
+        if k > 0 and right[c] <= joined.left[k - 1]:
+            if left[c] > joined.left[k - 1]:
+                joined.left[k - 1] = left[c]
+                joined.left_visible[k - 1] = clusters.left_visible[c]
+            if near[c] < joined.near[k - 1]:
+                joined.near[k - 1] = near[c]
+            joined.first[k - 1] = min(joined.first[k - 1], clusters.first[c])
+            joined.last[k - 1] = max(joined.last[k - 1], clusters.last[c])
             continue
-        joined.right[k], joined.left[k], joined.near[k] = cones.right[c], cones.left[c], cones.near[c]
-        joined.left_visible[k], joined.right_visible[k] = cones.left_visible[c], cones.right_visible[c]
-        joined.nearest[k], joined.first[k], joined.last[k] = cones.first[c], cones.first[c], cones.last[c]
+        joined.right[k], joined.left[k], joined.near[k] = right[c], left[c], near[c]
+        joined.left_visible[k], joined.right_visible[k] = clusters.left_visible[c], clusters.right_visible[c]
+        joined.first[k], joined.last[k] = clusters.first[c], clusters.last[c]
         k += 1
     return k
 

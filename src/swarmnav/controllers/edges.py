@@ -271,4 +271,4 @@ def new_groups(size):
 def new_cones(size):
     """Room for ``size`` cones (:class:`~swarmnav.records.Cones`)."""
     return Cones(np.empty(size), np.empty(size), np.empty(size), np.empty(size, np.int64), np.empty(size, np.int64),
-                 np.empty(size, np.int64), np.empty(size, np.bool_), np.empty(size, np.bool_))  # fmt: skip
+                 np.empty(size, np.bool_), np.empty(size, np.bool_))  # fmt: skip
