@@ -251,26 +251,47 @@ def assert_clean(m):
     assert m["all_arrived"]
 
 
-def test_gap_scenario_flies_through_the_gap():
-    result = swarmnav.simulate("gap", seed=1)
+SEEDS = range(5)  # every behaviour test runs on these seeds, not one
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_gap_scenario_flies_through_the_gap(seed):
+    result = swarmnav.simulate("gap", seed=seed)
     assert_clean(result.metrics)
     assert all(240 < y < 260 for y in crossings(result, 350).values())
 
 
-def test_narrow_scenario_goes_around_both():
-    result = swarmnav.simulate("narrow", seed=1)
+def test_gap_beside_the_obstacle_in_the_way_is_taken_over_its_outer_side():
+    # Algorithm 4, lines 4-7: with more than one obstacle and a passable gap between them, the drone
+    # flies through the gap. The way is blocked by the upper wall; its outer side is the shorter turn
+    # from the drone's point of view, yet the gap beside it is taken (gap seed 8 once went over the top).
+    # 10 m ahead, a short wall (y 101-105) in the way and a long one below it, with a 9 m gap between
+    # them (y 83-92); the destination's bearing makes the way over the short wall the smaller turn
+    walls = obstacles_from(rectangles=[((110, 103), (2, 4), 0), ((110, 75), (2, 16), 0)])
+    goal = math.degrees(math.atan2(100, 500))
+    for heading in (goal - 4.0, goal, goal + 4.0):
+        course, mode = scene(walls, heading=heading, destination=(600.0, 200.0))
+        assert mode == "avoidance"
+        assert course + heading < 0, heading  # below the x axis: down through the gap, not over the wall
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_narrow_scenario_goes_around_both(seed):
+    result = swarmnav.simulate("narrow", seed=seed)
     assert_clean(result.metrics)
     assert all(y < 225.5 or y > 274.5 for y in crossings(result, 350).values())
 
 
-def test_wall_scenario_passes_on_the_side_toward_the_destination():
-    result = swarmnav.simulate("wall", seed=1)
+@pytest.mark.parametrize("seed", SEEDS)
+def test_wall_scenario_passes_on_the_side_toward_the_destination(seed):
+    result = swarmnav.simulate("wall", seed=seed)
     assert_clean(result.metrics)
     assert all(y > 380 for y in crossings(result, 402).values())  # destination at y = 330 > spawn
 
 
-def test_leader_loss_the_others_still_arrive():
-    result = swarmnav.simulate("leader-loss", seed=1)
+@pytest.mark.parametrize("seed", SEEDS)
+def test_leader_loss_the_others_still_arrive(seed):
+    result = swarmnav.simulate("leader-loss", seed=seed)
     m = result.metrics
     assert_clean(m)
     assert m["arrived"] == 4
@@ -280,12 +301,32 @@ def test_leader_loss_the_others_still_arrive():
     )
 
 
-@pytest.mark.parametrize("name", ["paper", "forest"])
-def test_ten_seeds_clean_and_in_formation(name):
+@pytest.mark.parametrize(("name", "least_kept"), [("paper", 0.9), ("forest", 0.9)])
+def test_ten_seeds_clean_and_in_formation(name, least_kept):
+    # measured over seeds 0-9: paper 0.97, forest 0.96 formation kept on average
     kept = []
     for seed in range(10):
         m = swarmnav.simulate(name, seed=seed).metrics
         assert_clean(m)
         assert m["formation_time_s"] is not None, seed
         kept.append(m["formation_kept_fraction"])
-    assert np.mean(kept) > 0.2
+    assert np.mean(kept) > least_kept
+    assert min(kept) > 0.5
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_baseline_finishes_the_paper_without_collisions(seed):
+    m = swarmnav.simulate("paper", controller="forcefield", seed=seed).metrics
+    assert_clean(m)
+    assert m["formation_time_s"] is not None
+
+
+def test_the_literal_controller_is_coaware_with_every_extra_off():
+    from swarmnav.controllers.coaware import LITERAL, CoawareLiteral
+
+    literal = CoawareLiteral()
+    assert {name: getattr(literal.params, name) for name in LITERAL} == LITERAL
+    assert type(literal).ParamsTuple is Coaware.ParamsTuple  # the same compiled code
+    coaware = Coaware(**LITERAL)
+    obs = observation((100, 100), 0, DEST, leader=(130, 100), leader_velocity=(8, 0))
+    assert np.array_equal(decide(literal, obs)[0], decide(coaware, obs)[0])

@@ -306,11 +306,11 @@ def test_a_drone_turning_on_the_spot_keeps_its_side():
     # drone into and out of its view's edge at every step, and the view-edge rule switched its
     # side at every step with it: it never turned far enough to move, and the four behind it
     # waited for 590 s (CoawareParams.side_dwell now holds a side for 0.5 s). keep_off_tracks,
-    # added later, keeps the five from meeting there at all: it is off here, to meet them
+    # added later, keeps the five from meeting there at all: it is off here, to meet them.
+    # Since Algorithm 4's gap priority (a gap on one side of the blocking cone is taken), the
+    # deadlock no longer recurs even with side_dwell=0; the world stays as a regression test
     world = WORLDS / "stress-21006.yaml"
     off = "controller.params.keep_off_tracks=false"
-    m = swarmnav.simulate(swarmnav.load_scenario(world, [off])).metrics
-    assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
-    stuck = swarmnav.simulate(swarmnav.load_scenario(world, [off, "controller.params.side_dwell=0"])).metrics
-    assert not stuck["all_arrived"]  # the deadlock, with the dwell off
-    assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["all_arrived"]
+    for overrides in ([off], [off, "controller.params.side_dwell=0"], []):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides

@@ -121,10 +121,11 @@ def test_ctrl_c_during_an_interpreted_run_keeps_what_ran(tmp_path):
     import signal
 
     command = [sys.executable, "-m", "swarmnav", "run", "paper", "--controller", "forcefield", "--jit", "never",
+               "--set", "swarm.drone.cruise_speed=0.5", "--set", "swarm.drone.max_speed=0.6",
                "--out", str(tmp_path / "x")]  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
-    time.sleep(6)  # imports, the world, and some steps (forcefield never arrives here: 12,000 steps, ~40 s)
+    time.sleep(6)  # imports, the world, and some steps (at 0.6 m/s nobody arrives: 12,000 steps, ~40 s)
     os.killpg(run.pid, signal.SIGINT)
     out, err = run.communicate(timeout=120)
     assert run.returncode == 130, err

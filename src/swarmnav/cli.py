@@ -349,7 +349,7 @@ def _table2_console(rows, controllers) -> Table:
     for c in controllers:
         table.add_column(f"{c} σ1", justify="right")
         table.add_column(f"{c} σ2", justify="right")
-    from swarmnav.experiments import table2_cell
+    from swarmnav.paper import table2_cell
 
     for row in rows:
         cells = [str(row["drone"]), f"{row['paper_sigma1']:.2f}", f"{row['paper_sigma2']:.2f}"]
@@ -410,36 +410,48 @@ def paper(
     out_dir: Annotated[Path, typer.Option("--out", help="output folder")] = Path("runs/paper"),
     seeds: Annotated[int, typer.Option(min=2, help="number of seeds (0 .. K-1)")] = 10,
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    ablation: Annotated[bool, typer.Option(help="also run coaware with each of its extras off (the ablation)")] = True,
 ) -> None:
-    """Reproduce the paper's experiment: Table 2, Figures 4-7 and report.md."""
-    from swarmnav.experiments import (
-        comparison_table,
+    """Reproduce the paper's experiment: coaware, coaware-literal and forcefield on the same seeds,
+    the ablation of coaware's extras, Table 2, Figures 4-8 and report.md."""
+    from swarmnav.experiments import comparison_table, write_comparison
+    from swarmnav.paper import (
+        CONTROLLERS,
+        ablation_rows,
+        ablation_variants,
         paper_figures,
         paper_report,
+        run_paper,
         table2,
-        write_comparison,
+        write_ablation,
         write_table2,
     )
 
-    scn = _load("paper", [])
     _check_out(out_dir)
-    names = ["coaware", "forcefield"]
+    names = list(CONTROLLERS)
     t0 = time.perf_counter()
-    results = _batch(scn, names, list(range(seeds)), workers, "paper")
+    variants = len(names) + (len(ablation_variants()) if ablation else 0)
+    runs = variants * seeds
+    stage(f"paper: {len(names)} controllers" + (f" and {variants - len(names)} ablation variants" if ablation else "")
+          + f" × {seeds} seeds, {runs} runs")  # fmt: skip
+    with Progress("paper", runs, "runs", delay=0.0) as progress:
+        experiment = run_paper(range(seeds), workers, progress.update, ablation)
     out_dir.mkdir(parents=True, exist_ok=True)
     stage("writing the tables, figures and report")
-    rows2 = table2(results)
-    comparison = comparison_table(results)
-    paths = write_table2(rows2, names, out_dir) + write_comparison(comparison, names, out_dir, "compare")
-    paths += paper_figures(results, out_dir)
+    rows2 = table2(experiment.controllers)
+    comparison = comparison_table(experiment.controllers)
+    paths = write_table2(rows2, names, out_dir, seeds) + write_comparison(comparison, names, out_dir, "compare")
+    rows_ablation = ablation_rows(experiment) if ablation else ablation_rows(experiment)[:1]
+    paths += write_ablation(rows_ablation, out_dir, seeds)
+    paths += paper_figures(experiment, out_dir)
     report = out_dir / "report.md"
-    report.write_text(paper_report(results, rows2, comparison))
+    report.write_text(paper_report(experiment, rows2, rows_ablation))
     paths.append(report)
     out.print(_table2_console(rows2, names))
     out.print(_comparison_console(comparison, names, f"paper: {', '.join(names)} on seeds 0..{seeds - 1}"))
     for path in paths:
         out.print(f"wrote {path}")
-    out.print(f"done in {time.perf_counter() - t0:.1f} s")
+    out.print(f"done in {time.perf_counter() - t0:.1f} s; the report is {report}")
 
 
 @app.command()

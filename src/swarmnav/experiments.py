@@ -1,9 +1,8 @@
-"""Many runs and what they add up to: ``compare`` (controllers head to head on the same seeds)
-and ``paper`` (the paper's experiment, docs/paper.md: Table 2, Figures 4-7 and a plain report).
+"""Many runs and what they add up to: batches of controllers (or variants of one) on the same
+seeds, and ``compare``'s table of them (the paper's experiment builds on these: swarmnav.paper).
 
-Running is kept apart from recording (Mesa's ``batch_run``): :func:`run_batch` returns the
-:class:`~swarmnav.result.Result` of each (controller, seed), and the functions below turn those
-into tables, figures and text.
+Running is kept apart from recording (Mesa's ``batch_run``): :func:`run_variants` returns a
+:class:`RunSummary` of each (variant, seed), and the functions below turn those into tables.
 """
 
 from __future__ import annotations
@@ -20,10 +19,7 @@ import numpy as np
 
 from swarmnav.result import Result
 from swarmnav.scenarios.model import Scenario
-
-# the paper's Table 2, drones 2..5
-PAPER_SIGMA_BEFORE = {2: 10.5430785734, 3: 5.0412687286, 4: 11.1664821141, 5: 36.9613886179}
-PAPER_SIGMA_AFTER = {2: 7.0531634715, 3: 3.1362290768, 4: 3.128475562, 5: 3.5387336333}
+from swarmnav.windows import Window, window_of
 
 # Student's t, two-sided 95 %, by degrees of freedom (normal beyond 30)
 _T95 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
@@ -35,13 +31,80 @@ def t95(df: int) -> float:
     return _T95[df - 1] if 1 <= df <= len(_T95) else 1.96
 
 
-def _one(job: tuple[Scenario, str, int]) -> Result:
+@dataclass(frozen=True)
+class Variant:
+    """A controller with some of its parameters set, under a label of its own (an ablation)."""
+
+    label: str
+    controller: str
+    params: tuple[tuple[str, object], ...] = ()
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """One run of a batch: its metrics, its window (:mod:`swarmnav.windows`), and its whole
+    :class:`~swarmnav.result.Result` unless the batch kept summaries only."""
+
+    seed: int
+    metrics: dict
+    window: Window
+    result: Result | None = None
+
+
+def _one(job: tuple[Scenario, Variant, int, bool]) -> RunSummary:
     from swarmnav.controllers import make_controller
     from swarmnav.engine import Simulation
 
-    scenario, controller, seed = job
-    params = scenario.controller.params if controller == scenario.controller.name else {}
-    return Simulation(scenario, make_controller(controller, params), seed).run()
+    scenario, variant, seed, keep_result = job
+    params = dict(scenario.controller.params) if variant.controller == scenario.controller.name else {}
+    params.update(dict(variant.params))
+    result = Simulation(scenario, make_controller(variant.controller, params), seed).run()
+    return RunSummary(seed, result.metrics, window_of(result), result if keep_result else None)
+
+
+def run_variants(
+    scenario: Scenario,
+    variants: Sequence[Variant],
+    seeds: Sequence[int],
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    keep_results: bool | Callable[[Variant], bool] = True,
+) -> dict[str, list[RunSummary]]:
+    """Every variant on every seed, in parallel over local cores; summaries in seed order, by
+    label.
+
+    Args:
+        scenario: the scenario to run.
+        variants: the controllers (with parameters) to run.
+        seeds: the seeds, the same for every variant.
+        workers: processes to use (default: the number of cores; 1 runs in this process).
+        progress: called as ``progress(runs_done, runs_total)`` as runs finish.
+        keep_results: whether to keep each run's whole Result (its trajectory); a function of the
+            variant to decide for each.
+    """
+    keep = keep_results if callable(keep_results) else (lambda _: keep_results)
+    # seed by seed, the variants taking turns: the first jobs, one per worker, then compile
+    # different controllers side by side (a worker later loads the others' from numba's cache),
+    # not the same one on every core at once
+    jobs = [(scenario, v, s, bool(keep(v))) for s in seeds for v in variants]
+    workers = workers or os.cpu_count() or 1
+    done: list[RunSummary | None] = [None] * len(jobs)
+    if workers <= 1 or len(jobs) == 1:
+        for k, job in enumerate(jobs):
+            done[k] = _one(job)
+            if progress is not None:
+                progress(k + 1, len(jobs))
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+            futures = {pool.submit(_one, job): k for k, job in enumerate(jobs)}
+            for count, future in enumerate(as_completed(futures), start=1):
+                done[futures[future]] = future.result()
+                if progress is not None:
+                    progress(count, len(jobs))
+    out: dict[str, list[RunSummary]] = {v.label: [] for v in variants}
+    for (_, v, _, _), summary in zip(jobs, done, strict=True):
+        out[v.label].append(summary)
+    return out
 
 
 def run_batch(
@@ -51,37 +114,10 @@ def run_batch(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, list[Result]]:
-    """Every controller on every seed, in parallel over local cores; results in seed order.
-
-    Args:
-        scenario: the scenario to run.
-        controllers: registered controller names.
-        seeds: the seeds, the same for every controller.
-        workers: processes to use (default: the number of cores; 1 runs in this process).
-        progress: called as ``progress(runs_done, runs_total)`` as runs finish.
-    """
-    # seed by seed, the controllers taking turns: the first jobs, one per worker, then compile
-    # different controllers side by side (a worker later loads the others' from numba's cache),
-    # not the same one on every core at once
-    jobs = [(scenario, c, s) for s in seeds for c in controllers]
-    workers = workers or os.cpu_count() or 1
-    results: list[Result | None] = [None] * len(jobs)
-    if workers <= 1 or len(jobs) == 1:
-        for k, job in enumerate(jobs):
-            results[k] = _one(job)
-            if progress is not None:
-                progress(k + 1, len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-            futures = {pool.submit(_one, job): k for k, job in enumerate(jobs)}
-            for done, future in enumerate(as_completed(futures), start=1):
-                results[futures[future]] = future.result()
-                if progress is not None:
-                    progress(done, len(jobs))
-    out: dict[str, list[Result]] = {c: [] for c in controllers}
-    for (_, c, _), r in zip(jobs, results, strict=True):
-        out[c].append(r)
-    return out
+    """Every controller on every seed (:func:`run_variants` with each controller as it is);
+    results in seed order, by controller."""
+    runs = run_variants(scenario, [Variant(c, c) for c in controllers], seeds, workers, progress)
+    return {c: [r.result for r in runs[c]] for c in controllers}
 
 
 def _followers(m: dict) -> list[dict]:
@@ -142,8 +178,9 @@ def estimate(values: Sequence[float | None]) -> Estimate:
     return Estimate(float(vals.mean()), float(half), int(vals.size))
 
 
-def comparison_table(results: dict[str, list[Result]]) -> list[dict[str, object]]:
-    """One row per measure, one column per controller (an :class:`Estimate` each)."""
+def comparison_table(results: dict[str, list]) -> list[dict[str, object]]:
+    """One row per measure, one column per controller (an :class:`Estimate` each), from runs that
+    carry their ``metrics`` (results or summaries)."""
     rows = []
     for name, unit, value in MEASURES:
         row: dict[str, object] = {"measure": name, "unit": unit}
@@ -189,227 +226,3 @@ def write_comparison(
         "\n".join(lines) + "\n\n± is the 95 % confidence half-width of the mean over seeds (Student's t).\n"
     )
     return [csv_path, md_path]
-
-
-# --- the paper's experiment ------------------------------------------------------------------
-
-
-def table2(results: dict[str, list[Result]]) -> list[dict[str, object]]:
-    """σ1 and σ2 of drones 2-5 per controller: mean and standard deviation over seeds."""
-    rows = []
-    for drone in (2, 3, 4, 5):
-        row: dict[str, object] = {
-            "drone": drone,
-            "paper_sigma1": PAPER_SIGMA_BEFORE[drone],
-            "paper_sigma2": PAPER_SIGMA_AFTER[drone],
-        }
-        for controller, runs in results.items():
-            for key, label in (("sigma_before", "sigma1"), ("sigma_after", "sigma2")):
-                vals = [r.metrics["per_drone"][str(drone)][key] for r in runs]
-                vals = [v for v in vals if v is not None]
-                row[f"{controller}_{label}_mean"] = float(np.mean(vals)) if vals else None
-                row[f"{controller}_{label}_sd"] = float(np.std(vals, ddof=1)) if len(vals) > 1 else None
-                row[f"{controller}_{label}_n"] = len(vals)
-        rows.append(row)
-    return rows
-
-
-def table2_cell(row: dict[str, object], controller: str, label: str) -> str:
-    """One cell of Table 2: mean ± standard deviation over seeds (— where no seed has the value)."""
-    m, sd = row[f"{controller}_{label}_mean"], row[f"{controller}_{label}_sd"]
-    if m is None:
-        return "—"
-    return f"{m:.2f} ± {sd:.2f}" if sd is not None else f"{m:.2f}"
-
-
-def write_table2(rows: list[dict[str, object]], controllers: Sequence[str], directory: Path) -> list[Path]:
-    csv_path = directory / "table2.csv"
-    keys = list(rows[0])
-    with csv_path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: "" if v is None else v for k, v in row.items()})
-
-    cell = table2_cell
-    head = "| UAV | paper σ1 | paper σ2 | " + " | ".join(f"{c} σ1 | {c} σ2" for c in controllers) + " |"
-    lines = [head, "|" + " --- |" * (3 + 2 * len(controllers))]
-    for row in rows:
-        lines.append(
-            f"| {row['drone']} | {row['paper_sigma1']:.2f} | {row['paper_sigma2']:.2f} | "
-            + " | ".join(f"{cell(row, c, 'sigma1')} | {cell(row, c, 'sigma2')}" for c in controllers)
-            + " |"
-        )
-    md_path = directory / "table2.md"
-    md_path.write_text(
-        "\n".join(lines)
-        + "\n\nσ1: standard deviation of each follower's distance to its leader from the start to arrival; "
-        "σ2: the same from `formation_time_s` on. Ours: mean ± standard deviation (SD) over seeds (m).\n"
-    )
-    return [csv_path, md_path]
-
-
-def leader_distance_series(result: Result, follower: int) -> tuple[np.ndarray, np.ndarray]:
-    """Time and distance from ``follower`` to the drone ahead of it."""
-    from swarmnav.plots import leader_distances, series
-
-    return leader_distances(series(result.trajectory), result.scenario)[follower]
-
-
-def average_distance_series(result: Result) -> tuple[np.ndarray, np.ndarray]:
-    """Time and the mean distance of the followers to their leaders."""
-    from swarmnav.plots import leader_distances, series
-
-    pairs = leader_distances(series(result.trajectory), result.scenario)
-    common = None
-    for t, _ in pairs.values():
-        common = t if common is None else np.intersect1d(common, t)
-    stacked = [np.interp(common, t, d) for t, d in pairs.values()]
-    return common, np.mean(stacked, axis=0)
-
-
-def paper_figures(results: dict[str, list[Result]], directory: Path) -> list[Path]:
-    import matplotlib.pyplot as plt
-
-    from swarmnav.plots import figure4, figure5, series
-
-    first = results["coaware"][0]
-    per_drone = series(first.trajectory)
-    title = f" (coaware, seed {first.seed})"
-    paths = [directory / f"fig{k}.png" for k in (4, 5, 6, 7)]
-    figure4(per_drone, first.scenario, paths[0], title)
-    figure5(per_drone, paths[1], title)
-    spacing = first.scenario.formation.spacing
-    for path, getter, label, caption in (
-        (paths[2], lambda r: leader_distance_series(r, 2), "distance 21 (m)", "Distance kept from UAV 2 to UAV 1"),
-        (
-            paths[3],
-            average_distance_series,
-            "mean distance to leader (m)",
-            "Average distance between UAVs and their leaders",
-        ),
-    ):
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        for controller, runs in results.items():
-            t, d = getter(runs[0])
-            ax.plot(t, d, lw=1.2, label=f"{controller} (seed {runs[0].seed})")
-        ax.axhline(spacing, color="k", ls="--", lw=0.8, label="spacing")
-        ax.set_ylim(0, 4 * spacing)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(label)
-        ax.set_title(caption)
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return paths
-
-
-def paper_report(
-    results: dict[str, list[Result]], rows2: list[dict[str, object]], comparison: list[dict[str, object]]
-) -> str:
-    """The plain-language report: where our numbers agree with the paper and where not."""
-    seeds = [r.seed for r in results["coaware"]]
-    by = {row["measure"]: row for row in comparison}
-    lines = [
-        "# The paper's experiment, reproduced",
-        "",
-        f"Scenario `paper` (700 × 500 m, 5 drones, a single obstacle, a passable gap, a too narrow gap and a wall "
-        f"wider than the sensor's view), controllers {', '.join(results)}, seeds {seeds[0]}–{seeds[-1]} "
-        f"({len(seeds)} runs each). Every number below is measured from these runs.",
-        "",
-        "## Table 2: σ1 and σ2",
-        "",
-    ]
-    ok_each = []
-    for row in rows2:
-        s1, s2 = row["coaware_sigma1_mean"], row["coaware_sigma2_mean"]
-        ok_each.append(s1 is not None and s2 is not None and s2 < s1)
-    per_seed = []
-    for r in results["coaware"]:
-        fs = [(v["sigma_before"], v["sigma_after"]) for k, v in r.metrics["per_drone"].items() if k != "1"]
-        per_seed.append(all(a is not None and b is not None and b < a for a, b in fs))
-    lines.append(
-        f"- **σ2 < σ1 for every follower under coaware** (the paper's claim): "
-        f"{'holds' if all(ok_each) else 'does not hold'} on the means over seeds for drones "
-        f"{', '.join(str(row['drone']) for row, ok in zip(rows2, ok_each, strict=True) if ok) or 'none'}; "
-        f"it holds for all four followers in {sum(per_seed)} of {len(per_seed)} seeds."
-    )
-    ours = [row["coaware_sigma2_mean"] for row in rows2]
-    paper = [row["paper_sigma2"] for row in rows2]
-    lines.append(
-        "- **σ2 values**: ours "
-        + ", ".join("—" if v is None else f"{v:.2f}" for v in ours)
-        + " m against the paper's "
-        + ", ".join(f"{v:.2f}" for v in paper)
-        + " m for drones 2–5. "
-        + (
-            "Ours are smaller: our queue holds its spacing more tightly once formed than the paper's did. "
-            "The paper does not give its gains, speed profile or dynamics, so the absolute values are not "
-            "expected to match; the ordering σ2 < σ1 is what carries over."
-            if all(v is not None and v < p for v, p in zip(ours, paper, strict=True))
-            else "They differ from the paper's; the paper does not give its gains, speed profile or dynamics."
-        )
-    )
-    s1 = [row["coaware_sigma1_mean"] for row in rows2]
-    lines.append(
-        "- **σ1 values**: ours "
-        + ", ".join("—" if v is None else f"{v:.2f}" for v in s1)
-        + " m against the paper's "
-        + ", ".join(f"{row['paper_sigma1']:.2f}" for row in rows2)
-        + " m. σ1 is dominated by how far apart the drones spawn, which is random and not given in the paper."
-    )
-    lines += [
-        "",
-        "## Figures 6 and 7: distance keeping, coaware against forcefield",
-        "",
-        "Here and below, ± is the 95 % confidence half-width of the mean over seeds (Student's t); in Table 2 "
-        "it is the standard deviation over seeds.",
-        "",
-    ]
-    if "forcefield" in results:
-        whole = by["mean |d - spacing|"]
-        after = by["mean |d - spacing| after formation"]
-        e_c, e_f = after["coaware"], after["forcefield"]
-        better = e_c.mean is not None and e_f.mean is not None and e_c.mean < e_f.mean
-        lines.append(
-            f"- **mean |d − spacing| after formation**, averaged over followers and seeds: coaware {e_c.text()} m, "
-            f"forcefield {e_f.text()} m. "
-            + (
-                "coaware keeps the distance better, as the paper's Figures 6–7 say."
-                if better
-                else "coaware does **not** keep the distance better than forcefield on this measure."
-            )
-        )
-        lines.append(
-            f"- over the whole run (joining included): coaware {whole['coaware'].text()} m, forcefield "
-            f"{whole['forcefield'].text()} m. This measure favours a swarm that stops: a run that stalls keeps "
-            "its queue tight while it hovers until `duration`, and those long still stretches dilute the error "
-            "of the joining phase. Compare it only together with arrivals and run length."
-        )
-        for measure in ("collisions", "arrived", "arrival time", "formation kept", "sigma2", "min clearance"):
-            row = by[measure]
-            unit = row["unit"] or "count"
-            lines.append(
-                f"- {measure} ({unit}): coaware {row['coaware'].text()}, forcefield {row['forcefield'].text()}"
-            )
-        ff_arrived = by["arrived"]["forcefield"].mean
-        if ff_arrived is not None and ff_arrived < 1.0:
-            lines.append(
-                "- The force-field baseline does not always arrive: like [9] it reacts to an obstacle only once both "
-                "its edges are in view and fills narrow gaps, so at the wall (wider than the view) its drones meet "
-                "the obstacle late and can stall in the potential's local minimum despite the tangential term; "
-                "those runs end at `duration` and their distances count until then."
-            )
-    lines += [
-        "",
-        "## What differs from the paper",
-        "",
-        "- The paper's simulator, gains and drone dynamics are not published; ours are documented parameters "
-        "(`swarmnav run paper` writes them all into `scenario.yaml`). Absolute numbers are ours, not the paper's.",
-        "- Drones spawn at random in a 120 × 160 m region, so that most start within neighbour range of their "
-        "leader; the fail-safe handles those that do not.",
-        "",
-        "Files: `table2.csv`, `table2.md`, `compare.csv`, `compare.md`, `fig4.png` … `fig7.png`.",
-    ]
-    return "\n".join(lines) + "\n"

@@ -667,11 +667,16 @@ def choose_course(s, aim, commit, W, config, params, memory):
         rr = W.course_returns
         b_near = first_extreme(rr, rr.shape[0], -1.0)
         return Course(wrap_angle(W.beam_angles[b_near] + math.pi), cones.near[q], side, True)
-    left, right = passing_headings(q, k, cones, params)  # lines 5-7: a gap beside it is flown through its middle
+    # lines 5-7: a gap beside it is flown through its middle
+    left, right, gap_left, gap_right = passing_headings(q, k, cones, params)
     no_edge = not cones.left_visible[q] and not cones.right_visible[q]
     mover = int(memory.mover_beam[i])
     if cones.first[q] <= mover <= cones.last[q]:
         side = memory.mover_side[i]  # a moving drone: the side that widens the miss (tracking.py)
+    elif gap_left != gap_right:
+        # lines 4-7: more than one obstacle, and the gap beside this one is passable (the gap rule
+        # kept them apart): "align the UAV to pass through the obstacles"
+        side = LEFT if gap_left else RIGHT
     elif no_edge:
         if side == 0.0:  # lines 14-16
             side = tangent_line_side(aim.toward_destination, left, right, W, config)
@@ -801,17 +806,20 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
 
 @borrowing_inline
 def passing_headings(q, k, cones, params):
-    """The headings that pass cone ``q`` on its left and on its right; where a gap narrower than
-    ``gap_middle_below`` separates it from the next cone, through the middle of that gap
-    (Algorithm 4, line 7: "align the UAV to pass through the obstacles")."""
+    """The headings that pass cone ``q`` on its left and on its right, and whether a gap lies on
+    either side: where a gap narrower than ``gap_middle_below`` separates it from the next cone,
+    the heading goes through the middle of that gap (Algorithm 4, line 7: "align the UAV to pass
+    through the obstacles")."""
     left = cones.left[q]
     right = cones.right[q]
     gap_width = math.radians(params.gap_middle_below)
-    if q + 1 < k and cones.right[q + 1] - left < gap_width:
+    gap_left = q + 1 < k and cones.right[q + 1] - left < gap_width
+    gap_right = q > 0 and right - cones.left[q - 1] < gap_width
+    if gap_left:
         left = 0.5 * (left + cones.right[q + 1])
-    if q > 0 and right - cones.left[q - 1] < gap_width:
+    if gap_right:
         right = 0.5 * (right + cones.left[q - 1])
-    return left, right
+    return left, right, gap_left, gap_right
 
 
 @borrowing_inline

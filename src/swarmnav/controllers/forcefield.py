@@ -6,17 +6,30 @@ Each drone sums, from its own observation only:
   velocity as feed-forward), or, leading itself, to the destination;
 - Khatib repulsion ``k_r (1/ρ - 1/ρ0) / ρ²`` away from every sensed point closer than ``ρ0``
   (ρ is the gap from the body's edge; other drones are sensed points too);
-- a tangential term, ``k_t`` times the repulsion turned 90° toward the goal's side, which slides
-  the drone along an obstacle instead of stalling in a local minimum.
+- a vortex field against local minima (De Luca and Oriolo, ICRA 1994): ``k_t`` times the
+  repulsion turned 90°, toward the side the goal lay on when the drone met the obstacle, that
+  side kept while anything repels (so it slides round instead of stalling, and does not chatter).
 
 It behaves as the paper describes [9]: it reacts to an obstacle only once *both* of that
 obstacle's edges are in view (``require_both_edges``; the reaction then lasts while obstacles
-are sensed, ``engaged_memory``), and it always treats neighbouring
-obstacles closer than ``merge_distance`` as one, filling the gap between them with repulsive
-points even where a drone could pass. Our one addition: anything closer than ``always_within``
-repels, so that the baseline is not flown into walls it touches. The command is limited to
-``max_speed`` (a drone leading
-itself to ``cruise_speed``).
+are sensed, ``engaged_memory``), and it always treats neighbouring obstacles closer than
+``merge_distance`` as one, filling the gap between them with repulsive points even where a drone
+could pass. Besides, anything closer than ``always_within`` repels, so that the baseline is not
+flown into walls it touches. The command is limited to ``max_speed`` (a drone leading itself to
+``cruise_speed``).
+
+A follower places and approaches its slot with the slot tracker coaware uses
+(:mod:`swarmnav.controllers.slots`): it approaches its leader no faster than it could stop
+``leader_gap`` short of it. coaware's slot prediction (``lead_time``), heading smoothing and way
+round the leader (``leader_keepout``) are there too, off by default, because on ``paper`` they
+made forcefield worse: with prediction it collided 13 times over seeds 0-9 and never held the
+formation; smoothing lowered the formation kept from 0.41 to 0.29; the way round the leader cost
+3 collisions.
+
+The defaults are the strongest reading we found on ``paper``, seeds 0-9 (docs/method.md): with
+the vortex gain 1, the swarm stalled in front of the narrow pair or in the wall's notch on every
+seed; 3 is the gain of {1, 2, 3, 4, 6} that keeps the formation best among those with which every
+seed arrives without a collision (with ``leader_gap``; without it, 3 drone collisions).
 """
 
 from __future__ import annotations
@@ -50,7 +63,9 @@ class ForcefieldParams(ControllerParams):
     k_attract: float = Field(0.8, gt=0, description="attraction gain toward the slot or destination, 1/s")
     k_repulse: float = Field(150.0, ge=0, description="Khatib repulsion gain k_r, m^3/s")
     influence: float = Field(10.0, gt=0, description="repulsion range ρ0 from the body's edge, m")
-    k_tangent: float = Field(1.0, ge=0, description="tangential share of the repulsion, toward the goal's side")
+    k_tangent: float = Field(
+        3.0, ge=0, description="the vortex field: the repulsion turned 90° toward the goal's side, times this"
+    )
     require_both_edges: bool = Field(True, description="react to an obstacle only once both its edges are seen")
     merge_distance: float = Field(12.0, ge=0, description="neighbouring obstacles closer than this are one, m")
     fill_spacing: float = Field(1.0, gt=0, description="spacing of the repulsive points filling a merged gap, m")
@@ -64,7 +79,7 @@ class ForcefieldParams(ControllerParams):
     engaged_memory: float = Field(
         2.0, ge=0, description="seconds an obstacle stays engaged once both its edges were seen, s"
     )
-    # the slot tracker shared with coaware (controllers.slots); 0 is [9]'s plain slot
+    # the slot tracker shared with coaware (controllers.slots)
     lead_time: float = Field(
         0.0, ge=0, description="the follower heads for where its slot will be after this long (0: the slot), s"
     )
@@ -75,7 +90,7 @@ class ForcefieldParams(ControllerParams):
         0.0, ge=0, description="a follower whose way to its slot passes this near its leader goes round it (0: off), m"
     )
     leader_gap: float = Field(
-        0.0,
+        3.0,
         ge=0,
         description="a follower approaches its leader no faster than it could stop this far from it (0: off), m",
     )
