@@ -314,11 +314,7 @@ def validate_command(
     out.print(f"{file}: valid scenario '{scn.name}' ({scn.swarm.count} drones, {_obstacles_in_words(scn)})")
 
 
-@app.command()
-def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")]) -> None:
-    """Draw fig4.png, fig5.png and map.png of a finished run into its folder."""
-    from swarmnav.plots import plot_run
-
+def _check_run_folder(directory: Path) -> None:
     missing = [
         f
         for f in ("metrics.json", "trajectory.parquet", "scenario.yaml", "events.jsonl")
@@ -326,8 +322,67 @@ def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")
     ]
     if missing:
         raise BadInput([f"{directory}: not a run folder (missing {', '.join(missing)})"])
+
+
+def _check_out_file(path: Path, option: str = "--out") -> None:
+    """An output file's folder must exist and be writable (nothing is made or lost for bad input)."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise BadInput([f"{option}: {path} is a folder; give a file name"])
+    if not folder.is_dir():
+        raise BadInput([f"{option}: {folder} is not a folder"])
+    if not os.access(folder, os.W_OK):
+        raise BadInput([f"{option}: cannot write in {folder}"])
+
+
+@app.command()
+def plot(directory: Annotated[Path, typer.Argument(help="a run's output folder")]) -> None:
+    """Draw fig4.png, fig5.png and map.png of a finished run into its folder."""
+    from swarmnav.plots import plot_run
+
+    _check_run_folder(directory)
     for path in plot_run(directory):
         out.print(f"wrote {path}")
+
+
+@app.command()
+def replay(
+    directory: Annotated[Path, typer.Argument(help="a run's output folder")],
+    out_file: Annotated[Path | None, typer.Option("--out", help="the page to write (default: DIR/replay.html)")] = None,
+) -> None:
+    """Write DIR/replay.html: the run played in the browser, one self-contained file (open it
+    at a moment with #t=SECONDS&drone=K)."""
+    from swarmnav.replay import write_replay
+
+    _check_run_folder(directory)
+    target = out_file if out_file is not None else directory / "replay.html"
+    _check_out_file(target)
+    path = write_replay(directory, target)
+    out.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+
+
+@app.command()
+def animate(
+    directory: Annotated[Path, typer.Argument(help="a run's output folder")],
+    file_format: Annotated[str, typer.Option("--format", help="gif or mp4")] = "gif",
+    fps: Annotated[int, typer.Option(min=1, max=60, help="frames per second of the animation")] = 20,
+    speed: Annotated[float, typer.Option(min=0.01, help="simulated seconds per second of animation")] = 8.0,
+    out_file: Annotated[
+        Path | None, typer.Option("--out", help="the file to write (default: DIR/animation.gif or .mp4)")
+    ] = None,
+) -> None:
+    """Write an animation of the run's map view (GIF, or MP4 with the ffmpeg that
+    imageio-ffmpeg ships)."""
+    from swarmnav.animation import FORMATS, animate_run
+
+    if file_format not in FORMATS:
+        raise BadInput([f"--format: {file_format!r} is not one of {', '.join(FORMATS)}"])
+    _check_run_folder(directory)
+    target = out_file if out_file is not None else directory / f"animation.{file_format}"
+    _check_out_file(target)
+    with Progress("animate", 1, "frames", delay=0.5) as progress:
+        path = animate_run(directory, target, file_format, fps, speed, progress.update)
+    out.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
 
 
 def _comparison_console(rows, controllers, title: str) -> Table:
@@ -424,6 +479,7 @@ def paper(
         run_paper,
         table2,
         write_ablation,
+        write_replays,
         write_table2,
     )
 
@@ -444,8 +500,11 @@ def paper(
     rows_ablation = ablation_rows(experiment) if ablation else ablation_rows(experiment)[:1]
     paths += write_ablation(rows_ablation, out_dir, seeds)
     paths += paper_figures(experiment, out_dir)
+    pages = write_replays(experiment, out_dir)
+    paths += list(pages.values())
     report = out_dir / "report.md"
-    report.write_text(paper_report(experiment, rows2, rows_ablation))
+    relative = {c: p.relative_to(out_dir) for c, p in pages.items()}
+    report.write_text(paper_report(experiment, rows2, rows_ablation, relative))
     paths.append(report)
     out.print(_table2_console(rows2, names))
     out.print(_comparison_console(comparison, names, f"paper: {', '.join(names)} on seeds 0..{seeds - 1}"))

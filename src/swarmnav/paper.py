@@ -377,9 +377,28 @@ def _count(o: Outcome, what: str) -> str:
     return f"{getattr(o, what)} of {o.runs}"
 
 
-def paper_report(paper: PaperRuns, rows2: list[dict[str, object]], ablation: list[dict[str, object]]) -> str:
+def write_replays(paper: PaperRuns, directory: Path) -> dict[str, Path]:
+    """Each controller's first seed saved under ``directory/replays/<controller>/`` with its
+    ``replay.html`` (swarmnav.replay); the pages by controller."""
+    from swarmnav.replay import write_replay
+
+    pages = {}
+    for controller, runs in paper.controllers.items():
+        folder = directory / "replays" / controller
+        runs[0].result.save(folder)
+        pages[controller] = write_replay(folder)
+    return pages
+
+
+def paper_report(
+    paper: PaperRuns,
+    rows2: list[dict[str, object]],
+    ablation: list[dict[str, object]],
+    replays: dict[str, Path] | None = None,
+) -> str:
     """The plain-language report: every number measured from the runs, where they agree with the
-    paper and where not, and every way in which we differ from it."""
+    paper and where not, and every way in which we differ from it; with ``replays`` (pages by
+    controller, relative to the report's folder) a link to each."""
     seeds = paper.seeds
     k = len(seeds)
     outcomes = {c: outcome(runs) for c, runs in paper.controllers.items()}
@@ -444,6 +463,12 @@ def paper_report(paper: PaperRuns, rows2: list[dict[str, object]], ablation: lis
         "arrival of any run (`fig6.png`, `fig7.png`). Figure 8 shows where the paper's rules alone take the swarm "
         "(`fig8.png`, coaware-literal's paths on every seed).",
         "",
+    ]
+    if replays:
+        links = ", ".join(f"[{c}]({p.as_posix()})" for c, p in replays.items())
+        lines += [f"Watch seed {seeds[0]} of each in the browser: {links} (`#t=SECONDS` opens a page at that moment).",
+                  ""]  # fmt: skip
+    lines += [
         "## Ablation: each extra of coaware off, one at a time",
         "",
         ablation_markdown(ablation, k).rstrip(),

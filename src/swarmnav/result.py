@@ -56,8 +56,8 @@ class Result:
         the user's umask gives a new file."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
-        _atomic_write(out / "metrics.json", json.dumps(_json_safe(self.metrics), indent=2, allow_nan=False) + "\n")
-        _atomic_write(out / "scenario.yaml", scenario_text(self.scenario))
+        atomic_write(out / "metrics.json", json.dumps(_json_safe(self.metrics), indent=2, allow_nan=False) + "\n")
+        atomic_write(out / "scenario.yaml", scenario_text(self.scenario))
         fd, tmp = tempfile.mkstemp(dir=out, prefix=".events.")
         try:
             with os.fdopen(fd, "w") as handle:
@@ -109,7 +109,9 @@ def _json_safe(value):
     return value
 
 
-def _atomic_write(path: Path, text: str) -> None:
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (a temporary file moved into place), with a
+    new file's permissions."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
         with os.fdopen(fd, "w") as f:

@@ -141,6 +141,17 @@ def _live(scn: Scenario) -> int:
     return scn.swarm.count - len(gone)
 
 
+def write_failing_replay(trial: Trial, directory: Path) -> Path:
+    """Run a failing world again (the same seed gives the same run), save it into ``directory``
+    and write its ``replay.html`` there, to watch what went wrong."""
+    from swarmnav.engine import simulate
+    from swarmnav.replay import write_replay
+    from swarmnav.scenarios.load import validate
+
+    simulate(validate(trial.scenario), seed=trial.seed).save(directory)
+    return write_replay(directory)
+
+
 def run_stress(
     trials: int,
     noise: float = 0.0,
@@ -173,6 +184,7 @@ def run_stress(
         folder.mkdir(parents=True, exist_ok=True)
         for t in failing:
             (folder / f"{t.scenario['name']}.yaml").write_text(yaml.safe_dump(t.scenario, sort_keys=False))
+            write_failing_replay(t, folder / t.scenario["name"])
     clearances = [t.min_clearance for t in results if t.min_clearance is not None]
     recoveries = [t.recovery for t in results if t.recovery is not None]
     summary = {
