@@ -236,3 +236,46 @@ def test_paper_report_links_the_replays(tmp_path):
     relative = {c: p.relative_to(tmp_path) for c, p in pages.items()}
     report = paper_report(paper, table2(paper.controllers), ablation_rows(paper), relative)
     assert "[coaware](replays/coaware/replay.html)" in report
+
+
+def test_recorded_beams_are_the_scan_the_drone_took(tmp_path):
+    from swarmnav.testing import obstacles_from, scan
+    from swarmnav.world import rectangle_corners
+
+    scn = swarmnav.load_scenario("paper", ["record_beams=[1,3]", "duration=40"])
+    result = swarmnav.simulate(scn, seed=0)
+    plain = swarmnav.simulate(swarmnav.load_scenario("paper", ["duration=40"]), seed=0)
+    assert result.trajectory.equals(plain.trajectory)  # recording changes nothing else
+    beams = result.beams
+    assert set(beams.column("drone").to_pylist()) == {1, 3}
+    frames = dense_frames(result.trajectory)
+    circles = [(*o.circle.center, o.circle.radius) for o in scn.obstacles if o.circle is not None]
+    polygons = [o.polygon for o in scn.obstacles if o.polygon is not None]
+    rectangles = [rectangle_corners(o.rectangle.center, o.rectangle.size, o.rectangle.angle)
+                  for o in scn.obstacles if o.rectangle is not None]  # fmt: skip
+    world = obstacles_from(circles, polygons + rectangles, extent=2000.0)
+    ranges = beams.column("ranges").combine_chunks().flatten().to_numpy().reshape(beams.num_rows, -1)
+    t, drone = beams.column("t").to_numpy(), beams.column("drone").to_numpy()
+    checked = 0
+    for row in range(0, beams.num_rows, 97):
+        k, i = int(np.searchsorted(frames.t, t[row])), int(drone[row]) - 1
+        others = [(frames.x[k, j], frames.y[k, j]) for j in range(frames.x.shape[1]) if j != i]
+        expected = scan((frames.x[k, i], frames.y[k, i]), frames.heading[k, i], world, others=others)
+        assert np.allclose(ranges[row], expected, rtol=1e-5, atol=1e-3, equal_nan=True), row
+        checked += np.isfinite(expected).sum()
+    assert checked > 10  # some beams hit something
+    result.save(tmp_path)
+    data = replay_data(tmp_path)
+    assert data["beams"]["drones"] == [1, 3] and len(data["beams"]["angles"]) == scn.sensors.obstacle.beams
+
+
+@needs_browser
+def test_a_selected_drone_shows_its_recorded_beams(browser, tmp_path):
+    swarmnav.simulate(swarmnav.load_scenario("paper", ["record_beams=[1]", "duration=40"]), seed=0).save(tmp_path)
+    write_replay(tmp_path)
+    page, problems = open_replay(browser, tmp_path, "#t=30&drone=1")
+    returns = page.evaluate("swarmnav.beamReturns(1)")
+    assert len(returns) == 31 and any(r is not None for r in returns)
+    assert page.evaluate("swarmnav.beamReturns(2)") is None
+    assert "return" in page.locator('#drone-info dd[data-key="beams"]').inner_text()
+    assert problems == []

@@ -163,7 +163,8 @@ class Simulation:
         split = drone_split(n)
         system = build_system(scn, world, self.seed, self.record_every)
         state = new_state(world, system)
-        recorder = Recorder(n, scn.steps // self.record_every + 2)
+        beams = (scn.record_beams, scn.sensors.obstacle.beams)
+        recorder = Recorder(n, scn.steps // self.record_every + 2, *beams)
         events = new_event_buffer(event_capacity(n))
         self.controller.reset(n, system.config)
         compiled = _runs_compiled(self.controller)
@@ -196,7 +197,7 @@ class Simulation:
         wall = time.perf_counter() - t_start
         if recorder.full:
             recorder.grow()
-        record(steps_done * scn.dt, state.swarm, recorder.buffers())
+        record(steps_done * scn.dt, state.swarm, state.sensed.ranges, recorder.buffers())
         _drain(events, log)
         if progress is not None and status == "completed":
             progress(steps_done, total)
@@ -204,7 +205,8 @@ class Simulation:
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
         if self.controller.name in controller_names():
             ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump())
-        return Result(ran, self.controller.name, self.seed, metrics, recorder.table(), log, world)
+        trajectory, beams = recorder.table(), recorder.beam_table()
+        return Result(ran, self.controller.name, self.seed, metrics, trajectory, log, world, beams)
 
     _steps_so_far = 0
 

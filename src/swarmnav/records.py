@@ -398,6 +398,8 @@ class Recording(NamedTuple):
     leader: np.ndarray  # (R, N) int64: the drone followed, 1-based; its own id when leading itself
     present: np.ndarray  # (R, N) bool: not lost
     count: np.ndarray  # (1,) int64: snapshots taken (beyond R: the caller grows the buffers)
+    beam_drones: np.ndarray  # (K,) int64: 0-based drones whose beam returns are recorded (scenario record_beams)
+    beams: np.ndarray  # (R, K, B) float32, m: their beam returns at each snapshot, inf for nothing
 
 
 class Output(NamedTuple):

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from swarmnav.codes import MODES
-from swarmnav.result import atomic_write, read_run
+from swarmnav.result import atomic_write, read_beams, read_run
 from swarmnav.scenarios.model import Scenario
 
 # drone-frames packed at most (9 bytes each before base64): 2 million is 18 MB raw, ~24 MB in the file
@@ -145,6 +145,7 @@ def replay_data(directory: str | Path, max_drone_frames: int = MAX_DRONE_FRAMES)
     heading = np.rint((f.heading[keep] % 360.0) / 360.0 * 256.0).astype(np.int64) % 256
     speed = np.clip(np.rint(f.speed[keep] * 100.0), 0, 65535).astype(np.uint16)
     marks = [e for e in events if e["event"] in TIMELINE_EVENTS][:MAX_TIMELINE_MARKS]
+    beams = _packed_beams(read_beams(directory), f.t[keep], scenario)
     obstacle = scenario.sensors.obstacle
     return {
         "format": 1,
@@ -171,7 +172,34 @@ def replay_data(directory: str | Path, max_drone_frames: int = MAX_DRONE_FRAMES)
         "arrival_radius": scenario.arrival_radius,
         "world": _world_shapes(scenario),
         "events": marks,
+        "beams": beams,
         "metrics": {k: v for k, v in metrics.items() if not isinstance(v, dict)},
+    }
+
+
+def _packed_beams(table, times: np.ndarray, scenario: Scenario) -> dict | None:
+    """The recorded drones' beam returns at the kept frames, in centimetres (65535: no return),
+    with the beams' directions relative to the heading; None when the run recorded none."""
+    if table is None or table.num_rows == 0:
+        return None
+    from swarmnav.sensors import beam_angles
+
+    obstacle = scenario.sensors.obstacle
+    drones = sorted(set(table.column("drone").to_pylist()))
+    t = table.column("t").to_numpy()
+    drone = table.column("drone").to_numpy()
+    ranges = table.column("ranges").combine_chunks().flatten().to_numpy().reshape(table.num_rows, -1)
+    packed = np.full((len(times), len(drones), ranges.shape[1]), 65535, np.uint16)
+    frame = np.searchsorted(times, t)
+    on_a_kept_frame = (frame < len(times)) & (times[np.minimum(frame, len(times) - 1)] == t)
+    column = np.searchsorted(drones, drone)
+    finite = np.isfinite(ranges)
+    cm = np.where(finite, np.clip(np.rint(np.nan_to_num(ranges, posinf=0.0) * 100.0), 0, 65534), 65535)
+    packed[frame[on_a_kept_frame], column[on_a_kept_frame]] = cm[on_a_kept_frame].astype(np.uint16)
+    return {
+        "drones": drones,
+        "angles": beam_angles(obstacle.beams, obstacle.fov).tolist(),
+        "ranges": _b64(packed),
     }
 
 

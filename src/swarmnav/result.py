@@ -31,6 +31,8 @@ class Result:
         trajectory: one row per drone per recorded step (``pyarrow.Table``).
         event_log: mode switches, faults, collisions, arrivals, in order (compact).
         world: the resolved world (obstacles, spawn, destinations), for plots.
+        beams: the recorded drones' beam returns (``beams.parquet``), None unless the scenario's
+            ``record_beams`` names drones.
     """
 
     scenario: Scenario
@@ -40,6 +42,7 @@ class Result:
     trajectory: pa.Table
     event_log: EventLog
     world: World
+    beams: pa.Table | None = None
 
     @property
     def events(self) -> list[dict]:
@@ -51,9 +54,10 @@ class Result:
         return self.metrics["status"]
 
     def save(self, directory: str | Path) -> Path:
-        """Write the four files into ``directory`` (created if needed); returns it. Each file
-        is written whole under a temporary name, then moved into place, with the permissions
-        the user's umask gives a new file."""
+        """Write the four files (and ``beams.parquet`` when beams were recorded) into
+        ``directory`` (created if needed); returns it. Each file is written whole under a
+        temporary name, then moved into place, with the permissions the user's umask gives a new
+        file."""
         out = Path(directory)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write(out / "metrics.json", json.dumps(_json_safe(self.metrics), indent=2, allow_nan=False) + "\n")
@@ -66,15 +70,21 @@ class Result:
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
-        fd, tmp = tempfile.mkstemp(dir=out, prefix=".trajectory.", suffix=".parquet")
-        os.close(fd)
-        try:
-            pq.write_table(self.trajectory, tmp, compression="zstd")
-            _publish(tmp, out / "trajectory.parquet")
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        _write_parquet(self.trajectory, out / "trajectory.parquet")
+        if self.beams is not None:
+            _write_parquet(self.beams, out / "beams.parquet")
         return out
+
+
+def _write_parquet(table: pa.Table, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".parquet")
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp, compression="zstd")
+        _publish(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
 
 
 def scenario_text(scenario: Scenario) -> str:
@@ -130,3 +140,9 @@ def read_run(directory: str | Path) -> tuple[dict, pa.Table, Scenario, list[dict
     scenario = Scenario.model_validate(yaml.safe_load((d / "scenario.yaml").read_text()))
     events = [json.loads(line) for line in (d / "events.jsonl").read_text().splitlines() if line]
     return metrics, trajectory, scenario, events
+
+
+def read_beams(directory: str | Path) -> pa.Table | None:
+    """A run directory's ``beams.parquet``, or None when it recorded no beams."""
+    path = Path(directory) / "beams.parquet"
+    return pq.read_table(path) if path.is_file() else None

@@ -162,7 +162,7 @@ def finish_step(split, step, system, state, commands, output, scratch):
     params, swarm, events = system.params, state.swarm, output.events
     adopt_modes(step, swarm, commands, params.drone.hold_when_blind, events)
     if step % params.record_every == 0:
-        record(step * params.dt, swarm, output.recording)
+        record(step * params.dt, swarm, state.sensed.ranges, output.recording)
     present, active = (
         scratch.present,
         scratch.active,
@@ -245,8 +245,9 @@ finish_step_from_python = callable_copy(finish_step)
 
 
 @borrowing
-def record(t, swarm, recording):
-    """Snapshot every drone into the recording buffers (grown by the caller when full)."""
+def record(t, swarm, ranges, recording):
+    """Snapshot every drone, and the beam returns (``ranges``, this step's scan) of the drones
+    that record them, into the recording buffers (grown by the caller when full)."""
     k = recording.count[0]
     if k >= recording.t.shape[0]:
         recording.count[0] = k + 1  # overflow: the caller sees count > capacity
@@ -263,6 +264,10 @@ def record(t, swarm, recording):
         recording.mode[k, i] = max(swarm.mode[i], 0)
         recording.leader[k, i] = swarm.followed[i] + 1 if swarm.following[i] else i + 1
         recording.present[k, i] = swarm.status[i] != LOST
+    for j in range(recording.beam_drones.shape[0]):
+        i = recording.beam_drones[j]
+        for b in range(ranges.shape[1]):
+            recording.beams[k, j, b] = ranges[i, b]
     recording.count[0] = k + 1
 
 

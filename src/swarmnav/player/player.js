@@ -25,6 +25,10 @@
   const modes = decode(data.mode, Uint8Array);
   const leaders = decode(data.leader, Uint32Array);
   const Q = data.quantization;
+  // recorded beam returns (scenario record_beams): (F, K, B) centimetres, 65535 for none
+  const beams = data.beams;
+  const beamRanges = beams ? decode(beams.ranges, Uint16Array) : null;
+  const beamColumn = new Map(beams ? beams.drones.map((id, j) => [id, j]) : []);
   const column = new Map(data.drones.map((id, i) => [id, i]));
   const tEnd = times[F - 1];
   // trails cover this much simulated time; drawn for runs up to TRAIL_DRONES drones
@@ -300,6 +304,31 @@
     ctx.closePath();
     ctx.fill();
     ctx.stroke();
+    if (!beamColumn.has(state.selected)) return;
+    // the beams as they were recorded: a line to each return, a dot where it hit
+    const B = beams.angles.length, K = beams.drones.length, j = beamColumn.get(state.selected);
+    const x0 = state.drawnX[i], y0 = state.drawnY[i];
+    for (let b = 0; b < B; b++) {
+      const q = beamRanges[(k * K + j) * B + b];
+      const a = th + beams.angles[b];
+      const r = (q === 65535 ? data.sensor.range : q / 100) * state.view.scale;
+      const x1 = x0 + Math.cos(a) * r, y1 = y0 - Math.sin(a) * r;
+      ctx.strokeStyle = q === 65535 ? "rgba(120, 144, 156, 0.25)" : "rgba(211, 47, 47, 0.7)";
+      ctx.beginPath();
+      ctx.moveTo(x0, y0);
+      ctx.lineTo(x1, y1);
+      ctx.stroke();
+      if (q !== 65535) {
+        ctx.fillStyle = "#d32f2f";
+        ctx.fillRect(x1 - 2, y1 - 2, 4, 4);
+      }
+    }
+  }
+  function beamReturns(id, k) {
+    // the recorded returns of drone id at frame k, in metres (null: no return), or null
+    if (!beamColumn.has(id)) return null;
+    const B = beams.angles.length, K = beams.drones.length, j = beamColumn.get(id);
+    return Array.from(beamRanges.subarray((k * K + j) * B, (k * K + j + 1) * B), (q) => (q === 65535 ? null : q / 100));
   }
 
   // --- the panel ----------------------------------------------------------------------------
@@ -326,6 +355,14 @@
       ["to leader", distance],
       ["position", Number.isNaN(x) ? "—" : x.toFixed(1) + ", " + y.toFixed(1) + " m"],
     ];
+    const returns = beamReturns(state.selected, k);
+    if (returns) {
+      const hits = returns.filter((r) => r !== null);
+      rows.push(["beams", hits.length + " of " + returns.length + " return"]);
+      rows.push(["nearest", hits.length ? Math.min(...hits).toFixed(2) + " m" : "—"]);
+    } else {
+      rows.push(["beams", "not recorded"]);
+    }
     box.innerHTML = "<h2>Drone</h2><dl>" + rows.map(([a, b]) => `<dt>${a}</dt><dd data-key="${a}">${b}</dd>`).join("") +
       "</dl>";
   }
@@ -445,6 +482,7 @@
     position: (id, t) => position(column.get(id), t === undefined ? state.t : t),
     toScreen,
     drawnAt: (id) => [state.drawnX[column.get(id)], state.drawnY[column.get(id)]],
+    beamReturns: (id) => beamReturns(id, frameAt(state.t)[0]),
     setTime: (t) => { pause(); setTime(t); },
     play,
     pause,

@@ -73,6 +73,12 @@ def check_scenario(scn: Scenario) -> list[str]:
         if fault.time > scn.duration:
             problems.append(f"faults[{i}].time: {fault.time:g} is after the end of the run (duration {scn.duration:g})")
 
+    for i, drone in enumerate(scn.record_beams):
+        if drone > swarm.count:
+            problems.append(f"record_beams[{i}]: no drone {drone} (the swarm has drones 1..{swarm.count})")
+    if len(set(scn.record_beams)) != len(scn.record_beams):
+        problems.append("record_beams: a drone is named twice")
+
     from swarmnav.controllers import controller_problems
 
     problems += controller_problems(scn.controller.name, scn.controller.params)

@@ -205,6 +205,8 @@ class Scenario(Strict):
     controller: ControllerSpec = ControllerSpec()
     faults: list[Fault] = Field(default_factory=list)
     record_every: Annotated[int, Field(ge=1)] = 1
+    # 1-based ids of the drones whose beam returns are recorded at every snapshot (beams.parquet)
+    record_beams: list[Annotated[int, Field(ge=1)]] = Field(default_factory=list)
     description: str = ""
 
     @model_validator(mode="after")
