@@ -29,6 +29,13 @@ app = typer.Typer(
     help="Simulate drone swarms that keep a formation and avoid collisions, and measure them.",
 )
 
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        metavar="tcp://HOST:PORT",
+        help="run on the Dask cluster whose scheduler is at this address (default: this machine)",
+    ),
+]
 SetOption = Annotated[
     list[str] | None,
     typer.Option(
@@ -425,13 +432,23 @@ def _check_controllers(names: list[str]) -> None:
         )
 
 
-def _batch(scn, names: list[str], seeds: list[int], workers: int | None, label: str):
+def _batch(scn, names: list[str], seeds: list[int], workers: int | None, label: str, scheduler: str | None = None):
     from swarmnav.experiments import run_batch
 
     runs = len(names) * len(seeds)
-    stage(f"{label}: {len(names)} controller{'s' * (len(names) > 1)} × {len(seeds)} seeds, {runs} runs")
+    stage(f"{label}: {len(names)} controller{'s' * (len(names) > 1)} × {len(seeds)} seeds, {runs} runs"
+          + _where(runs, workers, scheduler))  # fmt: skip
     with Progress(label, runs, "runs", delay=0.0) as progress:
-        return run_batch(scn, names, seeds, workers, progress=progress.update)
+        return run_batch(scn, names, seeds, workers, progress=progress.update, scheduler=scheduler)
+
+
+def _where(jobs: int, workers: int | None, scheduler: str | None) -> str:
+    from swarmnav.executor import Executor
+
+    where = Executor(scheduler, workers).where(jobs)
+    return {"scheduler": f", on the Dask cluster at {scheduler}", "local-cluster": ", on a local Dask cluster"}.get(
+        where, ""
+    )
 
 
 @app.command()
@@ -444,6 +461,7 @@ def compare(
     out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     set_: SetOption = None,
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Run each controller on the same seeds; print and write compare.csv and compare.md."""
     from swarmnav.experiments import comparison_table, write_comparison
@@ -452,7 +470,7 @@ def compare(
     _check_controllers(names)
     scn = _load(scenario, set_)
     directory = _check_out(out_dir or Path("runs") / f"compare-{scn.name}")
-    results = _batch(scn, names, list(range(seeds)), workers, f"compare {scn.name}")
+    results = _batch(scn, names, list(range(seeds)), workers, f"compare {scn.name}", scheduler)
     rows = comparison_table(results)
     paths = write_comparison(rows, names, directory, "compare")
     out.print(_comparison_console(rows, names, f"{scn.name}: {', '.join(names)} on seeds 0..{seeds - 1}"))
@@ -466,6 +484,7 @@ def paper(
     seeds: Annotated[int, typer.Option(min=2, help="number of seeds (0 .. K-1)")] = 10,
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
     ablation: Annotated[bool, typer.Option(help="also run coaware with each of its extras off (the ablation)")] = True,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Reproduce the paper's experiment: coaware, coaware-literal and forcefield on the same seeds,
     the ablation of coaware's extras, Table 2, Figures 4-8 and report.md."""
@@ -489,9 +508,9 @@ def paper(
     variants = len(names) + (len(ablation_variants()) if ablation else 0)
     runs = variants * seeds
     stage(f"paper: {len(names)} controllers" + (f" and {variants - len(names)} ablation variants" if ablation else "")
-          + f" × {seeds} seeds, {runs} runs")  # fmt: skip
+          + f" × {seeds} seeds, {runs} runs" + _where(runs, workers, scheduler))  # fmt: skip
     with Progress("paper", runs, "runs", delay=0.0) as progress:
-        experiment = run_paper(range(seeds), workers, progress.update, ablation)
+        experiment = run_paper(range(seeds), workers, progress.update, ablation, scheduler)
     out_dir.mkdir(parents=True, exist_ok=True)
     stage("writing the tables, figures and report")
     rows2 = table2(experiment.controllers)
@@ -521,15 +540,16 @@ def stress(
     first_seed: Annotated[int, typer.Option(help="seed of the first world")] = 0,
     out_dir: Annotated[Path, typer.Option("--out", help="where failing worlds are written")] = Path("runs/stress"),
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Run random worlds in parallel and summarise; failing worlds are written out to replay."""
     from swarmnav.stress import run_stress
 
     _check_controllers([controller])
     _check_out(out_dir)
-    stage(f"stress: {trials} random worlds with {controller}")
+    stage(f"stress: {trials} random worlds with {controller}" + _where(trials, workers, scheduler))
     with Progress("stress", trials, "worlds", delay=0.0) as progress:
-        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir, progress=progress.update)
+        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir, progress.update, scheduler)
     table = Table(title=f"stress: {controller}, noise_std {noise:g}, {trials} worlds", show_header=False)
     for key, value in summary.items():
         table.add_row(key, json.dumps(value) if isinstance(value, list) else str(value))
@@ -538,6 +558,113 @@ def stress(
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if summary["failing_seeds"]:
         out.print(f"failing worlds written to {out_dir / 'failing'}; replay one with swarmnav run <file>")
+
+
+@app.command()
+def sweep(
+    scenario: Annotated[str, typer.Argument(help="a scenario YAML file, a built-in name, or 'stress' (random worlds)")],
+    grid: Annotated[
+        list[str] | None,
+        typer.Option(metavar="KEY=V1,V2,...", help="a scenario key and its values (each read as YAML); repeat it"),
+    ] = None,
+    controllers: Annotated[str | None, typer.Option(help=_controller_help("comma-separated controller names"))] = None,
+    seeds: Annotated[int, typer.Option(min=1, help="number of seeds (0 .. K-1)")] = 5,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="output folder (runs again resume)")] = None,
+    set_: SetOption = None,
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    scheduler: SchedulerOption = None,
+) -> None:
+    """Run the grid × controllers × seeds; results.parquet (one row per run), summary.md and a
+    figure per measure. Resumable: runs already in --out are skipped."""
+    from swarmnav.executor import Executor
+    from swarmnav.sweep import STRESS, parse_grid, plan, run_sweep
+
+    axes = _bad_input_from(lambda: parse_grid(grid or []))
+    if scenario != STRESS:
+        scn = _load(scenario, set_)
+        name = scn.name
+        default_controllers = scn.controller.name
+    else:
+        name, default_controllers = "stress", "coaware"
+    names = [c.strip() for c in (controllers or default_controllers).split(",") if c.strip()]
+    _check_controllers(names)
+    directory = _check_out(out_dir or Path("runs") / f"sweep-{name}")
+    runs = _bad_input_from(lambda: plan(scenario, axes, names, list(range(seeds)), set_ or []))
+    stage(f"sweep {name}: {len(runs) // (len(names) * seeds)} grid points × {len(names)} controllers × {seeds} "
+          f"seeds, {len(runs)} runs" + _where(len(runs), workers, scheduler))  # fmt: skip
+    with Progress(f"sweep {name}", len(runs), "runs", delay=0.0) as progress:
+        result = _scheduler_errors(lambda: run_sweep(runs, directory, axes, Executor(scheduler, workers),
+                                                     progress.update))  # fmt: skip
+    out.print(f"{result.ran} runs ran, {result.skipped} were already in {directory}, {result.failed} failed")
+    for path in result.files:
+        out.print(f"wrote {path}")
+    if result.interrupted:
+        err.print(f"interrupted: {len(result.rows)} of {len(runs)} runs kept; run the same command again to resume")
+        sys.exit(130)
+
+
+@app.command()
+def tune(
+    scenario: Annotated[str, typer.Argument(help="a scenario YAML file, a built-in name, or 'stress' (random worlds)")],
+    controller: Annotated[str, typer.Option(help=_controller_help("the controller to tune"))] = "coaware",
+    param: Annotated[
+        list[str] | None,
+        typer.Option(metavar="KEY=LOW:HIGH[:log]", help="a controller parameter and its range; repeat it"),
+    ] = None,
+    trials: Annotated[int, typer.Option(min=1, help="trials to run (more, on a continued study)")] = 20,
+    objective: Annotated[str, typer.Option(help="safety-formation (default), collisions, kept, energy or time")] = (
+        "safety-formation"
+    ),
+    seeds: Annotated[int, typer.Option(min=1, help="seeds per trial (0 .. K-1)")] = 3,
+    storage: Annotated[
+        str | None, typer.Option(help="an optuna storage URL (default: sqlite study.db in --out)")
+    ] = None,
+    study_name: Annotated[str | None, typer.Option(help="the study's name (default: <scenario>-<controller>)")] = None,
+    out_dir: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    scheduler: SchedulerOption = None,
+) -> None:
+    """Tune a controller's parameters with optuna (TPE); best.yaml, history.png, importance.png.
+    The same storage and study name continue a study."""
+    from swarmnav.executor import Executor
+    from swarmnav.sweep import STRESS
+    from swarmnav.tune import OBJECTIVES, TuneSetup, parse_params, run_tune, write_tune_outputs
+
+    if objective not in OBJECTIVES:
+        raise BadInput([f"--objective: {objective!r} is not one of {', '.join(OBJECTIVES)}"])
+    _check_controllers([controller])
+    ranges = _bad_input_from(lambda: parse_params(param or [], controller))
+    name = "stress" if scenario == STRESS else _load(scenario, None).name
+    directory = _check_out(out_dir or Path("runs") / f"tune-{name}-{controller}")
+    setup = TuneSetup(scenario, controller, ranges, list(range(seeds)), objective, storage, study_name)
+    stage(f"tune {controller} on {name}: {trials} trials × {seeds} seeds" + _where(seeds, workers, scheduler))
+    with Progress(f"tune {name}", trials, "trials", delay=0.0) as progress:
+        study = _scheduler_errors(lambda: run_tune(setup, trials, directory, Executor(scheduler, workers),
+                                                   progress.update))  # fmt: skip
+    best = study.best_trial
+    out.print(f"best of {len(study.trials)} trials: {objective} = {best.value:.6g} with "
+              + ", ".join(f"{k}={v:.6g}" for k, v in best.params.items()))  # fmt: skip
+    out.print("use it as: " + " ".join(f"--set controller.params.{k}={v}" for k, v in best.params.items()))
+    for path in write_tune_outputs(study, setup, directory):
+        out.print(f"wrote {path}")
+
+
+def _bad_input_from(make):
+    """``make()``, its ScenarioError as bad input."""
+    try:
+        return make()
+    except ScenarioError as exc:
+        raise BadInput(exc.problems) from None
+
+
+def _scheduler_errors(work):
+    """``work()``, an unreachable scheduler as bad input."""
+    from swarmnav.executor import SchedulerError
+
+    try:
+        return work()
+    except SchedulerError as exc:
+        raise BadInput([str(exc)]) from None
 
 
 def _usage_error(exc: BaseException) -> bool:

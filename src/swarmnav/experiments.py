@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from swarmnav.executor import Executor
 from swarmnav.result import Result
 from swarmnav.scenarios.model import Scenario
 from swarmnav.windows import Window, window_of
@@ -69,6 +68,7 @@ def run_variants(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     keep_results: bool | Callable[[Variant], bool] = True,
+    scheduler: str | None = None,
 ) -> dict[str, list[RunSummary]]:
     """Every variant on every seed, in parallel over local cores; summaries in seed order, by
     label.
@@ -81,26 +81,28 @@ def run_variants(
         progress: called as ``progress(runs_done, runs_total)`` as runs finish.
         keep_results: whether to keep each run's whole Result (its trajectory); a function of the
             variant to decide for each.
+        scheduler: a Dask scheduler's address to run on (:mod:`swarmnav.executor`).
+
+    Raises:
+        RuntimeError: when a run fails (its error chained), after the others finished.
     """
     keep = keep_results if callable(keep_results) else (lambda _: keep_results)
     # seed by seed, the variants taking turns: the first jobs, one per worker, then compile
     # different controllers side by side (a worker later loads the others' from numba's cache),
     # not the same one on every core at once
     jobs = [(scenario, v, s, bool(keep(v))) for s in seeds for v in variants]
-    workers = workers or os.cpu_count() or 1
     done: list[RunSummary | None] = [None] * len(jobs)
-    if workers <= 1 or len(jobs) == 1:
-        for k, job in enumerate(jobs):
-            done[k] = _one(job)
-            if progress is not None:
-                progress(k + 1, len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-            futures = {pool.submit(_one, job): k for k, job in enumerate(jobs)}
-            for count, future in enumerate(as_completed(futures), start=1):
-                done[futures[future]] = future.result()
-                if progress is not None:
-                    progress(count, len(jobs))
+    failed = None
+    for count, outcome in enumerate(Executor(scheduler, workers).run(_one, jobs), start=1):
+        if outcome.ok:
+            done[outcome.index] = outcome.value
+        elif failed is None:
+            failed = outcome
+        if progress is not None:
+            progress(count, len(jobs))
+    if failed is not None:
+        _, variant, seed, _ = jobs[failed.index]
+        raise RuntimeError(f"{variant.label}, seed {seed}: {failed.error}") from failed.error
     out: dict[str, list[RunSummary]] = {v.label: [] for v in variants}
     for (_, v, _, _), summary in zip(jobs, done, strict=True):
         out[v.label].append(summary)
@@ -113,10 +115,11 @@ def run_batch(
     seeds: Sequence[int],
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    scheduler: str | None = None,
 ) -> dict[str, list[Result]]:
     """Every controller on every seed (:func:`run_variants` with each controller as it is);
     results in seed order, by controller."""
-    runs = run_variants(scenario, [Variant(c, c) for c in controllers], seeds, workers, progress)
+    runs = run_variants(scenario, [Variant(c, c) for c in controllers], seeds, workers, progress, scheduler=scheduler)
     return {c: [r.result for r in runs[c]] for c in controllers}
 
 

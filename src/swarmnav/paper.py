@@ -73,18 +73,24 @@ def ablation_variants() -> list[Variant]:
     return [Variant(f"no {name}", "coaware", ((name, value),)) for name, value in LITERAL.items()]
 
 
+def _keeps_result(variant: Variant) -> bool:
+    """The three controllers' runs keep their whole results (for figures and replays)."""
+    return variant.label in CONTROLLERS
+
+
 def run_paper(
     seeds: Sequence[int],
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     ablation: bool = True,
+    scheduler: str | None = None,
 ) -> PaperRuns:
     """Run ``paper`` for the three controllers, and (``ablation``) coaware with each extra off."""
     from swarmnav.scenarios.load import load_scenario
 
     scn = load_scenario("paper")
     variants = [Variant(c, c) for c in CONTROLLERS] + (ablation_variants() if ablation else [])
-    runs = run_variants(scn, variants, list(seeds), workers, progress, keep_results=lambda v: v.label in CONTROLLERS)
+    runs = run_variants(scn, variants, list(seeds), workers, progress, keep_results=_keeps_result, scheduler=scheduler)
     return PaperRuns(scn, list(seeds), runs)
 
 

@@ -10,9 +10,7 @@ that a way always exists. Half the worlds also schedule one random fault.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import numpy as np
 import yaml
 from shapely.geometry import LineString, Point, Polygon, box
 
+from swarmnav.executor import Executor
 from swarmnav.scenarios.load import validate
 from swarmnav.scenarios.model import Scenario
 from swarmnav.world import rectangle_corners
@@ -160,24 +159,21 @@ def run_stress(
     workers: int | None = None,
     out: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
+    scheduler: str | None = None,
 ) -> tuple[dict, list[Trial]]:
     """Run ``trials`` random worlds; returns the summary and every trial. Failing worlds are
     written to ``out/failing/`` as scenario files; ``progress(done, total)`` is called as worlds
     finish."""
     jobs = [(first_seed + k, noise, controller) for k in range(trials)]
-    workers = workers or os.cpu_count() or 1
-    results = []
-    if workers <= 1:
-        for job in jobs:
-            results.append(_trial(job))
-            if progress is not None:
-                progress(len(results), trials)
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for trial in pool.map(_trial, jobs, chunksize=4):
-                results.append(trial)
-                if progress is not None:
-                    progress(len(results), trials)
+    results: list[Trial | None] = [None] * trials
+    count = 0
+    for outcome in Executor(scheduler, workers).run(_trial, jobs):
+        if not outcome.ok:
+            raise RuntimeError(f"stress world {jobs[outcome.index][0]}: {outcome.error}") from outcome.error
+        results[outcome.index] = outcome.value
+        count += 1
+        if progress is not None:
+            progress(count, trials)
     failing = [t for t in results if not t.clean]
     if out is not None and failing:
         folder = out / "failing"
