@@ -205,3 +205,19 @@ def test_cli_refuses_an_output_folder_it_cannot_make_before_running(tmp_path):
         assert "Traceback" not in done.stderr and "--out" in done.stderr, args
     assert taken.read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # no run folder, no hidden folder
+
+
+def test_destination_points_one_per_squad_in_order():
+    base = {"swarm": {"count": 4, "squad_size": 2}, "destination": None}
+    data = {**BASE, **base, "destinations": {"points": [[600, 100], [600, 400], [600, 250]]}}
+    data.pop("destination")
+    with pytest.raises(ScenarioError) as info:
+        validate(data)
+    assert any(p.startswith("destinations.points: 3 points given for 2 squads") for p in info.value.problems)
+    data["destinations"] = {"points": [[600, 100], [600, 400]]}
+    world_dest = swarmnav.simulate(validate(data), controller="direct", seed=0).world.destination
+    assert world_dest.tolist() == [[600, 100], [600, 100], [600, 400], [600, 400]]
+    data["destinations"] = {"points": [[600, 100], [600, 400]], "region": [[500, 0], [700, 500]]}
+    with pytest.raises(ScenarioError) as info:
+        validate(data)
+    assert any("points or region, not both" in p for p in info.value.problems)

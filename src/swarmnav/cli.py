@@ -604,6 +604,56 @@ def sweep(
 
 
 @app.command()
+def leaderboard(
+    scenarios: Annotated[
+        list[str] | None, typer.Argument(help="scenarios (default: the built-ins but fleet, and 'stress' worlds)")
+    ] = None,
+    controllers: Annotated[str | None, typer.Option(help=_controller_help("comma-separated controller names"))] = None,
+    seeds: Annotated[int, typer.Option(min=1, help="seeds of every scenario (0 .. K-1)")] = 5,
+    out_dir: Annotated[Path, typer.Option("--out", help="output folder (runs again resume)")] = Path(
+        "runs/leaderboard"
+    ),
+    workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
+    scheduler: SchedulerOption = None,
+) -> None:
+    """Every controller on every scenario and seed, ranked safety first: leaderboard.md,
+    leaderboard.csv, leaderboard.png and results.parquet (one row per run)."""
+    from swarmnav.executor import Executor
+    from swarmnav.leaderboard import (
+        DEFAULT_CONTROLLERS,
+        DEFAULT_SCENARIOS,
+        leaderboard_plan,
+        tag_rows,
+        write_leaderboard,
+    )
+    from swarmnav.sweep import STRESS, run_sweep
+
+    names = [c.strip() for c in (controllers or ",".join(DEFAULT_CONTROLLERS)).split(",") if c.strip()]
+    _check_controllers(names)
+    chosen = list(scenarios or DEFAULT_SCENARIOS)
+    for s in chosen:
+        if s != STRESS:
+            _load(s, None)
+    directory = _check_out(out_dir)
+    runs = _bad_input_from(lambda: leaderboard_plan(chosen, names, list(range(seeds))))
+    stage(f"leaderboard: {len(names)} controllers × {len(chosen)} scenarios × {seeds} seeds, {len(runs)} runs"
+          + _where(len(runs), workers, scheduler))  # fmt: skip
+    with Progress("leaderboard", len(runs), "runs", delay=0.0) as progress:
+        result = _scheduler_errors(lambda: run_sweep(runs, directory, [], Executor(scheduler, workers),
+                                                     progress.update))  # fmt: skip
+    by_id = {r["run_id"]: r for r in result.rows}
+    kept = [(by_id[r.run_id], r) for r in runs if r.run_id in by_id]
+    rows = tag_rows([row for row, _ in kept], [run for _, run in kept])
+    paths = write_leaderboard(rows, names, chosen, seeds, directory)
+    out.print((directory / "leaderboard.md").read_text().split("\n\nPer scenario")[0])
+    for path in [*paths, directory / "results.parquet"]:
+        out.print(f"wrote {path}")
+    if result.interrupted:
+        err.print(f"interrupted: {len(result.rows)} of {len(runs)} runs kept; run the same command again to resume")
+        sys.exit(130)
+
+
+@app.command()
 def tune(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file, a built-in name, or 'stress' (random worlds)")],
     controller: Annotated[str, typer.Option(help=_controller_help("the controller to tune"))] = "coaware",

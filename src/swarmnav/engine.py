@@ -24,6 +24,7 @@ from swarmnav.faults import fault_table
 from swarmnav.geometry import drone_split
 from swarmnav.jitcache import jit_enabled, note_compiled
 from swarmnav.metrics import finalize, new_accumulators
+from swarmnav.neighbours import neighbour_params, new_channel
 from swarmnav.recording import Recorder
 from swarmnav.records import (
     Commands,
@@ -74,9 +75,10 @@ def event_capacity(n_drones: int) -> int:
     return EVENT_BUFFER + 2 * EVENTS_PER_DRONE_STEP * n_drones
 
 
-def build_system(scn: Scenario, world: World, seed: int, record_every: int) -> System:
+def build_system(scn: Scenario, world: World, seed: int, record_every: int, neighbours_wanted: int = 0) -> System:
     """The static half of a run of ``scn`` in ``world`` with ``seed``, recording every
-    ``record_every`` steps."""
+    ``record_every`` steps; ``neighbours_wanted``: the neighbours the controller asks to hear
+    (:mod:`swarmnav.neighbours`)."""
     n = world.spawn.shape[0]
     params = Params(
         dt=float(scn.dt),
@@ -88,6 +90,7 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int) -> S
         formation=FormationParams(
             float(scn.formation.spacing), float(scn.formation.tolerance), bool(scn.formation.reattach)
         ),  # fmt: skip
+        neighbour=neighbour_params(scn, neighbours_wanted),
     )
     fleet = Fleet(np.array(world.destination, dtype=np.float64), np.array(world.designated_leader, dtype=np.int64),
                   np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)))  # fmt: skip
@@ -101,10 +104,11 @@ def new_state(world: World, system: System) -> State:
     swarm = new_swarm_state(world.spawn, fleet.destination, fleet.designated, fleet.base_noise)
     return State(
         swarm=swarm,
-        sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0]),
+        sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0], system.params.neighbour.max_neighbours),
         contacts=new_contact_memory(n, world.obstacles.count),
         metrics=new_accumulators(n),
         drone_grid=drone_grid(world.obstacles, n),
+        channel=new_channel(n, system.params.neighbour),
     )
 
 
@@ -114,7 +118,9 @@ def observations(t: float, system: System, state: State, active: np.ndarray) -> 
     swarm, sensed = state.swarm, state.sensed
     return Observations(t, swarm.position, swarm.velocity, swarm.heading, system.fleet.destination,
                         sensed.leader_visible, sensed.leader_position, sensed.leader_velocity, sensed.leader_heading,
-                        sensed.ranges, system.params.sensor.beam_angles, active, system.config)  # fmt: skip
+                        sensed.ranges, system.params.sensor.beam_angles, active, system.config,
+                        sensed.neighbour_count, sensed.neighbour_id, sensed.neighbour_position,
+                        sensed.neighbour_velocity)  # fmt: skip
 
 
 def _runs_compiled(controller: Controller) -> bool:
@@ -161,7 +167,7 @@ class Simulation:
         world = build_world(scn, self.seed)
         n = world.spawn.shape[0]
         split = drone_split(n)
-        system = build_system(scn, world, self.seed, self.record_every)
+        system = build_system(scn, world, self.seed, self.record_every, self.controller.wanted_neighbours)
         state = new_state(world, system)
         beams = (scn.record_beams, scn.sensors.obstacle.beams)
         recorder = Recorder(n, scn.steps // self.record_every + 2, *beams)

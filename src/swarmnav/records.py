@@ -152,6 +152,16 @@ class SensorParams(NamedTuple):
     seed: int  # the run's seed, which keys the noise and dropout (sensors.hash_uniform)
 
 
+class NeighbourParams(NamedTuple):
+    """The neighbour channel (swarmnav.neighbours): what each drone hears of the others by radio."""
+
+    range: float  # m: messages come from drones this near (the leader link's range too)
+    max_neighbours: int  # K: the nearest this many are kept (0: the channel is off)
+    delay: int  # steps: a message tells where its sender was this many steps ago
+    loss: float  # probability that a message is lost, drawn per (step, receiver, sender)
+    search: float  # m: range plus the farthest a sender flies in delay steps (the grid holds where drones are now)
+
+
 class FormationParams(NamedTuple):
     """The formation the metrics and arrivals measure against."""
 
@@ -170,6 +180,7 @@ class Params(NamedTuple):
     drone: DroneParams
     sensor: SensorParams
     formation: FormationParams
+    neighbour: NeighbourParams
 
 
 class DroneConfig(NamedTuple):
@@ -242,6 +253,19 @@ class Sensed(NamedTuple):
     leader_position: np.ndarray  # (N, 2) float64, m: the followed drone relative to the observer (0 if not visible)
     leader_velocity: np.ndarray  # (N, 2) float64, m/s: its velocity relative to the observer's
     leader_heading: np.ndarray  # (N,) float64, rad: its absolute heading
+    neighbour_count: np.ndarray  # (N,) int64: neighbours heard this step, at most K
+    neighbour_id: np.ndarray  # (N, K) int64: their 1-based ids, nearest first
+    neighbour_position: np.ndarray  # (N, K, 2) float64, m: where they were (delay steps ago), relative to the observer
+    neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s: their velocity then, relative to the observer's now
+
+
+class NeighbourChannel(NamedTuple):
+    """The messages in flight: every drone's state over the last ``delay + 1`` steps."""
+
+    position: np.ndarray  # (D + 1, N, 2) float64, m; row step % (D + 1) is that step's
+    velocity: np.ndarray  # (D + 1, N, 2) float64, m/s
+    sent: np.ndarray  # (D + 1, N) bool: the drone was present and its link up
+    distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
 
 
 class ContactMemory(NamedTuple):
@@ -271,6 +295,7 @@ class State(NamedTuple):
     contacts: ContactMemory
     metrics: Accumulators
     drone_grid: Grid  # the drones, binned afresh twice a step (world.drone_grid)
+    channel: NeighbourChannel
 
 
 class Pose(NamedTuple):
@@ -338,6 +363,10 @@ class Observations(NamedTuple):
     beam_angles: np.ndarray  # (B,) float64, rad, relative to the heading, rightmost first
     active: np.ndarray  # (N,) bool: drones that need a command this step
     config: DroneConfig
+    neighbour_count: np.ndarray  # (N,) int64: the neighbour channel (Sensed's fields of that name)
+    neighbour_id: np.ndarray  # (N, K) int64
+    neighbour_position: np.ndarray  # (N, K, 2) float64, m, relative to the observer
+    neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s, relative to the observer's velocity
 
     def drone(self, i: int) -> DroneObservation:
         """Drone ``i``'s own observation (0-based row), as a per-drone controller sees it."""
@@ -354,6 +383,9 @@ class Observations(NamedTuple):
             ranges=self.ranges[i].copy(),
             beam_angles=self.beam_angles,
             config=self.config,
+            neighbour_id=self.neighbour_id[i, : self.neighbour_count[i]].copy(),
+            neighbour_position=self.neighbour_position[i, : self.neighbour_count[i]].copy(),
+            neighbour_velocity=self.neighbour_velocity[i, : self.neighbour_count[i]].copy(),
         )
 
 
@@ -372,6 +404,9 @@ class DroneObservation(NamedTuple):
     ranges: np.ndarray  # (B,)
     beam_angles: np.ndarray  # (B,)
     config: DroneConfig
+    neighbour_id: np.ndarray  # (k,): the neighbours heard, nearest first
+    neighbour_position: np.ndarray  # (k, 2), relative
+    neighbour_velocity: np.ndarray  # (k, 2), relative
 
 
 # --- what a run leaves behind ------------------------------------------------------------------

@@ -430,10 +430,13 @@ def sense_leader(i, swarm, active, neighbour_range, sensed):
             sensed.leader_heading[i] = swarm.heading[j]
 
 
-def new_sensed(drones: int, beams: int) -> Sensed:
-    """Observation arrays for ``drones`` drones with ``beams`` beams, before the first step."""
+def new_sensed(drones: int, beams: int, neighbours: int = 0) -> Sensed:
+    """Observation arrays for ``drones`` drones with ``beams`` beams and room for ``neighbours``
+    neighbours each, before the first step."""
     return Sensed(np.full((drones, beams), np.inf), np.zeros(drones, np.bool_), np.zeros((drones, 2)),
-                  np.zeros((drones, 2)), np.zeros(drones))  # fmt: skip
+                  np.zeros((drones, 2)), np.zeros(drones), np.zeros(drones, np.int64),
+                  np.zeros((drones, neighbours), np.int64), np.zeros((drones, neighbours, 2)),
+                  np.zeros((drones, neighbours, 2)))  # fmt: skip
 
 
 def sensor_params(scn, seed: int) -> SensorParams:

@@ -26,11 +26,13 @@ from swarmnav.collisions import SLOTS, contacts
 from swarmnav.controllers.coaware import Coaware, CoawareLiteral
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
+from swarmnav.controllers.orca import Orca
 from swarmnav.drones import move
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline, callable_copy, compiled_only
 from swarmnav.metrics import accumulate, note_fault
+from swarmnav.neighbours import sense_neighbours
 from swarmnav.records import Observations, Scene, Scratch, StepScratch
 from swarmnav.sensors import new_sensor_scratch, sense_all
 
@@ -38,7 +40,7 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 ABSURD_SPEED = 1e6
 
 # the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield)}
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all of them (a
 # controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)
@@ -118,7 +120,8 @@ def observe(step, system, state, active):
     return Observations(step * system.params.dt, swarm.position, swarm.velocity, swarm.heading,
                         system.fleet.destination, sensed.leader_visible, sensed.leader_position,
                         sensed.leader_velocity, sensed.leader_heading, sensed.ranges,
-                        system.params.sensor.beam_angles, active, system.config)  # fmt: skip
+                        system.params.sensor.beam_angles, active, system.config, sensed.neighbour_count,
+                        sensed.neighbour_id, sensed.neighbour_position, sensed.neighbour_velocity)  # fmt: skip
 
 
 # begin_step and finish_step borrow (no reference counting): unpacking the records in them then
@@ -135,6 +138,8 @@ def begin_step(split, sense_scratch, step, system, state, events, scratch):
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     sense_all(split, sense_scratch, step, scene, swarm, active, system.params.sensor, state.sensed)
+    sense_neighbours(step, swarm, present, system.params.neighbour, system.params.sensor.seed, state.drone_grid,
+                     state.channel, state.sensed)  # fmt: skip
 
 
 @njit(cache=True, inline="always")

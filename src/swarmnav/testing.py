@@ -83,9 +83,11 @@ def observation(
     config: DroneConfig | None = None,
     fov: float = 180.0,
     t: float = 0.0,
+    neighbours: Sequence[tuple[tuple[float, float], tuple[float, float]]] = (),
 ) -> Observations:
     """A one-drone :class:`Observations`; ``leader`` is the followed drone's absolute position
-    (None: not visible) and ``leader_velocity`` its absolute velocity."""
+    (None: not visible) and ``leader_velocity`` its absolute velocity; ``neighbours`` the
+    (absolute position, absolute velocity) of each drone it hears, nearest first (ids 2, 3, ...)."""
     config = config or DroneConfig.from_scenario(Scenario(name="test", destination=destination))
     if ranges is None:
         ranges = np.full(31, np.inf)
@@ -109,6 +111,10 @@ def observation(
         beam_angles(len(ranges), fov),
         np.array([True]),
         config,
+        np.array([len(neighbours)], np.int64),
+        np.arange(2, len(neighbours) + 2, dtype=np.int64).reshape(1, -1),
+        np.array([[np.subtract(p, position) for p, _ in neighbours]], np.float64).reshape(1, -1, 2),
+        np.array([[np.subtract(v, vel[0]) for _, v in neighbours]], np.float64).reshape(1, -1, 2),
     )
 
 

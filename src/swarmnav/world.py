@@ -180,6 +180,8 @@ def build_world(scn: Scenario, seed: int) -> World:
     designated[np.arange(n) % scn.squad_size == 0] = -1
     if scn.destination is not None:
         destination = np.tile(np.array(scn.destination, dtype=np.float64), (n, 1))
+    elif scn.destinations.points is not None:
+        destination = np.array(scn.destinations.points, dtype=np.float64)[squad]
     else:
         per_squad = _draw_destinations(scn, seed, explicit)
         destination = per_squad[squad]

@@ -31,6 +31,7 @@ BUILTINS = {
     "coaware-literal": "swarmnav.controllers.coaware:CoawareLiteral",
     "direct": "swarmnav.controllers.direct:Direct",
     "forcefield": "swarmnav.controllers.forcefield:Forcefield",
+    "orca": "swarmnav.controllers.orca:Orca",
 }
 
 _REGISTRY: dict[str, type[Controller]] = {}

@@ -68,6 +68,12 @@ class Controller(ABC):
     def reset(self, n_drones: int, config: DroneConfig) -> None:  # noqa: B027
         """Prepare for a run of ``n_drones`` drones; called once before the first step."""
 
+    @property
+    def wanted_neighbours(self) -> int:
+        """How many neighbours this controller asks to hear on the neighbour channel
+        (swarmnav.neighbours) when the scenario's ``sensors.neighbour.max_neighbours`` is unset."""
+        return 0
+
     @abstractmethod
     def act(self, obs: Observations) -> Commands:
         """Commands for every active drone (:class:`~swarmnav.records.Commands`)."""

@@ -944,8 +944,11 @@ def _decide_threads(chunks, t, position, velocity, heading, destination, leader_
                     out):  # fmt: skip
     n = position.shape[0]
     for c in prange(chunks):
+        # coaware hears no neighbours: its threads' observations carry empty neighbour arrays
         obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
-                           leader_velocity, leader_heading, ranges, beam_angles, active, config)  # fmt: skip
+                           leader_velocity, leader_heading, ranges, beam_angles, active, config,
+                           np.zeros(n, np.int64), np.zeros((n, 0), np.int64), np.zeros((n, 0, 2)),
+                           np.zeros((n, 0, 2)))  # fmt: skip
         decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
 
 

@@ -11,7 +11,9 @@ select them as RVO2 does, without its kd-trees.
 Kept from RVO2 on purpose: obstacle lines come first and are never relaxed by
 ``linearProgram3``; an obstacle line uses ``timeHorizonObst`` and no 1/2 (the agent takes all of
 the responsibility); two agents already overlapping are cut off at the time step, not tau;
-parallel lines are tested with ``RVO_EPSILON = 1e-5``.
+parallel lines are tested with ``RVO_EPSILON = 1e-5``; a division by zero gives inf or nan as in
+C++ (numba's ``error_model="numpy"``), not an exception: a command that is not finite then ends
+the run with status ``error``, naming the drone and step.
 """
 
 from __future__ import annotations
@@ -26,12 +28,12 @@ from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaL
 RVO_EPSILON = 1e-5
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _det(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def linear_program1(lines, n, line_no, radius, opt_x, opt_y, direction_opt, result):
     """RVO2's linearProgram1: the best point on line ``line_no`` within the circle and the lines
     before it; writes ``result`` and returns whether there is one."""
@@ -73,7 +75,7 @@ def linear_program1(lines, n, line_no, radius, opt_x, opt_y, direction_opt, resu
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def linear_program2(lines, n, radius, opt_x, opt_y, direction_opt, result):
     """RVO2's linearProgram2 over the first ``n`` lines; returns the line it fails on, or ``n``."""
     if direction_opt:
@@ -93,7 +95,7 @@ def linear_program2(lines, n, radius, opt_x, opt_y, direction_opt, result):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def linear_program3(lines, n, n_obstacle_lines, begin_line, radius, result):
     """RVO2's linearProgram3: the velocity that violates the agent lines least, the obstacle lines
     kept hard."""
@@ -133,14 +135,14 @@ def linear_program3(lines, n, n_obstacle_lines, begin_line, radius, result):
             distance = _det(dx, dy, px - result[0], py - result[1])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _push(lines, n, px, py, dx, dy):
     lines.point[n, 0], lines.point[n, 1] = px, py
     lines.direction[n, 0], lines.direction[n, 1] = dx, dy
     return n + 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def obstacle_lines(agent, params, vertices, neighbours, n_neighbours, lines):
     """RVO2's obstacle ORCA lines for the obstacle edges ``neighbours[:n_neighbours]`` (vertex
     indices, nearest first); returns how many lines it wrote."""
@@ -278,7 +280,7 @@ def obstacle_lines(agent, params, vertices, neighbours, n_neighbours, lines):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def agent_lines(agent, params, neighbours, n_neighbours, lines, first):
     """RVO2's agent ORCA lines (reciprocal: each takes half), written from line ``first`` on;
     returns the number of lines then."""
@@ -320,7 +322,7 @@ def agent_lines(agent, params, neighbours, n_neighbours, lines, first):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def new_velocity(agent, params, vertices, obstacle_neighbours, n_obstacles, neighbours, n_agents, lines):
     """RVO2's ``computeNewVelocity``: the velocity closest to the preferred one that the
     half-planes allow, within ``max_speed`` (eight parameters, as RVO2's agent holds them)."""
@@ -333,7 +335,7 @@ def new_velocity(agent, params, vertices, obstacle_neighbours, n_obstacles, neig
     return result[0], result[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nearest_agents(me, positions, present, neighbour_dist, max_neighbours, out):
     """RVO2's agent neighbours of agent ``me``: the ``max_neighbours`` nearest others closer than
     ``neighbour_dist`` (strictly), nearest first (ties: the lower index first); writes their
@@ -361,7 +363,7 @@ def nearest_agents(me, positions, present, neighbour_dist, max_neighbours, out):
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nearest_obstacle_edges(position, vertices, range_sq, out):
     """RVO2's obstacle neighbours: the edges (their first vertex) closer than ``sqrt(range_sq)``
     that the agent sees from their outer (right) side, nearest first (ties: the lower index

@@ -38,6 +38,12 @@ def check_scenario(scn: Scenario) -> list[str]:
     problems += _check_region("swarm.spawn.region", scn.spawn_region(), arena, inside)
     if scn.destination is not None:
         problems += _check_point("destination", scn.destination, arena, blocked, inside)
+    elif scn.destinations.points is not None:
+        if len(scn.destinations.points) != scn.squad_count:
+            problems.append(f"destinations.points: {len(scn.destinations.points)} points given for "
+                            f"{scn.squad_count} squads (one per squad, in squad order)")  # fmt: skip
+        for i, p in enumerate(scn.destinations.points):
+            problems += _check_point(f"destinations.points[{i}]", p, arena, blocked, inside)
     else:
         problems += _check_region("destinations.region", scn.destination_region(), arena, inside)
     if scn.obstacle_field is not None and scn.obstacle_field.region is not None:

@@ -93,7 +93,14 @@ class ObstacleSensor(Strict):
 
 
 class NeighbourSensor(Strict):
+    """The neighbour channel: positions and velocities of nearby drones, by radio (docs/method.md).
+    ``max_neighbours`` unset: what the controller asks for (orca: its own ``max_neighbours``; the
+    others none)."""
+
     range: PositiveFloat = 150.0
+    max_neighbours: Annotated[int, Field(ge=0, le=64)] | None = None
+    delay: Annotated[int, Field(ge=0, le=1000)] = 0
+    loss: Annotated[float, Field(ge=0, le=1)] = 0.0
 
 
 class Sensors(Strict):
@@ -154,10 +161,18 @@ class ObstacleField(Strict):
 
 
 class Destinations(Strict):
-    """One destination per squad, drawn at random in ``region`` (default: a strip along the
-    arena's east side, x from 75 % to 98 % of the width, y from 5 % to 95 %)."""
+    """One destination per squad: given as ``points`` (one per squad, in squad order), or drawn
+    at random in ``region`` (default: a strip along the arena's east side, x from 75 % to 98 % of
+    the width, y from 5 % to 95 %)."""
 
     region: Region | None = None
+    points: list[Point] | None = None
+
+    @model_validator(mode="after")
+    def _points_or_region(self) -> Destinations:
+        if self.points is not None and self.region is not None:
+            raise ValueError("give points or region, not both")
+        return self
 
 
 class ControllerSpec(Strict):
@@ -236,8 +251,9 @@ class Scenario(Strict):
         return ((0.02 * w, 0.05 * h), (0.25 * w, 0.95 * h))
 
     def destination_region(self) -> Region | None:
-        """Where per-squad destinations are drawn, or None with a single ``destination``."""
-        if self.destinations is None:
+        """Where per-squad destinations are drawn, or None with a single ``destination`` or given
+        ``destinations.points``."""
+        if self.destinations is None or self.destinations.points is not None:
             return None
         if self.destinations.region is not None:
             return self.destinations.region

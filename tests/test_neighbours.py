@@ -1,0 +1,122 @@
+"""The neighbour channel (what a drone hears of the others by radio) and the orca controller that
+uses it, in real runs."""
+
+import math
+
+import numpy as np
+import pytest
+
+import swarmnav
+from swarmnav.codes import MODES
+from swarmnav.controllers.orca import Orca
+from swarmnav.records import Commands
+from swarmnav.testing import decide, observation
+
+
+class Listener(swarmnav.Controller):
+    """Flies every drone east at 3 m/s and keeps what each one heard, step by step."""
+
+    name = "listener"
+
+    def reset(self, n_drones, config):
+        self.heard = []
+
+    @property
+    def wanted_neighbours(self):
+        return 0  # the scenario says how many
+
+    def act(self, obs):
+        self.heard.append((obs.t, obs.neighbour_count.copy(), obs.neighbour_id.copy(), obs.neighbour_position.copy(),
+                           obs.position.copy()))  # fmt: skip
+        out = Commands.empty(obs.position.shape[0])
+        out.velocity[:, 0] = 3.0 + 0.1 * np.arange(obs.position.shape[0])  # they drift apart
+        out.mode[:] = MODES.index("self_lead")
+        return out
+
+
+def listen(overrides):
+    """What every drone heard at every step of a run of ``open`` with the channel's ``overrides``."""
+    scn = swarmnav.load_scenario("open", ["swarm.count=8", "duration=6", "swarm.spawn.region=[[20, 150], [180, 350]]",
+                                          *overrides])  # fmt: skip
+    listener = Listener()
+    result = swarmnav.simulate(scn, controller=listener, seed=3)
+    assert result.metrics["status"] == "completed", result.metrics.get("error")
+    return listener.heard, result
+
+
+def test_each_drone_hears_its_k_nearest_within_range_nearest_first_with_the_delay():
+    k, delay, reach = 3, 4, 120.0
+    heard, _ = listen([f"sensors.neighbour.max_neighbours={k}", f"sensors.neighbour.delay={delay}",
+                       f"sensors.neighbour.range={reach}"])  # fmt: skip
+    positions = [h[4] for h in heard]  # where every drone was at each step
+    checked = 0
+    for step, (_, count, ids, rel, pos) in enumerate(heard):
+        sent = positions[max(0, step - delay)]
+        for i in range(pos.shape[0]):
+            d = np.hypot(*(sent - pos[i]).T)
+            d[i] = np.inf
+            expected = [j + 1 for j in np.argsort(d, kind="stable") if d[j] < reach][:k]
+            assert ids[i, : count[i]].tolist() == expected, (step, i)
+            for m, j in enumerate(expected):
+                assert rel[i, m] == pytest.approx(sent[j - 1] - pos[i])  # where it was, relative to me now
+            checked += count[i]
+    assert checked > 100
+
+
+def test_lost_messages_are_drawn_from_the_seed():
+    full, _ = listen(["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000"])
+    half, _ = listen(
+        ["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000", "sensors.neighbour.loss=0.5"]
+    )
+    again, _ = listen(["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000",
+                       "sensors.neighbour.loss=0.5"])  # fmt: skip
+    none, _ = listen(["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000", "sensors.neighbour.loss=1"])
+    total = sum(h[1].sum() for h in full)
+    assert total == len(full) * 8 * 7  # everyone hears everyone
+    share = sum(h[1].sum() for h in half) / total
+    assert 0.4 < share < 0.6
+    assert [h[2].tolist() for h in half] == [h[2].tolist() for h in again]  # the same seed, the same losses
+    assert sum(h[1].sum() for h in none) == 0
+
+
+def test_comm_loss_cuts_a_drone_off_both_ways():
+    fault = "faults=[{drone: 2, kind: comm_loss, time: 0.0, duration: 100}]"
+    heard, _ = listen(["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000", fault])
+    for _, count, ids, _, _ in heard:
+        assert count[1] == 0
+        assert all(2 not in ids[i, : count[i]].tolist() for i in range(8))
+
+
+def test_the_channel_is_off_unless_asked_for():
+    heard, result = listen([])
+    assert all(h[2].shape[1] == 0 for h in heard)
+    assert result.metrics["status"] == "completed"
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_orca_crosses_the_antipodal_circle_without_a_collision(seed):
+    m = swarmnav.simulate("crossing", controller="orca", seed=seed).metrics
+    assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    # ORCA keeps its radius (half the width plus f_s) from the others: 2 × 2.25 − 0.5 m between bodies
+    assert m["min_separation_m"] >= 2 * (0.25 + 2.0) - 0.5 - 0.05
+
+
+def test_orca_does_not_head_into_a_wall_it_sees():
+    # a wall 6 m ahead across every forward beam; the goal beyond it
+    angles = np.radians(np.linspace(-90, 90, 31))
+    ranges = np.where(np.abs(angles) < math.radians(60), 6.0 / np.cos(angles), np.inf)
+    obs = observation((0.0, 0.0), 0.0, (100.0, 0.0), ranges, velocity=(8.0, 0.0))
+    velocity, mode, _ = decide(Orca(), obs)
+    radius, tau_obst = 0.25 + 2.0, 2.0
+    # ORCA's obstacle half-plane: no faster toward the wall than closing the gap in tau_obst
+    assert velocity[0] <= (6.0 - radius) / tau_obst + 1e-6
+    assert mode == "avoidance"
+
+
+def test_orca_yields_to_a_drone_it_hears_head_on():
+    obs = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(6.0, 0.0), neighbours=[((20.0, 0.0), (-6.0, 0.0))])
+    velocity, mode, _ = decide(Orca(), obs)
+    assert abs(velocity[1]) > 0.5 and mode == "avoidance"  # it turns aside (each takes half)
+    alone = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(6.0, 0.0))
+    velocity, mode, _ = decide(Orca(), alone)
+    assert velocity[1] == pytest.approx(0.0, abs=0.06) and mode == "self_lead"  # nothing heard: straight on
