@@ -120,3 +120,52 @@ def test_orca_yields_to_a_drone_it_hears_head_on():
     alone = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(6.0, 0.0))
     velocity, mode, _ = decide(Orca(), alone)
     assert velocity[1] == pytest.approx(0.0, abs=0.06) and mode == "self_lead"  # nothing heard: straight on
+
+
+def _barrier_holds(obs, velocity, point, alpha, ds, gamma):
+    """-Δpᵀ a ≤ b for the obstacle point (the certificate's own inequality)."""
+    from swarmnav.controllers.cbf import _barrier_b
+
+    p, v = obs.position[0], obs.velocity[0]
+    a = (np.asarray(velocity) - v) / obs.config.dt
+    dp = p - np.asarray(point)
+    return -dp @ a <= _barrier_b(dp[0], dp[1], v[0], v[1], alpha, ds, gamma) + 1e-6
+
+
+def test_cbf_passes_a_safe_command_and_brakes_for_a_wall_by_its_certificate():
+    from swarmnav.controllers.cbf import Cbf
+
+    free = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(8.0, 0.0))
+    velocity, mode, _ = decide(Cbf(), free)
+    assert velocity == pytest.approx((8.0, 0.0), abs=1e-9) and mode == "self_lead"  # nothing in the way
+    angles = np.radians(np.linspace(-90, 90, 31))
+    # 5 m/s at a wall 9 m ahead: still safe (it can stop f_s short at half its max_accel), but
+    # only if it brakes now at 1.9 m/s² or more
+    ranges = np.where(np.abs(angles) < math.radians(60), 9.0 / np.cos(angles), np.inf)
+    walled = observation((0.0, 0.0), 0.0, (100.0, 0.0), ranges, velocity=(5.0, 0.0))
+    velocity, mode, _ = decide(Cbf(), walled)
+    assert (5.0 - velocity[0]) / walled.config.dt > 1.9 and mode == "avoidance"  # it brakes
+    config = walled.config
+    alpha, ds, gamma = 0.5 * config.max_accel, config.width / 2 + config.safe_distance, 0.01
+    for b in np.flatnonzero(np.isfinite(ranges)):
+        point = (ranges[b] * math.cos(angles[b]), ranges[b] * math.sin(angles[b]))
+        assert _barrier_holds(walled, velocity, point, alpha, ds, gamma), b
+
+
+@pytest.mark.parametrize("scenario", ["crossing", "gap", "forest"])
+def test_cbf_keeps_every_drone_clear(scenario):
+    m = swarmnav.simulate(scenario, controller="cbf", seed=0).metrics
+    assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    # the drones keep D_s = width + f_s between centres, less what the unicycle's lag costs
+    assert m["min_separation_m"] > 1.5
+
+
+def test_cbf_with_conflicting_barriers_still_commands_a_finite_velocity():
+    from swarmnav.controllers.cbf import Cbf
+
+    # 8 m/s, 6 m from a wall: it can no longer stop f_s short (the QP is infeasible)
+    angles = np.radians(np.linspace(-90, 90, 31))
+    ranges = np.where(np.abs(angles) < math.radians(60), 6.0 / np.cos(angles), np.inf)
+    obs = observation((0.0, 0.0), 0.0, (100.0, 0.0), ranges, velocity=(8.0, 0.0))
+    velocity, mode, _ = decide(Cbf(), obs)
+    assert np.isfinite(velocity).all() and velocity[0] < 8.0 and mode == "avoidance"

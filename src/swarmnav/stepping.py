@@ -23,6 +23,7 @@ from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, EV_ARRIVAL, EV_LEADER, EV_MODE, HOLD_MODE, LOST, LOST_MODE, MODES, STUCK_MODE
 from swarmnav.collisions import SLOTS, contacts
+from swarmnav.controllers.cbf import Cbf
 from swarmnav.controllers.coaware import Coaware, CoawareLiteral
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
@@ -40,7 +41,7 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 ABSURD_SPEED = 1e6
 
 # the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca)}
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all of them (a
 # controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)

@@ -32,6 +32,7 @@ BUILTINS = {
     "direct": "swarmnav.controllers.direct:Direct",
     "forcefield": "swarmnav.controllers.forcefield:Forcefield",
     "orca": "swarmnav.controllers.orca:Orca",
+    "cbf": "swarmnav.controllers.cbf:Cbf",
 }
 
 _REGISTRY: dict[str, type[Controller]] = {}
