@@ -169,3 +169,60 @@ def test_cbf_with_conflicting_barriers_still_commands_a_finite_velocity():
     obs = observation((0.0, 0.0), 0.0, (100.0, 0.0), ranges, velocity=(8.0, 0.0))
     velocity, mode, _ = decide(Cbf(), obs)
     assert np.isfinite(velocity).all() and velocity[0] < 8.0 and mode == "avoidance"
+
+
+def test_the_safety_filter_makes_any_controller_keep_clear(tmp_path):
+    plain = swarmnav.simulate("forest", controller="direct", seed=0)
+    filtered_scenario = swarmnav.load_scenario("forest", ["controller.safety_filter=cbf"])
+    filtered = swarmnav.simulate(filtered_scenario, controller="direct", seed=0)
+    assert plain.metrics["obstacle_collisions"] > 0  # direct has no avoidance of its own
+    assert filtered.metrics["obstacle_collisions"] == 0 and filtered.metrics["drone_collisions"] == 0
+    assert filtered.metrics["all_arrived"]
+    assert "avoidance" in set(filtered.trajectory.column("mode").to_pylist())  # the filter marks what it changed
+    filtered.save(tmp_path)
+    again = swarmnav.load_scenario(tmp_path / "scenario.yaml")
+    assert again.controller.safety_filter == "cbf"  # the resolved scenario replays with its filter
+    assert swarmnav.simulate(again, seed=0).trajectory.equals(filtered.trajectory)
+
+
+def test_bad_safety_filter_input_is_named():
+    with pytest.raises(swarmnav.ScenarioError) as info:
+        swarmnav.load_scenario("open", ["controller.safety_filter=cbf", "controller.safety_params={gamma: -1}"])
+    assert any(p.startswith("controller.safety_params.gamma") for p in info.value.problems)
+    with pytest.raises(swarmnav.ScenarioError) as info:
+        swarmnav.load_scenario("open", ["controller.safety_filter=orca"])
+    assert any("controller.safety_filter" in p for p in info.value.problems)
+
+
+def test_vasarhelyi_braking_curve_is_robotsims():
+    from swarmnav.controllers.vasarhelyi import braking_curve
+
+    a, p = 2.5, 0.4
+    assert braking_curve(-1.0, a, p, 99.0) == 0.0
+    assert braking_curve(5.0, a, p, 99.0) == pytest.approx(5.0 * p)  # linear while r p < a / p
+    assert braking_curve(30.0, a, p, 99.0) == pytest.approx(math.sqrt(2 * a * 30.0 - a * a / p / p))
+    assert braking_curve(30.0, a, p, 3.0) == 3.0  # never more than the difference itself
+    # continuous where the two parts meet (r p = a / p)
+    r = a / p / p
+    assert braking_curve(r - 1e-9, a, p, 99.0) == pytest.approx(braking_curve(r + 1e-9, a, p, 99.0), abs=1e-6)
+
+
+def test_vasarhelyi_repels_a_close_drone_and_turns_from_a_wall_in_view():
+    from swarmnav.controllers.vasarhelyi import Vasarhelyi
+
+    alone = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(8.0, 0.0))
+    free, _, _ = decide(Vasarhelyi(), alone)
+    close = observation((0.0, 0.0), 0.0, (100.0, 0.0), velocity=(8.0, 0.0), neighbours=[((0.0, 4.0), (8.0, 0.0))])
+    pushed, _, _ = decide(Vasarhelyi(), close)
+    assert pushed[1] < free[1] - 0.5  # away from the drone on its left
+    angles = np.radians(np.linspace(-90, 90, 31))
+    ranges = np.where(np.abs(angles) < math.radians(60), 10.0 / np.cos(angles), np.inf)
+    walled = observation((0.0, 0.0), 0.0, (100.0, 0.0), ranges, velocity=(8.0, 0.0))
+    turned, _, _ = decide(Vasarhelyi(), walled)
+    assert turned[0] < 0.0  # the shill agent on the wall 10 m ahead sends it back
+
+
+def test_vasarhelyi_flies_the_open_queue_and_the_crossing_clean():
+    for scenario in ("open", "crossing"):
+        m = swarmnav.simulate(scenario, controller="vasarhelyi", seed=0).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, scenario

@@ -18,6 +18,7 @@ from swarmnav.codes import ACTIVE
 from swarmnav.collisions import SLOTS, new_contact_memory
 from swarmnav.controllers import controller_names, make_controller
 from swarmnav.controllers.base import CompiledController, Controller
+from swarmnav.controllers.cbf import barrier_params, filter_commands
 from swarmnav.drones import new_swarm_state
 from swarmnav.events import EventLog, new_event_buffer
 from swarmnav.faults import fault_table
@@ -90,11 +91,20 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         formation=FormationParams(
             float(scn.formation.spacing), float(scn.formation.tolerance), bool(scn.formation.reattach)
         ),  # fmt: skip
-        neighbour=neighbour_params(scn, neighbours_wanted),
+        neighbour=neighbour_params(scn, max(neighbours_wanted, _filter_neighbours(scn))),
+        safety_filter=scn.controller.safety_filter == "cbf",
+        barrier=barrier_params(scn.controller.safety_params),
     )
     fleet = Fleet(np.array(world.destination, dtype=np.float64), np.array(world.designated_leader, dtype=np.int64),
                   np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)))  # fmt: skip
     return System(world.obstacles, fleet, fault_table(scn), params, DroneConfig.from_scenario(scn))
+
+
+def _filter_neighbours(scn: Scenario) -> int:
+    """The neighbours the safety filter asks to hear (none without one)."""
+    if scn.controller.safety_filter is None:
+        return 0
+    return int(barrier_params(scn.controller.safety_params).max_neighbours)
 
 
 def new_state(world: World, system: System) -> State:
@@ -210,7 +220,9 @@ class Simulation:
         metrics = self._metrics(world, state, steps_done, wall, decision_ns, status, error)
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
         if self.controller.name in controller_names():
-            ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump())
+            ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump(),
+                                            safety_filter=scn.controller.safety_filter,
+                                            safety_params=dict(scn.controller.safety_params))  # fmt: skip
         trajectory, beams = recorder.table(), recorder.beam_table()
         return Result(ran, self.controller.name, self.seed, metrics, trajectory, log, world, beams)
 
@@ -239,6 +251,8 @@ class Simulation:
                     f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
                     f"at step {step} (t = {step * scn.dt:g} s)"
                 ) from exc
+            if system.params.safety_filter:
+                filter_commands(obs, system.params.barrier, commands)
             elapsed = time.perf_counter_ns() - tick
             n_active = int(scratch.active.sum())
             if n_active:

@@ -181,6 +181,8 @@ class Params(NamedTuple):
     sensor: SensorParams
     formation: FormationParams
     neighbour: NeighbourParams
+    safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
+    barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
 
 
 class DroneConfig(NamedTuple):

@@ -23,11 +23,12 @@ from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, EV_ARRIVAL, EV_LEADER, EV_MODE, HOLD_MODE, LOST, LOST_MODE, MODES, STUCK_MODE
 from swarmnav.collisions import SLOTS, contacts
-from swarmnav.controllers.cbf import Cbf
+from swarmnav.controllers.cbf import Cbf, filter_commands
 from swarmnav.controllers.coaware import Coaware, CoawareLiteral
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.controllers.orca import Orca
+from swarmnav.controllers.vasarhelyi import Vasarhelyi
 from swarmnav.drones import move
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
@@ -41,7 +42,7 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 ABSURD_SPEED = 1e6
 
 # the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf)}
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf, Vasarhelyi)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all of them (a
 # controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)
@@ -307,6 +308,8 @@ def advance(split, first, last, system, state, control, output, scratch):
         begin_step(split, scratch.sensor, step, system, state, events, step_scratch)
         obs = observe(step, system, state, step_scratch.active)
         decide(split, scratch.decision, obs, control)
+        if system.params.safety_filter:
+            filter_commands(obs, system.params.barrier, control.commands)
         if bad_command(control.commands, step_scratch.active) >= 0:
             return step - first, BAD_COMMAND
         if finish_step(split, step, system, state, control.commands, output, step_scratch):

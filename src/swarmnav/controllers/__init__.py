@@ -33,6 +33,7 @@ BUILTINS = {
     "forcefield": "swarmnav.controllers.forcefield:Forcefield",
     "orca": "swarmnav.controllers.orca:Orca",
     "cbf": "swarmnav.controllers.cbf:Cbf",
+    "vasarhelyi": "swarmnav.controllers.vasarhelyi:Vasarhelyi",
 }
 
 _REGISTRY: dict[str, type[Controller]] = {}

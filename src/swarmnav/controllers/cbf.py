@@ -178,6 +178,30 @@ def cbf_kernel(obs, params, memory, out):
         out.following[i] = following
 
 
+@njit(cache=True, _nrt=True, error_model="numpy")
+def filter_commands(obs, params, out):
+    """``controller.safety_filter: cbf``: every active drone's command, whichever controller
+    made it, through its barrier certificates (``params``: cbf's parameter tuple); a command the
+    filter changes is marked ``avoidance``."""
+    capacity = obs.ranges.shape[1] + int(params.max_neighbours) + 1
+    lines = OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
+                      np.zeros((capacity, 2)))  # fmt: skip
+    for i in range(obs.position.shape[0]):
+        if not obs.active[i]:
+            continue
+        vx, vy, changed = filter_velocity(i, obs, out.velocity[i, 0], out.velocity[i, 1], params, lines)
+        out.velocity[i, 0] = vx
+        out.velocity[i, 1] = vy
+        if changed:
+            out.mode[i] = AVOIDANCE
+
+
+def barrier_params(safety_params: dict | None = None):
+    """The filter's parameter tuple from ``controller.safety_params``."""
+    values = CbfParams(**(safety_params or {})).model_dump()
+    return Cbf.ParamsTuple(**{k: float(v) for k, v in values.items()})
+
+
 class Cbf(CompiledController):
     """The slot tracker's command through decentralized double-integrator barrier certificates."""
 

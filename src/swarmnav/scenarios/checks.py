@@ -88,6 +88,11 @@ def check_scenario(scn: Scenario) -> list[str]:
     from swarmnav.controllers import controller_problems
 
     problems += controller_problems(scn.controller.name, scn.controller.params)
+    if scn.controller.safety_filter is not None:
+        found = controller_problems(scn.controller.safety_filter, scn.controller.safety_params)
+        problems += [p.replace("controller.params.", "controller.safety_params.", 1) for p in found]
+    elif scn.controller.safety_params:
+        problems.append("controller.safety_params: given without a controller.safety_filter")
     return problems
 
 

@@ -176,8 +176,14 @@ class Destinations(Strict):
 
 
 class ControllerSpec(Strict):
+    """The controller, its parameters, and an optional safety filter over its commands:
+    ``safety_filter: cbf`` passes every command through the barrier certificates of the ``cbf``
+    controller (docs/method.md), with ``safety_params`` (``cbf``'s parameters) if given."""
+
     name: str = "coaware"
     params: dict[str, object] = Field(default_factory=dict)
+    safety_filter: Literal["cbf"] | None = None
+    safety_params: dict[str, object] = Field(default_factory=dict)
 
 
 FaultKind = Literal["lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck"]
