@@ -89,12 +89,13 @@ def braking_curve(r, a, p, v_max):
 
 
 @njit(cache=True, error_model="numpy")
-def _match(vx, vy, target_x, target_y, distance, a, p, slack, coefficient):
+def _match(vx, vy, target_x, target_y, distance, curve, slack, coefficient):
     """robotsim's velocity matching (friction and shill): the velocity to add so that the drone's
-    velocity ``(vx, vy)`` comes no more than the braking curve allows from ``target``."""
+    velocity ``(vx, vy)`` comes no more than the braking curve ``curve`` = (a, p) allows from
+    ``target``."""
     dx, dy = target_x - vx, target_y - vy
     diff = math.sqrt(dx * dx + dy * dy)
-    allowed = max(slack, braking_curve(distance, a, p, diff))
+    allowed = max(slack, braking_curve(distance, curve[0], curve[1], diff))
     if diff <= allowed or diff <= 0.0:
         return 0.0, 0.0
     scale = coefficient * (diff - allowed) / diff
@@ -151,7 +152,7 @@ def vasarhelyi_kernel(obs, params, memory, out):
                 total_y -= push * ry / r
             # the other's velocity: relative as heard, made absolute
             ox, oy = vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1]
-            fx, fy = _match(vx, vy, ox, oy, r - r0_frict, params.a_frict, params.p_frict, params.v_frict,
+            fx, fy = _match(vx, vy, ox, oy, r - r0_frict, (params.a_frict, params.p_frict), params.v_frict,
                             params.c_frict)  # fmt: skip
             total_x += fx
             total_y += fy
@@ -175,7 +176,7 @@ def vasarhelyi_kernel(obs, params, memory, out):
             angle = obs.heading[i] + obs.beam_angles[nearest]
             away_x, away_y = -math.cos(angle), -math.sin(angle)
             fx, fy = _match(vx, vy, params.v_shill * away_x, params.v_shill * away_y, distance - params.r0_shill,
-                            params.a_shill, params.p_shill, 0.0, 1.0)  # fmt: skip
+                            (params.a_shill, params.p_shill), 0.0, 1.0)  # fmt: skip
             total_x += fx
             total_y += fy
         # robotsim's normalization (CutOffMode false): the sum gives the direction, the
