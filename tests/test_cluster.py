@@ -226,3 +226,4 @@ def test_bad_sweep_and_tune_input_exits_2(tmp_path, args, says):
     done = cli(*args, "--out", str(tmp_path / "out"), cwd=tmp_path)
     assert done.returncode == 2, done.stderr
     assert says in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "out").exists(), "bad input left a folder behind"

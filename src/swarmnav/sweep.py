@@ -215,14 +215,14 @@ def run_sweep(
 ) -> SweepOutcome:
     """Run the ``runs`` not yet in ``directory/runs.jsonl`` on ``executor``, appending each row as
     it completes; then write ``results.parquet``, ``summary.md`` and the figures."""
-    directory.mkdir(parents=True, exist_ok=True)
     done = _journal(directory)
     # a run not yet there, or one that failed, runs (again)
     todo = [r for r in runs if done.get(r.run_id, {}).get("status", "failed") == "failed"]
     skipped = len(runs) - len(todo)
     interrupted = False
     count = 0
-    with (directory / "runs.jsonl").open("a") as journal:
+    journal = None  # opened with the first result: a sweep that cannot start leaves nothing behind
+    try:
         try:
             for outcome in executor.run(execute, todo):
                 run = todo[outcome.index]
@@ -233,6 +233,9 @@ def run_sweep(
                         break
                 else:
                     row = row_of(run, None, f"{type(outcome.error).__name__}: {outcome.error}")
+                if journal is None:
+                    directory.mkdir(parents=True, exist_ok=True)
+                    journal = (directory / "runs.jsonl").open("a")
                 journal.write(json.dumps(row, allow_nan=False, default=_json_default) + "\n")
                 journal.flush()
                 done[run.run_id] = row
@@ -241,6 +244,10 @@ def run_sweep(
                     progress(skipped + count, len(runs))
         except KeyboardInterrupt:
             interrupted = True
+    finally:
+        if journal is not None:
+            journal.close()
+    directory.mkdir(parents=True, exist_ok=True)
     rows = [done[r.run_id] for r in runs if r.run_id in done]
     files = write_results(rows, directory, axes)
     failed = sum(row.get("status") == "failed" for row in rows)
