@@ -19,6 +19,7 @@ from swarmnav.sweep import TIMING_COLUMNS, parse_grid, plan, run_sweep
 
 BIN = Path(sys.executable).parent
 SCENARIO = "open"
+NOWHERE = "tcp://127.0.0.1:1"  # no scheduler listens there
 BASE = ["duration=15", "swarm.count=3"]
 
 
@@ -216,7 +217,9 @@ def test_tune_with_sqlite_continues_the_same_study(tmp_path):
     [
         (("sweep", SCENARIO, "--grid", "formation.spacing"), "--grid formation.spacing: expected KEY=V1,V2"),
         (("sweep", SCENARIO, "--grid", "formation.spacing=-1,2", "--seeds", "1"), "formation.spacing"),
-        (("sweep", SCENARIO, "--seeds", "1", "--scheduler", "tcp://127.0.0.1:1"), "--scheduler: cannot reach"),
+        (("sweep", SCENARIO, "--seeds", "1", "--scheduler", NOWHERE), "--scheduler: cannot reach"),
+        (("tune", SCENARIO, "--param", "formation_gain=1:2", "--scheduler", NOWHERE), "--scheduler: cannot reach"),
+        (("compare", SCENARIO, "--seeds", "2", "--scheduler", NOWHERE), "--scheduler: cannot reach"),
         (("tune", SCENARIO, "--param", "no_such=1:2"), "has no parameter 'no_such'"),
         (("tune", SCENARIO, "--param", "formation_gain=2:1"), "LOW must be below HIGH"),
         (("tune", SCENARIO, "--param", "formation_gain=1:2", "--objective", "speed"), "--objective"),

@@ -20,6 +20,7 @@ from rich.table import Table
 
 from swarmnav.console import Progress, err, out, print_errors, stage
 from swarmnav.errors import ScenarioError
+from swarmnav.executor import check_scheduler
 from swarmnav.scenarios.load import builtin_names, load_scenario, read_raw, validate
 from swarmnav.world import WorldError
 
@@ -469,6 +470,7 @@ def compare(
     names = [c.strip() for c in controllers.split(",") if c.strip()]
     _check_controllers(names)
     scn = _load(scenario, set_)
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir or Path("runs") / f"compare-{scn.name}")
     results = _batch(scn, names, list(range(seeds)), workers, f"compare {scn.name}", scheduler)
     rows = comparison_table(results)
@@ -502,6 +504,7 @@ def paper(
         write_table2,
     )
 
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     _check_out(out_dir)
     names = list(CONTROLLERS)
     t0 = time.perf_counter()
@@ -546,6 +549,7 @@ def stress(
     from swarmnav.stress import run_stress
 
     _check_controllers([controller])
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     _check_out(out_dir)
     stage(f"stress: {trials} random worlds with {controller}" + _where(trials, workers, scheduler))
     with Progress("stress", trials, "worlds", delay=0.0) as progress:
@@ -588,6 +592,7 @@ def sweep(
         name, default_controllers = "stress", "coaware"
     names = [c.strip() for c in (controllers or default_controllers).split(",") if c.strip()]
     _check_controllers(names)
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir or Path("runs") / f"sweep-{name}")
     runs = _bad_input_from(lambda: plan(scenario, axes, names, list(range(seeds)), set_ or []))
     stage(f"sweep {name}: {len(runs) // (len(names) * seeds)} grid points × {len(names)} controllers × {seeds} "
@@ -634,6 +639,7 @@ def leaderboard(
     for s in chosen:
         if s != STRESS:
             _load(s, None)
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir)
     runs = _bad_input_from(lambda: leaderboard_plan(chosen, names, list(range(seeds))))
     stage(f"leaderboard: {len(names)} controllers × {len(chosen)} scenarios × {seeds} seeds, {len(runs)} runs"
@@ -685,6 +691,7 @@ def tune(
     _check_controllers([controller])
     ranges = _bad_input_from(lambda: parse_params(param or [], controller))
     name = "stress" if scenario == STRESS else _load(scenario, None).name
+    _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir or Path("runs") / f"tune-{name}-{controller}")
     setup = TuneSetup(scenario, controller, ranges, list(range(seeds)), objective, storage, study_name)
     stage(f"tune {controller} on {name}: {trials} trials × {seeds} seeds" + _where(seeds, workers, scheduler))

@@ -45,6 +45,19 @@ class SchedulerError(ValueError):
     """The ``--scheduler`` address could not be reached."""
 
 
+def check_scheduler(address: str | None, timeout: float = 10.0) -> None:
+    """Raise :class:`SchedulerError` unless the Dask scheduler at ``address`` answers (None: this
+    machine, nothing to check); commands call it before they make anything."""
+    if address is None:
+        return
+    from dask.distributed import Client
+
+    try:
+        Client(address, timeout=timeout).close()
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise SchedulerError(f"--scheduler: cannot reach {address} ({exc})") from exc
+
+
 class Executor:
     """Runs batches of jobs (see the module's docstring for where).
 
