@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.codes import MODES
-from swarmnav.replay import MODE_COLOURS, dense_frames, replay_data, write_replay
+from swarmnav.codes import MODE_COLOURS, MODES
+from swarmnav.replay import dense_frames, replay_data, write_replay
 from swarmnav.result import read_run
 
 # Debian's chromium (.ci/run installs it); a browser a tool downloads for itself does not run here

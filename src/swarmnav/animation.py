@@ -51,9 +51,9 @@ def animate_run(
     import matplotlib.pyplot as plt
     from matplotlib import animation
 
-    from swarmnav.codes import MODES
+    from swarmnav.codes import MODE_COLOURS, MODES
     from swarmnav.plots import draw_obstacles
-    from swarmnav.replay import MODE_COLOURS, dense_frames
+    from swarmnav.replay import dense_frames
     from swarmnav.result import _publish, read_run
 
     if file_format not in FORMATS:

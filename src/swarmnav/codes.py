@@ -15,6 +15,17 @@ MODES: tuple[str, ...] = (
     "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
 )
 CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE = range(len(MODES))
+# each mode's colour in the figures, the replay and the animations
+MODE_COLOURS = {
+    "cruise": "#2ca02c",
+    "formation": "#1f77b4",
+    "collision_aware": "#ff7f0e",
+    "avoidance": "#d62728",
+    "self_lead": "#9467bd",
+    "lost": "#e377c2",  # pink: the obstacles are grey
+    "stuck": "#000000",
+    "hold": "#bcbd22",
+}
 
 # a drone's status
 ACTIVE, LOST, STUCK = range(3)

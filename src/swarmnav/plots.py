@@ -18,20 +18,10 @@ from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle as CirclePatch  # noqa: E402
 from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 
-from swarmnav.codes import MODES  # noqa: E402
+from swarmnav.codes import MODE_COLOURS, MODES  # noqa: E402
 from swarmnav.scenarios.model import Scenario  # noqa: E402
 from swarmnav.world import build_world, rectangle_corners  # noqa: E402
 
-MODE_COLOURS = {
-    "cruise": "#2ca02c",
-    "formation": "#1f77b4",
-    "collision_aware": "#ff7f0e",
-    "avoidance": "#d62728",
-    "self_lead": "#9467bd",
-    "lost": "#e377c2",  # pink: the obstacles are grey
-    "stuck": "#000000",
-    "hold": "#bcbd22",
-}
 MAX_LINES = 60  # pairwise and per-drone plots beyond this many drones show a sample
 
 

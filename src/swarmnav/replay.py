@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmnav.codes import MODES
+from swarmnav.codes import MODE_COLOURS, MODES
 from swarmnav.result import atomic_write, read_beams, read_run
 from swarmnav.scenarios.model import Scenario
 
@@ -32,17 +32,6 @@ MAX_DRONE_FRAMES = 2_000_000
 # events shown on the timeline, by kind; mode switches are left out (they are the mode colours)
 TIMELINE_EVENTS = ("obstacle_collision", "drone_collision", "fault", "fault_end", "leader", "arrival")
 MAX_TIMELINE_MARKS = 5000
-
-MODE_COLOURS = {
-    "cruise": "#2ca02c",
-    "formation": "#1f77b4",
-    "collision_aware": "#ff7f0e",
-    "avoidance": "#d62728",
-    "self_lead": "#9467bd",
-    "lost": "#e377c2",
-    "stuck": "#000000",
-    "hold": "#bcbd22",
-}
 
 
 @dataclass(frozen=True)
