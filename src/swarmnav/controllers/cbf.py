@@ -44,7 +44,7 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, unit
+from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
 from swarmnav.controllers.orca_core import linear_program2, linear_program3
 from swarmnav.controllers.slots import preferred_velocity, track_slot
 from swarmnav.records import OrcaLines
@@ -107,22 +107,15 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
     # the obstacles' barriers first: hard
     n = 0
     ds_obstacle = config.width / 2.0 + margin
-    body = config.width / 2.0 + 0.5
     for b in range(obs.ranges.shape[1]):
         r = obs.ranges[i, b]
         if not math.isfinite(r):
             continue
         angle = obs.heading[i] + obs.beam_angles[b]
-        cx, cy = px + r * math.cos(angle), py + r * math.sin(angle)
-        on_drone = False
-        for k in range(obs.neighbour_count[i]):
-            ex = cx - (px + obs.neighbour_position[i, k, 0])
-            ey = cy - (py + obs.neighbour_position[i, k, 1])
-            if ex * ex + ey * ey <= body * body:
-                on_drone = True
-                break
-        if on_drone:
+        rx, ry = r * math.cos(angle), r * math.sin(angle)
+        if on_a_heard_drone(i, obs, rx, ry):
             continue
+        cx, cy = px + rx, py + ry
         dpx, dpy = px - cx, py - cy
         n = _add(lines, n, -dpx, -dpy, _barrier_b(dpx, dpy, vx, vy, alpha, ds_obstacle, params.gamma))
     hard = n

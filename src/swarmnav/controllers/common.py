@@ -44,3 +44,15 @@ def unit(x, y):
     if norm < 1e-12:
         return 0.0, 0.0
     return x / norm, y / norm
+
+
+@njit(cache=True)
+def on_a_heard_drone(i, obs, hx, hy):
+    """Whether a return at ``(hx, hy)`` (relative to drone ``i``) lies on the body of a drone it
+    hears on the neighbour channel: that drone is an agent to the baselines, not an obstacle."""
+    body = obs.config.width / 2.0 + 0.5
+    for k in range(obs.neighbour_count[i]):
+        dx, dy = hx - obs.neighbour_position[i, k, 0], hy - obs.neighbour_position[i, k, 1]
+        if dx * dx + dy * dy <= body * body:
+            return True
+    return False

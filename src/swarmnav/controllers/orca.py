@@ -42,7 +42,7 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, unit
+from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
 from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_velocity
 from swarmnav.controllers.slots import preferred_velocity, track_slot
 from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaLines, OrcaParams
@@ -79,7 +79,6 @@ def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
     returns on the body of a drone it hears; returns the vertex count."""
     px, py = obs.position[i, 0], obs.position[i, 1]
     heading = obs.heading[i]
-    body = obs.config.width / 2.0 + 0.5
     join_sq = (2.0 * radius) ** 2
     beams = obs.ranges.shape[1]
     v = 0
@@ -91,17 +90,11 @@ def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
             have_last = False
             continue
         a = heading + obs.beam_angles[b]
-        hx, hy = px + r * math.cos(a), py + r * math.sin(a)
-        on_drone = False
-        for k in range(obs.neighbour_count[i]):
-            dx = hx - (px + obs.neighbour_position[i, k, 0])
-            dy = hy - (py + obs.neighbour_position[i, k, 1])
-            if dx * dx + dy * dy <= body * body:
-                on_drone = True
-                break
-        if on_drone:
+        rx, ry = r * math.cos(a), r * math.sin(a)
+        if on_a_heard_drone(i, obs, rx, ry):
             have_last = False
             continue
+        hx, hy = px + rx, py + ry
         if have_last and 1e-12 < (hx - lx) ** 2 + (hy - ly) ** 2 < join_sq:
             # a segment: vertex v from the earlier return to this one, v + 1 back
             point[v, 0], point[v, 1] = lx, ly

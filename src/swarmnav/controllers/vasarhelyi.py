@@ -44,7 +44,7 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, unit
+from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
 from swarmnav.controllers.slots import preferred_velocity, track_slot
 
 
@@ -106,13 +106,7 @@ def _match(vx, vy, target_x, target_y, distance, curve, slack, coefficient):
 def _on_a_heard_drone(i, obs, b):
     """Whether beam ``b`` of drone ``i`` hit the body of a drone it hears (an agent, not a wall)."""
     angle = obs.heading[i] + obs.beam_angles[b]
-    hx, hy = obs.ranges[i, b] * math.cos(angle), obs.ranges[i, b] * math.sin(angle)
-    body = obs.config.width / 2.0 + 0.5
-    for k in range(obs.neighbour_count[i]):
-        dx, dy = hx - obs.neighbour_position[i, k, 0], hy - obs.neighbour_position[i, k, 1]
-        if dx * dx + dy * dy <= body * body:
-            return True
-    return False
+    return on_a_heard_drone(i, obs, obs.ranges[i, b] * math.cos(angle), obs.ranges[i, b] * math.sin(angle))
 
 
 @njit(cache=True, _nrt=True, error_model="numpy")
