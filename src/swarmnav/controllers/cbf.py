@@ -44,9 +44,9 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
+from swarmnav.controllers.common import on_a_heard_drone
 from swarmnav.controllers.orca_core import linear_program2, linear_program3
-from swarmnav.controllers.slots import preferred_velocity, track_slot
+from swarmnav.controllers.slots import slot_or_destination
 from swarmnav.records import OrcaLines
 
 
@@ -146,24 +146,12 @@ def cbf_kernel(obs, params, memory, out):
     capacity = obs.ranges.shape[1] + int(params.max_neighbours) + 1
     lines = OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
                       np.zeros((capacity, 2)))  # fmt: skip
-    config = obs.config
     estimate = memory[:, 0]
     for i in range(n):
         if not obs.active[i]:
             continue
-        px, py = obs.position[i, 0], obs.position[i, 1]
-        if obs.leader_visible[i]:
-            slot = track_slot(i, obs, estimate, params)
-            nx, ny = preferred_velocity(px, py, slot, params.slot_gain, config.max_speed)
-            mode = FORMATION
-            following = True
-        else:
-            dx, dy = obs.destination[i, 0] - px, obs.destination[i, 1] - py
-            speed = approach_speed(math.sqrt(dx * dx + dy * dy), config.cruise_speed, config.max_accel, 0.5)
-            ux, uy = unit(dx, dy)
-            nx, ny = speed * ux, speed * uy
-            mode = SELF_LEAD
-            following = False
+        nx, ny, following = slot_or_destination(i, obs, estimate, params)
+        mode = FORMATION if following else SELF_LEAD
         vx, vy, changed = filter_velocity(i, obs, nx, ny, params, lines)
         out.velocity[i, 0] = vx
         out.velocity[i, 1] = vy

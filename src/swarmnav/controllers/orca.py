@@ -42,9 +42,9 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
+from swarmnav.controllers.common import on_a_heard_drone
 from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_velocity
-from swarmnav.controllers.slots import preferred_velocity, track_slot
+from swarmnav.controllers.slots import slot_or_destination
 from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaLines, OrcaParams
 from swarmnav.sensors import hash_uniform
 
@@ -140,18 +140,8 @@ def orca_kernel(obs, params, memory, out):
         if not obs.active[i]:
             continue
         px, py = obs.position[i, 0], obs.position[i, 1]
-        if obs.leader_visible[i]:
-            slot = track_slot(i, obs, estimate, params)
-            pvx, pvy = preferred_velocity(px, py, slot, params.slot_gain, config.max_speed)
-            mode = FORMATION
-            following = True
-        else:
-            dx, dy = obs.destination[i, 0] - px, obs.destination[i, 1] - py
-            speed = approach_speed(math.sqrt(dx * dx + dy * dy), config.cruise_speed, config.max_accel, 0.5)
-            ux, uy = unit(dx, dy)
-            pvx, pvy = speed * ux, speed * uy
-            mode = SELF_LEAD
-            following = False
+        pvx, pvy, following = slot_or_destination(i, obs, estimate, params)
+        mode = FORMATION if following else SELF_LEAD
         if params.symmetry_breaking > 0.0:
             angle = 2.0 * math.pi * hash_uniform(0, step, i, SYMMETRY_STREAM)
             size = params.symmetry_breaking * hash_uniform(0, step, i, SYMMETRY_STREAM + 1)

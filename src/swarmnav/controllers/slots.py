@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-from swarmnav.controllers.common import cap_approach, unit
+from swarmnav.controllers.common import approach_speed, cap_approach, unit
 from swarmnav.geometry import borrowing, borrowing_inline, norm, wrap_angle
 from swarmnav.records import Slot
 
@@ -127,6 +127,24 @@ def keep_off_leader(i, rel_x, rel_y, slot, config, params, out_velocity):
     follower knows (its sensor ignores the leader's body). ``leader_gap`` 0: off."""
     cap_approach(i, rel_x, rel_y, slot.leader_vx, slot.leader_vy, params.leader_gap,
                  params.brake_share * config.max_accel, out_velocity)  # fmt: skip
+
+
+@njit(cache=True)
+def slot_or_destination(i, obs, estimate, params):
+    """The baselines' preferred velocity for drone ``i``: following its leader,
+    :func:`preferred_velocity` to its slot (``params.slot_gain``, saturated at ``max_speed``);
+    leading itself, at its destination at ``cruise_speed``, slowing to stop there. Returns
+    ``(vx, vy, following)``."""
+    config = obs.config
+    px, py = obs.position[i, 0], obs.position[i, 1]
+    if obs.leader_visible[i]:
+        slot = track_slot(i, obs, estimate, params)
+        vx, vy = preferred_velocity(px, py, slot, params.slot_gain, config.max_speed)
+        return vx, vy, True
+    dx, dy = obs.destination[i, 0] - px, obs.destination[i, 1] - py
+    speed = approach_speed(math.sqrt(dx * dx + dy * dy), config.cruise_speed, config.max_accel, 0.5)
+    ux, uy = unit(dx, dy)
+    return speed * ux, speed * uy, False
 
 
 def no_leader_heading(n_drones: int) -> np.ndarray:

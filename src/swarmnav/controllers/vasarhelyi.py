@@ -44,8 +44,8 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
-from swarmnav.controllers.slots import preferred_velocity, track_slot
+from swarmnav.controllers.common import on_a_heard_drone
+from swarmnav.controllers.slots import slot_or_destination
 
 
 class VasarhelyiParams(ControllerParams):
@@ -119,20 +119,9 @@ def vasarhelyi_kernel(obs, params, memory, out):
     for i in range(obs.position.shape[0]):
         if not obs.active[i]:
             continue
-        px, py = obs.position[i, 0], obs.position[i, 1]
         vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-        if obs.leader_visible[i]:
-            slot = track_slot(i, obs, estimate, params)
-            sx, sy = preferred_velocity(px, py, slot, params.slot_gain, config.max_speed)
-            mode = FORMATION
-            following = True
-        else:
-            dx, dy = obs.destination[i, 0] - px, obs.destination[i, 1] - py
-            speed = approach_speed(math.sqrt(dx * dx + dy * dy), config.cruise_speed, config.max_accel, 0.5)
-            ux, uy = unit(dx, dy)
-            sx, sy = speed * ux, speed * uy
-            mode = SELF_LEAD
-            following = False
+        sx, sy, following = slot_or_destination(i, obs, estimate, params)
+        mode = FORMATION if following else SELF_LEAD
         total_x, total_y = sx, sy
         # repulsion and friction, from the drones heard
         for k in range(min(obs.neighbour_count[i], int(params.max_neighbours))):
