@@ -14,13 +14,13 @@ from swarmnav.controllers.orca_core import (
     nearest_agents,
     nearest_obstacle_edges,
     neighbours_of,
+    new_lines,
     new_velocity,
     obstacle_lines,
     obstacle_vertices,
     params_of,
     vertices_from,
 )
-from swarmnav.records import new_orca_lines
 
 # RVO2 computes in float32, we in float64: the same formulas agree to float32's precision
 TOLERANCE = 2e-5
@@ -112,7 +112,7 @@ def cross_check(sim, goals, setting, steps, rng):
     params = params_of(tau, tau_obst, radius, max_speed, dt)
     no_obstacles = obstacle_vertices([[(1e6, 1e6), (1e6 + 1, 1e6)]])
     vertices = rvo_vertices(sim) if sim.get_num_obstacle_vertices() else no_obstacles
-    lines = new_orca_lines(64)
+    lines = new_lines(64)
     n = sim.get_num_agents()
     errors, excess, with_obstacles = [], [], 0
     line_errors = []
@@ -198,7 +198,7 @@ def test_neighbour_selection_is_rvo2s():
 def test_a_head_on_pair_passes_and_keeps_apart():
     """The law itself, without RVO2: two agents flying at each other both turn, reciprocally."""
     params = params_of(5.0, 5.0, 1.0, 2.0, 0.1)
-    lines = new_orca_lines(8)
+    lines = new_lines(8)
     none = obstacle_vertices([[(1e6, 1e6), (1e6 + 1, 1e6)]])
     a = agent_of((0.0, 0.0), (1.0, 0.0), (1.0, 0.0))
     b = neighbours_of([(6.0, 0.0)], [(-1.0, 0.0)], [1.0])

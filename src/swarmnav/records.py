@@ -661,10 +661,6 @@ class OrcaLines(NamedTuple):
     projected_direction: np.ndarray  # (L, 2) float64
 
 
-def new_orca_lines(capacity: int) -> OrcaLines:
-    return OrcaLines(*(np.zeros((capacity, 2)) for _ in range(4)))
-
-
 def copy_memory(memory):
     """A copy of a controller's per-drone memory, whether an array or a record of arrays."""
     if isinstance(memory, tuple):

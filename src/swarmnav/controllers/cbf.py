@@ -45,9 +45,8 @@ from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import on_a_heard_drone
-from swarmnav.controllers.orca_core import linear_program2, linear_program3
+from swarmnav.controllers.orca_core import linear_program2, linear_program3, new_lines
 from swarmnav.controllers.slots import slot_or_destination
-from swarmnav.records import OrcaLines
 
 
 class CbfParams(ControllerParams):
@@ -143,9 +142,7 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
 def cbf_kernel(obs, params, memory, out):
     """Every active drone's slot-tracker command through its barrier certificates."""
     n = obs.position.shape[0]
-    capacity = obs.ranges.shape[1] + int(params.max_neighbours) + 1
-    lines = OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
-                      np.zeros((capacity, 2)))  # fmt: skip
+    lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
     estimate = memory[:, 0]
     for i in range(n):
         if not obs.active[i]:
@@ -164,9 +161,7 @@ def filter_commands(obs, params, out):
     """``controller.safety_filter: cbf``: every active drone's command, whichever controller
     made it, through its barrier certificates (``params``: cbf's parameter tuple); a command the
     filter changes is marked ``avoidance``."""
-    capacity = obs.ranges.shape[1] + int(params.max_neighbours) + 1
-    lines = OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
-                      np.zeros((capacity, 2)))  # fmt: skip
+    lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
     for i in range(obs.position.shape[0]):
         if not obs.active[i]:
             continue

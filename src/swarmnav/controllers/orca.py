@@ -43,9 +43,9 @@ from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import on_a_heard_drone
-from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_velocity
+from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_lines, new_velocity
 from swarmnav.controllers.slots import slot_or_destination
-from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaLines, OrcaParams
+from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaParams
 from swarmnav.sensors import hash_uniform
 
 # the hash stream of the symmetry-breaking perturbation
@@ -127,9 +127,7 @@ def orca_kernel(obs, params, memory, out):
     nb_position = np.zeros((max(1, k_max), 2))
     nb_velocity = np.zeros((max(1, k_max), 2))
     nb_radius = np.zeros(max(1, k_max))
-    lines_capacity = capacity + k_max + 1
-    lines = OrcaLines(np.zeros((lines_capacity, 2)), np.zeros((lines_capacity, 2)), np.zeros((lines_capacity, 2)),
-                      np.zeros((lines_capacity, 2)))  # fmt: skip
+    lines = new_lines(capacity + k_max + 1)
     config = obs.config
     margin = params.radius_margin if params.radius_margin >= 0.0 else config.safe_distance
     radius = config.width / 2.0 + margin

@@ -135,6 +135,14 @@ def linear_program3(lines, n, n_obstacle_lines, begin_line, radius, result):
             distance = _det(dx, dy, px - result[0], py - result[1])
 
 
+@njit(cache=True, error_model="numpy")
+def new_lines(capacity):
+    """Room for ``capacity`` half-planes (:class:`~swarmnav.records.OrcaLines`), from Python or a
+    kernel."""
+    return OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
+                     np.zeros((capacity, 2)))  # fmt: skip
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _push(lines, n, px, py, dx, dy):
     lines.point[n, 0], lines.point[n, 1] = px, py
