@@ -123,7 +123,8 @@ def run_batch(
     return {c: [r.result for r in runs[c]] for c in controllers}
 
 
-def _followers(m: dict) -> list[dict]:
+def followers(m: dict) -> list[dict]:
+    """The ``per_drone`` entries of a run's metrics that have a leader to be measured against."""
     return [v for v in m["per_drone"].values() if v["sigma_before"] is not None]
 
 
@@ -141,13 +142,13 @@ MEASURES: list[tuple[str, str, callable]] = [
     ("arrival time", "s", lambda m: m["time_to_destination_s"]),
     ("formation time", "s", lambda m: m["formation_time_s"]),
     ("formation kept", "share", lambda m: m["formation_kept_fraction"]),
-    ("sigma1", "m", lambda m: _mean_or_none([f["sigma_before"] for f in _followers(m)])),
-    ("sigma2", "m", lambda m: _mean_or_none([f["sigma_after"] for f in _followers(m)])),
-    ("mean |d - spacing|", "m", lambda m: _mean_or_none([f["mean_spacing_error_m"] for f in _followers(m)])),
+    ("sigma1", "m", lambda m: _mean_or_none([f["sigma_before"] for f in followers(m)])),
+    ("sigma2", "m", lambda m: _mean_or_none([f["sigma_after"] for f in followers(m)])),
+    ("mean |d - spacing|", "m", lambda m: _mean_or_none([f["mean_spacing_error_m"] for f in followers(m)])),
     (
         "mean |d - spacing| after formation",
         "m",
-        lambda m: _mean_or_none([f["mean_spacing_error_after_m"] for f in _followers(m)]),
+        lambda m: _mean_or_none([f["mean_spacing_error_after_m"] for f in followers(m)]),
     ),
     ("path length", "m", lambda m: float(np.mean([v["path_length_m"] for v in m["per_drone"].values()]))),
     ("energy", "kJ", lambda m: m["energy_J"] / 1000.0),

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmnav.experiments import RunSummary, Variant, estimate, markdown_cell, run_variants
+from swarmnav.experiments import RunSummary, Variant, estimate, followers, markdown_cell, run_variants
 from swarmnav.scenarios.model import Scenario
 
 CONTROLLERS = ("coaware", "coaware-literal", "forcefield")
@@ -95,10 +95,6 @@ def run_paper(
 
 
 # --- tables ----------------------------------------------------------------------------------
-
-
-def _followers(m: dict) -> list[dict]:
-    return [v for k, v in m["per_drone"].items() if k != "1" and v["sigma_before"] is not None]
 
 
 def _mean(values) -> float | None:
@@ -190,7 +186,7 @@ class Outcome:
 def outcome(summaries: Sequence[RunSummary]) -> Outcome:
     ms = [r.metrics for r in summaries]
     formed = [m for m in ms if m["formation_time_s"] is not None]
-    sigma2 = [f["sigma_after"] for m in formed for f in _followers(m) if f["sigma_after"] is not None]
+    sigma2 = [f["sigma_after"] for m in formed for f in followers(m) if f["sigma_after"] is not None]
     usable = [r.window for r in summaries if r.window.usable]
     return Outcome(
         runs=len(ms),
@@ -504,7 +500,7 @@ def _table2_findings(paper: PaperRuns, rows2) -> list[str]:
         per_seed = 0
         formed = 0
         for r in paper.runs[c]:
-            fs = _followers(r.metrics)
+            fs = followers(r.metrics)
             if r.metrics["formation_time_s"] is None:
                 continue
             formed += 1

@@ -69,7 +69,7 @@ def parse_grid(items: Sequence[str]) -> list[GridAxis]:
     axes, problems = [], []
     for item in items:
         key, sep, text = item.partition("=")
-        values = [v for v in _split_values(text)] if sep else []
+        values = _split_values(text) if sep else []
         if not sep or not key or not text or any(v == "" for v in values):
             problems.append(f"--grid {item}: expected KEY=V1,V2,...")
             continue
