@@ -14,7 +14,8 @@ import pytest
 
 import swarmnav
 from swarmnav.codes import MODE_COLOURS, MODES
-from swarmnav.replay import dense_frames, replay_data, write_replay
+from swarmnav.recording import dense_frames
+from swarmnav.replay import replay_data, write_replay
 from swarmnav.result import read_run
 
 # Debian's chromium (.ci/run installs it); a browser a tool downloads for itself does not run here

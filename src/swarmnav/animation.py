@@ -53,7 +53,7 @@ def animate_run(
 
     from swarmnav.codes import MODE_COLOURS, MODES
     from swarmnav.plots import draw_obstacles
-    from swarmnav.replay import dense_frames
+    from swarmnav.recording import dense_frames
     from swarmnav.result import _publish, read_run
 
     if file_format not in FORMATS:

@@ -276,9 +276,10 @@ def figure_window(paper: PaperRuns) -> float:
 
 def _leader_gaps(summary: RunSummary) -> tuple[np.ndarray, np.ndarray]:
     """Times and each follower's distance to the drone ahead, (T, followers)."""
-    from swarmnav.windows import series
+    from swarmnav.recording import dense_frames
 
-    times, x, y, _ = series(summary.result.trajectory)
+    f = dense_frames(summary.result.trajectory)
+    times, x, y = f.t, f.x, f.y
     followers = [i for i in range(x.shape[1]) if i % summary.result.scenario.squad_size != 0]
     previous = [i - 1 for i in followers]
     return times, np.hypot(x[:, followers] - x[:, previous], y[:, followers] - y[:, previous])
@@ -330,13 +331,14 @@ def paths_figure(paper: PaperRuns, controller: str, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     from swarmnav.plots import draw_obstacles
-    from swarmnav.windows import series
+    from swarmnav.recording import dense_frames
 
     scn = paper.scenario
     fig, ax = plt.subplots(figsize=(10, 10 * scn.arena.height / scn.arena.width + 0.5))
     draw_obstacles(ax, scn)
     for r in paper.runs[controller]:
-        _, x, y, _ = series(r.result.trajectory)
+        f = dense_frames(r.result.trajectory)
+        x, y = f.x, f.y
         ax.plot(x, y, lw=0.5, alpha=0.6)
         if not r.metrics["all_arrived"]:
             ax.plot(x[-1], y[-1], "x", color="k", ms=4)
@@ -570,7 +572,7 @@ def _where_they_stopped(paper: PaperRuns) -> list[str]:
     drones ended, and the seeds."""
     from shapely.geometry import Point
 
-    from swarmnav.windows import series
+    from swarmnav.recording import dense_frames
     from swarmnav.world import obstacle_shape
 
     shapes = [obstacle_shape(o) for o in paper.scenario.obstacles]
@@ -583,7 +585,8 @@ def _where_they_stopped(paper: PaperRuns) -> list[str]:
         for r in runs:
             if r.metrics["all_arrived"]:
                 continue
-            _, x, y, _ = series(r.result.trajectory)
+            f = dense_frames(r.result.trajectory)
+            x, y = f.x, f.y
             end = Point(float(np.nanmean(x[-1])), float(np.nanmean(y[-1])))
             nearest = min(range(len(shapes)), key=lambda k: shapes[k].distance(end)) if shapes else None
             place = "open air" if nearest is None or shapes[nearest].distance(end) > 40 else f"at {names[nearest]}"

@@ -5,6 +5,7 @@ Arrow table at the end."""
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pyarrow as pa
@@ -84,3 +85,56 @@ class Recorder:
         width = ranges.shape[1]
         flat = pa.array(ranges.ravel(), pa.float32())
         return pa.table({"t": rows_t, "drone": rows_drone, "ranges": pa.FixedSizeListArray.from_arrays(flat, width)})
+
+
+@dataclass(frozen=True)
+class Frames:
+    """A run's trajectory (``trajectory.parquet``'s table) as dense per-frame arrays, column ``k``
+    for drone ``k + 1``.
+
+    Attributes:
+        t: (F,) float64, s.
+        x, y: (F, N) float64, m; nan where the drone is not present (lost, or never seen).
+        heading: (F, N) float64, degrees; nan where absent.
+        speed: (F, N) float64, m/s; nan where absent.
+        mode: (F, N) int64, index into :data:`swarmnav.codes.MODES` (``lost`` where absent).
+        leader: (F, N) int64, 1-based id of the drone followed (its own id when leading itself; 0
+            where absent).
+        drones: (N,) int64, the 1-based ids, 1 … N (N the highest id recorded).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    speed: np.ndarray
+    mode: np.ndarray
+    leader: np.ndarray
+    drones: np.ndarray
+
+
+def dense_frames(trajectory: pa.Table) -> Frames:
+    """The trajectory table (one row per present drone per recorded step) as :class:`Frames`."""
+    times, frame = np.unique(trajectory.column("t").to_numpy(), return_inverse=True)
+    col = trajectory.column("drone").to_numpy().astype(np.int64) - 1
+    n = int(col.max()) + 1 if col.size else 0
+    shape = (len(times), n)
+
+    def dense(values, fill, dtype=np.float64):
+        out = np.full(shape, fill, dtype)
+        out[frame, col] = values
+        return out
+
+    mode_col = trajectory.column("mode").combine_chunks()
+    names = mode_col.dictionary.to_pylist()
+    codes = np.array([MODES.index(m) for m in names], np.int64)[mode_col.indices.to_numpy(zero_copy_only=False)]
+    return Frames(
+        t=times,
+        x=dense(trajectory.column("x").to_numpy(), np.nan),
+        y=dense(trajectory.column("y").to_numpy(), np.nan),
+        heading=dense(trajectory.column("heading").to_numpy(), np.nan),
+        speed=dense(trajectory.column("speed").to_numpy(), np.nan),
+        mode=dense(codes, MODES.index("lost"), np.int64),
+        leader=dense(trajectory.column("leader").to_numpy().astype(np.int64), 0, np.int64),
+        drones=np.arange(1, n + 1, dtype=np.int64),
+    )

@@ -17,13 +17,13 @@ from __future__ import annotations
 import base64
 import json
 import math
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from swarmnav.codes import MODE_COLOURS, MODES
+from swarmnav.recording import dense_frames
 from swarmnav.result import atomic_write, read_beams, read_run
 from swarmnav.scenarios.model import Scenario
 
@@ -32,59 +32,6 @@ MAX_DRONE_FRAMES = 2_000_000
 # events shown on the timeline, by kind; mode switches are left out (they are the mode colours)
 TIMELINE_EVENTS = ("obstacle_collision", "drone_collision", "fault", "fault_end", "leader", "arrival")
 MAX_TIMELINE_MARKS = 5000
-
-
-@dataclass(frozen=True)
-class Frames:
-    """A run's trajectory as dense per-frame arrays.
-
-    Attributes:
-        t: (F,) float64, s.
-        x, y: (F, N) float64, m; NaN where the drone is not present.
-        heading: (F, N) float64, degrees.
-        speed: (F, N) float64, m/s.
-        mode: (F, N) int64, index into :data:`swarmnav.codes.MODES`.
-        leader: (F, N) int64, 1-based id of the drone followed (its own id when leading itself).
-        drones: (N,) int64, the 1-based ids.
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    speed: np.ndarray
-    mode: np.ndarray
-    leader: np.ndarray
-    drones: np.ndarray
-
-
-def dense_frames(trajectory) -> Frames:
-    """The trajectory table (one row per present drone per recorded step) as :class:`Frames`."""
-    t_col = trajectory.column("t").to_numpy()
-    drone = trajectory.column("drone").to_numpy().astype(np.int64)
-    times, frame = np.unique(t_col, return_inverse=True)
-    drones = np.unique(drone)
-    col = np.searchsorted(drones, drone)
-    shape = (len(times), len(drones))
-
-    def dense(values, fill, dtype=np.float64):
-        out = np.full(shape, fill, dtype)
-        out[frame, col] = values
-        return out
-
-    mode_col = trajectory.column("mode").combine_chunks()
-    names = mode_col.dictionary.to_pylist()
-    codes = np.array([MODES.index(n) for n in names], np.int64)[mode_col.indices.to_numpy(zero_copy_only=False)]
-    return Frames(
-        t=times,
-        x=dense(trajectory.column("x").to_numpy(), np.nan),
-        y=dense(trajectory.column("y").to_numpy(), np.nan),
-        heading=dense(trajectory.column("heading").to_numpy(), 0.0),
-        speed=dense(trajectory.column("speed").to_numpy(), 0.0),
-        mode=dense(codes, MODES.index("lost"), np.int64),
-        leader=dense(trajectory.column("leader").to_numpy().astype(np.int64), 0, np.int64),
-        drones=drones,
-    )
 
 
 def decimation(frames: int, drones: int, budget: int = MAX_DRONE_FRAMES) -> int:
@@ -131,8 +78,9 @@ def replay_data(directory: str | Path, max_drone_frames: int = MAX_DRONE_FRAMES)
     qy = np.clip(np.rint((np.nan_to_num(y) - y0) * scale), 0, 65534).astype(np.uint16)
     qx[absent] = 65535
     qy[absent] = 65535
-    heading = np.rint((f.heading[keep] % 360.0) / 360.0 * 256.0).astype(np.int64) % 256
-    speed = np.clip(np.rint(f.speed[keep] * 100.0), 0, 65535).astype(np.uint16)
+    # an absent drone's heading and speed are nan: packed as 0, it is not drawn
+    heading = np.rint((np.nan_to_num(f.heading[keep]) % 360.0) / 360.0 * 256.0).astype(np.int64) % 256
+    speed = np.clip(np.rint(np.nan_to_num(f.speed[keep]) * 100.0), 0, 65535).astype(np.uint16)
     marks = [e for e in events if e["event"] in TIMELINE_EVENTS][:MAX_TIMELINE_MARKS]
     beams = _packed_beams(read_beams(directory), f.t[keep], scenario)
     obstacle = scenario.sensors.obstacle

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from swarmnav.drones import propulsion_power
+from swarmnav.recording import dense_frames
 from swarmnav.records import DroneParams
 
 FLYING_SPEED = 1.0  # m/s
@@ -47,26 +48,12 @@ class Window:
         return self.spacing_error_m is not None and not self.stalled
 
 
-def series(trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The trajectory as arrays: times (T,), and x, y, speed (T, N) (nan where a drone is
-    absent), with N the highest drone id."""
-    t = trajectory.column("t").to_numpy()
-    drone = trajectory.column("drone").to_numpy() - 1
-    times, row = np.unique(t, return_inverse=True)
-    n = int(drone.max()) + 1 if drone.size else 0
-    out = []
-    for name in ("x", "y", "speed"):
-        grid = np.full((times.shape[0], n), np.nan)
-        grid[row, drone] = trajectory.column(name).to_numpy()
-        out.append(grid)
-    return times, out[0], out[1], out[2]
-
-
 def window_of(result) -> Window:
     """The :class:`Window` of a :class:`~swarmnav.result.Result` (measured on its trajectory, which
     should be recorded every step for the energy to be exact)."""
     m, scn = result.metrics, result.scenario
-    times, x, y, speed = series(result.trajectory)
+    frames = dense_frames(result.trajectory)
+    times, x, y, speed = frames.t, frames.x, frames.y, frames.speed
     end = float(times[-1]) if times.size else 0.0
     stalled = _stalled(m, times, x, y)
     start = m["formation_time_s"]
