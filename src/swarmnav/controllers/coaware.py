@@ -575,7 +575,10 @@ def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
 # --- Algorithm 3 ---------------------------------------------------------------------------
 
 
-@compiled_only
+# Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
+# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
+# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+@borrowing_inline
 def collision_aware_formation(s, W, config, params, memory, out_velocity):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
     formation toward the side it will be passed on and slow down; the drone's followers follow
@@ -610,7 +613,10 @@ def determine_new_formation(D_obstacle, side, config, params):
 # --- Algorithm 4 ---------------------------------------------------------------------------
 
 
-@compiled_only
+# Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
+# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
+# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+@borrowing_inline
 def collision_avoidance(s, W, config, params, memory, out_velocity):
     """Algorithm 4: the obstacle is critically close. Take the course of :func:`choose_course`
     and brake to the free way along it. With ``avoid_toward_slot`` a follower keeps steering to
