@@ -13,6 +13,10 @@ itself, without start-up, compilation or writing files. Usage::
 
     python benchmarks/run.py                 # everything but N = 100,000
     python benchmarks/run.py --sizes 100,1000,10000,100000 --json
+    python benchmarks/run.py --fleet-only --sizes 10000     # swarmnav and RVO2 at N = 10,000
+
+Each fleet row is followed by RVO2's (pyrvo, ``pip install -e '.[bench]'``) at the same N and M
+and the ratio of the two, measured in the same run (``--no-rvo2`` leaves them out).
 """
 
 from __future__ import annotations
@@ -49,6 +53,47 @@ print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss
 """
 
 
+# RVO2 itself (pyrvo, a binding of RVO2 2.0.3: the `bench` extra) on the same fleet world: the same
+# spawn, each agent flying to its squad's destination, the field's circles as circumscribed
+# octagons (RVO2 knows only polygons), swarmnav orca's parameters (controllers/orca.py: tau 5 s,
+# tau_obst 2 s, neighbour distance 60 m, 10 neighbours, radius width/2 + f_s). Only doStep is timed:
+# setting each agent's preferred velocity from Python is left out, which favours RVO2.
+RVO2_CHILD = """
+import json, math, sys, time, numpy as np, pyrvo, swarmnav
+from swarmnav.world import build_world
+n, m, steps = map(int, sys.argv[1:4])
+side = max(1000, int((n * 1600) ** 0.5))
+scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
+                                       f"arena.height={side}", f"duration={steps * 0.05}"])
+world = build_world(scn, 1)
+drone = scn.swarm.drone
+sim = pyrvo.RVOSimulator()
+sim.set_time_step(scn.dt)
+sim.set_agent_defaults(60.0, 10, 5.0, 2.0, drone.width / 2 + scn.safety.safe_distance, drone.max_speed)
+for x, y in world.spawn:
+    sim.add_agent((float(x), float(y)))
+for cx, cy, r in world.field_circles:
+    R = r / math.cos(math.pi / 8)
+    sim.add_obstacle([(cx + R * math.cos(k * math.pi / 4), cy + R * math.sin(k * math.pi / 4)) for k in range(8)])
+sim.process_obstacles()
+goal = world.destination
+cruise = drone.cruise_speed
+spent = 0.0
+for _ in range(steps):
+    for i in range(n):
+        p = sim.get_agent_position(i)
+        px, py = (p.x, p.y) if hasattr(p, "x") else p
+        gx, gy = goal[i, 0] - px, goal[i, 1] - py
+        d = math.hypot(gx, gy)
+        k = cruise / d if d > cruise * scn.dt else 0.0
+        sim.set_agent_pref_velocity(i, (gx * k, gy * k))
+    tick = time.perf_counter()
+    sim.do_step()
+    spent += time.perf_counter() - tick
+print(json.dumps({"steps": steps, "wall": spent}))
+"""
+
+
 def paper_speed(repeat: int) -> list[dict]:
     import swarmnav
 
@@ -72,7 +117,7 @@ def paper_speed(repeat: int) -> list[dict]:
     return rows
 
 
-def fleet_speed(sizes: list[int], obstacles: list[int], steps: int) -> list[dict]:
+def fleet_speed(sizes: list[int], obstacles: list[int], steps: int, rvo2: bool = True) -> list[dict]:
     rows = []
     for n in sizes:
         for m in obstacles:
@@ -87,16 +132,32 @@ def fleet_speed(sizes: list[int], obstacles: list[int], steps: int) -> list[dict
                 rows.append({"case": f"fleet N={n} M={m}", "error": done.stderr.strip().splitlines()[-1]})
                 continue
             out = json.loads(done.stdout.strip().splitlines()[-1])
+            ours = out["steps"] * n / out["wall"]
             rows.append(
                 {
                     "case": f"fleet N={n} M={m}",
-                    "agent_steps_per_s": out["steps"] * n / out["wall"],
+                    "agent_steps_per_s": ours,
                     "ms_per_step": 1000 * out["wall"] / out["steps"],
                     "peak_rss_mb": out["rss_mb"],
                     "steps": out["steps"],
                 }
             )
+            if rvo2:
+                rows.append(rvo2_speed(n, m, steps, ours))
     return rows
+
+
+def rvo2_speed(n: int, m: int, steps: int, ours: float) -> dict:
+    """RVO2 on fleet N, M (RVO2_CHILD), with swarmnav's agent-steps/s ``ours`` over RVO2's."""
+    case = f"  RVO2 (pyrvo) N={n} M={m}"
+    done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps)], capture_output=True,
+                          text=True, cwd=ROOT)  # fmt: skip
+    if done.returncode != 0:
+        return {"case": case, "error": (done.stderr.strip().splitlines() or ["failed"])[-1]}
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    theirs = out["steps"] * n / out["wall"]
+    return {"case": case, "agent_steps_per_s": theirs, "ms_per_step": 1000 * out["wall"] / out["steps"],
+            "ratio": ours / theirs}  # fmt: skip
 
 
 def process_times() -> list[dict]:
@@ -138,12 +199,18 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--no-rvo2", action="store_true", help="leave out RVO2's rows (pyrvo: the bench extra)")
+    parser.add_argument("--fleet-only", action="store_true", help="only the fleet rows (and RVO2's)")
     args = parser.parse_args()
-    rows = paper_speed(args.repeat)
+    rows = [] if args.fleet_only else paper_speed(args.repeat)
     rows += fleet_speed(
-        [int(x) for x in args.sizes.split(",")], [int(x) for x in args.obstacles.split(",")], args.steps
+        [int(x) for x in args.sizes.split(",")],
+        [int(x) for x in args.obstacles.split(",")],
+        args.steps,
+        rvo2=not args.no_rvo2,
     )
-    rows += process_times()
+    if not args.fleet_only:
+        rows += process_times()
     machine = {
         "python": platform.python_version(),
         "machine": platform.machine(),
@@ -156,6 +223,7 @@ def main() -> None:
     print(f"machine: {machine}")
     print(
         f"{'case':46} {'steps/s':>12} {'x real time':>12} {'agent-steps/s':>14} {'ms/step':>9} {'peak MB':>9} {'s':>7}"
+        f" {'swarmnav/RVO2':>13}"
     )
     for r in rows:
 
@@ -165,7 +233,7 @@ def main() -> None:
         print(
             f"{r['case']:46} {f('steps_per_s', ',.0f'):>12} {f('real_time_factor', ',.0f'):>12} "
             f"{f('agent_steps_per_s', ',.0f'):>14} {f('ms_per_step', '.2f'):>9} {f('peak_rss_mb', ',.0f'):>9} "
-            f"{f('seconds', '.1f'):>7} {r.get('error', '')}"
+            f"{f('seconds', '.1f'):>7} {f('ratio', '.2f'):>13} {r.get('error', '')}"
         )
 
 

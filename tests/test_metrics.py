@@ -82,3 +82,54 @@ def test_formation_never_held_for_a_second():
     m = score_trajectory(np.stack([lead, follow], axis=1), 0.5, 12.0, 1.5, [-1, 0])
     assert m["formation_time_s"] is None and m["formation_kept_fraction"] is None
     assert m["per_drone"]["2"]["sigma_after"] is None
+
+
+def test_squads_measured_each_on_its_own():
+    # squad 1 (drones 1, 2) is in tolerance from step 3; squad 2 (drones 3, 4) only from step 6, and
+    # never both at once for long enough before: the swarm's own formation time is step 6's
+    d1 = [20.0, 16.0, 12.0, 12.5, 11.0, 12.0, 12.0, 14.0, 12.0]
+    d2 = [30.0, 25.0, 20.0, 18.0, 15.0, 12.0, 12.0, 12.0, 12.0]
+    dt = 0.5
+    lead1 = line(np.arange(10) * 4.0 + 100.0)
+    lead2 = lead1 + np.array([0.0, 50.0])
+    follow1, follow2 = lead1.copy(), lead2.copy()
+    follow1[1:, 0] -= d1
+    follow2[1:, 0] -= d2
+    follow1[0, 0] -= 30.0
+    follow2[0, 0] -= 30.0
+    positions = np.stack([lead1, follow1, lead2, follow2], axis=1)
+    m = score_trajectory(positions, dt, 12.0, 1.5, [-1, 0, -1, 2], squads=[0, 0, 1, 1])
+    one, two = m["squads"]["1"], m["squads"]["2"]
+    assert one["drones"] == [1, 2] and two["drones"] == [3, 4]
+    assert one["formation_time_s"] == pytest.approx(1.5)  # as the one-squad test above
+    assert one["formation_kept_fraction"] == pytest.approx(6 / 7)
+    assert two["formation_time_s"] == pytest.approx(3.0)  # step 6
+    assert two["formation_kept_fraction"] == pytest.approx(1.0)
+    # each follower's sigma_after from its own squad's formation time
+    assert m["per_drone"]["2"]["sigma_after"] == pytest.approx(np.std(d1[2:]))
+    assert m["per_drone"]["4"]["sigma_after"] == pytest.approx(np.std(d2[5:]))
+    assert one["sigma_before"] == pytest.approx(np.std(d1))
+    summary = m["squad_summary"]
+    assert summary["squads"] == 2 and summary["formed"] == 2
+    assert summary["formation_time_s"]["worst"] == pytest.approx(3.0)
+    assert summary["formation_time_s"]["mean"] == pytest.approx(2.25)
+    assert summary["formation_kept_fraction"]["worst"] == pytest.approx(6 / 7)
+    # the whole swarm: every follower within tolerance at once only at steps 6 and 7 (step 8 breaks
+    # it), not for a second: null, which is why squads are measured on their own
+    assert m["formation_time_s"] is None
+
+
+def test_a_squad_that_never_forms_is_counted_missing():
+    d = [12.0, 12.0, 12.0, 12.0, 12.0, 12.0]
+    lead1 = line(np.arange(7) * 1.0)
+    lead2 = lead1 + np.array([0.0, 50.0])
+    follow1, follow2 = lead1.copy(), lead2.copy()
+    follow1[1:, 0] -= d
+    follow2[1:, 0] -= 20.0
+    m = score_trajectory(np.stack([lead1, follow1, lead2, follow2], axis=1), 0.5, 12.0, 1.5, [-1, 0, -1, 2],
+                         squads=[0, 0, 1, 1])  # fmt: skip
+    assert m["formation_time_s"] is None  # never all at once
+    assert m["squads"]["1"]["formation_time_s"] == pytest.approx(0.5)
+    assert m["squads"]["2"]["formation_time_s"] is None and m["per_drone"]["4"]["sigma_after"] is None
+    assert m["squad_summary"]["formation_time_s"]["missing"] == 1
+    assert m["squad_summary"]["formed"] == 1

@@ -24,7 +24,7 @@ from swarmnav.events import EventLog, new_event_buffer
 from swarmnav.faults import fault_table
 from swarmnav.geometry import drone_split
 from swarmnav.jitcache import jit_enabled, note_compiled
-from swarmnav.metrics import finalize, new_accumulators
+from swarmnav.metrics import finalize, new_accumulators, squad_metrics
 from swarmnav.neighbours import neighbour_params, new_channel
 from swarmnav.recording import Recorder
 from swarmnav.records import (
@@ -116,7 +116,7 @@ def new_state(world: World, system: System) -> State:
         swarm=swarm,
         sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0], system.params.neighbour.max_neighbours),
         contacts=new_contact_memory(n, world.obstacles.count),
-        metrics=new_accumulators(n),
+        metrics=new_accumulators(n, fleet.squad),
         drone_grid=drone_grid(world.obstacles, n),
         channel=new_channel(n, system.params.neighbour),
     )
@@ -361,8 +361,10 @@ class Simulation:
             "decision_us_mean": float(decisions.mean()) if decisions.size else None,
             "decision_us_p99": float(np.percentile(decisions, 99)) if decisions.size else None,
         }
-        per_drone, scalars = state.metrics
-        metrics.update(finalize(per_drone, scalars, scn.dt, scn.formation.spacing, swarm.path_length, swarm.energy))
+        metrics.update(finalize(state.metrics, scn.dt, scn.formation.spacing, swarm.path_length, swarm.energy))
+        if state.metrics.squads.shape[0] > 1:
+            metrics.update(squad_metrics(state.metrics, scn.dt, metrics["per_drone"], live, swarm.arrival_step,
+                                         swarm.arrived))  # fmt: skip
         if error is not None:
             metrics["error"] = error
         return metrics

@@ -19,6 +19,12 @@ Definitions (where the definition leaves room, the choice is written here):
   if the last one never recovered: ``formation_recovered`` is then false).
 - ``mean_spacing_error_m`` per drone: mean ``|d − spacing|`` over the run; ``*_after_m`` from
   ``formation_time_s`` on.
+- Squads (runs of more than one squad): each squad's ``formation_time_s`` and
+  ``formation_kept_fraction`` are the definitions above over that squad's followers alone, and
+  a drone's ``sigma_after`` and ``mean_spacing_error_after_m`` count from its own squad's
+  formation time (the whole swarm's, above, is rarely within tolerance all at once: with squads it
+  was always null). ``metrics.json`` lists the squads under ``squads`` and sums them up under
+  ``squad_summary`` (mean and worst of each measure).
 """
 
 from __future__ import annotations
@@ -32,16 +38,25 @@ from swarmnav.geometry import borrowing
 from swarmnav.records import Accumulators
 
 # columns of the per-drone accumulator
-D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR = range(8)
-PER_DRONE_COLUMNS = 8
+D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR, A_MARK = range(9)
+PER_DRONE_COLUMNS = 9
 # cells of the scalar accumulator
 (STREAK_START, FORMATION_STEP, KEPT, WINDOW, MIN_CLEAR, MIN_SEP, OBSTACLE_HITS, DRONE_HITS, LAST_FAULT,
  RECOVERY_STREAK, WORST_RECOVERY, UNRECOVERED) = range(12)  # fmt: skip
 SCALARS = 12
+# columns of the per-squad accumulator: the four formation cells of the scalars, per squad, and
+# this step's "every follower within tolerance" and "any follower" flags
+SQ_STREAK, SQ_FORMED, SQ_KEPT, SQ_WINDOW, SQ_ALL_IN, SQ_ANY = range(6)
+SQUAD_COLUMNS = 6
 
 
-def new_accumulators(n: int) -> Accumulators:
-    """Accumulators for ``n`` drones before the first step."""
+def new_accumulators(n: int, squad: np.ndarray | None = None) -> Accumulators:
+    """Accumulators for ``n`` drones before the first step; ``squad`` (N,): each drone's squad
+    (None: one squad)."""
+    squad = np.zeros(n, np.int64) if squad is None else np.ascontiguousarray(squad, dtype=np.int64)
+    squads = np.zeros((int(squad.max()) + 1 if n else 1, SQUAD_COLUMNS))
+    squads[:, SQ_STREAK] = -1
+    squads[:, SQ_FORMED] = -1
     per_drone = np.zeros((n, PER_DRONE_COLUMNS))
     scalars = np.zeros(SCALARS)
     scalars[STREAK_START] = -1
@@ -51,7 +66,7 @@ def new_accumulators(n: int) -> Accumulators:
     scalars[LAST_FAULT] = -1
     scalars[RECOVERY_STREAK] = -1
     scalars[WORST_RECOVERY] = -1
-    return Accumulators(per_drone, scalars)
+    return Accumulators(per_drone, scalars, squad, squads)
 
 
 @borrowing
@@ -70,7 +85,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
     follower's distance error this step."""
     pos, metric_leader = swarm.position, swarm.metric_leader
     spacing, tolerance = formation.spacing, formation.tolerance
-    per_drone, scalars = acc
+    per_drone, scalars = acc.per_drone, acc.scalars
     min_clear, min_sep, new_obstacle_hits, new_drone_hits = contacts
     n = pos.shape[0]
     scalars[MIN_CLEAR] = min(scalars[MIN_CLEAR], min_clear)
@@ -107,6 +122,8 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
                 scalars[UNRECOVERED] = 0
         else:
             scalars[RECOVERY_STREAK] = -1
+    if acc.squads.shape[0] > 1:
+        accumulate_squads(k, dt, active, metric_leader, tolerance, acc, error)
     if not any_follower:
         return
     formed = scalars[FORMATION_STEP] >= 0
@@ -116,7 +133,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
             return
         if scalars[STREAK_START] < 0:
             scalars[STREAK_START] = k
-            for i in range(n):
+            for i in range(n if acc.squads.shape[0] == 1 else 0):  # squads: accumulate_squads' own
                 for column in range(A_SUM, per_drone.shape[1]):
                     per_drone[i, column] = 0.0
             scalars[KEPT] = 0
@@ -126,10 +143,59 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
     scalars[WINDOW] += 1
     if all_in:
         scalars[KEPT] += 1
+    if acc.squads.shape[0] > 1:
+        return  # each drone's after-formation columns count from its squad's formation
     for i in range(n):
         e = error[i]
         if math.isnan(e):
             continue
+        per_drone[i, A_SUM] += e
+        per_drone[i, A_SQ] += e * e
+        per_drone[i, A_N] += 1.0
+        per_drone[i, A_ERR] += abs(e)
+
+
+@njit(cache=True, inline="always")
+def accumulate_squads(k, dt, active, metric_leader, tolerance, acc, error):
+    """:func:`accumulate`'s formation measures per squad, from this step's distance errors
+    ``error`` (nan: not a follower); each drone's after-formation columns count from its own
+    squad's streak (column ``A_MARK`` notes which streak they hold, so that a new streak resets
+    them without a pass over the squad)."""
+    squads, squad, per_drone = acc.squads, acc.squad, acc.per_drone
+    for s in range(squads.shape[0]):
+        squads[s, SQ_ALL_IN] = 1.0
+        squads[s, SQ_ANY] = 0.0
+    for i in range(squad.shape[0]):
+        if math.isnan(error[i]):
+            continue
+        squads[squad[i], SQ_ANY] = 1.0
+        if abs(error[i]) > tolerance:
+            squads[squad[i], SQ_ALL_IN] = 0.0
+    for s in range(squads.shape[0]):
+        if squads[s, SQ_ANY] == 0.0:
+            continue
+        all_in = squads[s, SQ_ALL_IN] == 1.0
+        if squads[s, SQ_FORMED] < 0:
+            if not all_in:
+                squads[s, SQ_STREAK] = -1
+                continue
+            if squads[s, SQ_STREAK] < 0:
+                squads[s, SQ_STREAK] = k
+                squads[s, SQ_KEPT] = 0
+                squads[s, SQ_WINDOW] = 0
+            if (k - squads[s, SQ_STREAK]) * dt >= 1.0 - 1e-9:
+                squads[s, SQ_FORMED] = squads[s, SQ_STREAK]
+        squads[s, SQ_WINDOW] += 1
+        if all_in:
+            squads[s, SQ_KEPT] += 1
+    for i in range(squad.shape[0]):
+        e = error[i]
+        streak = squads[squad[i], SQ_STREAK]
+        if math.isnan(e) or streak < 0 or squads[squad[i], SQ_ANY] == 0.0:
+            continue
+        if per_drone[i, A_MARK] != streak + 1:  # a new streak of its squad: count afresh
+            per_drone[i, A_SUM] = per_drone[i, A_SQ] = per_drone[i, A_N] = per_drone[i, A_ERR] = 0.0
+            per_drone[i, A_MARK] = streak + 1
         per_drone[i, A_SUM] += e
         per_drone[i, A_SQ] += e * e
         per_drone[i, A_N] += 1.0
@@ -147,23 +213,19 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def finalize(
-    per_drone: np.ndarray,
-    scalars: np.ndarray,
-    dt: float,
-    spacing: float,
-    path_length: np.ndarray,
-    energy: np.ndarray,
-) -> dict:
+def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarray, energy: np.ndarray) -> dict:
     """The formation, clearance and per-drone part of ``metrics.json``."""
+    per_drone, scalars = acc.per_drone, acc.scalars
+    with_squads = acc.squads.shape[0] > 1
     formed = scalars[FORMATION_STEP] >= 0
     drones = {}
     for i in range(per_drone.shape[0]):
         row = per_drone[i]
-        n_all, n_after = row[D_N], row[A_N] if formed else 0.0
+        counted = acc.squads[acc.squad[i], SQ_FORMED] >= 0 if with_squads else formed
+        n_all, n_after = row[D_N], row[A_N] if counted else 0.0
         drones[str(i + 1)] = {
             "sigma_before": _std(row[D_SUM], row[D_SQ], n_all),
-            "sigma_after": _std(row[A_SUM], row[A_SQ], n_after) if formed else None,
+            "sigma_after": _std(row[A_SUM], row[A_SQ], n_after) if counted else None,
             "mean_leader_distance": float(spacing + row[D_SUM] / n_all) if n_all else None,
             "mean_spacing_error_m": float(row[D_ERR] / n_all) if n_all else None,
             "mean_spacing_error_after_m": float(row[A_ERR] / n_after) if n_after else None,
@@ -181,4 +243,58 @@ def finalize(
         "formation_recovered": None if scalars[LAST_FAULT] < 0 else bool(scalars[UNRECOVERED] == 0),
         "per_drone": drones,
         "energy_J": float(energy.sum()),
+    }
+
+
+def _mean(values: list) -> float | None:
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None
+
+
+def squad_metrics(acc: Accumulators, dt: float, per_drone: dict, live: np.ndarray, arrival_step: np.ndarray,
+                  arrived: np.ndarray) -> dict:  # fmt: skip
+    """``squads`` (one entry per squad, keyed ``"1"``…) and ``squad_summary`` of ``metrics.json``
+    for a run of more than one squad, from the accumulators and the finalised ``per_drone``
+    entries; ``live``, ``arrival_step`` and ``arrived`` per drone. A squad's σ1 and σ2 are the
+    means over its followers; it has arrived when every live drone of it has."""
+    squads = {}
+    for s in range(acc.squads.shape[0]):
+        members = np.flatnonzero(acc.squad == s)
+        if members.size == 0:
+            continue
+        row = acc.squads[s]
+        formed = row[SQ_FORMED] >= 0
+        entries = [per_drone[str(i + 1)] for i in members]
+        members_live = members[live[members]]
+        all_arrived = bool(members_live.size and arrived[members_live].all())
+        squads[str(s + 1)] = {
+            "drones": [int(i + 1) for i in members],
+            "formation_time_s": float(row[SQ_FORMED] * dt) if formed else None,
+            "formation_kept_fraction": float(row[SQ_KEPT] / row[SQ_WINDOW]) if formed and row[SQ_WINDOW] else None,
+            "sigma_before": _mean([e["sigma_before"] for e in entries]),
+            "sigma_after": _mean([e["sigma_after"] for e in entries]),
+            "arrived": int(arrived[members_live].sum()),
+            "all_arrived": all_arrived,
+            "time_to_destination_s": float(arrival_step[members_live].max() * dt) if all_arrived else None,
+        }
+
+    def summary(key: str, worst) -> dict:
+        values = [q[key] for q in squads.values()]
+        known = [v for v in values if v is not None]
+        return {"mean": _mean(values), "worst": float(worst(known)) if known else None,
+                "missing": len(values) - len(known)}  # fmt: skip
+
+    with_followers = {k: q for k, q in squads.items() if len(q["drones"]) > 1}
+    return {
+        "squads": squads,
+        "squad_summary": {
+            "squads": len(squads),
+            "formed": sum(q["formation_time_s"] is not None for q in with_followers.values()),
+            "all_arrived": sum(q["all_arrived"] for q in squads.values()),
+            "formation_time_s": summary("formation_time_s", max),
+            "formation_kept_fraction": summary("formation_kept_fraction", min),
+            "sigma_before": summary("sigma_before", max),
+            "sigma_after": summary("sigma_after", max),
+            "time_to_destination_s": summary("time_to_destination_s", max),
+        },
     }

@@ -270,6 +270,16 @@ class NeighbourChannel(NamedTuple):
     distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
 
 
+class Hearing(NamedTuple):
+    """One step of the neighbour channel, as its search reads it (swarmnav.neighbours)."""
+
+    step: int  # the step, which keys the message losses
+    heard: int  # the row of NeighbourChannel whose messages arrive this step
+    seed: int  # the run's seed
+    cells: int  # the search's reach in grid cells (range plus the delay's drift)
+    present: np.ndarray  # (N,) bool: drones in the world this step
+
+
 class ContactMemory(NamedTuple):
     """Whom each drone touches, so that a contact counts once, when it begins; and this step's
     clearances."""
@@ -287,6 +297,8 @@ class Accumulators(NamedTuple):
 
     per_drone: np.ndarray  # (N, metrics.PER_DRONE_COLUMNS) float64
     scalars: np.ndarray  # (metrics.SCALARS,) float64
+    squad: np.ndarray  # (N,) int64: each drone's squad, 0 .. S - 1
+    squads: np.ndarray  # (S, metrics.SQUAD_COLUMNS) float64: each squad's formation measures
 
 
 class State(NamedTuple):
@@ -598,6 +610,9 @@ class CoawareMemory(NamedTuple):
     side: np.ndarray  # (N,) float64: the side it passes the blocking obstacle on, +1 left, -1 right, 0 none
     side_time: np.ndarray  # (N,) float64, s: when it took that side
     last_blocked: np.ndarray  # (N,) float64, s: when an obstacle last blocked its way (-inf: never)
+    last_sensed: np.ndarray  # (N,) float64, s: when it last sensed a usable return (-inf: never)
+    avoiding: np.ndarray  # (N,) bool: it was in collision avoidance at its last decision
+    last_critical: np.ndarray  # (N,) float64, s: when E_collision was last positive (-inf: never)
     leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
     mover_beam: np.ndarray  # (N,) float64: the beam of the most urgent mover's predicted return (-1: none)
     mover_side: np.ndarray  # (N,) float64: the side to pass that mover on

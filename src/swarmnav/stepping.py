@@ -140,8 +140,8 @@ def begin_step(split, sense_scratch, step, system, state, events, scratch):
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     sense_all(split, sense_scratch, step, scene, swarm, active, system.params.sensor, state.sensed)
-    sense_neighbours(step, swarm, present, system.params.neighbour, system.params.sensor.seed, state.drone_grid,
-                     state.channel, state.sensed)  # fmt: skip
+    sense_neighbours(split, step, swarm, present, system.params.neighbour, system.params.sensor.seed,
+                     state.drone_grid, state.channel, state.sensed)  # fmt: skip
 
 
 @njit(cache=True, inline="always")

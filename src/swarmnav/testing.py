@@ -19,7 +19,7 @@ from swarmnav.collisions import SLOTS, check_contacts, new_contact_memory
 from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, Observations
 from swarmnav.events import new_event_buffer
 from swarmnav.geometry import bin_points
-from swarmnav.metrics import accumulate, finalize, new_accumulators
+from swarmnav.metrics import accumulate, finalize, new_accumulators, squad_metrics
 from swarmnav.records import FormationParams, Obstacles, Scene, SensorParams, SwarmState
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
@@ -137,13 +137,15 @@ def score_trajectory(
     leaders: Sequence[int],
     obstacles: Obstacles | None = None,
     width: float = 0.5,
+    squads: Sequence[int] | None = None,
 ) -> dict:
     """Metrics of a constructed trajectory ``positions`` (T, N, 2), sample ``k`` being the
     state after step ``k`` (time ``k·dt``), with the engine's own kernels; ``leaders[i]`` is
-    drone ``i``'s leader index (-1 for none)."""
+    drone ``i``'s leader index (-1 for none), ``squads[i]`` its squad (None: one squad; with
+    more than one, the result has ``squads`` and ``squad_summary``, no drone arriving)."""
     steps, n, _ = positions.shape
     obstacles = obstacles or obstacles_from()
-    acc = new_accumulators(n)
+    acc = new_accumulators(n, None if squads is None else np.asarray(squads, dtype=np.int64))
     leader = np.asarray(leaders, dtype=np.int64)
     present = np.ones(n, np.bool_)
     grid = drone_grid(obstacles, n)
@@ -160,8 +162,10 @@ def score_trajectory(
                                  np.empty(SLOTS, np.int64))  # fmt: skip
         swarm = _positions_only(pos, leader)
         accumulate(k, dt, swarm, present, formation, acc, summary, error)
-    per_drone, scalars = acc
-    return finalize(per_drone, scalars, dt, spacing, path, np.zeros(n))
+    metrics = finalize(acc, dt, spacing, path, np.zeros(n))
+    if acc.squads.shape[0] > 1:
+        metrics.update(squad_metrics(acc, dt, metrics["per_drone"], present, np.zeros(n, np.int64), ~present))
+    return metrics
 
 
 # What run_digests covers: the trajectory columns and metrics of docs/outputs.md as they were when the golden

@@ -198,6 +198,46 @@ class CoawareParams(ControllerParams):
         description="a follower approaches its leader no faster than it could brake to a stop this far "
         "from it (centre to centre; 0 turns the guard off), m",
     )
+    # --- our extras: calm modes ------------------------------------------------------------
+    mask_formation_mates: bool = Field(
+        True,
+        description="returns on the body of a drone heard on the neighbour channel that moves with this one "
+        "(relative speed below mate_speed, closing no faster than mate_closing) and is farther than R_c are not "
+        "obstacles: squad-mates flying in formation ahead are not to be bent around; off: every return is an "
+        "obstacle, as in the paper",
+    )
+    neighbours: int = Field(
+        4,
+        ge=0,
+        le=64,
+        description="mask_formation_mates: how many of the nearest drones coaware asks to hear on the neighbour "
+        "channel when the scenario's sensors.neighbour.max_neighbours is unset (4: the rest of a squad of five)",
+    )
+    mate_speed: float = Field(
+        2.0, ge=0, description="mask_formation_mates: a heard drone moves with this one below this relative speed, m/s"
+    )
+    mate_closing: float = Field(
+        0.5, ge=0, description="mask_formation_mates: a heard drone closing faster than this is an obstacle, m/s"
+    )
+    aware_dwell: float = Field(
+        5.0,
+        ge=0,
+        description="Algorithm 1: a drone stays in collision-aware formation this long after it last sensed a "
+        "return, so that a far obstacle flickering at the sensor's range does not switch its mode every step "
+        "(entering is immediate; 0: it leaves the step nothing is sensed, the paper), s",
+    )
+    avoid_dwell: float = Field(
+        0.5,
+        ge=0,
+        description="Algorithm 1: a drone in collision avoidance stays in it at least this long after E_collision "
+        "was last positive (0: the paper), s",
+    )
+    avoid_release: float = Field(
+        2.0,
+        ge=0,
+        description="Algorithm 1: a drone in collision avoidance leaves it only once D_obstacle exceeds "
+        "R_c + this (entering at D_obstacle < R_c is immediate: safety is never delayed; 0: the paper), m",
+    )
     # --- our extras: collision avoidance --------------------------------------------------
     avoid_toward_slot: bool = Field(
         True,
@@ -449,10 +489,10 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     D_obstacle = obstacle_distance(s, obs, params, memory, W)
     E_collision = config.collision_radius - D_obstacle
     # lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
-    if E_collision > 0.0:
+    if critical(E_collision, i, s.t, params, memory):
         collision_avoidance(s, W, config, params, memory, out.velocity)
         mode = AVOIDANCE
-    elif D_obstacle < np.inf:
+    elif obstacle_probable(D_obstacle, s, params, memory):
         collision_aware_formation(s, W, config, params, memory, out.velocity)
         mode = COLLISION_AWARE
     else:
@@ -467,6 +507,30 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         keep_off_leader(i, s.leader_x, s.leader_y, s.slot, config, params, out.velocity)
     keep_off_tracks(i, s.x, s.y, s.t, memory.tracks[i], config, params, out.velocity)
     return mode, s.following
+
+
+@borrowing_inline
+def critical(E_collision, i, t, params, memory):
+    """Algorithm 1's ``0 < E_collision``, entered at once. A drone already avoiding stays in
+    avoidance while ``E_collision > -avoid_release`` or for ``avoid_dwell`` after E_collision was
+    last positive: the nearest return of a drone between two beams comes and goes from scan to
+    scan. Leaving is what waits, never entering."""
+    if E_collision > 0.0:
+        memory.last_critical[i] = t
+        avoiding = True
+    else:
+        avoiding = memory.avoiding[i] and (
+            E_collision > -params.avoid_release or t - memory.last_critical[i] < params.avoid_dwell
+        )
+    memory.avoiding[i] = avoiding
+    return avoiding
+
+
+@borrowing_inline
+def obstacle_probable(D_obstacle, s, params, memory):
+    """Algorithm 1's "obstacle probable": a return is sensed, or was within ``aware_dwell``
+    (:func:`obstacle_distance` notes when)."""
+    return D_obstacle < np.inf or s.t - memory.last_sensed[s.i] < params.aware_dwell
 
 
 @borrowing_inline
@@ -507,10 +571,43 @@ def obstacle_distance(s, obs, params, memory, W):
     r = obs.ranges[i]
     mask_leader(r, W.directions, s.heading, s.following, s.leader_x, s.leader_y,
                 config.width / 2.0 + params.leader_mask, W.valid)  # fmt: skip
+    if params.mask_formation_mates:
+        mask_formation_mates(s, obs, params, W)
     memory.mover_beam[i], memory.mover_side[i] = track_movers(s, r, W, memory.tracks[i], config, params)
     usable_returns(W.scan, W.valid, np.inf, W.returns, W.valid)
     rr = W.returns
-    return rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
+    D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
+    if D_obstacle < np.inf:
+        memory.last_sensed[i] = s.t
+    return D_obstacle
+
+
+@borrowing_inline
+def mask_formation_mates(s, obs, params, W):
+    """Unmark (in ``W.valid``) the returns on the body of every heard drone that flies with drone
+    ``s.i``: relative speed below ``mate_speed``, closing no faster than ``mate_closing``, and
+    farther than R_c (nearer, every return is an obstacle again). They are squad-mates holding
+    formation, or drones keeping pace alongside: bending round them is what made the queue's
+    last drones switch modes every step in open air (issue 19)."""
+    i = s.i
+    config = obs.config
+    r = obs.ranges[i]
+    reach = config.width / 2.0 + params.leader_mask
+    ch, sh = math.cos(s.heading), math.sin(s.heading)
+    for k in range(obs.neighbour_count[i]):
+        qx, qy = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
+        ux, uy = obs.neighbour_velocity[i, k, 0], obs.neighbour_velocity[i, k, 1]
+        d = norm(qx, qy)
+        if d <= config.collision_radius or norm(ux, uy) > params.mate_speed:
+            continue
+        if -(qx * ux + qy * uy) / d > params.mate_closing:
+            continue
+        for b in range(r.shape[0]):
+            if W.valid[b]:
+                hx = r[b] * (W.directions[0, b] * ch - W.directions[1, b] * sh) - qx
+                hy = r[b] * (W.directions[1, b] * ch + W.directions[0, b] * sh) - qy
+                if hx * hx + hy * hy < reach * reach:
+                    W.valid[b] = False
 
 
 @borrowing_inline
@@ -936,25 +1033,24 @@ def coaware_kernel_parallel(chunks, obs, params, memory, out):
     """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
     _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
                     obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
-                    obs.active, obs.config, params, memory, out)  # fmt: skip
+                    obs.active, obs.config, obs.neighbour_count, obs.neighbour_id, obs.neighbour_position,
+                    obs.neighbour_velocity, params, memory, out)  # fmt: skip
 
 
-# Seventeen parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# Twenty-one parameters: numba's parallel loops take arrays, scalars and records of those, but not a
 # record that holds a record (the observations hold the drones' config), so the observations come
 # in field by field and are made into a record again inside the loop.
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes each thread's workspace
 @njit(cache=True, parallel=True, _nrt=True)
 def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
-                    leader_velocity, leader_heading, ranges, beam_angles, active, config, params, memory,
-                    out):  # fmt: skip
+                    leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
+                    neighbour_id, neighbour_position, neighbour_velocity, params, memory, out):  # fmt: skip
     n = position.shape[0]
     for c in prange(chunks):
-        # coaware hears no neighbours: its threads' observations carry empty neighbour arrays
         obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
-                           leader_velocity, leader_heading, ranges, beam_angles, active, config,
-                           np.zeros(n, np.int64), np.zeros((n, 0), np.int64), np.zeros((n, 0, 2)),
-                           np.zeros((n, 0, 2)))  # fmt: skip
+                           leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
+                           neighbour_id, neighbour_position, neighbour_velocity)  # fmt: skip
         decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
 
 
@@ -982,11 +1078,18 @@ class Coaware(CompiledController):
     new_scratch = workspace
     scratch_kernel = coaware_kernel_in
 
+    @property
+    def wanted_neighbours(self) -> int:
+        return int(self.params.neighbours) if self.params.mask_formation_mates else 0
+
     def new_memory(self, n_drones: int) -> CoawareMemory:
         return CoawareMemory(
             side=np.zeros(n_drones),
             side_time=np.zeros(n_drones),
             last_blocked=np.full(n_drones, -np.inf),
+            last_sensed=np.full(n_drones, -np.inf),
+            avoiding=np.zeros(n_drones, np.bool_),
+            last_critical=np.full(n_drones, -np.inf),
             leader_heading=no_leader_heading(n_drones),
             mover_beam=np.zeros(n_drones),
             mover_side=np.zeros(n_drones),
@@ -1013,6 +1116,10 @@ LITERAL = {
     "merge_unseen_gaps": False,
     "track_movers": False,
     "keep_off_tracks": False,
+    "mask_formation_mates": False,
+    "aware_dwell": 0.0,
+    "avoid_release": 0.0,
+    "avoid_dwell": 0.0,
 }
 
 CoawareLiteralParams = create_model(
