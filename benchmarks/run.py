@@ -54,14 +54,14 @@ print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss
 
 
 # RVO2 itself (pyrvo, a binding of RVO2 2.0.3: the `bench` extra) on the same fleet world: the same
-# spawn, each agent flying to its squad's destination, the field's circles as circumscribed
-# octagons (RVO2 knows only polygons), swarmnav orca's parameters (controllers/orca.py: tau 5 s,
+# spawn, each agent flying to its squad's destination, the field's circles as circumscribed regular
+# polygons of --rvo2-sides sides (RVO2 knows only polygons), swarmnav orca's parameters (controllers/orca.py: tau 5 s,
 # tau_obst 2 s, neighbour distance 60 m, 10 neighbours, radius width/2 + f_s). Only doStep is timed:
 # setting each agent's preferred velocity from Python is left out, which favours RVO2.
 RVO2_CHILD = """
 import json, math, sys, time, numpy as np, pyrvo, swarmnav
 from swarmnav.world import build_world
-n, m, steps = map(int, sys.argv[1:4])
+n, m, steps, sides = map(int, sys.argv[1:5])
 side = max(1000, int((n * 1600) ** 0.5))
 scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
                                        f"arena.height={side}", f"duration={steps * 0.05}"])
@@ -73,8 +73,9 @@ sim.set_agent_defaults(60.0, 10, 5.0, 2.0, drone.width / 2 + scn.safety.safe_dis
 for x, y in world.spawn:
     sim.add_agent((float(x), float(y)))
 for cx, cy, r in world.field_circles:
-    R = r / math.cos(math.pi / 8)
-    sim.add_obstacle([(cx + R * math.cos(k * math.pi / 4), cy + R * math.sin(k * math.pi / 4)) for k in range(8)])
+    R = r / math.cos(math.pi / sides)
+    sim.add_obstacle([(cx + R * math.cos(2 * math.pi * k / sides), cy + R * math.sin(2 * math.pi * k / sides))
+                      for k in range(sides)])
 sim.process_obstacles()
 goal = world.destination
 cruise = drone.cruise_speed
@@ -117,7 +118,7 @@ def paper_speed(repeat: int) -> list[dict]:
     return rows
 
 
-def fleet_speed(sizes: list[int], obstacles: list[int], steps: int, rvo2: bool = True) -> list[dict]:
+def fleet_speed(sizes: list[int], obstacles: list[int], steps: int, rvo2: bool = True, sides: int = 16) -> list[dict]:
     rows = []
     for n in sizes:
         for m in obstacles:
@@ -143,15 +144,15 @@ def fleet_speed(sizes: list[int], obstacles: list[int], steps: int, rvo2: bool =
                 }
             )
             if rvo2:
-                rows.append(rvo2_speed(n, m, steps, ours))
+                rows.append(rvo2_speed(n, m, steps, ours, sides))
     return rows
 
 
-def rvo2_speed(n: int, m: int, steps: int, ours: float) -> dict:
+def rvo2_speed(n: int, m: int, steps: int, ours: float, sides: int = 16) -> dict:
     """RVO2 on fleet N, M (RVO2_CHILD), with swarmnav's agent-steps/s ``ours`` over RVO2's."""
     case = f"  RVO2 (pyrvo) N={n} M={m}"
-    done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps)], capture_output=True,
-                          text=True, cwd=ROOT)  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps), str(sides)],
+                          capture_output=True, text=True, cwd=ROOT)  # fmt: skip
     if done.returncode != 0:
         return {"case": case, "error": (done.stderr.strip().splitlines() or ["failed"])[-1]}
     out = json.loads(done.stdout.strip().splitlines()[-1])
@@ -201,6 +202,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-rvo2", action="store_true", help="leave out RVO2's rows (pyrvo: the bench extra)")
     parser.add_argument("--fleet-only", action="store_true", help="only the fleet rows (and RVO2's)")
+    parser.add_argument("--rvo2-sides", type=int, default=16, help="RVO2's polygon for each circular obstacle")
     args = parser.parse_args()
     rows = [] if args.fleet_only else paper_speed(args.repeat)
     rows += fleet_speed(
@@ -208,6 +210,7 @@ def main() -> None:
         [int(x) for x in args.obstacles.split(",")],
         args.steps,
         rvo2=not args.no_rvo2,
+        sides=args.rvo2_sides,
     )
     if not args.fleet_only:
         rows += process_times()

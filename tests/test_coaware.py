@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import swarmnav
+from swarmnav.codes import MODES
 from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
 from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles
 from swarmnav.geometry import beam_directions
@@ -330,3 +331,74 @@ def test_the_literal_controller_is_coaware_with_every_extra_off():
     coaware = Coaware(**LITERAL)
     obs = observation((100, 100), 0, DEST, leader=(130, 100), leader_velocity=(8, 0))
     assert np.array_equal(decide(literal, obs)[0], decide(coaware, obs)[0])
+
+
+# --- calm modes (issue 19): formation mates, dwell and release ------------------------------
+
+
+def act_in_turn(controller, observations):
+    """The modes of drone 0 over a sequence of observations (the controller's memory kept)."""
+    controller.reset(1, observations[0].config)
+    modes = []
+    for obs in observations:
+        commands = controller.act(obs)
+        modes.append(MODES[int(commands.mode[0])])
+    return modes
+
+
+def mate_scene(mate, mate_velocity, **params):
+    """A follower at (100, 100) flying east at 8 m/s behind its leader (112, 100), with one more
+    drone at ``mate`` that it both senses and hears flying at ``mate_velocity``."""
+    ranges = scan((100, 100), 0, obstacles_from(), others=[(112, 100), mate])
+    assert np.isfinite(ranges[np.arange(31) != 15]).any()  # the mate is seen (beam 15 sees the leader)
+    obs = observation((100, 100), 0, DEST, ranges, leader=(112, 100), leader_velocity=(8, 0), velocity=(8, 0),
+                      neighbours=[((112, 100), (8, 0)), (mate, mate_velocity)])  # fmt: skip
+    return decide(Coaware(**params), obs)[1]
+
+
+# on the beam at 24° (31 beams over 180°), 20 m away
+MATE = (100 + 20 * math.cos(math.radians(24)), 100 + 20 * math.sin(math.radians(24)))
+
+
+def test_a_formation_mate_flying_alongside_is_not_an_obstacle():
+    assert mate_scene(MATE, (8, 0)) == "cruise"
+    # the paper's reading: every return is an obstacle
+    assert mate_scene(MATE, (8, 0), mask_formation_mates=False) == "collision_aware"
+
+
+def test_a_drone_closing_in_or_flying_otherwise_is_still_an_obstacle():
+    assert mate_scene(MATE, (6.5, 0)) == "collision_aware"  # 1.5 m/s slower: closing at 1.4 m/s
+    assert mate_scene(MATE, (8, 5)) == "collision_aware"  # not flying with it (5 m/s across)
+
+
+def test_a_mate_within_the_collision_radius_is_an_obstacle_again():
+    near = (100 + 9 * math.cos(math.radians(24)), 100 + 9 * math.sin(math.radians(24)))
+    assert mate_scene(near, (8, 0)) == "avoidance"
+
+
+def test_collision_aware_lasts_aware_dwell_after_the_last_return():
+    sensed = scan((100, 100), 0, obstacles_from(circles=[(130, 100, 3)]))
+    nothing = np.full(31, np.inf)
+    times = [0.0, 0.05, 2.0, 4.9, 5.1]
+    sequence = [observation((100, 100), 0, DEST, sensed if t == 0.0 else nothing, t=t) for t in times]
+    assert act_in_turn(Coaware(), sequence) == ["collision_aware"] * 4 + ["self_lead"]
+    assert act_in_turn(Coaware(aware_dwell=0.0), sequence) == ["collision_aware"] + ["self_lead"] * 4
+
+
+@pytest.mark.parametrize("x", [110.0, 111.0])
+def test_avoidance_is_entered_at_once_and_released_past_the_band(x):
+    def at(distance, t):
+        ranges = scan((100, 100), 0, obstacles_from(circles=[(100 + distance + 3, 100, 3)]))
+        return observation((100, 100), 0, DEST, ranges, t=t)
+
+    near = x - 100.0  # nearer than R_c = 12 m
+    sequence = [at(20.0, 0.0), at(near, 0.05), at(13.0, 1.0), at(20.0, 1.05), at(20.0, 1.6)]
+    # aware, then avoidance at once; 13 m is inside the 2 m band; 20 m, a second after the last
+    # E_collision > 0, is released
+    assert act_in_turn(Coaware(), sequence) == ["collision_aware", "avoidance", "avoidance", "collision_aware",
+                                                "collision_aware"]  # fmt: skip
+    # the dwell: released by distance, yet within 0.5 s of the last E_collision > 0
+    quick = [at(20.0, 0.0), at(near, 0.05), at(20.0, 0.3), at(20.0, 0.6)]
+    assert act_in_turn(Coaware(), quick) == ["collision_aware", "avoidance", "avoidance", "collision_aware"]
+    # the paper: the mode follows E_collision's sign step by step
+    assert act_in_turn(Coaware(avoid_release=0.0, avoid_dwell=0.0), sequence)[2] == "collision_aware"

@@ -12,7 +12,7 @@ from swarmnav.leaderboard import Standing
 
 def one(controller, collisions, arrived, kept, time=50.0, energy=10.0):
     return Standing(controller, 4, 0, estimate(collisions), estimate(arrived), estimate(kept), estimate([time]),
-                    estimate([energy]))  # fmt: skip
+                    estimate([energy]), estimate([0.0]))  # fmt: skip
 
 
 def test_the_ranking_is_safety_first_then_arrival_then_formation():
@@ -24,6 +24,9 @@ def test_the_ranking_is_safety_first_then_arrival_then_formation():
     ranked = sorted([tight_but_colliding, safe_not_arriving, safe_but_loose, safe_and_tight, safe_tight_fast],
                     key=Standing.key)  # fmt: skip
     assert [s.controller for s in ranked] == ["e", "d", "a", "c", "b"]
+    stalling = Standing("f", 4, 0, estimate([0, 0]), estimate([1, 1]), estimate([0.9, 1.0]), estimate([60.0]),
+                        estimate([10.0]), estimate([120.0]))  # fmt: skip
+    assert Standing.key(stalling) == Standing.key(safe_tight_fast)  # stalls are shown, not ranked
 
 
 def test_leaderboard_runs_every_controller_on_every_scenario_and_ranks_them(tmp_path):

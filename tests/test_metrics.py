@@ -133,3 +133,15 @@ def test_a_squad_that_never_forms_is_counted_missing():
     assert m["squads"]["2"]["formation_time_s"] is None and m["per_drone"]["4"]["sigma_after"] is None
     assert m["squad_summary"]["formation_time_s"]["missing"] == 1
     assert m["squad_summary"]["formed"] == 1
+
+
+def test_stalls_are_counted_as_time_short_of_the_goal():
+    # 2 m/s for 4 steps, stopped for 12 (6 s at dt 0.5), 0.2 m/s for 4 (slower than 0.5 m/s), on again
+    x = np.concatenate([np.arange(5) * 1.0, np.full(12, 4.0), 4.0 + np.arange(1, 5) * 0.1, 4.4 + np.arange(1, 6)])
+    m = score_trajectory(np.stack([line(x)], axis=1), 0.5, 12.0, 1.5, [-1])
+    assert m["per_drone"]["1"]["stalled_s"] == pytest.approx((12 + 4) * 0.5)
+    assert m["per_drone"]["1"]["longest_stall_s"] == pytest.approx((12 + 4) * 0.5)
+    assert m["stalled_time_s"] == pytest.approx(8.0)
+    assert m["stalled_drones"] == 1
+    moving = score_trajectory(np.stack([line(np.arange(30) * 1.0)], axis=1), 0.5, 12.0, 1.5, [-1])
+    assert moving["stalled_time_s"] == 0.0 and moving["stalled_drones"] == 0

@@ -13,6 +13,11 @@ The runs go through the sweep's machinery (:mod:`swarmnav.sweep`: the executor, 
 4. then the shortest time to destination over the runs that arrived;
 5. then the least energy per drone.
 
+The table also shows the time drones stalled short of their goal (``stalled_time_s``: drone-seconds
+slower than 0.5 m/s before arriving, per run), where a controller's known failures show up
+(ORCA's symmetric deadlock, a barrier filter with no way out); it does not enter the ranking,
+since collisions and arrival already do.
+
 Each measure is compared at the precision the table prints (collisions and shares to 0.01,
 formation kept to 0.001, time to 0.1 s, energy to 0.01 kJ), so that noise below it does not
 reorder the table.
@@ -54,6 +59,7 @@ class Standing:
     kept: Estimate  # formation kept, over runs with a formation
     time: Estimate  # s, over the runs that arrived
     energy: Estimate  # kJ per drone
+    stalled: Estimate  # drone-seconds stalled short of the goal, per run
 
     def key(self) -> tuple:
         """The ranking rule's sort key (see the module's docstring)."""
@@ -76,6 +82,7 @@ def standing(controller: str, rows: Sequence[dict]) -> Standing:
         kept=estimate([r["formation_kept_fraction"] or 0.0 for r in ok if r["has_formation"]]),
         time=estimate([r["time_to_destination_s"] for r in ok if r["all_arrived"]]),
         energy=estimate([r["energy_J"] / max(1, r["drones"]) / 1000.0 for r in ok]),
+        stalled=estimate([r["stalled_time_s"] for r in ok if r.get("stalled_time_s") is not None]),
     )
 
 
@@ -106,24 +113,25 @@ def write_leaderboard(rows: list[dict], controllers: Sequence[str], scenarios: S
         w = csv.writer(f)
         w.writerow(["rank", "controller", "scenario", "runs", "failed", "collisions_mean", "collisions_ci95",
                     "all_arrived_share", "formation_kept_mean", "formation_kept_ci95", "time_to_destination_s",
-                    "energy_kJ_per_drone"])  # fmt: skip
+                    "energy_kJ_per_drone", "stalled_drone_s"])  # fmt: skip
         for rank, st in enumerate(overall, start=1):
             for scenario, one in [("all", st)] + [(s, cells[(st.controller, s)]) for s in scenarios]:
                 w.writerow([rank, st.controller, scenario, one.runs, one.failed, one.collisions.mean,
                             one.collisions.half_width, one.arrived.mean, one.kept.mean, one.kept.half_width,
-                            one.time.mean, one.energy.mean])  # fmt: skip
+                            one.time.mean, one.energy.mean, one.stalled.mean])  # fmt: skip
     return [md, csv_path, leaderboard_figure(cells, controllers, scenarios, directory / "leaderboard.png")]
 
 
 def leaderboard_markdown(overall: list[Standing], cells, scenarios: Sequence[str], seeds: int) -> str:
     lines = [
         "| rank | controller | collisions per run | all arrived | formation kept | time to destination (s) "
-        "| energy per drone (kJ) | runs (failed) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| energy per drone (kJ) | stalled (drone-s) | runs (failed) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for rank, st in enumerate(overall, start=1):
         lines.append(f"| {rank} | {st.controller} | {st.collisions.text()} | {st.arrived.text()} | {st.kept.text()} | "
-                     f"{st.time.text()} | {st.energy.text()} | {st.runs} ({st.failed}) |")  # fmt: skip
+                     f"{st.time.text()} | {st.energy.text()} | {st.stalled.text()} | "
+                     f"{st.runs} ({st.failed}) |")  # fmt: skip
     per = ["", "Per scenario (collisions per run / all arrived / formation kept):", "",
            "| controller | " + " | ".join(markdown_cell(s) for s in scenarios) + " |",
            "| --- |" + " --- |" * len(scenarios)]  # fmt: skip
@@ -143,7 +151,8 @@ def leaderboard_markdown(overall: list[Standing], cells, scenarios: Sequence[str
         + f"\n\nSeeds 0–{seeds - 1} of every scenario (`stress`: the random stress worlds 0–{seeds - 1}). Ranked "
         "safety first: fewest collisions per run, then the share of runs in which every drone arrived, then the "
         "formation kept (single-drone squads have none), then the time to destination over the runs that arrived, "
-        "then the energy per drone. ± is the 95 % confidence half-width over runs (Student's t).\n"
+        "then the energy per drone. Stalled: drone-seconds per run spent slower than 0.5 m/s short of the goal "
+        "(not ranked). ± is the 95 % confidence half-width over runs (Student's t).\n"
     )
 
 

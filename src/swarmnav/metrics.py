@@ -19,6 +19,12 @@ Definitions (where the definition leaves room, the choice is written here):
   if the last one never recovered: ``formation_recovered`` is then false).
 - ``mean_spacing_error_m`` per drone: mean ``|d − spacing|`` over the run; ``*_after_m`` from
   ``formation_time_s`` on.
+- ``stalled_time_s``: the drone-seconds live drones that had not arrived spent flying slower than
+  :data:`STALL_SPEED` (0.5 m/s): the time a controller's known failure leaves drones stuck short of
+  their goal (ORCA's symmetric deadlock, a barrier QP with no way out, a flocking local minimum, a
+  drone that stops before a wall). ``longest_stall_s`` is the longest such stretch of one drone,
+  and ``stalled_drones`` how many drones had one of at least :data:`STALL_COUNTED` (5 s).
+  Per drone: ``stalled_s`` and ``longest_stall_s``.
 - Squads (runs of more than one squad): each squad's ``formation_time_s`` and
   ``formation_kept_fraction`` are the definitions above over that squad's followers alone, and
   a drone's ``sigma_after`` and ``mean_spacing_error_after_m`` count from its own squad's
@@ -38,8 +44,11 @@ from swarmnav.geometry import borrowing
 from swarmnav.records import Accumulators
 
 # columns of the per-drone accumulator
-D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR, A_MARK = range(9)
-PER_DRONE_COLUMNS = 9
+D_SUM, D_SQ, D_N, D_ERR, A_SUM, A_SQ, A_N, A_ERR, A_MARK, STALLED, STALL_RUN, STALL_LONGEST = range(12)
+PER_DRONE_COLUMNS = 12
+# a live drone short of its goal slower than this is stalled (m/s); a stall this long counts (s)
+STALL_SPEED = 0.5
+STALL_COUNTED = 5.0
 # cells of the scalar accumulator
 (STREAK_START, FORMATION_STEP, KEPT, WINDOW, MIN_CLEAR, MIN_SEP, OBSTACLE_HITS, DRONE_HITS, LAST_FAULT,
  RECOVERY_STREAK, WORST_RECOVERY, UNRECOVERED) = range(12)  # fmt: skip
@@ -96,6 +105,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
     any_follower = False
     for i in range(n):
         error[i] = np.nan
+        note_stall(i, active[i] and not swarm.arrived[i], swarm.velocity, per_drone)
     for i in range(n):
         j = metric_leader[i]
         if not active[i] or j < 0:
@@ -134,7 +144,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
         if scalars[STREAK_START] < 0:
             scalars[STREAK_START] = k
             for i in range(n if acc.squads.shape[0] == 1 else 0):  # squads: accumulate_squads' own
-                for column in range(A_SUM, per_drone.shape[1]):
+                for column in range(A_SUM, A_MARK + 1):
                     per_drone[i, column] = 0.0
             scalars[KEPT] = 0
             scalars[WINDOW] = 0
@@ -153,6 +163,19 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
         per_drone[i, A_SQ] += e * e
         per_drone[i, A_N] += 1.0
         per_drone[i, A_ERR] += abs(e)
+
+
+@njit(cache=True, inline="always")
+def note_stall(i, short_of_goal, velocity, per_drone):
+    """Count a step of drone ``i`` in its stall columns when it is ``short_of_goal`` and slower
+    than STALL_SPEED."""
+    vx, vy = velocity[i, 0], velocity[i, 1]
+    if short_of_goal and vx * vx + vy * vy < STALL_SPEED * STALL_SPEED:
+        per_drone[i, STALLED] += 1.0
+        per_drone[i, STALL_RUN] += 1.0
+        per_drone[i, STALL_LONGEST] = max(per_drone[i, STALL_LONGEST], per_drone[i, STALL_RUN])
+    else:
+        per_drone[i, STALL_RUN] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -231,6 +254,8 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
             "mean_spacing_error_after_m": float(row[A_ERR] / n_after) if n_after else None,
             "path_length_m": float(path_length[i]),
             "energy_J": float(energy[i]),
+            "stalled_s": float(row[STALLED] * dt),
+            "longest_stall_s": float(row[STALL_LONGEST] * dt),
         }
     return {
         "formation_time_s": float(scalars[FORMATION_STEP] * dt) if formed else None,
@@ -241,6 +266,9 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
         "min_separation_m": _finite(scalars[MIN_SEP]),
         "formation_recovery_s": float(scalars[WORST_RECOVERY]) if scalars[WORST_RECOVERY] >= 0 else None,
         "formation_recovered": None if scalars[LAST_FAULT] < 0 else bool(scalars[UNRECOVERED] == 0),
+        "stalled_time_s": float(per_drone[:, STALLED].sum() * dt),
+        "longest_stall_s": float(per_drone[:, STALL_LONGEST].max() * dt) if per_drone.shape[0] else 0.0,
+        "stalled_drones": int((per_drone[:, STALL_LONGEST] * dt >= STALL_COUNTED - 1e-9).sum()),
         "per_drone": drones,
         "energy_J": float(energy.sum()),
     }

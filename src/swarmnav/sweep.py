@@ -35,6 +35,7 @@ SUMMARY_MEASURES = (
     ("time_to_destination_s", "time to destination", "s"),
     ("energy_J", "energy", "J"),
     ("min_obstacle_clearance_m", "min obstacle clearance", "m"),
+    ("stalled_time_s", "stalled", "drone-s"),
 )
 STRESS = "stress"  # as the scenario: the random stress worlds, one per seed (swarmnav.stress)
 

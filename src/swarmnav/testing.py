@@ -160,7 +160,7 @@ def score_trajectory(
         bin_points(pos, present, grid, cells, fill)
         summary = check_contacts(k, Scene(obstacles, grid, pos, present), present, float(width), memory, events,
                                  np.empty(SLOTS, np.int64))  # fmt: skip
-        swarm = _positions_only(pos, leader)
+        swarm = _positions_only(pos, leader, (pos - positions[k - 1]) / dt)  # the velocity over the step
         accumulate(k, dt, swarm, present, formation, acc, summary, error)
     metrics = finalize(acc, dt, spacing, path, np.zeros(n))
     if acc.squads.shape[0] > 1:
@@ -208,9 +208,10 @@ def run_digests(result: Result) -> dict[str, str]:
     }
 
 
-def _positions_only(pos: np.ndarray, leader: np.ndarray) -> SwarmState:
-    """A swarm state holding only what the metrics read: positions and whom each drone is measured against."""
+def _positions_only(pos: np.ndarray, leader: np.ndarray, velocity: np.ndarray) -> SwarmState:
+    """A swarm state holding only what the metrics read: positions, velocities and whom each drone is
+    measured against."""
     n = pos.shape[0]
     zeros, flags, codes = np.zeros(n), np.zeros(n, np.bool_), np.zeros(n, np.int64)
-    return SwarmState(pos, np.zeros((n, 2)), zeros, zeros, codes, zeros, zeros, flags, codes, codes, flags, leader,
+    return SwarmState(pos, velocity, zeros, zeros, codes, zeros, zeros, flags, codes, codes, flags, leader,
                       leader, flags, flags, zeros)  # fmt: skip
