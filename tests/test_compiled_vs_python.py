@@ -30,7 +30,7 @@ def run(controller: str, jit: bool) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("controller", ["coaware", "forcefield", "direct", "orca", "cbf", "vasarhelyi"])
+@pytest.mark.parametrize("controller", ["coaware", "forcefield", "direct", "orca", "cbf", "vasarhelyi", "olfati"])
 def test_same_results_with_and_without_jit(controller):
     compiled, python = run(controller, True), run(controller, False)
     assert compiled.keys() == python.keys()

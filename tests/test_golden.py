@@ -2,8 +2,9 @@
 ``tests/golden.json``, must not change. A change meant to alter behaviour records new digests in
 the same commit (``python tests/test_golden.py --update``) and says why in its message.
 
-The runs: every built-in scenario × coaware, forcefield, direct, orca, cbf, vasarhelyi × seeds 0 and 1; a 300-drone
-fleet (the all-threads kernels); and 12 random stress worlds with faults (half with range noise).
+The runs: every built-in scenario × coaware, forcefield, direct, orca, cbf, vasarhelyi, olfati × seeds
+0 and 1; a 300-drone fleet (the all-threads kernels); and 12 random stress worlds with faults (half
+with range noise).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from swarmnav.stress import random_world
 from swarmnav.testing import run_digests
 
 GOLDEN = Path(__file__).with_name("golden.json")
-CONTROLLERS = ("coaware", "forcefield", "direct", "orca", "cbf", "vasarhelyi")
+CONTROLLERS = ("coaware", "forcefield", "direct", "orca", "cbf", "vasarhelyi", "olfati")
 SEEDS = (0, 1)
 FLEET = ["swarm.count=300", "obstacle_field.count=100", "duration=40"]
 FLEET_CONTROLLERS = ("coaware", "direct", "orca")

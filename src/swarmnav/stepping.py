@@ -27,6 +27,7 @@ from swarmnav.controllers.cbf import Cbf, filter_commands
 from swarmnav.controllers.coaware import Coaware, CoawareLiteral
 from swarmnav.controllers.direct import Direct
 from swarmnav.controllers.forcefield import Forcefield
+from swarmnav.controllers.olfati import Olfati
 from swarmnav.controllers.orca import Orca
 from swarmnav.controllers.vasarhelyi import Vasarhelyi
 from swarmnav.drones import move
@@ -42,7 +43,7 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 ABSURD_SPEED = 1e6
 
 # the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf, Vasarhelyi)}
+COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf, Vasarhelyi, Olfati)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
 # (see `decide`), so that a run compiles only the controller it uses, not all of them (a
 # controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)

@@ -34,6 +34,7 @@ BUILTINS = {
     "orca": "swarmnav.controllers.orca:Orca",
     "cbf": "swarmnav.controllers.cbf:Cbf",
     "vasarhelyi": "swarmnav.controllers.vasarhelyi:Vasarhelyi",
+    "olfati": "swarmnav.controllers.olfati:Olfati",
 }
 
 _REGISTRY: dict[str, type[Controller]] = {}
