@@ -402,3 +402,13 @@ def test_avoidance_is_entered_at_once_and_released_past_the_band(x):
     assert act_in_turn(Coaware(), quick) == ["collision_aware", "avoidance", "avoidance", "collision_aware"]
     # the paper: the mode follows E_collision's sign step by step
     assert act_in_turn(Coaware(avoid_release=0.0, avoid_dwell=0.0), sequence)[2] == "collision_aware"
+
+
+def test_a_heard_drone_the_scan_misses_is_kept_off():
+    # a still drone 6 m ahead that slips between the beams (nothing in the scan): the drone brakes
+    # so that it could stop track_keepout (3 m) short of it, at half of max_accel
+    obs = observation((100, 100), 0, DEST, velocity=(8, 0), neighbours=[((106, 100), (0, 0))])
+    v, _, _ = decide(Coaware(), obs)
+    assert v[0] == pytest.approx(math.sqrt(2 * 0.5 * 4.0 * (6.0 - 3.0)))
+    v, _, _ = decide(Coaware(keep_off_heard=False), obs)
+    assert v[0] > 7.0

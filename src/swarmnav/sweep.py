@@ -15,6 +15,8 @@ import hashlib
 import itertools
 import json
 import math
+import signal
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -207,6 +209,29 @@ def _journal(directory: Path) -> dict[str, dict]:
     return rows
 
 
+class _CtrlC:
+    """While active (on the main thread), remembers that Ctrl-C was pressed, besides raising
+    KeyboardInterrupt as Python does: a KeyboardInterrupt that lands in a finalizer (numba's type
+    cache has one) is printed and swallowed, and the sweep would run on to its end."""
+
+    def __init__(self) -> None:
+        self.pressed = False
+        self._before = None
+
+    def _handler(self, signum, frame) -> None:
+        self.pressed = True
+        signal.default_int_handler(signum, frame)
+
+    def __enter__(self) -> _CtrlC:
+        if threading.current_thread() is threading.main_thread():
+            self._before = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._before is not None:
+            signal.signal(signal.SIGINT, self._before)
+
+
 def run_sweep(
     runs: Sequence[SweepRun],
     directory: Path,
@@ -223,7 +248,7 @@ def run_sweep(
     interrupted = False
     count = 0
     journal = None  # opened with the first result: a sweep that cannot start leaves nothing behind
-    try:
+    with _CtrlC() as ctrl_c:
         try:
             for outcome in executor.run(execute, todo):
                 run = todo[outcome.index]
@@ -243,11 +268,14 @@ def run_sweep(
                 count += 1
                 if progress is not None:
                     progress(skipped + count, len(runs))
+                if ctrl_c.pressed:  # a Ctrl-C that something swallowed: stop here all the same
+                    interrupted = True
+                    break
         except KeyboardInterrupt:
             interrupted = True
-    finally:
-        if journal is not None:
-            journal.close()
+        finally:
+            if journal is not None:
+                journal.close()
     directory.mkdir(parents=True, exist_ok=True)
     rows = [done[r.run_id] for r in runs if r.run_id in done]
     files = write_results(rows, directory, axes)

@@ -75,7 +75,7 @@ from swarmnav.controllers.base import (
     CompiledController,
     ControllerParams,
 )
-from swarmnav.controllers.common import approach_speed
+from swarmnav.controllers.common import approach_speed, cap_approach
 from swarmnav.controllers.edges import (
     detect_edges,
     free_way,
@@ -207,11 +207,17 @@ class CoawareParams(ControllerParams):
         "obstacle, as in the paper",
     )
     neighbours: int = Field(
-        4,
+        8,
         ge=0,
         le=64,
         description="mask_formation_mates: how many of the nearest drones coaware asks to hear on the neighbour "
-        "channel when the scenario's sensors.neighbour.max_neighbours is unset (4: the rest of a squad of five)",
+        "channel when the scenario's sensors.neighbour.max_neighbours is unset (8: on crossing, 4 let two of the 16 "
+        "drones meeting in the middle touch)",
+    )
+    keep_off_heard: bool = Field(
+        True,
+        description="a drone caps its speed of approach to every drone it hears on the neighbour channel so that "
+        "it could stop track_keepout from it (as keep_off_tracks does for tracked returns)",
     )
     mate_speed: float = Field(
         2.0, ge=0, description="mask_formation_mates: a heard drone moves with this one below this relative speed, m/s"
@@ -497,15 +503,19 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         mode = COLLISION_AWARE
     else:
         forget_side(s, params, memory)
-        if not s.following:
+        if s.following:
+            mode = keep_formation(s, config, params, out.velocity)
+        else:
             lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
-            return SELF_LEAD, False
-        mode = keep_formation(s, config, params, out.velocity)
-    if mode == AVOIDANCE or mode == COLLISION_AWARE:
-        limit_to_stopping_distance(s, W, config, params, out.velocity)
+            mode = SELF_LEAD
     if s.following:
         keep_off_leader(i, s.leader_x, s.leader_y, s.slot, config, params, out.velocity)
     keep_off_tracks(i, s.x, s.y, s.t, memory.tracks[i], config, params, out.velocity)
+    if params.keep_off_heard:
+        keep_off_heard(i, obs, params, out.velocity)
+    # last: a keep-off turns the command away from a drone, maybe toward an obstacle
+    if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        limit_to_stopping_distance(s, W, config, params, out.velocity)
     return mode, s.following
 
 
@@ -608,6 +618,20 @@ def mask_formation_mates(s, obs, params, W):
                 hy = r[b] * (W.directions[1, b] * ch + W.directions[0, b] * sh) - qy
                 if hx * hx + hy * hy < reach * reach:
                     W.valid[b] = False
+
+
+@borrowing_inline
+def keep_off_heard(i, obs, params, out_velocity):
+    """Cap drone ``i``'s speed of approach to every drone it hears on the neighbour channel, so
+    that it could brake to a stop ``track_keepout`` from it: what ``keep_off_tracks`` does for the
+    drones its scan tracks, for the ones whose position and velocity it is told (a 0.5 m body
+    slips between 6° beams beyond about 5 m, and tracks lose it)."""
+    brake = params.brake_share * obs.config.max_accel
+    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+    for k in range(obs.neighbour_count[i]):
+        cap_approach(i, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                     vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1],
+                     params.track_keepout, brake, out_velocity)  # fmt: skip
 
 
 @borrowing_inline
@@ -1080,7 +1104,8 @@ class Coaware(CompiledController):
 
     @property
     def wanted_neighbours(self) -> int:
-        return int(self.params.neighbours) if self.params.mask_formation_mates else 0
+        heard = self.params.mask_formation_mates or self.params.keep_off_heard
+        return int(self.params.neighbours) if heard else 0
 
     def new_memory(self, n_drones: int) -> CoawareMemory:
         return CoawareMemory(
@@ -1117,6 +1142,7 @@ LITERAL = {
     "track_movers": False,
     "keep_off_tracks": False,
     "mask_formation_mates": False,
+    "keep_off_heard": False,
     "aware_dwell": 0.0,
     "avoid_release": 0.0,
     "avoid_dwell": 0.0,
