@@ -56,3 +56,32 @@ def on_a_heard_drone(i, obs, hx, hy):
         if dx * dx + dy * dy <= body * body:
             return True
     return False
+
+
+@njit(cache=True)
+def beam_on_a_heard_drone(i, obs, b):
+    """Whether beam ``b`` of drone ``i`` hit the body of a drone it hears (an agent, not a wall)."""
+    angle = obs.heading[i] + obs.beam_angles[b]
+    return on_a_heard_drone(i, obs, obs.ranges[i, b] * math.cos(angle), obs.ranges[i, b] * math.sin(angle))
+
+
+@njit(cache=True)
+def next_obstacle(i, obs, b, join):
+    """The obstacle of drone ``i``'s scan that begins at or after beam ``b``: a run of consecutive
+    returns, not on a heard drone, whose ranges jump by no more than ``join`` between neighbours
+    (the scan's usual segmentation, as the flocking baselines read obstacles off the beams).
+    Returns (its nearest beam, the beam after it); the nearest beam is -1 when none is left."""
+    beams = obs.ranges.shape[1]
+    while b < beams and (not math.isfinite(obs.ranges[i, b]) or beam_on_a_heard_drone(i, obs, b)):
+        b += 1
+    if b >= beams:
+        return -1, beams
+    nearest = b
+    b += 1
+    while b < beams and math.isfinite(obs.ranges[i, b]) and not beam_on_a_heard_drone(i, obs, b):
+        if abs(obs.ranges[i, b] - obs.ranges[i, b - 1]) > join:
+            break
+        if obs.ranges[i, b] < obs.ranges[i, nearest]:
+            nearest = b
+        b += 1
+    return nearest, b

@@ -56,7 +56,7 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, on_a_heard_drone, unit
+from swarmnav.controllers.common import approach_speed, next_obstacle, unit
 from swarmnav.controllers.slots import track_slot
 
 
@@ -134,12 +134,6 @@ def phi_beta(z, d_beta, h):
 
 
 @njit(cache=True, error_model="numpy")
-def _on_a_heard_drone(i, obs, b):
-    angle = obs.heading[i] + obs.beam_angles[b]
-    return on_a_heard_drone(i, obs, obs.ranges[i, b] * math.cos(angle), obs.ranges[i, b] * math.sin(angle))
-
-
-@njit(cache=True, error_model="numpy")
 def alpha_term(i, obs, params, d):
     """The α-agents' acceleration on drone ``i`` (the lattice distance ``d``)."""
     eps = params.epsilon
@@ -189,21 +183,10 @@ def beta_term(i, obs, params, d_prime):
     return. Returns (ux, uy, whether any acts)."""
     ux = uy = 0.0
     acting = False
-    b = 0
-    beams = obs.ranges.shape[1]
-    while b < beams:
-        if not math.isfinite(obs.ranges[i, b]) or _on_a_heard_drone(i, obs, b):
-            b += 1
-            continue
-        nearest = b
-        b += 1
-        while b < beams and math.isfinite(obs.ranges[i, b]) and not _on_a_heard_drone(i, obs, b):
-            if abs(obs.ranges[i, b] - obs.ranges[i, b - 1]) > params.obstacle_join:
-                break
-            if obs.ranges[i, b] < obs.ranges[i, nearest]:
-                nearest = b
-            b += 1
+    nearest, b = next_obstacle(i, obs, 0, params.obstacle_join)
+    while nearest >= 0:
         fx, fy = beta_agent(i, obs, params, d_prime, nearest)
+        nearest, b = next_obstacle(i, obs, b, params.obstacle_join)
         if fx != 0.0 or fy != 0.0:
             acting = True
         ux += fx

@@ -44,7 +44,7 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import on_a_heard_drone
+from swarmnav.controllers.common import next_obstacle
 from swarmnav.controllers.slots import slot_or_destination
 
 
@@ -102,13 +102,6 @@ def _match(vx, vy, target_x, target_y, distance, curve, slack, coefficient):
     return scale * dx, scale * dy
 
 
-@njit(cache=True, error_model="numpy")
-def _on_a_heard_drone(i, obs, b):
-    """Whether beam ``b`` of drone ``i`` hit the body of a drone it hears (an agent, not a wall)."""
-    angle = obs.heading[i] + obs.beam_angles[b]
-    return on_a_heard_drone(i, obs, obs.ranges[i, b] * math.cos(angle), obs.ranges[i, b] * math.sin(angle))
-
-
 @njit(cache=True, _nrt=True, error_model="numpy")
 def vasarhelyi_kernel(obs, params, memory, out):
     """Every active drone's preferred velocity (see the module's docstring)."""
@@ -140,21 +133,8 @@ def vasarhelyi_kernel(obs, params, memory, out):
             total_x += fx
             total_y += fy
         # shill agents: one on the nearest return of each run of returns, flying away from it
-        b = 0
-        beams = obs.ranges.shape[1]
-        while b < beams:
-            if not math.isfinite(obs.ranges[i, b]) or _on_a_heard_drone(i, obs, b):
-                b += 1
-                continue
-            nearest = b
-            b += 1
-            # the scan's usual segmentation: a jump in range begins the next obstacle
-            while b < beams and math.isfinite(obs.ranges[i, b]) and not _on_a_heard_drone(i, obs, b):
-                if abs(obs.ranges[i, b] - obs.ranges[i, b - 1]) > params.obstacle_join:
-                    break
-                if obs.ranges[i, b] < obs.ranges[i, nearest]:
-                    nearest = b
-                b += 1
+        nearest, b = next_obstacle(i, obs, 0, params.obstacle_join)
+        while nearest >= 0:
             distance = obs.ranges[i, nearest]
             angle = obs.heading[i] + obs.beam_angles[nearest]
             away_x, away_y = -math.cos(angle), -math.sin(angle)
@@ -162,6 +142,7 @@ def vasarhelyi_kernel(obs, params, memory, out):
                             (params.a_shill, params.p_shill), 0.0, 1.0)  # fmt: skip
             total_x += fx
             total_y += fy
+            nearest, b = next_obstacle(i, obs, b, params.obstacle_join)
         # robotsim's normalization (CutOffMode false): the sum gives the direction, the
         # self-propulsion the speed (here the slot tracker's, so that a drone can hold its slot)
         speed = math.sqrt(total_x * total_x + total_y * total_y)
