@@ -46,7 +46,7 @@ from pydantic import Field
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import on_a_heard_drone
 from swarmnav.controllers.orca_core import linear_program2, linear_program3, new_lines
-from swarmnav.controllers.slots import slot_or_destination
+from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
 
 
 class CbfParams(ControllerParams):
@@ -178,16 +178,9 @@ def barrier_params(safety_params: dict | None = None):
     return Cbf.ParamsTuple(**{k: float(v) for k, v in values.items()})
 
 
-class Cbf(CompiledController):
+class Cbf(HeardSlotFollower, CompiledController):
     """The slot tracker's command through decentralized double-integrator barrier certificates."""
 
     name = "cbf"
     Params = CbfParams
     kernel = cbf_kernel
-
-    def new_memory(self, n_drones: int) -> np.ndarray:
-        return np.full((n_drones, 1), np.nan)  # the smoothed leader heading (slots.track_slot)
-
-    @property
-    def wanted_neighbours(self) -> int:
-        return int(self.params.max_neighbours)

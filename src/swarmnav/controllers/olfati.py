@@ -51,13 +51,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, next_obstacle, unit
-from swarmnav.controllers.slots import track_slot
+from swarmnav.controllers.common import next_obstacle
+from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination, track_slot
 
 
 class OlfatiParams(ControllerParams):
@@ -198,20 +197,15 @@ def beta_term(i, obs, params, d_prime):
 def gamma_term(i, obs, params, estimate):
     """The navigational feedback toward the γ-agent: the slot (following) or the destination.
     Returns (ux, uy, following)."""
-    config = obs.config
     px, py = obs.position[i, 0], obs.position[i, 1]
     vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
     if obs.leader_visible[i]:
         slot = track_slot(i, obs, estimate, params)
         qx, qy, rx, ry = slot.slot_x, slot.slot_y, slot.leader_vx, slot.leader_vy
         following = True
-    else:
+    else:  # the destination, and the shared tracker's velocity to it
         qx, qy = obs.destination[i, 0], obs.destination[i, 1]
-        dx, dy = qx - px, qy - py
-        speed = approach_speed(math.sqrt(dx * dx + dy * dy), config.cruise_speed, config.max_accel, 0.5)
-        ux, uy = unit(dx, dy)
-        rx, ry = speed * ux, speed * uy
-        following = False
+        rx, ry, following = slot_or_destination(i, obs, estimate, params)
     zx, zy = px - qx, py - qy
     s = 1.0 / math.sqrt(1.0 + zx * zx + zy * zy)  # the vector σ1
     c1, c2 = params.c1_gamma, params.damping * math.sqrt(params.c1_gamma)
@@ -252,16 +246,9 @@ def olfati_kernel(obs, params, memory, out):
         out.following[i] = following
 
 
-class Olfati(CompiledController):
+class Olfati(HeardSlotFollower, CompiledController):
     """Olfati-Saber's flocking with obstacles (Algorithm 3), its γ-agent on the formation's slot."""
 
     name = "olfati"
     Params = OlfatiParams
     kernel = olfati_kernel
-
-    def new_memory(self, n_drones: int) -> np.ndarray:
-        return np.full((n_drones, 1), np.nan)  # the smoothed leader heading (slots.track_slot)
-
-    @property
-    def wanted_neighbours(self) -> int:
-        return int(self.params.max_neighbours)

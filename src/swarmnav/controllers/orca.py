@@ -44,7 +44,7 @@ from pydantic import Field
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import on_a_heard_drone
 from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_lines, new_velocity
-from swarmnav.controllers.slots import slot_or_destination
+from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
 from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaParams
 from swarmnav.sensors import hash_uniform
 
@@ -177,16 +177,9 @@ def orca_kernel(obs, params, memory, out):
         out.following[i] = following
 
 
-class Orca(CompiledController):
+class Orca(HeardSlotFollower, CompiledController):
     """ORCA (RVO2's law) over the neighbour channel and the range sensor, v_pref from the slot."""
 
     name = "orca"
     Params = OrcaControllerParams
     kernel = orca_kernel
-
-    def new_memory(self, n_drones: int) -> np.ndarray:
-        return np.full((n_drones, 1), np.nan)  # the smoothed leader heading (slots.track_slot)
-
-    @property
-    def wanted_neighbours(self) -> int:
-        return int(self.params.max_neighbours)

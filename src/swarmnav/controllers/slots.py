@@ -150,3 +150,18 @@ def slot_or_destination(i, obs, estimate, params):
 def no_leader_heading(n_drones: int) -> np.ndarray:
     """Smoothed leader headings before the first step: none yet (nan)."""
     return np.full(n_drones, np.nan)
+
+
+class HeardSlotFollower:
+    """What the baselines that fly the slot tracker and hear their ``max_neighbours`` nearest
+    (orca, cbf, olfati, vasarhelyi) share as controllers: a drone's memory is its smoothed
+    estimate of its leader's heading, an ``(N, 1)`` array for :func:`track_slot`, and the channel
+    is asked for ``params.max_neighbours``. Mixed in before
+    :class:`~swarmnav.controllers.base.CompiledController`."""
+
+    def new_memory(self, n_drones: int) -> np.ndarray:
+        return no_leader_heading(n_drones).reshape(n_drones, 1)
+
+    @property
+    def wanted_neighbours(self) -> int:
+        return int(self.params.max_neighbours)  # type: ignore[attr-defined]

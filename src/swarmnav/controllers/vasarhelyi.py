@@ -39,13 +39,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.common import next_obstacle
-from swarmnav.controllers.slots import slot_or_destination
+from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
 
 
 class VasarhelyiParams(ControllerParams):
@@ -159,16 +158,9 @@ def vasarhelyi_kernel(obs, params, memory, out):
         out.following[i] = following
 
 
-class Vasarhelyi(CompiledController):
+class Vasarhelyi(HeardSlotFollower, CompiledController):
     """robotsim's optimized flocking, self-propelled toward the formation's slot."""
 
     name = "vasarhelyi"
     Params = VasarhelyiParams
     kernel = vasarhelyi_kernel
-
-    def new_memory(self, n_drones: int) -> np.ndarray:
-        return np.full((n_drones, 1), np.nan)  # the smoothed leader heading (slots.track_slot)
-
-    @property
-    def wanted_neighbours(self) -> int:
-        return int(self.params.max_neighbours)
