@@ -85,6 +85,7 @@ from swarmnav.controllers.edges import (
     new_cones,
     new_groups,
     pass_headings,
+    unmark_near,
 )
 from swarmnav.controllers.slots import head_for, keep_off_leader, no_leader_heading, slot_behind, track_slot
 from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, keep_off_tracks, new_tracks, track_movers
@@ -601,9 +602,7 @@ def mask_formation_mates(s, obs, params, W):
     last drones switch modes every step in open air (issue 19)."""
     i = s.i
     config = obs.config
-    r = obs.ranges[i]
     reach = config.width / 2.0 + params.leader_mask
-    ch, sh = math.cos(s.heading), math.sin(s.heading)
     for k in range(obs.neighbour_count[i]):
         qx, qy = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
         ux, uy = obs.neighbour_velocity[i, k, 0], obs.neighbour_velocity[i, k, 1]
@@ -612,12 +611,7 @@ def mask_formation_mates(s, obs, params, W):
             continue
         if -(qx * ux + qy * uy) / d > params.mate_closing:
             continue
-        for b in range(r.shape[0]):
-            if W.valid[b]:
-                hx = r[b] * (W.directions[0, b] * ch - W.directions[1, b] * sh) - qx
-                hy = r[b] * (W.directions[1, b] * ch + W.directions[0, b] * sh) - qy
-                if hx * hx + hy * hy < reach * reach:
-                    W.valid[b] = False
+        unmark_near(obs.ranges[i], W.directions, s.heading, qx, qy, reach, W.valid)
 
 
 @borrowing_inline

@@ -248,14 +248,23 @@ def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
     """Mark every return as usable except those within ``reach`` of the tracked leader (at
     ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid.
     ``directions`` are the beams' (cos, sin) relative to the heading, (2, beams)."""
+    for b in range(r.shape[0]):
+        valid[b] = r[b] < np.inf
+    if leader_visible:
+        unmark_near(r, directions, heading, lx, ly, reach, valid)
+
+
+@borrowing
+def unmark_near(r, directions, heading, x, y, reach, valid):
+    """Unmark (in ``valid``) every usable return within ``reach`` of ``(x, y)``, relative to the
+    drone: the returns on a body the drone knows of (its leader, a formation mate it hears)."""
     ch = math.cos(heading)
     sh = math.sin(heading)
     for b in range(r.shape[0]):
-        valid[b] = r[b] < np.inf
-        if valid[b] and leader_visible:
+        if valid[b]:
             # the hit in the world frame: the beam's direction turned by the heading
-            hx = r[b] * (directions[0, b] * ch - directions[1, b] * sh) - lx
-            hy = r[b] * (directions[1, b] * ch + directions[0, b] * sh) - ly
+            hx = r[b] * (directions[0, b] * ch - directions[1, b] * sh) - x
+            hy = r[b] * (directions[1, b] * ch + directions[0, b] * sh) - y
             if hx * hx + hy * hy < reach * reach:
                 valid[b] = False
 
