@@ -362,9 +362,8 @@ class Simulation:
             "decision_us_p99": float(np.percentile(decisions, 99)) if decisions.size else None,
         }
         metrics.update(finalize(state.metrics, scn.dt, scn.formation.spacing, swarm.path_length, swarm.energy))
-        if state.metrics.squads.shape[0] > 1:
-            metrics.update(squad_metrics(state.metrics, scn.dt, metrics["per_drone"], live, swarm.arrival_step,
-                                         swarm.arrived))  # fmt: skip
+        metrics.update(squad_metrics(state.metrics, scn.dt, metrics["per_drone"], live, swarm.arrival_step,
+                                     swarm.arrived))  # fmt: skip
         if error is not None:
             metrics["error"] = error
         return metrics

@@ -132,8 +132,9 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
                 scalars[UNRECOVERED] = 0
         else:
             scalars[RECOVERY_STREAK] = -1
-    if acc.squads.shape[0] > 1:
-        accumulate_squads(k, dt, active, metric_leader, tolerance, acc, error)
+    with_squads = acc.squads.shape[0] > 1
+    if with_squads:
+        accumulate_squads(k, dt, tolerance, acc, error)
     if not any_follower:
         return
     formed = scalars[FORMATION_STEP] >= 0
@@ -143,7 +144,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
             return
         if scalars[STREAK_START] < 0:
             scalars[STREAK_START] = k
-            for i in range(n if acc.squads.shape[0] == 1 else 0):  # squads: accumulate_squads' own
+            for i in range(0 if with_squads else n):  # squads: accumulate_squads' own
                 for column in range(A_SUM, A_MARK + 1):
                     per_drone[i, column] = 0.0
             scalars[KEPT] = 0
@@ -153,7 +154,7 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
     scalars[WINDOW] += 1
     if all_in:
         scalars[KEPT] += 1
-    if acc.squads.shape[0] > 1:
+    if with_squads:
         return  # each drone's after-formation columns count from its squad's formation
     for i in range(n):
         e = error[i]
@@ -179,7 +180,7 @@ def note_stall(i, short_of_goal, velocity, per_drone):
 
 
 @njit(cache=True, inline="always")
-def accumulate_squads(k, dt, active, metric_leader, tolerance, acc, error):
+def accumulate_squads(k, dt, tolerance, acc, error):
     """:func:`accumulate`'s formation measures per squad, from this step's distance errors
     ``error`` (nan: not a follower); each drone's after-formation columns count from its own
     squad's streak (column ``A_MARK`` notes which streak they hold, so that a new streak resets
@@ -282,9 +283,12 @@ def _mean(values: list) -> float | None:
 def squad_metrics(acc: Accumulators, dt: float, per_drone: dict, live: np.ndarray, arrival_step: np.ndarray,
                   arrived: np.ndarray) -> dict:  # fmt: skip
     """``squads`` (one entry per squad, keyed ``"1"``…) and ``squad_summary`` of ``metrics.json``
-    for a run of more than one squad, from the accumulators and the finalised ``per_drone``
-    entries; ``live``, ``arrival_step`` and ``arrived`` per drone. A squad's σ1 and σ2 are the
-    means over its followers; it has arrived when every live drone of it has."""
+    for a run of more than one squad (nothing for one squad), from the accumulators and the
+    finalised ``per_drone`` entries; ``live``, ``arrival_step`` and ``arrived`` per drone. A
+    squad's σ1 and σ2 are the means over its followers; it has arrived when every live drone of it
+    has."""
+    if acc.squads.shape[0] <= 1:
+        return {}
     squads = {}
     for s in range(acc.squads.shape[0]):
         members = np.flatnonzero(acc.squad == s)

@@ -163,8 +163,7 @@ def score_trajectory(
         swarm = _positions_only(pos, leader, (pos - positions[k - 1]) / dt)  # the velocity over the step
         accumulate(k, dt, swarm, present, formation, acc, summary, error)
     metrics = finalize(acc, dt, spacing, path, np.zeros(n))
-    if acc.squads.shape[0] > 1:
-        metrics.update(squad_metrics(acc, dt, metrics["per_drone"], present, np.zeros(n, np.int64), ~present))
+    metrics.update(squad_metrics(acc, dt, metrics["per_drone"], present, np.zeros(n, np.int64), ~present))
     return metrics
 
 
