@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from swarmnav.geometry import borrowing, norm
+from swarmnav.geometry import borrowing, borrowing_inline, norm
 from swarmnav.records import Cones, Groups
 
 
@@ -254,7 +254,9 @@ def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
         unmark_near(r, directions, heading, lx, ly, reach, valid)
 
 
-@borrowing
+# Inlined: called as a function from mask_leader, every drone's every step, it cost coaware 3 % of
+# paper's steps/s (benchmarks/ab.py, 3 rounds)
+@borrowing_inline
 def unmark_near(r, directions, heading, x, y, reach, valid):
     """Unmark (in ``valid``) every usable return within ``reach`` of ``(x, y)``, relative to the
     drone: the returns on a body the drone knows of (its leader, a formation mate it hears)."""
