@@ -254,8 +254,9 @@ def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
         unmark_near(r, directions, heading, lx, ly, reach, valid)
 
 
-# Inlined: called as a function from mask_leader, every drone's every step, it cost coaware 3 % of
-# paper's steps/s (benchmarks/ab.py, 3 rounds)
+# Inlined: mask_leader runs for every drone every step. As a call, coaware ran at 0.973 (paper)
+# and 0.968 (fleet of 1,000) of the code before it; inlined, at 0.986 and 0.993
+# (benchmarks/ab.py, 3 alternating rounds)
 @borrowing_inline
 def unmark_near(r, directions, heading, x, y, reach, valid):
     """Unmark (in ``valid``) every usable return within ``reach`` of ``(x, y)``, relative to the
