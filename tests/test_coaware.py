@@ -9,7 +9,7 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
-from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles
+from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
 from swarmnav.geometry import beam_directions
 from swarmnav.records import Aim, Groups, Scan
 from swarmnav.sensors import beam_angles
@@ -412,3 +412,55 @@ def test_a_heard_drone_the_scan_misses_is_kept_off():
     assert v[0] == pytest.approx(math.sqrt(2 * 0.5 * 4.0 * (6.0 - 3.0)))
     v, _, _ = decide(Coaware(keep_off_heard=False), obs)
     assert v[0] > 7.0
+
+
+# --- turning within reach: the arc a turn flies ---------------------------------------------
+
+
+def test_turn_clearance_follows_the_arc_then_the_stopping_distance():
+    beams = beam_angles(31, 180.0)
+    directions = beam_directions(beams)
+    rate = math.radians(90.0)  # 8 m/s: an arc of radius 8 / (pi / 2) = 5.09 m
+    radius = 8.0 / rate
+
+    def one_return(x, y):
+        r = np.full(31, np.inf)
+        b = int(np.argmin(np.abs(beams - math.atan2(y, x))))
+        r[b] = math.hypot(x, y) / math.cos(beams[b] - math.atan2(y, x))  # on beam b, as far ahead
+        return r, r[b] * directions[0, b], r[b] * directions[1, b]
+
+    # a return on the quarter circle a left turn of 90° flies: the path touches it
+    r, px, py = one_return(radius * math.sin(math.radians(42)), radius * (1 - math.cos(math.radians(42))))
+    expected = abs(math.hypot(px, py - radius) - radius)
+    assert turn_clearance(r, directions, math.pi / 2, 8.0, rate, 8.0) == pytest.approx(expected)
+    assert expected < 0.5
+    # flying straight on for the stopping distance passes it at its sideways offset
+    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0) == pytest.approx(py)
+    # turning the other way passes farther still
+    assert turn_clearance(r, directions, -math.pi / 2, 8.0, rate, 8.0) > py
+    # a return 20 m dead ahead: straight on for 8 m ends 12 m short of it
+    r, px, _ = one_return(20.0, 0.0)
+    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0) == pytest.approx(px - 8.0)
+    assert turn_clearance(np.full(31, np.inf), directions, 1.0, 8.0, rate, 8.0) == np.inf
+
+
+def front_crossing_scene(**params):
+    """A drone at (100, 100) flying east at 8 m/s, its destination behind an obstacle 5.5 m away
+    at 35° to its left whose cone ([-9°, 80°]) just covers its heading: the side of least
+    deviation (its left) means turning 80° across the obstacle's front."""
+    centre = (100 + 9 * math.cos(math.radians(35)), 100 + 9 * math.sin(math.radians(35)))
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(*centre, 3.5)]))
+    destination = (100 + 300 * math.cos(math.radians(60)), 100 + 300 * math.sin(math.radians(60)))
+    obs = observation((100, 100), 0, destination, ranges, velocity=(8, 0))
+    v, mode, _ = decide(Coaware(**params), obs)
+    assert mode == "avoidance"
+    return course_of(v)
+
+
+def test_a_side_out_of_reach_of_the_turn_gives_way():
+    # the right side's edge is 9° away: the drone covers 0.8 m while it turns there
+    assert front_crossing_scene(turn_within_reach=False, turn_guard=False) > 75.0  # the paper: least deviation
+    assert front_crossing_scene() < 0.0  # the side the heading is already on
+    assert front_crossing_scene(turn_guard=False) < 0.0
+    # the guard alone: the left turn's arc runs into the obstacle, so a clear turn of the fan is taken
+    assert front_crossing_scene(turn_within_reach=False) < 0.0

@@ -543,6 +543,8 @@ class CoawareWorkspace(NamedTuple):
     joined: Cones  # the clusters' cones, those that overlap joined
     blobs: np.ndarray  # (2, MAX_BLOBS) float64, m: drone-sized returns (tracking.find_blobs)
     blob_taken: np.ndarray  # (MAX_BLOBS,) bool
+    still_returns: np.ndarray  # (B,) float64, m: the returns on no drone the drone hears, inf elsewhere
+    still_valid: np.ndarray  # (B,) bool
 
 
 class Slot(NamedTuple):

@@ -42,6 +42,10 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
 ``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
                            return in its way
+``turn_within_reach``      a side of an obstacle the drone cannot turn to before reaching it
+                           gives way to the side that needs less turning through it
+``turn_guard``             a turn whose arc passes too close to a return gives way to the
+                           nearest turn whose arc is clear
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
                            goal beyond it counts as blocked, and it is passed on the other side
@@ -85,6 +89,7 @@ from swarmnav.controllers.edges import (
     new_cones,
     new_groups,
     pass_headings,
+    turn_clearance,
     unmark_near,
 )
 from swarmnav.controllers.slots import head_for, keep_off_leader, no_leader_heading, slot_behind, track_slot
@@ -266,6 +271,18 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
+    turn_guard: bool = Field(
+        True,
+        description="in collision-aware formation and avoidance a turn whose arc (at the drone's speed and "
+        "max_turn_rate, then its stopping distance straight on) passes within f_s + d_u/2 of a return is not "
+        "made while flying straight on passes farther from every return",
+    )
+    turn_within_reach: bool = Field(
+        True,
+        description="Algorithm 4: a side of an obstacle whose heading the drone could not turn to before reaching it "
+        "(at its speed and max_turn_rate, sweeping through the obstacle) gives way to the side that needs less "
+        "turning through it; off: the side of least deviation, whatever the turn",
+    )
     remember_side: bool = Field(
         True,
         description="Algorithm 4 keeps the side it took round an obstacle (side_hysteresis, side_memory, "
@@ -380,6 +397,9 @@ class CoawareParams(ControllerParams):
 
 
 MAX_GROUPS = 64
+# guard_turn's fan of turns: every 15 degrees, to 165 either way
+GUARD_STEP = math.radians(15.0)
+GUARD_FAN = 11
 
 
 def _constraints(name: str) -> dict:
@@ -420,6 +440,8 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         cones(),
         np.empty((2, MAX_BLOBS)),
         np.empty(MAX_BLOBS, np.bool_),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
     )
 
 
@@ -443,6 +465,8 @@ def new_workspace(beam_angles):
         new_cones(MAX_GROUPS),
         np.empty((2, MAX_BLOBS)),
         np.empty(MAX_BLOBS, np.bool_),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
     )
 
 
@@ -516,6 +540,7 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         keep_off_heard(i, obs, params, out.velocity)
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        guard_turn(s, obs, W, params, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
     return mode, s.following
 
@@ -816,6 +841,8 @@ def choose_course(s, aim, commit, W, config, params, memory):
         taken = side if params.remember_side else 0.0
         side = least_deviation_side(aim.goal, left, right, taken, commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
+    if params.turn_within_reach:
+        side = side_within_turn(s, q, side, cones, config)
     if side != memory.side[i]:
         memory.side[i] = side
         memory.side_time[i] = s.t
@@ -960,6 +987,28 @@ def tangent_line_side(toward_destination, left, right, W, config):
 
 
 @borrowing_inline
+def side_within_turn(s, q, side, cones, config):
+    """The side of cone ``q`` the drone can still reach. Turning to a side sweeps the heading
+    through the part of the cone between the heading and that side's edge; the drone covers
+    ``speed × sweep / max_turn_rate`` meanwhile, and a side it cannot reach before the way to the
+    cone's nearest return (less f_s + d_u/2) is gone gives way to the side that sweeps less.
+    Crossing an obstacle's front at speed is how followers in avoidance touched obstacles in the
+    1,000-drone fleets: the cone widened past the heading 5 m out and the side of least deviation
+    from the slot lay 100° the other way (issue 19)."""
+    if side == 0.0:
+        return side
+    sweep_left = max(0.0, cones.left[q])
+    sweep_right = max(0.0, -cones.right[q])
+    sweep, other_sweep = (sweep_left, sweep_right) if side == LEFT else (sweep_right, sweep_left)
+    if sweep <= other_sweep:
+        return side
+    margin = config.safe_distance + config.width / 2.0
+    if norm(s.vx, s.vy) * sweep / config.max_turn_rate < cones.near[q] - margin:
+        return side
+    return RIGHT if side == LEFT else LEFT
+
+
+@borrowing_inline
 def runs_out_of_view_on_one_side(q, W):
     """Whether joined cone ``q``'s obstacle reaches the edge of the field of view on one side only."""
     return (W.joined.last[q] == W.beam_angles.shape[0] - 1) != (W.joined.first[q] == 0)
@@ -998,6 +1047,60 @@ def course_horizon(s, config, params):
     if not s.following or not params.slot_horizon:
         return np.inf
     return norm(s.slot.target_x - s.x, s.slot.target_y - s.y) + config.collision_radius
+
+
+@borrowing_inline
+def guard_turn(s, obs, W, params, out_velocity):
+    """Turn only along a path that stays f_s + d_u/2 clear of every obstacle. A drone turns at
+    ``max_turn_rate`` along an arc of radius speed / turn rate and cannot brake faster than
+    ``max_accel``: a course across an obstacle's front chosen 5 m from it at 8 m/s sweeps the
+    drone into it, whatever speed is then commanded (issue 19). When the commanded turn's path
+    (the arc, then the stopping distance straight on) is not clear, the command takes the
+    nearest turn of a fan (every ``GUARD_STEP``) whose path is; if none is, it is left alone.
+
+    Only returns on no drone it hears count (:func:`still_returns`): a drone flying alongside
+    moves with the turning one, so its return now is not where the arc meets it, and two drones
+    side by side that each refused to turn toward the other flew off the arena together. The
+    keep-offs are what keeps drones apart. Off without ``turn_guard``."""
+    if not params.turn_guard:
+        return
+    i = s.i
+    config = obs.config
+    command = norm(out_velocity[i, 0], out_velocity[i, 1])
+    if command < 1e-12:
+        return
+    turn = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
+    speed = norm(s.vx, s.vy)
+    stop = speed * speed / (2.0 * config.max_accel)
+    margin = config.safe_distance + config.width / 2.0
+    rate = config.max_turn_rate
+    rr = still_returns(s, obs, params, W)
+    if turn_clearance(rr, W.directions, turn, speed, rate, stop) >= margin:
+        return
+    best, best_off = turn, np.inf
+    for k in range(-GUARD_FAN, GUARD_FAN + 1):
+        candidate = k * GUARD_STEP
+        off = abs(wrap_angle(candidate - turn))
+        if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop) >= margin:
+            best, best_off = candidate, off
+    out_velocity[i, 0] = command * math.cos(s.heading + best)
+    out_velocity[i, 1] = command * math.sin(s.heading + best)
+
+
+@borrowing_inline
+def still_returns(s, obs, params, W):
+    """The drone's usable returns (``W.valid``: not its leader) less those on the body of any
+    drone it hears, in ``W.still_returns``, which it returns."""
+    i = s.i
+    r = obs.ranges[i]
+    for b in range(r.shape[0]):
+        W.still_valid[b] = W.valid[b]
+    reach = obs.config.width / 2.0 + params.leader_mask
+    for k in range(obs.neighbour_count[i]):
+        unmark_near(r, W.directions, s.heading, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                    reach, W.still_valid)  # fmt: skip
+    usable_returns(r, W.still_valid, np.inf, W.still_returns, W.still_valid)
+    return W.still_returns
 
 
 @borrowing_inline
@@ -1126,6 +1229,8 @@ LITERAL = {
     "avoid_toward_slot": False,
     "slot_horizon": False,
     "stopping_limit": False,
+    "turn_within_reach": False,
+    "turn_guard": False,
     "remember_side": False,
     "out_of_view_rules": False,
     "back_away_when_surrounded": False,

@@ -244,6 +244,42 @@ def free_way(r, directions, course, half_width):
 
 
 @borrowing
+def turn_clearance(r, directions, turn, speed, turn_rate, stop):
+    """The least distance from the returns ``r`` (inf: none) to the path of a drone that turns by
+    ``turn`` rad at ``speed`` and ``turn_rate`` (an arc of radius speed / turn_rate, in the frame
+    of its heading) and then flies straight on for ``stop`` m; inf if there is no return.
+    ``directions`` are the beams' (cos, sin) relative to the heading, (2, beams)."""
+    sign = 1.0 if turn >= 0.0 else -1.0
+    sweep = abs(turn)
+    radius = speed / turn_rate
+    # the arc's centre, and where it ends: the start of the straight stretch
+    cy = sign * radius
+    ex = radius * math.sin(sweep)
+    ey = sign * radius * (1.0 - math.cos(sweep))
+    ux = math.cos(turn)
+    uy = math.sin(turn)
+    best = np.inf
+    for b in range(r.shape[0]):
+        if r[b] == np.inf:
+            continue
+        px = r[b] * directions[0, b]
+        py = r[b] * directions[1, b]
+        # the arc: the point's angle about the centre, counted from the drone along the turn
+        around = sign * (math.atan2(py - cy, px) + sign * 0.5 * math.pi)
+        if around < -math.pi:
+            around += 2.0 * math.pi
+        if 0.0 <= around <= sweep:
+            d = abs(math.hypot(px, py - cy) - radius)
+        else:
+            d = min(math.hypot(px, py), math.hypot(px - ex, py - ey))
+        # the straight stretch after it
+        along = min(stop, max(0.0, (px - ex) * ux + (py - ey) * uy))
+        d = min(d, math.hypot(px - ex - along * ux, py - ey - along * uy))
+        best = min(best, d)
+    return best
+
+
+@borrowing
 def mask_leader(r, directions, heading, leader_visible, lx, ly, reach, valid):
     """Mark every return as usable except those within ``reach`` of the tracked leader (at
     ``lx, ly`` relative to the drone): the drone it follows is not an obstacle to avoid.
