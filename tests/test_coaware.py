@@ -432,16 +432,18 @@ def test_turn_clearance_follows_the_arc_then_the_stopping_distance():
     # a return on the quarter circle a left turn of 90° flies: the path touches it
     r, px, py = one_return(radius * math.sin(math.radians(42)), radius * (1 - math.cos(math.radians(42))))
     expected = abs(math.hypot(px, py - radius) - radius)
-    assert turn_clearance(r, directions, math.pi / 2, 8.0, rate, 8.0) == pytest.approx(expected)
+    assert turn_clearance(r, directions, math.pi / 2, 8.0, rate, 8.0, np.inf) == pytest.approx(expected)
     assert expected < 0.5
     # flying straight on for the stopping distance passes it at its sideways offset
-    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0) == pytest.approx(py)
+    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0, np.inf) == pytest.approx(py)
     # turning the other way passes farther still
-    assert turn_clearance(r, directions, -math.pi / 2, 8.0, rate, 8.0) > py
+    assert turn_clearance(r, directions, -math.pi / 2, 8.0, rate, 8.0, np.inf) > py
     # a return 20 m dead ahead: straight on for 8 m ends 12 m short of it
     r, px, _ = one_return(20.0, 0.0)
-    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0) == pytest.approx(px - 8.0)
-    assert turn_clearance(np.full(31, np.inf), directions, 1.0, 8.0, rate, 8.0) == np.inf
+    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0, np.inf) == pytest.approx(px - 8.0)
+    assert turn_clearance(np.full(31, np.inf), directions, 1.0, 8.0, rate, 8.0, np.inf) == np.inf
+    # returns farther than `within` from the whole path are not measured
+    assert turn_clearance(r, directions, 0.0, 8.0, rate, 8.0, 2.25) == np.inf
 
 
 def front_crossing_scene(**params):
@@ -457,10 +459,9 @@ def front_crossing_scene(**params):
     return course_of(v)
 
 
-def test_a_side_out_of_reach_of_the_turn_gives_way():
-    # the right side's edge is 9° away: the drone covers 0.8 m while it turns there
-    assert front_crossing_scene(turn_within_reach=False, turn_guard=False) > 75.0  # the paper: least deviation
-    assert front_crossing_scene() < 0.0  # the side the heading is already on
-    assert front_crossing_scene(turn_guard=False) < 0.0
-    # the guard alone: the left turn's arc runs into the obstacle, so a clear turn of the fan is taken
-    assert front_crossing_scene(turn_within_reach=False) < 0.0
+def test_no_turn_across_an_obstacle_s_front_at_speed():
+    # the paper: the side of least deviation, 80° to the left, across the obstacle's front
+    assert front_crossing_scene(turn_guard=False) > 75.0
+    # every left turn's arc (radius 5.1 m at 8 m/s), or the 8 m of braking after it, runs into the
+    # obstacle: the nearest clear turn of the fan is to the right
+    assert front_crossing_scene() < 0.0

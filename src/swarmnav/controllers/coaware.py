@@ -42,8 +42,6 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
 ``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
                            return in its way
-``turn_within_reach``      a side of an obstacle the drone cannot turn to before reaching it
-                           gives way to the side that needs less turning through it
 ``turn_guard``             a turn whose arc passes too close to a return gives way to the
                            nearest turn whose arc is clear
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
@@ -276,12 +274,6 @@ class CoawareParams(ControllerParams):
         description="in collision-aware formation and avoidance a turn whose arc (at the drone's speed and "
         "max_turn_rate, then its stopping distance straight on) passes within f_s + d_u/2 of a return is not "
         "made while flying straight on passes farther from every return",
-    )
-    turn_within_reach: bool = Field(
-        True,
-        description="Algorithm 4: a side of an obstacle whose heading the drone could not turn to before reaching it "
-        "(at its speed and max_turn_rate, sweeping through the obstacle) gives way to the side that needs less "
-        "turning through it; off: the side of least deviation, whatever the turn",
     )
     remember_side: bool = Field(
         True,
@@ -841,8 +833,6 @@ def choose_course(s, aim, commit, W, config, params, memory):
         taken = side if params.remember_side else 0.0
         side = least_deviation_side(aim.goal, left, right, taken, commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
-    if params.turn_within_reach:
-        side = side_within_turn(s, q, side, cones, config)
     if side != memory.side[i]:
         memory.side[i] = side
         memory.side_time[i] = s.t
@@ -987,28 +977,6 @@ def tangent_line_side(toward_destination, left, right, W, config):
 
 
 @borrowing_inline
-def side_within_turn(s, q, side, cones, config):
-    """The side of cone ``q`` the drone can still reach. Turning to a side sweeps the heading
-    through the part of the cone between the heading and that side's edge; the drone covers
-    ``speed × sweep / max_turn_rate`` meanwhile, and a side it cannot reach before the way to the
-    cone's nearest return (less f_s + d_u/2) is gone gives way to the side that sweeps less.
-    Crossing an obstacle's front at speed is how followers in avoidance touched obstacles in the
-    1,000-drone fleets: the cone widened past the heading 5 m out and the side of least deviation
-    from the slot lay 100° the other way (issue 19)."""
-    if side == 0.0:
-        return side
-    sweep_left = max(0.0, cones.left[q])
-    sweep_right = max(0.0, -cones.right[q])
-    sweep, other_sweep = (sweep_left, sweep_right) if side == LEFT else (sweep_right, sweep_left)
-    if sweep <= other_sweep:
-        return side
-    margin = config.safe_distance + config.width / 2.0
-    if norm(s.vx, s.vy) * sweep / config.max_turn_rate < cones.near[q] - margin:
-        return side
-    return RIGHT if side == LEFT else LEFT
-
-
-@borrowing_inline
 def runs_out_of_view_on_one_side(q, W):
     """Whether joined cone ``q``'s obstacle reaches the edge of the field of view on one side only."""
     return (W.joined.last[q] == W.beam_angles.shape[0] - 1) != (W.joined.first[q] == 0)
@@ -1074,14 +1042,18 @@ def guard_turn(s, obs, W, params, out_velocity):
     stop = speed * speed / (2.0 * config.max_accel)
     margin = config.safe_distance + config.width / 2.0
     rate = config.max_turn_rate
+    # clear of every usable return is clear of the still ones: the common case, and cheaper
+    usable_returns(obs.ranges[i], W.valid, np.inf, W.still_returns, W.still_valid)
+    if turn_clearance(W.still_returns, W.directions, turn, speed, rate, stop, margin) >= margin:
+        return
     rr = still_returns(s, obs, params, W)
-    if turn_clearance(rr, W.directions, turn, speed, rate, stop) >= margin:
+    if turn_clearance(rr, W.directions, turn, speed, rate, stop, margin) >= margin:
         return
     best, best_off = turn, np.inf
     for k in range(-GUARD_FAN, GUARD_FAN + 1):
         candidate = k * GUARD_STEP
         off = abs(wrap_angle(candidate - turn))
-        if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop) >= margin:
+        if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin) >= margin:
             best, best_off = candidate, off
     out_velocity[i, 0] = command * math.cos(s.heading + best)
     out_velocity[i, 1] = command * math.sin(s.heading + best)
@@ -1229,7 +1201,6 @@ LITERAL = {
     "avoid_toward_slot": False,
     "slot_horizon": False,
     "stopping_limit": False,
-    "turn_within_reach": False,
     "turn_guard": False,
     "remember_side": False,
     "out_of_view_rules": False,

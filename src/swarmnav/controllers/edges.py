@@ -244,14 +244,18 @@ def free_way(r, directions, course, half_width):
 
 
 @borrowing
-def turn_clearance(r, directions, turn, speed, turn_rate, stop):
+def turn_clearance(r, directions, turn, speed, turn_rate, stop, within):
     """The least distance from the returns ``r`` (inf: none) to the path of a drone that turns by
     ``turn`` rad at ``speed`` and ``turn_rate`` (an arc of radius speed / turn_rate, in the frame
-    of its heading) and then flies straight on for ``stop`` m; inf if there is no return.
-    ``directions`` are the beams' (cos, sin) relative to the heading, (2, beams)."""
+    of its heading) and then flies straight on for ``stop`` m; inf if no return lies within
+    ``within`` of the path. ``directions`` are the beams' (cos, sin) relative to the heading,
+    (2, beams)."""
     sign = 1.0 if turn >= 0.0 else -1.0
     sweep = abs(turn)
     radius = speed / turn_rate
+    # every point of the path lies within the arc's length plus the straight stretch of the drone:
+    # returns beyond that and `within` are skipped unmeasured (most of a scan, for a short turn)
+    reach = radius * sweep + stop + within
     # the arc's centre, and where it ends: the start of the straight stretch
     cy = sign * radius
     ex = radius * math.sin(sweep)
@@ -260,7 +264,7 @@ def turn_clearance(r, directions, turn, speed, turn_rate, stop):
     uy = math.sin(turn)
     best = np.inf
     for b in range(r.shape[0]):
-        if r[b] == np.inf:
+        if r[b] == np.inf or r[b] > reach:
             continue
         px = r[b] * directions[0, b]
         py = r[b] * directions[1, b]
