@@ -465,3 +465,21 @@ def test_no_turn_across_an_obstacle_s_front_at_speed():
     # every left turn's arc (radius 5.1 m at 8 m/s), or the 8 m of braking after it, runs into the
     # obstacle: the nearest clear turn of the fan is to the right
     assert front_crossing_scene() < 0.0
+
+
+def test_a_drone_heard_alongside_does_not_stop_a_turn():
+    # a drone 4.2 m away at 45° to the left, flying with this one; the destination lies due north.
+    # A left turn at 8 m/s (radius 5.1 m) passes 1.4 m from where the other drone is now.
+    mate = (103.0, 103.0)
+    ranges = scan((100, 100), 0, obstacles_from(), others=[mate])
+
+    def course(neighbours):
+        obs = observation((100, 100), 0, (100, 400), ranges, velocity=(8, 0), neighbours=neighbours)
+        v, mode, _ = decide(Coaware(), obs)
+        assert mode == "avoidance"
+        return course_of(v)
+
+    # heard, it moves with the drone: its return now is not where the arc meets it
+    assert course([(mate, (8.0, 0.0))]) == pytest.approx(90.0)
+    # the same return unheard is a still body: the turn toward it is not taken
+    assert course([]) == pytest.approx(0.0, abs=1e-9)
