@@ -483,3 +483,26 @@ def test_a_drone_heard_alongside_does_not_stop_a_turn():
     assert course([(mate, (8.0, 0.0))]) == pytest.approx(90.0)
     # the same return unheard is a still body: the turn toward it is not taken
     assert course([]) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_turn_on_the_spot_goes_on_the_way_it_began():
+    # a drone at rest facing east, aware of an obstacle 30 m to its north-east, its destination
+    # almost straight behind it: first a little to the left of behind, then a little to the right
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(121, 121, 3)]))
+
+    def turns(**params):
+        controller = Coaware(**params)
+        out = []
+        for t, side in ((0.0, 1.0), (0.05, -1.0)):
+            obs = observation((100, 100), 0, (-200, 100 + 10 * side), ranges, t=t)
+            if t == 0.0:
+                controller.reset(1, obs.config)
+            commands = controller.act(obs)
+            assert MODES[int(commands.mode[0])] == "collision_aware"
+            out.append(course_of(commands.velocity[0]))
+        return out
+
+    first, second = turns()
+    assert first > 90.0 and second > 90.0  # both left: the turn began that way
+    first, second = turns(turn_one_way=False)
+    assert first > 90.0 and second < -90.0  # without it, the turn flips with the command

@@ -619,6 +619,7 @@ class CoawareMemory(NamedTuple):
     mover_beam: np.ndarray  # (N,) float64: the beam of the most urgent mover's predicted return (-1: none)
     mover_side: np.ndarray  # (N,) float64: the side to pass that mover on
     tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
+    turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
 
 
 class ForcefieldMemory(NamedTuple):

@@ -42,6 +42,7 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
 ``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
                            return in its way
+``turn_one_way``           a turn on the spot goes on the way it began
 ``turn_guard``             a turn whose arc passes too close to a return gives way to the
                            nearest turn whose arc is clear
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
@@ -269,11 +270,17 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
+    turn_one_way: bool = Field(
+        True,
+        description="a drone turning on the spot (slower than min_speed, its command more than 90 degrees off its "
+        "heading) keeps turning the way it started until the command is within 90 degrees of its heading",
+    )
     turn_guard: bool = Field(
         True,
         description="in collision-aware formation and avoidance a turn whose arc (at the drone's speed and "
-        "max_turn_rate, then its stopping distance straight on) passes within f_s + d_u/2 of a return is not "
-        "made while flying straight on passes farther from every return",
+        "max_turn_rate, then its stopping distance straight on) passes within f_s + d_u/2 of a return on no drone "
+        "it hears gives way to the nearest turn of a 15-degree fan whose arc is clear (none clear: the command "
+        "stands)",
     )
     remember_side: bool = Field(
         True,
@@ -532,6 +539,7 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         keep_off_heard(i, obs, params, out.velocity)
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        turn_one_way(s, params, memory, out.velocity)
         guard_turn(s, obs, W, params, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
     return mode, s.following
@@ -1018,6 +1026,36 @@ def course_horizon(s, config, params):
 
 
 @borrowing_inline
+def turn_one_way(s, params, memory, out_velocity):
+    """A command more than 90° off the heading makes the drone stop and turn on the spot (a drone
+    flies only the part of its command along its heading, drones.py). Such a turn goes on the way
+    the last one went: a drone whose course flipped between the two sides of it at every step
+    turned back and forth by one step and stood still for 570 s (a stress world, issue 19). A
+    command within 90° of the heading, or a speed above ``min_speed``, ends the turn: two drones
+    side by side that each kept to the way they began a turn at 7 m/s turned into each other.
+    Off without ``turn_one_way``."""
+    if not params.turn_one_way:
+        return
+    i = s.i
+    command = norm(out_velocity[i, 0], out_velocity[i, 1])
+    if command < 1e-12:
+        return
+    turn = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
+    # only on the spot: at speed the heading sweeps an arc, and the turn guard watches that
+    if abs(turn) <= 0.5 * math.pi or norm(s.vx, s.vy) > params.min_speed:
+        memory.turn_sign[i] = 0.0
+        return
+    way = 1.0 if turn > 0.0 else -1.0
+    if memory.turn_sign[i] == 0.0 or memory.turn_sign[i] == way:
+        memory.turn_sign[i] = way
+        return
+    # the other way round: as far as the drone turns that way, short of the half turn
+    angle = s.heading + memory.turn_sign[i] * (math.pi - 1e-3)
+    out_velocity[i, 0] = command * math.cos(angle)
+    out_velocity[i, 1] = command * math.sin(angle)
+
+
+@borrowing_inline
 def guard_turn(s, obs, W, params, out_velocity):
     """Turn only along a path that stays f_s + d_u/2 clear of every obstacle. A drone turns at
     ``max_turn_rate`` along an arc of radius speed / turn rate and cannot brake faster than
@@ -1188,6 +1226,7 @@ class Coaware(CompiledController):
             mover_beam=np.zeros(n_drones),
             mover_side=np.zeros(n_drones),
             tracks=new_tracks(n_drones),
+            turn_sign=np.zeros(n_drones),
         )
 
 
@@ -1201,6 +1240,7 @@ LITERAL = {
     "avoid_toward_slot": False,
     "slot_horizon": False,
     "stopping_limit": False,
+    "turn_one_way": False,
     "turn_guard": False,
     "remember_side": False,
     "out_of_view_rules": False,
