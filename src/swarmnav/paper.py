@@ -45,7 +45,6 @@ EXTRAS = {
     "merge_unseen_gaps": "a gap whose edges were not seen to end is closed",
     "track_movers": "other drones tracked and avoided where they will be",
     "keep_off_tracks": "the speed of approach to tracked drones capped",
-    "turn_one_way": "a turn on the spot goes on the way it began",
     "turn_guard": "no turn whose arc passes too close to a return while another turn is clear",
 }
 

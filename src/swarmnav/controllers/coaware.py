@@ -42,7 +42,6 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
 ``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
                            return in its way
-``turn_one_way``           a turn on the spot goes on the way it began
 ``turn_guard``             a turn whose arc passes too close to a return gives way to the
                            nearest turn whose arc is clear
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
@@ -271,9 +270,11 @@ class CoawareParams(ControllerParams):
         description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
     turn_one_way: bool = Field(
-        True,
+        False,
         description="a drone turning on the spot (slower than min_speed, its command more than 90 degrees off its "
-        "heading) keeps turning the way it started until the command is within 90 degrees of its heading",
+        "heading) keeps turning the way it started until the command is within 90 degrees of its heading. Off by "
+        "default: it ends the stress worlds' deadlocks, but the 10,000-drone fleets had more drone contacts with it "
+        "(docs/method.md)",
     )
     turn_guard: bool = Field(
         True,
@@ -1240,7 +1241,6 @@ LITERAL = {
     "avoid_toward_slot": False,
     "slot_horizon": False,
     "stopping_limit": False,
-    "turn_one_way": False,
     "turn_guard": False,
     "remember_side": False,
     "out_of_view_rules": False,
