@@ -1027,6 +1027,23 @@ def course_horizon(s, config, params):
 
 
 @borrowing_inline
+def commanded_turn(s, out_velocity):
+    """Drone ``s.i``'s commanded speed and the direction of its command relative to its heading
+    (rad, in [-pi, pi)): what the last rules of Algorithm 1 (turn_one_way, guard_turn, the
+    stopping limit) read before they change the command."""
+    i = s.i
+    speed = norm(out_velocity[i, 0], out_velocity[i, 1])
+    return speed, wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
+
+
+@borrowing_inline
+def command_toward(s, speed, turn, out_velocity):
+    """Command drone ``s.i`` to fly at ``speed`` along its heading turned by ``turn`` rad."""
+    out_velocity[s.i, 0] = speed * math.cos(s.heading + turn)
+    out_velocity[s.i, 1] = speed * math.sin(s.heading + turn)
+
+
+@borrowing_inline
 def turn_one_way(s, params, memory, out_velocity):
     """A command more than 90° off the heading makes the drone stop and turn on the spot (a drone
     flies only the part of its command along its heading, drones.py). Such a turn goes on the way
@@ -1038,10 +1055,9 @@ def turn_one_way(s, params, memory, out_velocity):
     if not params.turn_one_way:
         return
     i = s.i
-    command = norm(out_velocity[i, 0], out_velocity[i, 1])
+    command, turn = commanded_turn(s, out_velocity)
     if command < 1e-12:
         return
-    turn = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
     # only on the spot: at speed the heading sweeps an arc, and the turn guard watches that
     if abs(turn) <= 0.5 * math.pi or norm(s.vx, s.vy) > params.min_speed:
         memory.turn_sign[i] = 0.0
@@ -1051,9 +1067,7 @@ def turn_one_way(s, params, memory, out_velocity):
         memory.turn_sign[i] = way
         return
     # the other way round: as far as the drone turns that way, short of the half turn
-    angle = s.heading + memory.turn_sign[i] * (math.pi - 1e-3)
-    out_velocity[i, 0] = command * math.cos(angle)
-    out_velocity[i, 1] = command * math.sin(angle)
+    command_toward(s, command, memory.turn_sign[i] * (math.pi - 1e-3), out_velocity)
 
 
 @borrowing_inline
@@ -1073,10 +1087,9 @@ def guard_turn(s, obs, W, params, out_velocity):
         return
     i = s.i
     config = obs.config
-    command = norm(out_velocity[i, 0], out_velocity[i, 1])
+    command, turn = commanded_turn(s, out_velocity)
     if command < 1e-12:
         return
-    turn = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
     speed = norm(s.vx, s.vy)
     stop = speed * speed / (2.0 * config.max_accel)
     margin = config.safe_distance + config.width / 2.0
@@ -1094,8 +1107,7 @@ def guard_turn(s, obs, W, params, out_velocity):
         off = abs(wrap_angle(candidate - turn))
         if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin) >= margin:
             best, best_off = candidate, off
-    out_velocity[i, 0] = command * math.cos(s.heading + best)
-    out_velocity[i, 1] = command * math.sin(s.heading + best)
+    command_toward(s, command, best, out_velocity)
 
 
 @borrowing_inline
@@ -1125,10 +1137,9 @@ def limit_to_stopping_distance(s, W, config, params, out_velocity):
     if not params.stopping_limit:
         return
     i = s.i
-    speed = norm(out_velocity[i, 0], out_velocity[i, 1])
+    speed, direction = commanded_turn(s, out_velocity)
     if speed < 1e-12:
         return
-    direction = wrap_angle(math.atan2(out_velocity[i, 1], out_velocity[i, 0]) - s.heading)
     margin = config.safe_distance + config.width / 2.0
     half_width = margin + params.corridor_extra
     rr, directions = W.returns, W.directions
