@@ -269,9 +269,8 @@ def turn_clearance(r, directions, turn, speed, turn_rate, stop, within):
         px = r[b] * directions[0, b]
         py = r[b] * directions[1, b]
         # the arc: the point's angle about the centre, counted from the drone along the turn
+        # (in [-pi/2, 3 pi/2]: no wrapping needed, as a sweep is at most pi)
         around = sign * (math.atan2(py - cy, px) + sign * 0.5 * math.pi)
-        if around < -math.pi:
-            around += 2.0 * math.pi
         if 0.0 <= around <= sweep:
             d = abs(math.hypot(px, py - cy) - radius)
         else:
