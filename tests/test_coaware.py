@@ -9,7 +9,9 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
+from swarmnav.controllers.common import heard_clearance, keep_off_line, obey_in_turn, obey_together
 from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
+from swarmnav.controllers.orca_core import new_lines
 from swarmnav.geometry import beam_directions
 from swarmnav.records import Aim, Groups, Scan
 from swarmnav.sensors import beam_angles
@@ -506,3 +508,81 @@ def test_a_turn_on_the_spot_goes_on_the_way_it_began():
     assert first > 90.0 and second > 90.0  # both left: the turn began that way
     first, second = turns()  # off by default: the turn flips with the command
     assert first > 90.0 and second < -90.0
+
+
+# --- the keep-offs together, and turns clear of the drones heard ------------------------------
+
+
+def keep_off_scene():
+    """A still body 5 m ahead and one 5 m away at 120° to the left closing at 3 m/s, for a drone
+    at the origin asked for (8, 4) m/s: each cap alone (brake 2 m/s², gap 3 m)."""
+    lines = new_lines(4)
+    n = keep_off_line(lines, 0, 5.0, 0.0, 0.0, 0.0, 3.0, 2.0)
+    n = keep_off_line(lines, n, -2.5, 4.33, 1.5, -2.6, 3.0, 2.0)
+    bodies = [((5.0, 0.0), (0.0, 0.0)), ((-2.5, 4.33), (1.5, -2.6))]
+    return lines, n, bodies
+
+
+def excess_over_caps(v, bodies):
+    """How far the velocity v exceeds the worst of cap_approach's caps for these bodies (m/s)."""
+    worst = -np.inf
+    for (rx, ry), (ox, oy) in bodies:
+        d = math.hypot(rx, ry)
+        closing = ((v[0] - ox) * rx + (v[1] - oy) * ry) / d
+        worst = max(worst, closing - math.sqrt(2 * 2.0 * (d - 3.0)))
+    return worst
+
+
+def test_one_cap_after_another_can_undo_the_first_and_together_they_hold():
+    lines, n, bodies = keep_off_scene()
+    in_turn = np.array([[8.0, 4.0]])
+    obey_in_turn(lines, n, 0, in_turn)
+    assert excess_over_caps(in_turn[0], bodies) > 1.0  # the second cap pushed it back over the first
+    together = np.array([[8.0, 4.0]])
+    obey_together(lines, n, 14.0, np.empty(2), 0, together)
+    assert excess_over_caps(together[0], bodies) < 1e-9
+    # and it is the nearest such velocity: no point of a fine grid within both caps is nearer
+    grid = np.stack(np.meshgrid(np.linspace(-14, 14, 561), np.linspace(-14, 14, 561)), -1).reshape(-1, 2)
+    inside = [p for p in grid if excess_over_caps(p, bodies) <= 0.0]
+    nearest = min(math.hypot(p[0] - 8.0, p[1] - 4.0) for p in inside)
+    assert math.hypot(together[0, 0] - 8.0, together[0, 1] - 4.0) <= nearest + 1e-9
+
+
+def test_a_drone_heard_is_kept_off_by_the_keep_offs_together():
+    # the same two bodies heard on the channel: coaware's command satisfies both caps only jointly
+    position = np.array([100.0, 100.0])
+    obs = observation(tuple(position), 0, (300, 200), velocity=(0.0, 0.0),
+                      neighbours=[(tuple(position + r), v) for r, v in keep_off_scene()[2]])  # fmt: skip
+    v, _, _ = decide(Coaware(), obs)
+    assert excess_over_caps(v, keep_off_scene()[2]) < 1e-9
+
+
+def test_heard_clearance_follows_the_drone_s_turn():
+    # a drone at 8 m/s heading east turns at 90°/s along an arc of radius 5.1 m while braking;
+    # a still drone at (5, -5) lies on the right turn's arc
+    obs = observation((0, 0), 0, (0, -300), velocity=(8, 0), neighbours=[((5.0, -5.0), (0.0, 0.0))])
+    assert heard_clearance(0, obs, -math.pi / 2, 8.0, 50) < 1.0
+    assert heard_clearance(0, obs, math.pi / 2, 8.0, 50) > 6.0
+    # braking straight on (8 m at 4 m/s²) passes it 5 m away
+    assert heard_clearance(0, obs, 0.0, 0.0, 50) == pytest.approx(5.0, abs=0.05)
+    # a heard drone moving with it stays where it is relative to it when it flies straight on
+    obs = observation((0, 0), 0, (300, 0), velocity=(8, 0), neighbours=[((0.0, 4.0), (8.0, 0.0))])
+    assert heard_clearance(0, obs, 0.0, 8.0, 50) == pytest.approx(4.0)
+
+
+def heard_turn_scene(**params):
+    """A drone at (100, 100) flying east at 8 m/s, aware of an obstacle to its north-east, its
+    destination due south: its command turns it right, across a still drone 5.7 m away at -45°."""
+    other = (104.0, 96.0)
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
+    obs = observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
+    v, mode, _ = decide(Coaware(**params), obs)
+    assert mode == "collision_aware"
+    return v
+
+
+def test_a_turn_across_a_heard_drone_waits_while_the_drone_brakes():
+    v = heard_turn_scene(heard_turn_guard=False)
+    assert course_of(v) < -90.0  # the right turn, its arc through the other drone
+    v = heard_turn_scene()
+    assert np.all(v == 0.0)  # braking straight on, which passes 4 m from it

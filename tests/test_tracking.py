@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from swarmnav.controllers.coaware import Coaware, new_workspace
+from swarmnav.controllers.common import obey_in_turn
+from swarmnav.controllers.orca_core import new_lines
 from swarmnav.controllers.tracking import (
     LEFT,
     MAX_BLOBS,
@@ -146,6 +148,17 @@ def test_crossing_drones_widen_the_miss():
     assert side == LEFT
 
 
+def obey_tracks(tracker, params, command):
+    """The command [vx, vy] after keep_off_tracks' half-planes for the tracker's tracks (at step 9)."""
+    lines = new_lines(8)
+    at = situation((0.0, 0.0), 0.0, (0.0, 0.0), 9 * tracker.config.dt)
+    brake = params.brake_share * tracker.config.max_accel
+    n = keep_off_tracks(at, tracker.tracks, params, params.track_keepout, brake, lines, 0)
+    out = np.array([command], dtype=np.float64)
+    obey_in_turn(lines, n, 0, out)
+    return out
+
+
 def test_speed_toward_an_oncoming_drone_is_capped_by_both_speeds():
     # an oncoming drone 10 m ahead at 8 m/s: the drone, asked for 8 m/s toward it, is slowed so
     # that it could still stop leader_gap short of it; the stopping-distance rule alone, which
@@ -155,8 +168,7 @@ def test_speed_toward_an_oncoming_drone_is_capped_by_both_speeds():
         other = (18.0 - 8.0 * k * tracker.config.dt, 0.1)
         tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[other]), k)
     params = tracker.controller.kernel_params
-    command = np.array([[8.0, 0.0]])
-    keep_off_tracks(0, 0.0, 0.0, 9 * tracker.config.dt, tracker.tracks, tracker.config, params, command)
+    command = obey_tracks(tracker, params, [8.0, 0.0])
     d = 18.0 - 8.0 * 9 * tracker.config.dt
     brake = params.brake_share * tracker.config.max_accel
     static_limit = math.sqrt(2 * brake * (d - params.track_keepout))
@@ -169,7 +181,5 @@ def test_keeping_off_a_still_track_is_left_to_the_stopping_rule_if_asked(movers_
     tracker = Tracker(keep_off_movers_only=movers_only)
     for k in range(10):
         tracker.see(scan((0.0, 0.0), 0.0, obstacles_from(), others=[(6.0, 0.1)]), k)
-    command = np.array([[8.0, 0.0]])
-    keep_off_tracks(0, 0.0, 0.0, 9 * tracker.config.dt, tracker.tracks, tracker.config,
-                    tracker.controller.kernel_params, command)  # fmt: skip
+    command = obey_tracks(tracker, tracker.controller.kernel_params, [8.0, 0.0])
     assert (command[0, 0] == 8.0) == movers_only

@@ -545,6 +545,8 @@ class CoawareWorkspace(NamedTuple):
     blob_taken: np.ndarray  # (MAX_BLOBS,) bool
     still_returns: np.ndarray  # (B,) float64, m: the returns on no drone the drone hears, inf elsewhere
     still_valid: np.ndarray  # (B,) bool
+    keep_off: OrcaLines  # the keep-offs' half-planes of velocity (coaware.keep_off), KEEP_OFF_LINES at most
+    keep_off_result: np.ndarray  # (2,) float64, m/s: their linear program's answer
 
 
 class Slot(NamedTuple):

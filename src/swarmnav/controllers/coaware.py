@@ -77,7 +77,13 @@ from swarmnav.controllers.base import (
     CompiledController,
     ControllerParams,
 )
-from swarmnav.controllers.common import approach_speed, cap_approach
+from swarmnav.controllers.common import (
+    approach_speed,
+    heard_clearance,
+    keep_off_line,
+    obey_in_turn,
+    obey_together,
+)
 from swarmnav.controllers.edges import (
     detect_edges,
     free_way,
@@ -90,8 +96,9 @@ from swarmnav.controllers.edges import (
     turn_clearance,
     unmark_near,
 )
-from swarmnav.controllers.slots import head_for, keep_off_leader, no_leader_heading, slot_behind, track_slot
-from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, keep_off_tracks, new_tracks, track_movers
+from swarmnav.controllers.orca_core import new_lines
+from swarmnav.controllers.slots import head_for, no_leader_heading, slot_behind, track_slot
+from swarmnav.controllers.tracking import LEFT, MAX_BLOBS, RIGHT, TRACKS, keep_off_tracks, new_tracks, track_movers
 from swarmnav.geometry import (
     beam_directions,
     borrowing,
@@ -283,6 +290,24 @@ class CoawareParams(ControllerParams):
         "it hears gives way to the nearest turn of a 15-degree fan whose arc is clear (none clear: the command "
         "stands)",
     )
+    heard_turn_guard: bool = Field(
+        True,
+        description="at speed, a turn of more than 15 degrees whose path (flown as drones.py flies it, every drone "
+        "heard flying straight on) comes within track_keepout of a heard drone waits: the drone brakes straight on "
+        "first, if that keeps it farther from them and clear of every return",
+    )
+    keep_off_jointly: bool = Field(
+        True,
+        description="the keep-offs (leader_gap, keep_off_tracks, keep_off_heard) are one linear program: the "
+        "command nearest to the chosen one within every cap (RVO2's linearProgram2; none: the one exceeding them "
+        "least, linearProgram3). false: each cap in turn, and a later one can undo an earlier one",
+    )
+    squeeze_keepout: float = Field(
+        1.5,
+        ge=0,
+        description="keep_off_jointly: a drone slower than min_speed whose every way forward the keep-offs close "
+        "gets them again with each keep-out cut to this (centre to centre), m",
+    )
     remember_side: bool = Field(
         True,
         description="Algorithm 4 keeps the side it took round an obstacle (side_hysteresis, side_memory, "
@@ -400,6 +425,11 @@ MAX_GROUPS = 64
 # guard_turn's fan of turns: every 15 degrees, to 165 either way
 GUARD_STEP = math.radians(15.0)
 GUARD_FAN = 11
+# the keep-offs' half-planes: the leader, the tracks and at most 64 drones heard (sensors.neighbour)
+KEEP_OFF_LINES = 1 + TRACKS + 64
+# guard_turn_from_heard looks at most this far ahead (s), and brakes only if that keeps it this much farther (m)
+HEARD_HORIZON = 2.5
+HEARD_GAIN = 0.25
 
 
 def _constraints(name: str) -> dict:
@@ -442,6 +472,8 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
+        new_lines(KEEP_OFF_LINES),
+        np.empty(2),
     )
 
 
@@ -467,6 +499,8 @@ def new_workspace(beam_angles):
         np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
+        new_lines(KEEP_OFF_LINES),
+        np.empty(2),
     )
 
 
@@ -533,14 +567,11 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         else:
             lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
             mode = SELF_LEAD
-    if s.following:
-        keep_off_leader(i, s.leader_x, s.leader_y, s.slot, config, params, out.velocity)
-    keep_off_tracks(i, s.x, s.y, s.t, memory.tracks[i], config, params, out.velocity)
-    if params.keep_off_heard:
-        keep_off_heard(i, obs, params, out.velocity)
+    keep_off(s, obs, params, memory, W, out.velocity)
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
         turn_one_way(s, params, memory, out.velocity)
+        guard_turn_from_heard(s, obs, W, params, out.velocity)
         guard_turn(s, obs, W, params, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
     return mode, s.following
@@ -641,17 +672,60 @@ def mask_formation_mates(s, obs, params, W):
 
 
 @borrowing_inline
-def keep_off_heard(i, obs, params, out_velocity):
-    """Cap drone ``i``'s speed of approach to every drone it hears on the neighbour channel, so
-    that it could brake to a stop ``track_keepout`` from it: what ``keep_off_tracks`` does for the
-    drones its scan tracks, for the ones whose position and velocity it is told (a 0.5 m body
-    slips between 6° beams beyond about 5 m, and tracks lose it)."""
-    brake = params.brake_share * obs.config.max_accel
-    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-    for k in range(obs.neighbour_count[i]):
-        cap_approach(i, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
-                     vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1],
-                     params.track_keepout, brake, out_velocity)  # fmt: skip
+def keep_off(s, obs, params, memory, W, out_velocity):
+    """Cap drone ``s.i``'s speed of approach to its leader (``leader_gap``), to every confirmed
+    track (``keep_off_tracks``) and to every drone it hears on the neighbour channel
+    (``keep_off_heard``), each relative to that drone's velocity, so that it could brake to a stop
+    that far from it (``common.keep_off_line``). A 0.5 m body slips between 6° beams beyond about
+    5 m and the tracks lose it; the channel says where it is.
+
+    The caps go one after another unless ``keep_off_jointly``: then they are one linear program
+    (``common.obey_together``), since one after another the last cap can turn a drone in a crowd
+    straight at a drone it capped first (the 10,000-drone fleet, session 11). Jointly, a drone
+    nearly still whose every way forward the caps close (two drones closer together than twice
+    their keep-out on either side of its way) gets the program again with each keep-out cut to
+    ``squeeze_keepout``: else it stays there for good."""
+    i = s.i
+    n = keep_off_lines(s, obs, params, memory, W, np.inf)
+    if n == 0:
+        return
+    if not params.keep_off_jointly:
+        obey_in_turn(W.keep_off, n, i, out_velocity)
+        return
+    wanted_x, wanted_y = out_velocity[i, 0], out_velocity[i, 1]
+    wanted = norm(wanted_x, wanted_y)
+    # a command faster than max_speed is the drone's to clip, not the program's
+    radius = max(obs.config.max_speed, wanted)
+    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+    slow = params.min_speed
+    if wanted <= slow or norm(out_velocity[i, 0], out_velocity[i, 1]) >= slow or norm(s.vx, s.vy) >= slow:
+        return
+    out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
+    n = keep_off_lines(s, obs, params, memory, W, params.squeeze_keepout)
+    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+
+
+@borrowing_inline
+def keep_off_lines(s, obs, params, memory, W, keepout_cap):
+    """The keep-offs' half-planes for drone ``s.i`` in ``W.keep_off``, every keep-out at most
+    ``keepout_cap`` m; returns how many."""
+    i = s.i
+    config = obs.config
+    brake = params.brake_share * config.max_accel
+    lines = W.keep_off
+    n = 0
+    if s.following:
+        n = keep_off_line(lines, n, s.leader_x, s.leader_y, s.slot.leader_vx, s.slot.leader_vy,
+                          min(params.leader_gap, keepout_cap), brake)  # fmt: skip
+    n = keep_off_tracks(s, memory.tracks[i], params, min(params.track_keepout, keepout_cap), brake, lines, n)
+    if params.keep_off_heard:
+        vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+        gap = min(params.track_keepout, keepout_cap)
+        for k in range(obs.neighbour_count[i]):
+            n = keep_off_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                              vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1], gap,
+                              brake)  # fmt: skip
+    return n
 
 
 @borrowing_inline
@@ -1071,6 +1145,37 @@ def turn_one_way(s, params, memory, out_velocity):
 
 
 @borrowing_inline
+def guard_turn_from_heard(s, obs, W, params, out_velocity):
+    """The turn guard for the drones it hears. A drone flies along its heading (drones.py), so a
+    turn at speed sweeps its velocity through every bearing between the heading and the command,
+    whatever speed is commanded: in the crowds of the 10,000-drone fleet two drones that each
+    turned back from the other swept their headings through the other's bearing and met (session
+    11). When the commanded turn, flown as drones.py flies it with every heard drone flying
+    straight on (``common.heard_clearance``), comes within ``track_keepout`` of one, and braking
+    straight on keeps the drone farther from them and clear of every return, it brakes straight
+    on first: the slower it flies, the tighter the turn. Off without ``heard_turn_guard``."""
+    if not params.heard_turn_guard:
+        return
+    i = s.i
+    config = obs.config
+    command, turn = commanded_turn(s, out_velocity)
+    speed = norm(s.vx, s.vy)
+    if command < 1e-12 or abs(turn) <= GUARD_STEP or speed <= params.min_speed or obs.neighbour_count[i] == 0:
+        return
+    # look as far as the drone takes to stop, and half a second more
+    steps = int(min(HEARD_HORIZON, speed / config.max_accel + 0.5) / config.dt) + 1
+    turning = heard_clearance(i, obs, turn, command, steps)
+    if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps) <= turning + HEARD_GAIN:
+        return
+    margin = config.safe_distance + config.width / 2.0
+    stop = speed * speed / (2.0 * config.max_accel)
+    usable_returns(obs.ranges[i], W.valid, np.inf, W.still_returns, W.still_valid)
+    if turn_clearance(W.still_returns, W.directions, 0.0, speed, config.max_turn_rate, stop, margin) >= margin:
+        out_velocity[i, 0] = 0.0
+        out_velocity[i, 1] = 0.0
+
+
+@borrowing_inline
 def guard_turn(s, obs, W, params, out_velocity):
     """Turn only along a path that stays f_s + d_u/2 clear of every obstacle. A drone turns at
     ``max_turn_rate`` along an arc of radius speed / turn rate and cannot brake faster than
@@ -1253,6 +1358,8 @@ LITERAL = {
     "slot_horizon": False,
     "stopping_limit": False,
     "turn_guard": False,
+    "heard_turn_guard": False,
+    "keep_off_jointly": False,
     "remember_side": False,
     "out_of_view_rules": False,
     "back_away_when_surrounded": False,

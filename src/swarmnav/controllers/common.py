@@ -6,6 +6,7 @@ import math
 
 from numba import njit
 
+from swarmnav.controllers.orca_core import linear_program2, linear_program3
 from swarmnav.geometry import borrowing, norm
 
 
@@ -35,6 +36,89 @@ def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
     if closing > allowed:
         out_velocity[i, 0] -= (closing - allowed) * ux
         out_velocity[i, 1] -= (closing - allowed) * uy
+
+
+@borrowing
+def keep_off_line(lines, n, rx, ry, other_vx, other_vy, gap, brake):
+    """Write :func:`cap_approach`'s bound for a body at ``(rx, ry)`` moving at ``(other_vx,
+    other_vy)`` into ``lines`` (:class:`~swarmnav.records.OrcaLines`) as line ``n``: the velocities
+    v with ``(v - other) . u <= sqrt(2 brake (d - gap))``, u the unit vector toward the body, as
+    RVO2 writes a half-plane (a point on its edge and the edge's direction, the allowed side on
+    its left). Returns the number of lines (``n`` when there is no bound: a body at the drone's
+    own position, or ``gap`` 0)."""
+    d = norm(rx, ry)
+    if d < 1e-9 or gap <= 0.0:
+        return n
+    ux = rx / d
+    uy = ry / d
+    bound = other_vx * ux + other_vy * uy + math.sqrt(2.0 * brake * max(0.0, d - gap))
+    lines.point[n, 0] = bound * ux
+    lines.point[n, 1] = bound * uy
+    lines.direction[n, 0] = -uy
+    lines.direction[n, 1] = ux
+    return n + 1
+
+
+@borrowing
+def obey_in_turn(lines, n, i, out_velocity):
+    """Drone ``i``'s command moved onto each of the first ``n`` half-planes of ``lines`` that it
+    leaves, one after another (:func:`cap_approach` for each): a later line can push the command
+    back out of an earlier one."""
+    for k in range(n):
+        dx, dy = lines.direction[k, 0], lines.direction[k, 1]
+        # the outward normal is the direction turned right: (dy, -dx)
+        excess = (out_velocity[i, 0] - lines.point[k, 0]) * dy - (out_velocity[i, 1] - lines.point[k, 1]) * dx
+        if excess > 0.0:
+            out_velocity[i, 0] -= excess * dy
+            out_velocity[i, 1] += excess * dx
+
+
+@njit(cache=True)
+def obey_together(lines, n, radius, result, i, out_velocity):
+    """Drone ``i``'s command replaced by the velocity nearest to it that lies in all of the first
+    ``n`` half-planes of ``lines`` and within ``radius`` of zero (RVO2's linearProgram2); where
+    no velocity lies in all of them, the one that leaves them least (linearProgram3, every line
+    soft). ``result`` is (2,) scratch."""
+    vx, vy = out_velocity[i, 0], out_velocity[i, 1]
+    fail = linear_program2(lines, n, radius, vx, vy, False, result)
+    if fail < n:
+        linear_program3(lines, n, 0, fail, radius, result)
+    out_velocity[i, 0] = result[0]
+    out_velocity[i, 1] = result[1]
+
+
+@borrowing
+def heard_clearance(i, obs, turn, command, steps):
+    """The least distance (centre to centre, m) from drone ``i`` to any drone it hears over the
+    next ``steps`` steps, if it turns by ``turn`` rad (signed; past a half turn for the long way
+    round) toward a command of speed ``command``, flown as drones.py flies it (at most
+    ``max_turn_rate``; the speed toward the command's part along the heading, at most
+    ``max_accel`` a second), while each heard drone flies straight on at its velocity."""
+    config = obs.config
+    dt = config.dt
+    turn_step = config.max_turn_rate * dt
+    accel_step = config.max_accel * dt
+    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+    heading = obs.heading[i]
+    speed = norm(vx, vy)
+    x = 0.0
+    y = 0.0
+    left = turn
+    nearest = math.inf
+    for step in range(1, steps + 1):
+        turned = min(turn_step, max(-turn_step, left))
+        heading += turned
+        left -= turned
+        target = command * max(0.0, math.cos(left))
+        speed = min(config.max_speed, max(0.0, speed + min(accel_step, max(-accel_step, target - speed))))
+        x += speed * math.cos(heading) * dt
+        y += speed * math.sin(heading) * dt
+        t = step * dt
+        for k in range(obs.neighbour_count[i]):
+            ox = obs.neighbour_position[i, k, 0] + (vx + obs.neighbour_velocity[i, k, 0]) * t - x
+            oy = obs.neighbour_position[i, k, 1] + (vy + obs.neighbour_velocity[i, k, 1]) * t - y
+            nearest = min(nearest, ox * ox + oy * oy)
+    return math.sqrt(nearest)
 
 
 @njit(cache=True)

@@ -48,7 +48,7 @@ import math
 
 import numpy as np
 
-from swarmnav.controllers.common import cap_approach
+from swarmnav.controllers.common import keep_off_line
 from swarmnav.geometry import borrowing, borrowing_inline, compiled_only, norm, wrap_angle
 from swarmnav.records import Pose
 
@@ -303,14 +303,16 @@ def track_movers(s, r, W, tracks, config, params):
 
 
 @borrowing
-def keep_off_tracks(i, px, py, t, tracks, config, params, out_velocity):
+def keep_off_tracks(s, tracks, params, keepout, brake, lines, n):
     """The stopping-distance rule takes every return for standing still; a drone coming the
-    other way closes faster than that. Cap drone ``i``'s speed of approach to every confirmed
-    track of its ``tracks`` (relative to the track's velocity) so that it could brake to a stop
-    ``track_keepout`` from it, as a follower does toward its leader (``keep_off_tracks`` off, or
-    ``track_keepout`` 0: not at all)."""
-    if not params.keep_off_tracks or params.track_keepout <= 0.0:
-        return
+    other way closes faster than that. Write one half-plane into ``lines`` (from line ``n``) for
+    every confirmed track of ``tracks``, for the drone of the
+    :class:`~swarmnav.records.Situation` ``s``: its speed of approach to the track, relative to
+    the track's velocity, capped so that it could brake (at ``brake`` m/s²) to a stop
+    ``keepout`` from it (``common.keep_off_line``), as a follower does toward its leader. Returns
+    the number of lines (``keep_off_tracks`` off, or ``keepout`` 0: none added)."""
+    if not params.keep_off_tracks or keepout <= 0.0:
+        return n
     for k in range(TRACKS):
         track = tracks[k]
         if not confirmed(track, params):
@@ -319,6 +321,6 @@ def keep_off_tracks(i, px, py, t, tracks, config, params, out_velocity):
         oy = track[TRACK_VY]
         if params.keep_off_movers_only and ox * ox + oy * oy < params.moving_speed * params.moving_speed:
             continue
-        x, y = coasted(track, t)
-        cap_approach(i, x - px, y - py, ox, oy, params.track_keepout, params.brake_share * config.max_accel,
-                     out_velocity)  # fmt: skip
+        x, y = coasted(track, s.t)
+        n = keep_off_line(lines, n, x - s.x, y - s.y, ox, oy, keepout, brake)
+    return n
