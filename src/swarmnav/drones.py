@@ -86,6 +86,18 @@ def _move_compiled(split, dt, command, active, swarm, p):
 
 
 @borrowing_inline
+def turn_and_speed(error, wanted, speed, turn_limit, accel_limit, max_speed):
+    """One step of a drone's flight toward a command ``error`` rad off its heading, of speed
+    ``wanted``: the turn, at most ``turn_limit``, and the new speed, toward the command's part
+    along the turned heading and at most ``accel_limit`` from ``speed``. The simulator's step
+    (:func:`integrate`) and a controller's prediction of it (``controllers.common.heard_clearance``)
+    are this one function."""
+    turn = min(turn_limit, max(-turn_limit, error))
+    target = wanted * max(0.0, math.cos(error - turn))
+    return turn, min(max_speed, max(0.0, speed + min(accel_limit, max(-accel_limit, target - speed))))
+
+
+@borrowing_inline
 def _integrate_one(i, dt, command, active, swarm, p):
     if not active[i]:
         return
@@ -97,11 +109,9 @@ def _integrate_one(i, dt, command, active, swarm, p):
     cy = command[i, 1]
     wanted = min(math.sqrt(cx * cx + cy * cy), p.max_speed)
     error = wrap_angle(math.atan2(cy, cx) - heading[i]) if wanted > 1e-9 else 0.0
-    turn = min(turn_limit, max(-turn_limit, error))
-    heading[i] = wrap_angle(heading[i] + turn)
-    target = wanted * max(0.0, math.cos(error - turn))
     v_old = speed[i]
-    v_new = min(p.max_speed, max(0.0, v_old + min(accel_limit, max(-accel_limit, target - v_old))))
+    turn, v_new = turn_and_speed(error, wanted, v_old, turn_limit, accel_limit, p.max_speed)
+    heading[i] = wrap_angle(heading[i] + turn)
     speed[i] = v_new
     vel[i, 0] = v_new * math.cos(heading[i])
     vel[i, 1] = v_new * math.sin(heading[i])

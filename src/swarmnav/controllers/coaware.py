@@ -122,6 +122,7 @@ from swarmnav.records import (
     Situation,
     Slot,
 )
+from swarmnav.scenarios.model import MAX_NEIGHBOURS
 
 
 class CoawareParams(ControllerParams):
@@ -222,7 +223,7 @@ class CoawareParams(ControllerParams):
     neighbours: int = Field(
         8,
         ge=0,
-        le=64,
+        le=MAX_NEIGHBOURS,
         description="mask_formation_mates: how many of the nearest drones coaware asks to hear on the neighbour "
         "channel when the scenario's sensors.neighbour.max_neighbours is unset (8: on crossing, 4 let two of the 16 "
         "drones meeting in the middle touch)",
@@ -427,8 +428,8 @@ MAX_GROUPS = 64
 # guard_turn's fan of turns: every 15 degrees, to 165 either way
 GUARD_STEP = math.radians(15.0)
 GUARD_FAN = 11
-# the keep-offs' half-planes: the leader, the tracks and at most 64 drones heard (sensors.neighbour)
-KEEP_OFF_LINES = 1 + TRACKS + 64
+# the keep-offs' half-planes: the leader, the tracks and every drone heard (sensors.neighbour)
+KEEP_OFF_LINES = 1 + TRACKS + MAX_NEIGHBOURS
 # guard_turn_from_heard looks at most this far ahead (s), and brakes only if that keeps it this much farther (m)
 HEARD_HORIZON = 2.5
 HEARD_GAIN = 0.25
@@ -1169,10 +1170,7 @@ def guard_turn_from_heard(s, obs, W, params, out_velocity):
     turning = heard_clearance(i, obs, turn, command, steps)
     if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps) <= turning + HEARD_GAIN:
         return
-    margin = config.safe_distance + config.width / 2.0
-    stop = speed * speed / (2.0 * config.max_accel)
-    usable_returns(obs.ranges[i], W.valid, np.inf, W.still_returns, W.still_valid)
-    if turn_clearance(W.still_returns, W.directions, 0.0, speed, config.max_turn_rate, stop, margin) >= margin:
+    if clear_of_every_return(s, obs, W, 0.0, speed):
         out_velocity[i, 0] = 0.0
         out_velocity[i, 1] = 0.0
 
@@ -1192,19 +1190,17 @@ def guard_turn(s, obs, W, params, out_velocity):
     keep-offs are what keeps drones apart. Off without ``turn_guard``."""
     if not params.turn_guard:
         return
-    i = s.i
     config = obs.config
     command, turn = commanded_turn(s, out_velocity)
     if command < 1e-12:
         return
     speed = norm(s.vx, s.vy)
+    # clear of every usable return is clear of the still ones: the common case, and cheaper
+    if clear_of_every_return(s, obs, W, turn, speed):
+        return
     stop = speed * speed / (2.0 * config.max_accel)
     margin = config.safe_distance + config.width / 2.0
     rate = config.max_turn_rate
-    # clear of every usable return is clear of the still ones: the common case, and cheaper
-    usable_returns(obs.ranges[i], W.valid, np.inf, W.still_returns, W.still_valid)
-    if turn_clearance(W.still_returns, W.directions, turn, speed, rate, stop, margin) >= margin:
-        return
     rr = still_returns(s, obs, params, W)
     if turn_clearance(rr, W.directions, turn, speed, rate, stop, margin) >= margin:
         return
@@ -1215,6 +1211,18 @@ def guard_turn(s, obs, W, params, out_velocity):
         if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin) >= margin:
             best, best_off = candidate, off
     command_toward(s, command, best, out_velocity)
+
+
+@borrowing_inline
+def clear_of_every_return(s, obs, W, turn, speed):
+    """Whether drone ``s.i``'s path for a turn of ``turn`` rad at ``speed`` (the arc, then its
+    stopping distance straight on: ``edges.turn_clearance``) stays ``f_s + d_u/2`` clear of every
+    usable return (``W.valid``), which it leaves in ``W.still_returns``."""
+    config = obs.config
+    margin = config.safe_distance + config.width / 2.0
+    stop = speed * speed / (2.0 * config.max_accel)
+    usable_returns(obs.ranges[s.i], W.valid, np.inf, W.still_returns, W.still_valid)
+    return turn_clearance(W.still_returns, W.directions, turn, speed, config.max_turn_rate, stop, margin) >= margin
 
 
 @borrowing_inline

@@ -7,6 +7,7 @@ import math
 from numba import njit
 
 from swarmnav.controllers.orca_core import linear_program2, linear_program3
+from swarmnav.drones import turn_and_speed
 from swarmnav.geometry import borrowing, norm
 
 
@@ -90,10 +91,9 @@ def obey_together(lines, n, radius, result, i, out_velocity):
 @borrowing
 def heard_clearance(i, obs, turn, command, steps):
     """The least distance (centre to centre, m) from drone ``i`` to any drone it hears over the
-    next ``steps`` steps, if it turns by ``turn`` rad (signed; past a half turn for the long way
-    round) toward a command of speed ``command``, flown as drones.py flies it (at most
-    ``max_turn_rate``; the speed toward the command's part along the heading, at most
-    ``max_accel`` a second), while each heard drone flies straight on at its velocity."""
+    next ``steps`` steps, if it turns by ``turn`` rad toward a command of speed ``command``, flown
+    as the simulator flies it (``drones.turn_and_speed``), while each heard drone flies straight
+    on at its velocity."""
     config = obs.config
     dt = config.dt
     turn_step = config.max_turn_rate * dt
@@ -106,11 +106,9 @@ def heard_clearance(i, obs, turn, command, steps):
     left = turn
     nearest = math.inf
     for step in range(1, steps + 1):
-        turned = min(turn_step, max(-turn_step, left))
+        turned, speed = turn_and_speed(left, command, speed, turn_step, accel_step, config.max_speed)
         heading += turned
         left -= turned
-        target = command * max(0.0, math.cos(left))
-        speed = min(config.max_speed, max(0.0, speed + min(accel_step, max(-accel_step, target - speed))))
         x += speed * math.cos(heading) * dt
         y += speed * math.sin(heading) * dt
         t = step * dt

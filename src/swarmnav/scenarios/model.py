@@ -92,13 +92,17 @@ class ObstacleSensor(Strict):
     dropout: Annotated[float, Field(ge=0, le=1)] = 0.0
 
 
+# the most drones the neighbour channel tells a drone of (controllers size their scratch by it)
+MAX_NEIGHBOURS = 64
+
+
 class NeighbourSensor(Strict):
     """The neighbour channel: positions and velocities of nearby drones, by radio (docs/method.md).
     ``max_neighbours`` unset: what the controller asks for (orca: its own ``max_neighbours``; the
     others none)."""
 
     range: PositiveFloat = 150.0
-    max_neighbours: Annotated[int, Field(ge=0, le=64)] | None = None
+    max_neighbours: Annotated[int, Field(ge=0, le=MAX_NEIGHBOURS)] | None = None
     delay: Annotated[int, Field(ge=0, le=1000)] = 0
     loss: Annotated[float, Field(ge=0, le=1)] = 0.0
 
