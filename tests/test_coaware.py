@@ -510,6 +510,39 @@ def test_a_turn_on_the_spot_goes_on_the_way_it_began():
     assert first > 90.0 and second < -90.0
 
 
+def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turns_away():
+    # a drone facing east, its destination 120° to its right (beyond the view's edge at -90°), a
+    # small post at -89° (on the edge beam only) and a body ahead-right at -30°: the post runs
+    # out of view, so the goal counts as blocked and the drone turns left, away from it. Turned
+    # 4.5° left a step later the post has slipped out of view; stress worlds 1580 and 7839
+    # (session 12) turned back to the goal then, brought the post into view again, and
+    # chattered one step each way for 550 s
+    post = (100 + 12 * math.cos(math.radians(-89)), 100 + 12 * math.sin(math.radians(-89)), 0.6)
+    body = (100 + 15 * math.cos(math.radians(-30)), 100 + 15 * math.sin(math.radians(-30)), 3.0)
+    world = obstacles_from(circles=[post, body])
+    destination = (100 + 400 * math.cos(math.radians(-120)), 100 + 400 * math.sin(math.radians(-120)))
+
+    def courses(**params):
+        controller = Coaware(**params)
+        out = []
+        for t, heading in ((0.0, 0.0), (0.05, 4.5)):
+            ranges = scan((100, 100), heading, world)
+            obs = observation((100, 100), heading, destination, ranges, t=t)
+            if t == 0.0:
+                assert np.isfinite(ranges[0])  # the post is on the edge beam
+                controller.reset(1, obs.config)
+            else:
+                assert not np.isfinite(ranges[0])  # and slipped out of view
+            commands = controller.act(obs)
+            out.append(course_of(commands.velocity[0], heading))
+        return out
+
+    first, second = courses()
+    assert -90.0 < first and -90.0 < second  # held: it keeps turning away from the hidden goal
+    first, second = courses(hold_hidden_goal=False)
+    assert -90.0 < first and second < -90.0  # not held: back toward the goal at once
+
+
 # --- the keep-offs together, and turns clear of the drones heard ------------------------------
 
 

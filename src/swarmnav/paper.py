@@ -38,6 +38,7 @@ EXTRAS = {
     "stopping_limit": "the speed lets the drone stop before the first return in its way",
     "remember_side": "the side taken round an obstacle is kept (hysteresis, dwell, memory)",
     "out_of_view_rules": "an obstacle running out of the view is passed on its other side",
+    "hold_hidden_goal": "a goal blocked beyond the view's edge stays blocked while it stays beyond it",
     "back_away_when_surrounded": "a drone blocked on every heading backs away",
     "paper_gap_rule": "the gap rule D_fs >= 2 f_s + d_u (paper: D_fs > R_c)",
     "gap_edge_uncertainty": "D_fs measured half a beam narrower at each inner edge",

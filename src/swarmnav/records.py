@@ -622,6 +622,7 @@ class CoawareMemory(NamedTuple):
     mover_side: np.ndarray  # (N,) float64: the side to pass that mover on
     tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
     turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
+    hidden_goal: np.ndarray  # (N,) float64: the view's edge its goal is held blocked beyond, +1 left, -1 right, 0 none
 
 
 class ForcefieldMemory(NamedTuple):

@@ -49,6 +49,8 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
                            goal beyond it counts as blocked, and it is passed on the other side
+``hold_hidden_goal``       a goal found blocked beyond the view's edge stays blocked while it
+                           stays beyond that edge, though the obstacle slips out of view
 ``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
 ``paper_gap_rule``         off (default): go through a gap when ``D_fs >= 2 f_s + d_u`` (the width
                            a drone needs); on: Algorithm 4 line 6 as written, ``D_fs > R_c``
@@ -342,6 +344,12 @@ class CoawareParams(ControllerParams):
         True,
         description="an obstacle that runs out of the field of view hides how far it reaches: a goal beyond the "
         "view's edge past it counts as blocked, and it is passed on its other side",
+    )
+    hold_hidden_goal: bool = Field(
+        True,
+        description="out_of_view_rules: a goal found blocked beyond the view's edge stays blocked (by the nearest "
+        "cone on that side) while it stays beyond that edge and anything is in view, though the obstacle that "
+        "ran out of view there has slipped out of it",
     )
     back_away_when_surrounded: bool = Field(
         True,
@@ -878,6 +886,7 @@ def choose_course(s, aim, commit, W, config, params, memory):
     """
     i = s.i
     m, k = obstacles_in_view(aim.horizon, W, config, params)  # lines 2 and 4-10
+    hidden = memory.hidden_goal[i]
     q = obstacle_in_the_way(s, aim.goal, m, k, W, params, memory)  # a2 < d_u/2 + f_s
     if q < 0:
         forget_side(s, params, memory)
@@ -901,6 +910,8 @@ def choose_course(s, aim, commit, W, config, params, memory):
         # lines 4-7: more than one obstacle, and the gap beside this one is passable (the gap rule
         # kept them apart): "align the UAV to pass through the obstacles"
         side = LEFT if gap_left else RIGHT
+    elif params.hold_hidden_goal and hidden != 0.0 and memory.hidden_goal[i] == hidden:
+        side = -hidden  # the goal is still hidden beyond that edge: keep passing on the other side
     elif no_edge:
         if side == 0.0:  # lines 14-16
             side = tangent_line_side(aim.toward_destination, left, right, W, config)
@@ -1002,29 +1013,44 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     something (``remember_side``) needs the goal clear by ``unblock_margin`` before it turns back
     to it, or it chatters on the cone's boundary. With ``out_of_view_rules``, a goal beyond the
     edge of the view, past an obstacle that runs out of view on that side, is taken as blocked
-    by it: nothing says the obstacle ends before the goal's bearing."""
+    by it: nothing says the obstacle ends before the goal's bearing.
+
+    With ``hold_hidden_goal`` that goal stays blocked, by the nearest cone on its side, while it
+    stays beyond that edge. A drone turning away from it brings the obstacle out of view at the
+    edge within a step (4.5° at 90°/s); taken as free then, the goal turned the drone back, the
+    obstacle came into view again, and the drone turned one step each way for 550 s (stress
+    worlds 1580 and 7839, session 12). The hold ends when the goal comes into view, goes beyond
+    the other edge (the drone has turned past it) or nothing is in view."""
     cones, clusters, beta = W.joined, W.clusters, W.beam_angles
+    i = s.i
     nb = beta.shape[0]
-    remembering = params.remember_side and memory.side[s.i] != 0.0
+    remembering = params.remember_side and memory.side[i] != 0.0
     hold = math.radians(params.unblock_margin) if remembering else 0.0
     blocker = -1
     for q in range(k):
         if cones.right[q] - hold < goal < cones.left[q] + hold:
             blocker = q
+    beyond = 1.0 if goal > beta[nb - 1] else (-1.0 if goal < beta[0] else 0.0)
+    if beyond != memory.hidden_goal[i] or k == 0:
+        memory.hidden_goal[i] = 0.0
     if blocker < 0 and k > 0 and params.out_of_view_rules:
         top = first_extreme(cones.left, k, 1.0)
         bottom = first_extreme(cones.right, k, -1.0)
+        held = params.hold_hidden_goal and memory.hidden_goal[i] == beyond
         if (
-            goal > cones.left[top]
-            and clusters.last[m - 1] == nb - 1
-            and not clusters.left_visible[m - 1]
-            and (goal > beta[nb - 1])
+            beyond > 0.0
+            and goal > cones.left[top]
+            and (held or (clusters.last[m - 1] == nb - 1 and not clusters.left_visible[m - 1]))
         ):
             blocker = top
         elif (
-            goal < cones.right[bottom] and clusters.first[0] == 0 and not clusters.right_visible[0] and (goal < beta[0])
+            beyond < 0.0
+            and goal < cones.right[bottom]
+            and (held or (clusters.first[0] == 0 and not clusters.right_visible[0]))
         ):
             blocker = bottom
+        if blocker >= 0:
+            memory.hidden_goal[i] = beyond
     return blocker
 
 
@@ -1089,7 +1115,9 @@ def least_deviation_side(goal, left, right, side, commit, params):
 
 @borrowing_inline
 def forget_side(s, params, memory):
-    """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked."""
+    """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked;
+    a goal held blocked beyond the view's edge (``hold_hidden_goal``) as soon as nothing blocks."""
+    memory.hidden_goal[s.i] = 0.0
     if s.t - memory.last_blocked[s.i] > params.side_memory:
         memory.side[s.i] = 0.0
 
@@ -1354,6 +1382,7 @@ class Coaware(CompiledController):
             mover_side=np.zeros(n_drones),
             tracks=new_tracks(n_drones),
             turn_sign=np.zeros(n_drones),
+            hidden_goal=np.zeros(n_drones),
         )
 
 
@@ -1372,6 +1401,7 @@ LITERAL = {
     "keep_off_jointly": False,
     "remember_side": False,
     "out_of_view_rules": False,
+    "hold_hidden_goal": False,
     "back_away_when_surrounded": False,
     "paper_gap_rule": True,
     "gap_edge_uncertainty": 0.0,
