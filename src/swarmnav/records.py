@@ -547,6 +547,7 @@ class CoawareWorkspace(NamedTuple):
     still_valid: np.ndarray  # (B,) bool
     keep_off: OrcaLines  # the keep-offs' half-planes of velocity (coaware.keep_off), KEEP_OFF_LINES at most
     keep_off_result: np.ndarray  # (2,) float64, m/s: their linear program's answer
+    edge_on_heard: np.ndarray  # (2,) bool: the right and the left edge beam hit a drone it hears
 
 
 class Slot(NamedTuple):

@@ -83,6 +83,7 @@ from swarmnav.controllers.base import (
 )
 from swarmnav.controllers.common import (
     approach_speed,
+    beam_on_a_heard_drone,
     heard_clearance,
     keep_off_line,
     obey_in_turn,
@@ -485,6 +486,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         np.empty(beams, np.bool_),
         new_lines(KEEP_OFF_LINES),
         np.empty(2),
+        np.zeros(2, np.bool_),
     )
 
 
@@ -512,6 +514,7 @@ def new_workspace(beam_angles):
         np.empty(beams, np.bool_),
         new_lines(KEEP_OFF_LINES),
         np.empty(2),
+        np.zeros(2, np.bool_),
     )
 
 
@@ -658,6 +661,10 @@ def obstacle_distance(s, obs, params, memory, W):
     D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
     if D_obstacle < np.inf:
         memory.last_sensed[i] = s.t
+    if params.hold_hidden_goal:
+        last = r.shape[0] - 1
+        W.edge_on_heard[0] = math.isfinite(r[0]) and beam_on_a_heard_drone(i, obs, 0)
+        W.edge_on_heard[1] = math.isfinite(r[last]) and beam_on_a_heard_drone(i, obs, last)
     return D_obstacle
 
 
@@ -1020,7 +1027,9 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     edge within a step (4.5° at 90°/s); taken as free then, the goal turned the drone back, the
     obstacle came into view again, and the drone turned one step each way for 550 s (stress
     worlds 1580 and 7839, session 12). The hold ends when the goal comes into view, goes beyond
-    the other edge (the drone has turned past it) or nothing is in view."""
+    the other edge (the drone has turned past it) or nothing is in view. It does not begin on a
+    return that lies on a drone the drone hears (``W.edge_on_heard``): a drone moves out of view
+    by itself, and held on drones in the crowds of the 10,000-drone fleet, drones deadlocked."""
     cones, clusters, beta = W.joined, W.clusters, W.beam_angles
     i = s.i
     nb = beta.shape[0]
@@ -1049,7 +1058,8 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
             and (held or (clusters.first[0] == 0 and not clusters.right_visible[0]))
         ):
             blocker = bottom
-        if blocker >= 0:
+        # a drone at the edge moves on by itself: what slips out of view there says nothing
+        if blocker >= 0 and (held or not W.edge_on_heard[1 if beyond > 0.0 else 0]):
             memory.hidden_goal[i] = beyond
     return blocker
 
