@@ -179,7 +179,9 @@ def test_ctrl_c_keeps_what_finished_and_a_second_start_resumes(local_results, tm
                "--workers", "1"]  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     journal = tmp_path / "runs.jsonl"
-    deadline = time.time() + 120
+    # the loop ends at the second finished run; the bound only covers a cold compile on a busy machine
+    # (120 s was once too little, with a 10,000-drone run beside the suite)
+    deadline = time.time() + 600
     while time.time() < deadline and not (journal.exists() and journal.read_text().count("\n") >= 2):
         time.sleep(0.02)
     os.killpg(run.pid, signal.SIGINT)
