@@ -29,6 +29,7 @@ def test_a_capture_holds_the_chosen_drones_at_every_step_of_its_window(captured)
     assert taken.drones.tolist() == [5, 6, 7]  # 1-based ids in, 0-based rows, in order
     assert [s.step for s in taken.steps] == list(range(400, 440))
     assert taken.steps[0].sensed["ranges"].shape == (3, 31)
+    assert taken.steps[0].swarm["active"].all()  # no fault in this world: every drone flies
     assert taken.surroundings["position"].shape == (100, 2)
     # the captured run is the engine's: where a drone is at the window's end is where simulate has it
     result = swarmnav.simulate(swarmnav.load_scenario("fleet", SMALL_FLEET + ["duration=22", "record_every=1"]), seed=1)

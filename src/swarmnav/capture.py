@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 
-from swarmnav.codes import ACTIVE
 from swarmnav.controllers import make_controller
 from swarmnav.controllers.base import CompiledController
 from swarmnav.engine import Simulation, _drain
@@ -38,7 +37,8 @@ class CapturedStep:
 
     Attributes:
         step: the step's number (its time is ``step * dt``).
-        swarm: the drones' state before the step (``SwarmState`` fields of ``_SWARM_FIELDS``).
+        swarm: the drones' state before the step (``SwarmState`` fields of ``_SWARM_FIELDS``), and
+            ``active``: whether each was active at the step, after the step's faults.
         sensed: what their sensors and the neighbour channel returned at the step (``Sensed`` fields).
         memory: the controller's memory of each before its decision (its memory record's fields;
             ``{"memory": array}`` for a controller whose memory is one array).
@@ -118,6 +118,7 @@ class _CapturingRun(Simulation):
             )
             done, why = advance(split, step, stop, system, state, control, Output(events, recorder.buffers()), scratch)
             if before is not None and done:
+                before[0]["active"] = np.array(scratch.step.active[drones])
                 self._note(step, before, system, state, control)
             step += done
             if events.count[0] > system.params.event_limit:
@@ -181,7 +182,7 @@ def observations_at(captured: DecisionCapture, k: int) -> Observations:
     return Observations(step.step * captured.dt, swarm["position"], swarm["velocity"], swarm["heading"],
                         captured.destination, sensed["leader_visible"], sensed["leader_position"],
                         sensed["leader_velocity"], sensed["leader_heading"], sensed["ranges"], captured.beam_angles,
-                        swarm["status"] == ACTIVE, DroneConfig(**captured.config), sensed["neighbour_count"],
+                        swarm["active"], DroneConfig(**captured.config), sensed["neighbour_count"],
                         sensed["neighbour_id"], sensed["neighbour_position"], sensed["neighbour_velocity"])  # fmt: skip
 
 
@@ -189,6 +190,9 @@ def replay(captured: DecisionCapture, **params: Any) -> tuple[list[Commands], in
     """Make every captured decision again, each from its own step's observations and memory, with
     the run's controller and parameters (``params`` override some: what would the drone have
     commanded then with this rule off?).
+
+    The replay's commands are the controller's own: with the scenario's ``safety_filter`` on, the
+    run's passed through the barrier filter after the decision, and differ where it changed them.
 
     Returns:
         (the commands of each captured step, how many active drones' decisions differ from the
