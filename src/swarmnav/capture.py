@@ -22,10 +22,9 @@ import numpy as np
 
 from swarmnav.controllers import make_controller
 from swarmnav.controllers.base import CompiledController
-from swarmnav.engine import Simulation, _drain
-from swarmnav.records import Commands, DroneConfig, Observations, Output
+from swarmnav.engine import Simulation
+from swarmnav.records import Commands, DroneConfig, Observations
 from swarmnav.scenarios.model import Scenario
-from swarmnav.stepping import ALL_ARRIVED, advance
 
 # the fields of a step's swarm state an observation is made of
 _SWARM_FIELDS = ("position", "velocity", "heading", "speed", "status", "mode", "arrived")
@@ -90,64 +89,53 @@ class DecisionCapture:
 
 
 def _rows(record: Any, drones: np.ndarray, names: tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
-    """Copies of the ``drones`` rows of every (N, ...) array field of a record."""
+    """The ``drones`` rows of every (N, ...) array field of a record (indexing by an id array copies)."""
     if isinstance(record, np.ndarray):
-        return {"memory": record[drones].copy()}
-    return {name: np.array(getattr(record, name)[drones]) for name in names or record._fields}
+        return {"memory": record[drones]}
+    return {name: getattr(record, name)[drones] for name in names or record._fields}
 
 
 class _CapturingRun(Simulation):
-    """A run that steps one at a time through ``[first, last)`` and records the chosen drones."""
+    """A run that steps one at a time from step ``first`` on and records the chosen drones."""
 
-    def __init__(self, scenario: Scenario, seed: int | None, first: int, last: int, drones: np.ndarray) -> None:
+    def __init__(self, scenario: Scenario, seed: int | None, first: int, drones: np.ndarray) -> None:
         super().__init__(scenario, seed=seed)
-        self.window = (first, last)
+        self.first = first
         self.drones = drones
         self.capture: DecisionCapture | None = None
 
-    def _run_compiled(self, split, records, events, recorder, log, decision_ns, progress) -> int:
-        system, state, control, scratch = records
-        first, last = self.window[0], min(self.window[1], self.scenario.steps)
-        drones = self.drones
-        step = 0
-        while step < last:
-            self._steps_so_far = step
-            stop = step + 1 if step >= first else min(first, step + 64)
-            before = (
-                (_rows(state.swarm, drones, _SWARM_FIELDS), _rows(control.memory, drones)) if step >= first else None
-            )
-            done, why = advance(split, step, stop, system, state, control, Output(events, recorder.buffers()), scratch)
-            if before is not None and done:
-                before[0]["active"] = np.array(scratch.step.active[drones])
-                self._note(step, before, system, state, control)
-            step += done
-            if events.count[0] > system.params.event_limit:
-                _drain(events, log)
-            if recorder.full:
-                recorder.grow()
-            if why == ALL_ARRIVED or done == 0:
-                break
-        return step
+    def _chunk_end(self, step: int, chunk: int, total: int) -> int:
+        return min(total, step + 1 if step >= self.first else min(self.first, step + chunk))
 
-    def _note(self, step, before, system, state, control) -> None:
+    def _advance(self, split, first, last, records, output) -> tuple[int, int]:
+        if first < self.first:
+            return super()._advance(split, first, last, records, output)
+        system, state, control, scratch = records
         drones = self.drones
-        if self.capture is None:
-            swarm = state.swarm
-            self.capture = DecisionCapture(
-                controller=self.controller.name,
-                params=self.controller.params.model_dump(),
-                drones=drones,
-                dt=self.scenario.dt,
-                config=dict(system.config._asdict()),
-                beam_angles=np.array(system.params.sensor.beam_angles),
-                destination=np.array(system.fleet.destination[drones]),
-                surroundings={
-                    name: np.array(getattr(swarm, name)) for name in ("position", "speed", "arrived", "mode")
-                },
+        swarm_rows, memory_rows = _rows(state.swarm, drones, _SWARM_FIELDS), _rows(control.memory, drones)
+        done, why = super()._advance(split, first, last, records, output)
+        if done:
+            swarm_rows["active"] = scratch.step.active[drones]
+            if self.capture is None:
+                self.capture = self._new_capture(system, state)
+            self.capture.steps.append(
+                CapturedStep(
+                    first, swarm_rows, _rows(state.sensed, drones), memory_rows, _rows(control.commands, drones)
+                )
             )
-        swarm_rows, memory_rows = before
-        self.capture.steps.append(
-            CapturedStep(step, swarm_rows, _rows(state.sensed, drones), memory_rows, _rows(control.commands, drones))
+        return done, why
+
+    def _new_capture(self, system, state) -> DecisionCapture:
+        swarm, drones = state.swarm, self.drones
+        return DecisionCapture(
+            controller=self.controller.name,
+            params=self.controller.params.model_dump(),
+            drones=drones,
+            dt=self.scenario.dt,
+            config=dict(system.config._asdict()),
+            beam_angles=np.array(system.params.sensor.beam_angles),
+            destination=system.fleet.destination[drones],
+            surroundings={name: np.array(getattr(swarm, name)) for name in ("position", "speed", "arrived", "mode")},
         )
 
 
@@ -164,8 +152,9 @@ def capture(
     ids = np.array(sorted(set(int(d) for d in drones)), dtype=np.int64)
     if ids.size == 0 or ids[0] < 1 or ids[-1] > n:
         raise ValueError(f"drones: ids must be 1 .. {n}, got {list(drones)}")
-    run = _CapturingRun(scenario, seed, int(round(first_time / scenario.dt)), int(round(last_time / scenario.dt)),
-                        ids - 1)  # fmt: skip
+    # the run ends at last_time: a scenario that lasts that long
+    window = scenario.model_copy(update={"duration": min(scenario.duration, last_time)})
+    run = _CapturingRun(window, seed, int(round(first_time / scenario.dt)), ids - 1)
     if not isinstance(run.controller, CompiledController) or type(run.controller).kernel is None:
         raise ValueError(f"controller: {run.controller.name} does not run compiled; capture needs a built-in one")
     run.run()

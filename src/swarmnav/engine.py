@@ -294,8 +294,8 @@ class Simulation:
         while step < total:
             self._steps_so_far = step
             # the recorder's buffers may have grown
-            done, why = advance(split, step, min(total, step + chunk), system, state, control,
-                                Output(events, recorder.buffers()), scratch)  # fmt: skip
+            done, why = self._advance(split, step, self._chunk_end(step, chunk, total), records,
+                                      Output(events, recorder.buffers()))  # fmt: skip
             step += done
             self._steps_so_far = step
             if why == BAD_COMMAND:
@@ -310,6 +310,17 @@ class Simulation:
             if progress is not None:
                 progress(step, total)
         return step
+
+    def _chunk_end(self, step: int, chunk: int, total: int) -> int:
+        """The step at which the compiled chunk that begins at ``step`` ends (swarmnav.capture
+        steps one at a time through its window)."""
+        return min(total, step + chunk)
+
+    def _advance(self, split, first, last, records, output) -> tuple[int, int]:
+        """Steps ``first`` .. ``last - 1`` in compiled code (:func:`~swarmnav.stepping.advance`);
+        ``records`` are the run's (system, state, control, scratch)."""
+        system, state, control, scratch = records
+        return advance(split, first, last, system, state, control, output, scratch)
 
     def _warm_up(self, split, system, state, control, output, scratch) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
