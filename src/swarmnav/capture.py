@@ -146,7 +146,8 @@ def capture(
     (1-based ids, as in ``metrics.json``) at every step from ``first_time`` on.
 
     The run is the engine's own, bit for bit (the steps before ``first_time`` in chunks, then one
-    at a time). Raises ValueError for a controller that does not run compiled or ids out of range.
+    at a time). Raises ValueError for a controller that does not run compiled, ids out of range, or
+    a run the engine ended at a command that cannot be flown.
     """
     n = scenario.swarm.count
     ids = np.array(sorted(set(int(d) for d in drones)), dtype=np.int64)
@@ -157,7 +158,9 @@ def capture(
     run = _CapturingRun(window, seed, int(round(first_time / scenario.dt)), ids - 1)
     if not isinstance(run.controller, CompiledController) or type(run.controller).kernel is None:
         raise ValueError(f"controller: {run.controller.name} does not run compiled; capture needs a built-in one")
-    run.run()
+    metrics = run.run().metrics
+    if metrics["status"] == "error":  # the engine ended the run at a command that cannot be flown
+        raise ValueError(f"controller: {metrics['error']}")
     if run.capture is None:
         raise ValueError(f"first_time: the run ended before {first_time:g} s (its duration, or every drone arrived)")
     return run.capture
