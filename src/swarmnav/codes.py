@@ -13,8 +13,11 @@ MODES: tuple[str, ...] = (
     "lost",  # set by the engine: the drone is gone
     "stuck",  # set by the engine: the drone stopped and became an obstacle
     "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
+    "landed",  # set by the engine: its squad arrived and landed (Scenario.on_arrival "land")
 )
-CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE = range(len(MODES))
+CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE, LANDED_MODE = range(
+    len(MODES)
+)
 # each mode's colour in the figures, the replay and the animations
 MODE_COLOURS = {
     "cruise": "#2ca02c",
@@ -25,10 +28,12 @@ MODE_COLOURS = {
     "lost": "#e377c2",  # pink: the obstacles are grey
     "stuck": "#000000",
     "hold": "#bcbd22",
+    "landed": "#17becf",
 }
 
-# a drone's status
-ACTIVE, LOST, STUCK = range(3)
+# a drone's status: LANDED is on the ground at its destination, out of the airspace (no beam
+# returns, no messages, no contacts), and counts as live and arrived
+ACTIVE, LOST, STUCK, LANDED = range(4)
 
 FAULT_KINDS: tuple[str, ...] = ("lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck")
 F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT_KINDS))

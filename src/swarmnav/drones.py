@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.codes import ACTIVE, LOST, STUCK
+from swarmnav.codes import ACTIVE, LANDED, LOST, STUCK
 from swarmnav.geometry import Parallel, borrowing, borrowing_inline, compiled_only, inlined_copy, wrap_angle
 from swarmnav.records import DroneParams, SwarmState
 
@@ -158,6 +158,7 @@ def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:
 
 __all__ = [
     "ACTIVE",
+    "LANDED",
     "LOST",
     "STUCK",
     "DroneParams",

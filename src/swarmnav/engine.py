@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from swarmnav.codes import ACTIVE
+from swarmnav.codes import ACTIVE, LANDED
 from swarmnav.collisions import SLOTS, new_contact_memory
 from swarmnav.controllers import controller_names, make_controller
 from swarmnav.controllers.base import CompiledController, Controller
@@ -85,6 +85,7 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         dt=float(scn.dt),
         record_every=int(record_every),
         arrival_radius=float(scn.arrival_radius),
+        land_on_arrival=scn.on_arrival == "land",
         event_limit=event_capacity(n) // 2,
         drone=DroneParams.from_spec(scn.swarm.drone),
         sensor=sensor_params(scn, seed),
@@ -351,7 +352,7 @@ class Simulation:
         """The ``metrics.json`` mapping (seven parameters: what the run measured and how it ended)."""
         scn = self.scenario
         swarm = state.swarm
-        live = swarm.status == ACTIVE
+        live = (swarm.status == ACTIVE) | (swarm.status == LANDED)
         all_arrived = bool(live.any() and swarm.arrived[live].all())
         last = swarm.arrival_step[live].max() if all_arrived else -1
         decisions = np.array([d for d in decision_ns if np.isfinite(d)]) / 1000.0

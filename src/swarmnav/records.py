@@ -176,6 +176,7 @@ class Params(NamedTuple):
     dt: float  # s, one step
     record_every: int  # steps between trajectory snapshots
     arrival_radius: float  # m
+    land_on_arrival: bool  # Scenario.on_arrival == "land": a squad whose drones have all arrived lands
     event_limit: int  # events in the buffer at which the compiled loop hands them to Python
     drone: DroneParams
     sensor: SensorParams
@@ -233,7 +234,7 @@ class SwarmState(NamedTuple):
     velocity: np.ndarray  # (N, 2) float64, m/s
     heading: np.ndarray  # (N,) float64, rad, counter-clockwise from +x
     speed: np.ndarray  # (N,) float64, m/s, along the heading
-    status: np.ndarray  # (N,) int64: drones.ACTIVE, LOST or STUCK
+    status: np.ndarray  # (N,) int64: codes.ACTIVE, LOST, STUCK or LANDED
     energy: np.ndarray  # (N,) float64, J, so far
     path_length: np.ndarray  # (N,) float64, m, so far
     arrived: np.ndarray  # (N,) bool
@@ -462,12 +463,13 @@ class Output(NamedTuple):
 class StepScratch(NamedTuple):
     """One step's scratch, made once per call of the compiled loop (stepping.new_step_scratch)."""
 
-    present: np.ndarray  # (N,) bool: not lost (an obstacle to others if stuck)
+    present: np.ndarray  # (N,) bool: not lost and not landed (an obstacle to others if stuck)
     active: np.ndarray  # (N,) bool: flying
     cells: np.ndarray  # (N,) int64: binning scratch
     fill: np.ndarray  # (C,) int64: binning scratch, C the drones' grid's cells
     touching: np.ndarray  # (SLOTS,) int64: one drone's contacts being checked
     error: np.ndarray  # (N,) float64, m: each follower's distance error this step
+    unarrived: np.ndarray  # (S,) int64: each squad's active drones not arrived yet (stepping.land_squads)
 
 
 class Scratch(NamedTuple):

@@ -21,7 +21,19 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from swarmnav.codes import ACTIVE, EV_ARRIVAL, EV_LEADER, EV_MODE, HOLD_MODE, LOST, LOST_MODE, MODES, STUCK_MODE
+from swarmnav.codes import (
+    ACTIVE,
+    EV_ARRIVAL,
+    EV_LEADER,
+    EV_MODE,
+    HOLD_MODE,
+    LANDED,
+    LANDED_MODE,
+    LOST,
+    LOST_MODE,
+    MODES,
+    STUCK_MODE,
+)
 from swarmnav.collisions import SLOTS, contacts
 from swarmnav.controllers.cbf import Cbf, filter_commands
 from swarmnav.controllers.coaware import Coaware, CoawareLiteral
@@ -99,18 +111,21 @@ def _decide_compiled(split, scratch, obs, control):
 
 
 @njit(cache=True)
-def new_step_scratch(drones, cells):
-    """A :class:`~swarmnav.records.StepScratch` for ``drones`` drones binned into ``cells`` cells."""
+def new_step_scratch(drones, cells, squads):
+    """A :class:`~swarmnav.records.StepScratch` for ``drones`` drones binned into ``cells`` cells,
+    in ``squads`` squads."""
     return StepScratch(np.zeros(drones, np.bool_), np.zeros(drones, np.bool_), np.empty(drones, np.int64),
-                       np.empty(cells, np.int64), np.empty(SLOTS, np.int64), np.empty(drones))  # fmt: skip
+                       np.empty(cells, np.int64), np.empty(SLOTS, np.int64), np.empty(drones),
+                       np.zeros(squads, np.int64))  # fmt: skip
 
 
 @njit(cache=True, inline="always")
 def _masks(status, scratch):
-    """Fill the scratch's present and active masks from the drones' status; returns them."""
+    """Fill the scratch's present and active masks from the drones' status; returns them. A
+    landed drone is not present: it has left the airspace."""
     present, active = scratch.present, scratch.active
     for i in range(status.shape[0]):
-        present[i] = status[i] != LOST
+        present[i] = status[i] != LOST and status[i] != LANDED
         active[i] = status[i] == ACTIVE
     return present, active
 
@@ -179,7 +194,7 @@ def finish_step(split, step, system, state, commands, output, scratch):
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     summary = contacts(split, step + 1, scene, active, params.drone.width, state.contacts, events, scratch.touching)
-    everyone_arrived = arrivals(step + 1, swarm, system.fleet.destination, params, events)
+    everyone_arrived = arrivals(step + 1, swarm, system.fleet, params, scratch.unarrived, events)
     starts = system.faults.start
     for q in range(starts.shape[0]):
         if starts[q] == step:
@@ -203,7 +218,7 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
                 commands.velocity[i, 1] = 0.0
                 new_mode = HOLD_MODE
         else:
-            new_mode = LOST_MODE if status[i] == LOST else STUCK_MODE
+            new_mode = LOST_MODE if status[i] == LOST else LANDED_MODE if status[i] == LANDED else STUCK_MODE
             new_following = False
         if new_mode != mode[i]:
             raise_event(events, step, EV_MODE, i, mode[i], new_mode)
@@ -215,12 +230,14 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
 
 
 @compiled_only
-def arrivals(step, swarm, destination, params, events):
+def arrivals(step, swarm, fleet, params, unarrived, events):
     """Mark the drones that arrive at ``step`` (docs/outputs.md): a drone leading itself within
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
     its place within ``spacing + tolerance`` of it. In queue order, so that a whole queue can
-    arrive in one step. Returns whether every active drone has arrived (or none is left)."""
-    status, arrived, pos = swarm.status, swarm.arrived, swarm.position
+    arrive in one step. With ``params.land_on_arrival``, a squad whose every active drone has
+    arrived then lands (:func:`land_squads`, ``unarrived`` its scratch, one per squad). Returns
+    whether every active drone has arrived (or none is left)."""
+    status, arrived, pos, destination = swarm.status, swarm.arrived, swarm.position, fleet.destination
     arrival_radius = params.arrival_radius
     hold = params.formation.spacing + params.formation.tolerance
     everyone = True
@@ -244,7 +261,27 @@ def arrivals(step, swarm, destination, params, events):
                 swarm.arrival_step[i] = step
                 raise_event(events, step, EV_ARRIVAL, i, j, 0.0)
         everyone = everyone and arrived[i]
+    if params.land_on_arrival and any_active:
+        land_squads(swarm, fleet.squad, unarrived)
     return everyone or not any_active
+
+
+@borrowing_inline
+def land_squads(swarm, squad, unarrived):
+    """Land every squad whose active drones have all arrived: each becomes LANDED and stops. The
+    whole squad at once, so that no follower is left behind a leader that has gone (its followers
+    would take it as lost and re-link)."""
+    status, arrived = swarm.status, swarm.arrived
+    unarrived[:] = 0
+    for i in range(status.shape[0]):
+        if status[i] == ACTIVE and not arrived[i]:
+            unarrived[squad[i]] += 1
+    for i in range(status.shape[0]):
+        if status[i] == ACTIVE and unarrived[squad[i]] == 0:
+            status[i] = LANDED
+            swarm.velocity[i, 0] = 0.0
+            swarm.velocity[i, 1] = 0.0
+            swarm.speed[i] = 0.0
 
 
 # the phases as Python calls them around a Python controller (the engine's step-by-step path)
@@ -287,7 +324,8 @@ def new_scratch(system, state, control) -> Scratch:
     builtin = control is not None and type(control.params) in _CONTROLLER_OF_PARAMS
     return Scratch(decision_scratch(control.params, beam_angles) if builtin else None,
                    new_sensor_scratch(beam_angles, system.obstacles.count),
-                   new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny))  # fmt: skip
+                   new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny,
+                                    system.fleet.squad.max() + 1 if system.fleet.squad.size else 1))  # fmt: skip
 
 
 # advance borrows: every record field it reads in compiled code would otherwise cost a reference

@@ -221,6 +221,10 @@ class Scenario(Strict):
     destination: Point | None = None
     destinations: Destinations | None = None
     arrival_radius: PositiveFloat = 15.0
+    # what a squad does once every drone of it has arrived: "hover" stays in the air at its
+    # destination (an obstacle to the drones still on their way, as the paper's swarm would);
+    # "land" leaves the airspace: its drones are no longer sensed, heard or touched, mode "landed"
+    on_arrival: Literal["hover", "land"] = "hover"
     swarm: Swarm = Swarm()
     formation: Formation = Formation()
     sensors: Sensors = Sensors()
