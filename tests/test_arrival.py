@@ -6,6 +6,9 @@ import pytest
 
 import swarmnav
 
+FORMATION_KEYS = ("sigma_before", "sigma_after", "mean_leader_distance", "mean_spacing_error_m",
+                  "mean_spacing_error_after_m", "stalled_s", "longest_stall_s")  # fmt: skip
+
 
 def _through_a_parked_drone(on_arrival: str) -> swarmnav.Result:
     # drone 1 (a squad of its own) starts at its destination; drone 2 flies straight (`direct`)
@@ -79,3 +82,25 @@ def test_a_squad_lands_all_at_once_and_stays_down():
             assert set(mode[down]) == {"landed"}
             assert np.ptp(x[down]) < 1e-9 and np.ptp(y[down]) < 1e-9
     assert last_squad_lands_at_the_end <= 1
+
+
+def test_a_squad_is_measured_until_it_arrives_whether_it_then_hovers_or_lands():
+    # up to the first squad's arrival the two runs are the same; what it does after must not
+    # change its measures (a squad hovering in place counted as formation kept, session 14)
+    formed = 0
+    for seed in (1, 2, 3):
+        runs = {}
+        for on_arrival in ("hover", "land"):
+            overrides = ["swarm.count=20", "obstacle_field.count=5", f"on_arrival={on_arrival}"]
+            scn = swarmnav.load_scenario("fleet", overrides)
+            runs[on_arrival] = swarmnav.simulate(scn, seed=seed).metrics
+        squads = runs["hover"]["squads"]
+        first = min(squads, key=lambda k: squads[k]["time_to_destination_s"])
+        assert squads[first]["time_to_destination_s"] < runs["hover"]["time_to_destination_s"] - 5.0
+        formed += squads[first]["formation_kept_fraction"] is not None
+        assert runs["land"]["squads"][first] == squads[first], seed
+        for drone in squads[first]["drones"]:
+            hover, land = (runs[r]["per_drone"][str(drone)] for r in ("hover", "land"))
+            for key in FORMATION_KEYS:  # the path and the energy go on while it hovers
+                assert land[key] == hover[key], (seed, drone, key)
+    assert formed >= 1

@@ -30,7 +30,12 @@ Definitions (where the definition leaves room, the choice is written here):
   a drone's ``sigma_after`` and ``mean_spacing_error_after_m`` count from its own squad's
   formation time (the whole swarm's, above, is rarely within tolerance all at once: with squads it
   was always null). ``metrics.json`` lists the squads under ``squads`` and sums them up under
-  ``squad_summary`` (mean and worst of each measure).
+  ``squad_summary`` (mean and worst of each measure). In a run with squads, every formation
+  measure of a drone (σ1, σ2, its spacing errors, its squad's window and kept steps, its place in
+  the whole swarm's) ends at that drone's arrival: the run ends with the last squad's, and a
+  squad that arrived early hovers in formation for the rest of it, which counted as formation
+  kept (the 1,000-drone fleet's mean kept fraction over squads fell from 0.42-0.44 to 0.35-0.40
+  when it no longer did, session 14).
 """
 
 from __future__ import annotations
@@ -103,12 +108,16 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
     scalars[DRONE_HITS] += new_drone_hits
     all_in = True
     any_follower = False
+    with_squads = acc.squads.shape[0] > 1
+    arrived = swarm.arrived
     for i in range(n):
         error[i] = np.nan
-        note_stall(i, active[i] and not swarm.arrived[i], swarm.velocity, per_drone)
+        note_stall(i, active[i] and not arrived[i], swarm.velocity, per_drone)
     for i in range(n):
         j = metric_leader[i]
-        if not active[i] or j < 0:
+        # with squads, a drone's measures end at its arrival: a squad that arrived early would
+        # count its hover in place for the rest of the run (a single queue's run ends with it)
+        if not active[i] or j < 0 or (with_squads and arrived[i]):
             continue
         any_follower = True
         ddx = pos[j, 0] - pos[i, 0]
@@ -132,7 +141,6 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
                 scalars[UNRECOVERED] = 0
         else:
             scalars[RECOVERY_STREAK] = -1
-    with_squads = acc.squads.shape[0] > 1
     if with_squads:
         accumulate_squads(k, dt, tolerance, acc, error)
     if not any_follower:
