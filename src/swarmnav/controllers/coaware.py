@@ -661,7 +661,7 @@ def obstacle_distance(s, obs, params, memory, W):
     D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
     if D_obstacle < np.inf:
         memory.last_sensed[i] = s.t
-    if params.hold_hidden_goal:
+    if params.hold_hidden_goal and params.out_of_view_rules:  # obstacle_in_the_way's only reader
         last = r.shape[0] - 1
         W.edge_on_heard[0] = math.isfinite(r[0]) and beam_on_a_heard_drone(i, obs, 0)
         W.edge_on_heard[1] = math.isfinite(r[last]) and beam_on_a_heard_drone(i, obs, last)
