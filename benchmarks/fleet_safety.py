@@ -1,0 +1,87 @@
+"""Issue 19's safety and arrival targets at scale, one table: a fleet run per seed, its contacts,
+arrivals, closest approaches and stalls, and the squads that did not arrive.
+
+Usage::
+
+    python benchmarks/fleet_safety.py                                 # 10,000 drones, seeds 1-3
+    python benchmarks/fleet_safety.py --set on_arrival=land           # squads that land
+    python benchmarks/fleet_safety.py --drones 1000 --obstacles 200 --side 2000 --duration 700
+
+Each run is ``swarmnav run fleet`` with the same overrides (the defaults: 10,000 drones, 1,000
+obstacles, a 4 km arena, 800 s), recorded every 200 steps and not saved; a 10,000-drone run takes
+7-11 min alone on the project's 2-core machine. Contacts are counted once per entry, separations
+and clearances are edge to edge (docs/outputs.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import swarmnav
+
+LATE_LISTED = 20  # squads not arrived listed by name
+
+
+def fleet_overrides(drones: int, obstacles: int, side: float, duration: float) -> list[str]:
+    return [f"swarm.count={drones}", f"obstacle_field.count={obstacles}", f"arena.width={side:g}",
+            f"arena.height={side:g}", f"duration={duration:g}", "record_every=200"]  # fmt: skip
+
+
+def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
+    """One run's row and a line for each squad that did not arrive."""
+    tick = time.perf_counter()
+    metrics = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed).metrics
+    squads = metrics.get("squads", {})
+    kept = metrics.get("squad_summary", {}).get("formation_kept_fraction", {}).get("mean")
+    last = metrics["time_to_destination_s"]
+    row = {
+        "seed": seed,
+        "obstacle / drone contacts": f"{metrics['obstacle_collisions']} / {metrics['drone_collisions']}",
+        "arrived": f"{metrics['arrived']:,} of {metrics['drones']:,}",
+        "last arrival s": "-" if last is None else f"{last:.1f}",
+        "least separation m": f"{metrics['min_separation_m']:.2f}",
+        "least clearance m": f"{metrics['min_obstacle_clearance_m']:.2f}",
+        "longest stall s": f"{metrics['longest_stall_s']:.1f}",
+        "kept (mean over squads)": "-" if kept is None else f"{kept:.3f}",
+        "wall s": f"{time.perf_counter() - tick:.0f}",
+    }
+    late = []
+    for name, squad in squads.items():
+        if not squad["all_arrived"]:
+            stalls = ", ".join(f"{metrics['per_drone'][str(d)]['longest_stall_s']:.0f}" for d in squad["drones"])
+            drones = f"{squad['drones'][0]}-{squad['drones'][-1]}"
+            arrived = squad["arrived"]
+            late.append(f"seed {seed}, squad {name} (drones {drones}): {arrived} arrived, longest stalls {stalls} s")
+    return row, late
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--drones", type=int, default=10_000)
+    parser.add_argument("--obstacles", type=int, default=1_000)
+    parser.add_argument("--side", type=float, default=4_000.0, help="the arena's width and height, m")
+    parser.add_argument("--duration", type=float, default=800.0)
+    parser.add_argument("--seeds", default="1,2,3")
+    parser.add_argument("--set", action="append", default=[], help="another scenario override, as for swarmnav run")
+    args = parser.parse_args()
+    overrides = fleet_overrides(args.drones, args.obstacles, args.side, args.duration) + args.set
+    print("swarmnav run fleet " + " ".join(f"--set {o}" for o in overrides))
+    rows, late = [], []
+    for seed in (int(s) for s in args.seeds.split(",")):
+        row, squads = run_one(overrides, seed)
+        rows.append(row)
+        late += squads
+    columns = list(rows[0])
+    widths = [max(len(c), *(len(r[c]) if isinstance(r[c], str) else len(str(r[c])) for r in rows)) for c in columns]
+    print("  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True)))
+    for r in rows:
+        print("  ".join(str(r[c]).rjust(w) for c, w in zip(columns, widths, strict=True)))
+    for line in late[:LATE_LISTED]:
+        print("  not arrived: " + line)
+    if len(late) > LATE_LISTED:
+        print(f"  ... and {len(late) - LATE_LISTED} more squads not arrived")
+
+
+if __name__ == "__main__":
+    main()
