@@ -73,7 +73,7 @@ def main() -> None:
         rows.append(row)
         late += squads
     columns = list(rows[0])
-    widths = [max(len(c), *(len(r[c]) if isinstance(r[c], str) else len(str(r[c])) for r in rows)) for c in columns]
+    widths = [max(len(c), *(len(str(r[c])) for r in rows)) for c in columns]
     print("  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True)))
     for r in rows:
         print("  ".join(str(r[c]).rjust(w) for c, w in zip(columns, widths, strict=True)))

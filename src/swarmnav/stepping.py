@@ -325,7 +325,7 @@ def new_scratch(system, state, control) -> Scratch:
     return Scratch(decision_scratch(control.params, beam_angles) if builtin else None,
                    new_sensor_scratch(beam_angles, system.obstacles.count),
                    new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny,
-                                    system.fleet.squad.max() + 1 if system.fleet.squad.size else 1))  # fmt: skip
+                                    state.metrics.squads.shape[0]))  # fmt: skip
 
 
 # advance borrows: every record field it reads in compiled code would otherwise cost a reference
