@@ -122,6 +122,15 @@ def _integrate_one(i, dt, command, active, swarm, p):
     energy[i] += max(0.0, 0.5 * p.mass * (v_new * v_new - v_old * v_old))
 
 
+@borrowing_inline
+def stop_for_good(swarm, i, status):
+    """Drone ``i`` stops where it is, with ``status`` (STUCK, LANDED), and never flies again."""
+    swarm.status[i] = status
+    swarm.velocity[i, 0] = 0.0
+    swarm.velocity[i, 1] = 0.0
+    swarm.speed[i] = 0.0
+
+
 def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.ndarray,
                     noise_std: np.ndarray) -> SwarmState:  # fmt: skip
     """The swarm at rest on its spawn positions, facing its destinations, every drone active,

@@ -25,6 +25,7 @@ from swarmnav.codes import (
     LOST,
     STUCK,
 )
+from swarmnav.drones import stop_for_good
 from swarmnav.events import raise_event
 from swarmnav.geometry import compiled_only
 from swarmnav.records import FaultTable
@@ -66,10 +67,7 @@ def apply_faults(step, faults, swarm, base_noise, events):
             status[i] = LOST
             changed = True
         elif kind == F_STUCK and step == start and status[i] == ACTIVE:
-            status[i] = STUCK
-            swarm.velocity[i, 0] = 0.0
-            swarm.velocity[i, 1] = 0.0
-            swarm.speed[i] = 0.0
+            stop_for_good(swarm, i, STUCK)
             changed = True
         elif start <= step < end:
             if kind == F_SENSOR_DROPOUT:

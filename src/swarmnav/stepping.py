@@ -42,7 +42,7 @@ from swarmnav.controllers.forcefield import Forcefield
 from swarmnav.controllers.olfati import Olfati
 from swarmnav.controllers.orca import Orca
 from swarmnav.controllers.vasarhelyi import Vasarhelyi
-from swarmnav.drones import move
+from swarmnav.drones import move, stop_for_good
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
 from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline, callable_copy, compiled_only
@@ -235,13 +235,15 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
     its place within ``spacing + tolerance`` of it. In queue order, so that a whole queue can
     arrive in one step. With ``params.land_on_arrival``, a squad whose every active drone has
-    arrived then lands (:func:`land_squads`, ``unarrived`` its scratch, one per squad). Returns
-    whether every active drone has arrived (or none is left)."""
+    arrived then lands (:func:`land_squads`; ``unarrived``, one per squad, counts each squad's
+    active drones yet to arrive). Returns whether every active drone has arrived (or none is
+    left)."""
     status, arrived, pos, destination = swarm.status, swarm.arrived, swarm.position, fleet.destination
     arrival_radius = params.arrival_radius
     hold = params.formation.spacing + params.formation.tolerance
     everyone = True
     any_active = False
+    unarrived[:] = 0
     for i in range(status.shape[0]):
         if status[i] != ACTIVE:
             continue
@@ -260,6 +262,8 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
                 arrived[i] = True
                 swarm.arrival_step[i] = step
                 raise_event(events, step, EV_ARRIVAL, i, j, 0.0)
+            else:
+                unarrived[fleet.squad[i]] += 1
         everyone = everyone and arrived[i]
     if params.land_on_arrival and any_active:
         land_squads(swarm, fleet.squad, unarrived)
@@ -268,20 +272,13 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
 
 @borrowing_inline
 def land_squads(swarm, squad, unarrived):
-    """Land every squad whose active drones have all arrived: each becomes LANDED and stops. The
-    whole squad at once, so that no follower is left behind a leader that has gone (its followers
-    would take it as lost and re-link)."""
-    status, arrived = swarm.status, swarm.arrived
-    unarrived[:] = 0
-    for i in range(status.shape[0]):
-        if status[i] == ACTIVE and not arrived[i]:
-            unarrived[squad[i]] += 1
+    """Land every squad whose active drones have all arrived (``unarrived[s] == 0``): each of its
+    drones becomes LANDED and stops. The whole squad at once, so that no follower is left behind
+    a leader that has gone (its followers would take it as lost and re-link)."""
+    status = swarm.status
     for i in range(status.shape[0]):
         if status[i] == ACTIVE and unarrived[squad[i]] == 0:
-            status[i] = LANDED
-            swarm.velocity[i, 0] = 0.0
-            swarm.velocity[i, 1] = 0.0
-            swarm.speed[i] = 0.0
+            stop_for_good(swarm, i, LANDED)
 
 
 # the phases as Python calls them around a Python controller (the engine's step-by-step path)
