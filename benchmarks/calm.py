@@ -46,7 +46,7 @@ def count(scenario: str, overrides: list[str], seed: int, controller: str | None
     return {"scenario": scenario, "seed": seed, "switches": switches, "per_drone_s": switches / drone_seconds,
             "obstacle": m["obstacle_collisions"], "drone": m["drone_collisions"], "arrived": m["arrived"],
             "drones": m["drones"], "events": len(result.event_log), "save_s": saved, "drone_seconds": drone_seconds,
-            "top": pairs.most_common(2)}  # fmt: skip
+            "pairs": pairs}  # fmt: skip
 
 
 def main() -> None:
@@ -62,7 +62,7 @@ def main() -> None:
           "save (s) | most frequent |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        top = ", ".join(f"{a}→{b} {n}" for (a, b), n in r["top"])
+        top = ", ".join(f"{a}→{b} {n}" for (a, b), n in r["pairs"].most_common(2))
         print(
             f"| {r['scenario']} | {r['seed']} | {r['switches']:,} | {r['per_drone_s']:.3f} | {r['obstacle']}/"
             f"{r['drone']} | {r['arrived']}/{r['drones']} | {r['events']:,} | {r['save_s']:.1f} | {top} |"
@@ -71,7 +71,9 @@ def main() -> None:
     if paper:
         total = sum(r["switches"] for r in paper)
         seconds = sum(r["drone_seconds"] for r in paper)
-        print(f"\npaper, seeds 0-{len(paper) - 1}: {total / seconds:.3f} switches per drone-second")
+        print(f"\npaper, seeds 0-{len(paper) - 1}: {total / seconds:.3f} switches per drone-second, by switch:")
+        for (a, b), n in sum((r["pairs"] for r in paper), collections.Counter()).most_common():
+            print(f"  {a} → {b}: {n} ({n / seconds:.3f})")
 
 
 if __name__ == "__main__":

@@ -381,9 +381,11 @@ def test_a_mate_within_the_collision_radius_is_an_obstacle_again():
 def test_collision_aware_lasts_aware_dwell_after_the_last_return():
     sensed = scan((100, 100), 0, obstacles_from(circles=[(130, 100, 3)]))
     nothing = np.full(31, np.inf)
-    times = [0.0, 0.05, 2.0, 4.9, 5.1]
+    dwell = Coaware().params.aware_dwell
+    times = [0.0, 0.05, 2.0, dwell - 0.1, dwell + 0.1]
     sequence = [observation((100, 100), 0, DEST, sensed if t == 0.0 else nothing, t=t) for t in times]
     assert act_in_turn(Coaware(), sequence) == ["collision_aware"] * 4 + ["self_lead"]
+    assert act_in_turn(Coaware(aware_dwell=3.0), sequence) == ["collision_aware"] * 3 + ["self_lead"] * 2
     assert act_in_turn(Coaware(aware_dwell=0.0), sequence) == ["collision_aware"] + ["self_lead"] * 4
 
 
