@@ -1040,7 +1040,8 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
         if cones.right[q] - hold < goal < cones.left[q] + hold:
             blocker = q
     beyond = 1.0 if goal > beta[nb - 1] else (-1.0 if goal < beta[0] else 0.0)
-    if beyond != memory.hidden_goal[i] or k == 0:
+    # nothing in view (k == 0) ends a hold too: no cone blocks then, and choose_course forgets it
+    if beyond != memory.hidden_goal[i]:
         memory.hidden_goal[i] = 0.0
     if blocker < 0 and k > 0 and params.out_of_view_rules:
         top = first_extreme(cones.left, k, 1.0)
