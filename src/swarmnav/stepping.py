@@ -235,15 +235,17 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
     its place within ``spacing + tolerance`` of it. In queue order, so that a whole queue can
     arrive in one step. With ``params.land_on_arrival``, a squad whose every active drone has
-    arrived then lands (:func:`land_squads`; ``unarrived``, one per squad, counts each squad's
-    active drones yet to arrive). Returns whether every active drone has arrived (or none is
+    arrived then lands (:func:`land_squads`; ``unarrived``, one per squad, then counts each
+    squad's active drones yet to arrive). Returns whether every active drone has arrived (or none is
     left)."""
     status, arrived, pos, destination = swarm.status, swarm.arrived, swarm.position, fleet.destination
     arrival_radius = params.arrival_radius
     hold = params.formation.spacing + params.formation.tolerance
     everyone = True
     any_active = False
-    unarrived[:] = 0
+    landing = params.land_on_arrival
+    if landing:
+        unarrived[:] = 0
     for i in range(status.shape[0]):
         if status[i] != ACTIVE:
             continue
@@ -262,10 +264,10 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
                 arrived[i] = True
                 swarm.arrival_step[i] = step
                 raise_event(events, step, EV_ARRIVAL, i, j, 0.0)
-            else:
+            elif landing:
                 unarrived[fleet.squad[i]] += 1
         everyone = everyone and arrived[i]
-    if params.land_on_arrival and any_active:
+    if landing and any_active:
         land_squads(swarm, fleet.squad, unarrived)
     return everyone or not any_active
 
