@@ -545,6 +545,38 @@ def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turn
     assert -90.0 < first and second < -90.0  # not held: back toward the goal at once
 
 
+# stress world 14506's pocket (noise 0.3, session 15): a concave polygon and two circles round a
+# self-leading drone whose destination lies behind it, to the east
+POCKET = dict(
+    circles=[(254.47, 277.09, 4.34), (298.94, 246.01, 14.29)],
+    polygons=[
+        [(272.94, 251.59), (257.91, 254.93), (257.37, 263.49), (250.99, 253.16), (242.68, 256.68),
+         (247.64, 245.30), (263.13, 230.17)],
+        [(292.61, 292.82), (285.43, 289.79), (278.75, 304.85), (275.80, 297.56), (256.09, 297.13),
+         (259.69, 285.80), (276.79, 263.39), (279.29, 272.37)],
+    ],
+)  # fmt: skip
+
+
+def test_a_hidden_goal_that_goes_round_behind_the_drone_stays_held():
+    # facing west at -165.65°, the destination 172° to the left, beyond the view's edge and past
+    # the pocket's wall running out of view there: held blocked, so the drone turns right, away
+    # from it, on the spot. Three steps on (-179.15°) the goal lies at -174°: beyond the other
+    # edge, though it never came into view. Taken as a new goal hidden on the right, it turned
+    # the drone back left, and the drone turned three steps each way for 560 s
+    position, world = (261.53, 260.62), obstacles_from(**POCKET)
+    controller = Coaware()
+    turns = []
+    for k, heading in enumerate((-165.65, -170.15, -174.65, -179.15, -183.65)):
+        obs = observation(position, heading, (661.29, 307.02), scan(position, heading, world), t=0.05 * k)
+        if k == 0:
+            controller.reset(1, obs.config)
+        commands = controller.act(obs)
+        assert MODES[int(commands.mode[0])] == "avoidance"
+        turns.append(math.remainder(course_of(commands.velocity[0], heading), 360.0))
+    assert all(turn < -90.0 for turn in turns)  # on round to the right, the way it began
+
+
 # --- the keep-offs together, and turns clear of the drones heard ------------------------------
 
 

@@ -1026,10 +1026,13 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     stays beyond that edge. A drone turning away from it brings the obstacle out of view at the
     edge within a step (4.5° at 90°/s); taken as free then, the goal turned the drone back, the
     obstacle came into view again, and the drone turned one step each way for 550 s (stress
-    worlds 1580 and 7839, session 12). The hold ends when the goal comes into view, goes beyond
-    the other edge (the drone has turned past it) or nothing is in view. It does not begin on a
-    return that lies on a drone the drone hears (``W.edge_on_heard``): a drone moves out of view
-    by itself, and held on drones in the crowds of the 10,000-drone fleet, drones deadlocked."""
+    worlds 1580 and 7839, session 12). The hold ends when the goal comes into view or nothing is
+    in view. A goal that goes from beyond one edge to beyond the other without coming into view
+    has gone round behind the drone: it stays held, the same way round (a drone in a pocket whose
+    goal lay behind it turned three steps each way for 560 s, stress world 14506). It does not
+    begin on a return that lies on a drone the drone hears (``W.edge_on_heard``): a drone moves
+    out of view by itself, and held on drones in the crowds of the 10,000-drone fleet, drones
+    deadlocked."""
     cones, clusters, beta = W.joined, W.clusters, W.beam_angles
     i = s.i
     nb = beta.shape[0]
@@ -1040,6 +1043,11 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
         if cones.right[q] - hold < goal < cones.left[q] + hold:
             blocker = q
     beyond = 1.0 if goal > beta[nb - 1] else (-1.0 if goal < beta[0] else 0.0)
+    if params.hold_hidden_goal and beyond != 0.0 and beyond == -memory.hidden_goal[i]:
+        # beyond the other edge without coming into view: the goal went round behind the drone
+        # (from +179° to -179°), so it is still the same way round, past the edge it was held at
+        beyond = memory.hidden_goal[i]
+        goal += 2.0 * math.pi * beyond
     # nothing in view (k == 0) ends a hold too: no cone blocks then, and choose_course forgets it
     if beyond != memory.hidden_goal[i]:
         memory.hidden_goal[i] = 0.0
