@@ -9,7 +9,17 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
-from swarmnav.controllers.common import heard_clearance, keep_off_line, obey_in_turn, obey_together
+from swarmnav.controllers.common import (
+    ACCEL,
+    HEARD_PATH_FIELDS,
+    RATE,
+    heard_clearance,
+    heard_motion,
+    keep_off_line,
+    obey_in_turn,
+    obey_together,
+    remember_heard,
+)
 from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
 from swarmnav.controllers.orca_core import new_lines
 from swarmnav.geometry import beam_directions
@@ -624,17 +634,91 @@ def test_a_drone_heard_is_kept_off_by_the_keep_offs_together():
     assert excess_over_caps(v, keep_off_scene()[2]) < 1e-9
 
 
+def turning_heard_scene(turn_deg, **params):
+    """heard_turn_scene's drone, with a drone 12.6 m to its south-south-east flying west at
+    6 m/s, heard at two steps between which it turned by ``turn_deg`` (negative: right, up
+    toward the first drone's right turn). Returns the first drone's command at the second step."""
+    other = (104.0, 88.0)
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
+    heading = math.radians(180.0 + turn_deg)
+    heard = ((-6.0, 0.0), (6.0 * math.cos(heading), 6.0 * math.sin(heading)))
+    steps = [observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), t=k * 0.05, neighbours=[(other, v)])
+             for k, v in enumerate(heard)]  # fmt: skip
+    assert steps[0].config.dt == 0.05
+    controller = Coaware(**params)
+    controller.reset(1, steps[0].config)
+    commands = [controller.act(obs) for obs in steps][-1]
+    assert MODES[int(commands.mode[0])] == "collision_aware"
+    return commands.velocity[0].copy()
+
+
+def test_a_turn_waits_for_a_heard_drone_that_turns_into_its_path():
+    # flying straight on (the default's prediction), the other drone passes south of the right
+    # turn's arc: the turn goes on
+    assert course_of(turning_heard_scene(-4.0)) < -90.0
+    assert course_of(turning_heard_scene(4.0, predict_heard_turns=True)) < -90.0  # and turning away
+    # turning up into the arc (80°/s), read off its two messages: brake straight on first
+    assert np.all(turning_heard_scene(-4.0, predict_heard_turns=True) == 0.0)
+
+
 def test_heard_clearance_follows_the_drone_s_turn():
     # a drone at 8 m/s heading east turns at 90°/s along an arc of radius 5.1 m while braking;
     # a still drone at (5, -5) lies on the right turn's arc
     obs = observation((0, 0), 0, (0, -300), velocity=(8, 0), neighbours=[((5.0, -5.0), (0.0, 0.0))])
-    assert heard_clearance(0, obs, -math.pi / 2, 8.0, 50) < 1.0
-    assert heard_clearance(0, obs, math.pi / 2, 8.0, 50) > 6.0
+    assert heard_clearance(0, obs, -math.pi / 2, 8.0, 50, no_turns()) < 1.0
+    assert heard_clearance(0, obs, math.pi / 2, 8.0, 50, no_turns()) > 6.0
     # braking straight on (8 m at 4 m/s²) passes it 5 m away
-    assert heard_clearance(0, obs, 0.0, 0.0, 50) == pytest.approx(5.0, abs=0.05)
+    assert heard_clearance(0, obs, 0.0, 0.0, 50, no_turns()) == pytest.approx(5.0, abs=0.05)
     # a heard drone moving with it stays where it is relative to it when it flies straight on
     obs = observation((0, 0), 0, (300, 0), velocity=(8, 0), neighbours=[((0.0, 4.0), (8.0, 0.0))])
-    assert heard_clearance(0, obs, 0.0, 8.0, 50) == pytest.approx(4.0)
+    assert heard_clearance(0, obs, 0.0, 8.0, 50, no_turns()) == pytest.approx(4.0)
+
+
+def no_turns(neighbours=8):
+    """Flights for heard_clearance with every heard drone flying straight on."""
+    return np.zeros((neighbours, HEARD_PATH_FIELDS))
+
+
+def two_messages(velocity_before, velocity_now, dt_apart=None):
+    """A still drone at the origin that heard one drone (5, 5) off at ``velocity_before`` one step
+    (or ``dt_apart`` s) ago and at ``velocity_now`` now: the flights heard_motion reads off them."""
+    before = observation((0, 0), 0, (300, 0), neighbours=[((5.0, 5.0), velocity_before)])
+    heard_id, heard_velocity = np.zeros(8, np.int64), np.zeros((8, 2))
+    remember_heard(0, before, heard_id, heard_velocity)
+    dt = before.config.dt
+    now = observation((0, 0), 0, (300, 0), t=dt_apart or dt, neighbours=[((5.0, 5.0), velocity_now)])
+    paths = no_turns()
+    heard_motion(0, now, heard_id, heard_velocity, 0.0, paths)
+    return paths[0], dt, now.config
+
+
+def test_heard_motion_reads_a_turn_and_a_braking_off_two_messages():
+    rate = math.radians(30.0)  # per step
+    path, dt, config = two_messages((8.0, 0.0), (6.0 * math.cos(rate), 6.0 * math.sin(rate)))
+    # a turn of 30° in one step is more than a drone can: at most max_turn_rate
+    assert path[RATE] == pytest.approx(config.max_turn_rate)
+    assert path[ACCEL] == pytest.approx(-config.max_accel)  # likewise 2 m/s in one step
+    small = 0.5 * config.max_turn_rate * dt
+    path, _, _ = two_messages((8.0, 0.0), (8.0 * math.cos(-small), 8.0 * math.sin(-small)))
+    assert path[RATE] == pytest.approx(-0.5 * config.max_turn_rate)
+    assert path[ACCEL] == pytest.approx(0.0, abs=1e-9)
+    # messages two steps apart, or a drone too slow to show a heading: straight on
+    path, _, _ = two_messages((8.0, 0.0), (0.0, 8.0), dt_apart=2 * dt)
+    assert path[RATE] == 0.0 and path[ACCEL] == 0.0
+    path, _, _ = two_messages((0.0, 0.0), (0.0, 0.05))
+    assert path[RATE] == 0.0
+
+
+def test_heard_clearance_follows_a_heard_drone_s_turn():
+    # a still drone; a heard drone 10 m to its north flies east at 8 m/s, turning right at the
+    # full 90°/s: its arc (radius 5.1 m) passes 0.2 m from the still one, flown straight on 10 m
+    obs = observation((0, 0), 0, (300, 0), neighbours=[((0.0, 10.0), (8.0, 0.0))])
+    assert heard_clearance(0, obs, 0.0, 0.0, 50, no_turns()) == pytest.approx(10.0, abs=0.01)
+    turning = no_turns()
+    turning[0, RATE] = -obs.config.max_turn_rate
+    assert heard_clearance(0, obs, 0.0, 0.0, 50, turning) < 0.5
+    turning[0, RATE] = obs.config.max_turn_rate  # away from it
+    assert heard_clearance(0, obs, 0.0, 0.0, 50, turning) >= 10.0
 
 
 def heard_turn_scene(**params):

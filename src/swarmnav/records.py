@@ -550,6 +550,7 @@ class CoawareWorkspace(NamedTuple):
     keep_off: OrcaLines  # the keep-offs' half-planes of velocity (coaware.keep_off), KEEP_OFF_LINES at most
     keep_off_result: np.ndarray  # (2,) float64, m/s: their linear program's answer
     edge_on_heard: np.ndarray  # (2,) bool: the right and the left edge beam hit a drone it hears
+    heard_paths: np.ndarray  # (MAX_NEIGHBOURS, HEARD_PATH_FIELDS) float64: heard drones' flights (common.heard_motion)
 
 
 class Slot(NamedTuple):
@@ -626,6 +627,9 @@ class CoawareMemory(NamedTuple):
     tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
     turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
     hidden_goal: np.ndarray  # (N,) float64: the view's edge its goal is held blocked beyond, +1 left, -1 right, 0 none
+    heard_id: np.ndarray  # (N, K) int64: the ids + 1 of the drones it heard at its last decision (0: none)
+    heard_velocity: np.ndarray  # (N, K, 2) float64, m/s: their absolute velocities then
+    heard_time: np.ndarray  # (N,) float64, s: when that was (-inf: never)
 
 
 class ForcefieldMemory(NamedTuple):

@@ -83,11 +83,13 @@ from swarmnav.controllers.base import (
 )
 from swarmnav.controllers.coaware_params import LITERAL, CoawareLiteralParams, CoawareParams
 from swarmnav.controllers.common import (
+    HEARD_PATH_FIELDS,
     approach_speed,
     beam_on_a_heard_drone,
     keep_off_line,
     obey_in_turn,
     obey_together,
+    remember_heard,
 )
 from swarmnav.controllers.course import (
     MAX_GROUPS,
@@ -167,6 +169,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         new_lines(KEEP_OFF_LINES),
         np.empty(2),
         np.zeros(2, np.bool_),
+        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
     )
 
 
@@ -195,6 +198,7 @@ def new_workspace(beam_angles):
         new_lines(KEEP_OFF_LINES),
         np.empty(2),
         np.zeros(2, np.bool_),
+        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
     )
 
 
@@ -229,9 +233,12 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle (guards.py)
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
         turn_one_way(s, params, memory, out.velocity)
-        guard_turn_from_heard(s, obs, W, params, out.velocity)
+        guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
         guard_turn(s, obs, W, params, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
+    if params.heard_turn_guard and params.predict_heard_turns:
+        remember_heard(i, obs, memory.heard_id[i], memory.heard_velocity[i])
+        memory.heard_time[i] = s.t
     return mode, s.following
 
 
@@ -610,6 +617,9 @@ class Coaware(CompiledController):
             tracks=new_tracks(n_drones),
             turn_sign=np.zeros(n_drones),
             hidden_goal=np.zeros(n_drones),
+            heard_id=np.zeros((n_drones, max(1, self.params.neighbours)), np.int64),
+            heard_velocity=np.zeros((n_drones, max(1, self.params.neighbours), 2)),
+            heard_time=np.full(n_drones, -np.inf),
         )
 
 

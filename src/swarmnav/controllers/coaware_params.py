@@ -185,6 +185,13 @@ class CoawareParams(ControllerParams):
         "heard flying straight on) comes within track_keepout of a heard drone waits: the drone brakes straight on "
         "first, if that keeps it farther from them and clear of every return",
     )
+    predict_heard_turns: bool = Field(
+        False,
+        description="opt-in: heard_turn_guard predicts each heard drone turning and accelerating on as its last two "
+        "messages show (at most max_turn_rate and max_accel); false (default): every heard drone flies straight on "
+        "at its velocity. Measured on the 10,000-drone fleet (benchmarks/RESULTS.md, session 16): more drones "
+        "arrive, but 2 drone contacts on seeds 1-4 against the default's 1, so it is off",
+    )
     keep_off_jointly: bool = Field(
         True,
         description="the keep-offs (leader_gap, keep_off_tracks, keep_off_heard) are one linear program: the "

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from swarmnav.controllers.common import heard_clearance
+from swarmnav.controllers.common import ACCEL, RATE, heard_clearance, heard_motion
 from swarmnav.controllers.course import usable_returns
 from swarmnav.controllers.edges import free_way, turn_clearance, unmark_near
 from swarmnav.geometry import borrowing_inline, norm, wrap_angle
@@ -71,15 +71,17 @@ def turn_one_way(s, params, memory, out_velocity):
 
 
 @borrowing_inline
-def guard_turn_from_heard(s, obs, W, params, out_velocity):
+def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     """The turn guard for the drones it hears. A drone flies along its heading (drones.py), so a
     turn at speed sweeps its velocity through every bearing between the heading and the command,
     whatever speed is commanded: in the crowds of the 10,000-drone fleet two drones that each
     turned back from the other swept their headings through the other's bearing and met (session
     11). When the commanded turn, flown as drones.py flies it with every heard drone flying
-    straight on (``common.heard_clearance``), comes within ``track_keepout`` of one, and braking
-    straight on keeps the drone farther from them and clear of every return, it brakes straight
-    on first: the slower it flies, the tighter the turn. Off without ``heard_turn_guard``."""
+    straight on (``common.heard_clearance``; with the opt-in ``predict_heard_turns``, turning on
+    as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
+    one, and braking straight on keeps the drone farther from them and clear of every return, it
+    brakes straight on first: the slower it flies, the tighter the turn. Off without
+    ``heard_turn_guard``."""
     if not params.heard_turn_guard:
         return
     i = s.i
@@ -90,8 +92,15 @@ def guard_turn_from_heard(s, obs, W, params, out_velocity):
         return
     # look as far as the drone takes to stop, and half a second more
     steps = int(min(HEARD_HORIZON, speed / config.max_accel + 0.5) / config.dt) + 1
-    turning = heard_clearance(i, obs, turn, command, steps)
-    if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps) <= turning + HEARD_GAIN:
+    paths = W.heard_paths
+    if params.predict_heard_turns:
+        heard_motion(i, obs, memory.heard_id[i], memory.heard_velocity[i], memory.heard_time[i], paths)
+    else:
+        for k in range(obs.neighbour_count[i]):
+            paths[k, RATE] = 0.0
+            paths[k, ACCEL] = 0.0
+    turning = heard_clearance(i, obs, turn, command, steps, paths)
+    if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps, paths) <= turning + HEARD_GAIN:
         return
     if clear_of_every_return(s, obs, W, 0.0, speed):
         out_velocity[i, 0] = 0.0
