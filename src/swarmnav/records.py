@@ -627,7 +627,7 @@ class CoawareMemory(NamedTuple):
     tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
     turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
     hidden_goal: np.ndarray  # (N,) float64: the view's edge its goal is held blocked beyond, +1 left, -1 right, 0 none
-    heard_id: np.ndarray  # (N, K) int64: the ids + 1 of the drones it heard at its last decision (0: none)
+    heard_id: np.ndarray  # (N, K) int64: ids + 1 of the drones heard at its last decision (0: none; K 1 if unused)
     heard_velocity: np.ndarray  # (N, K, 2) float64, m/s: their absolute velocities then
     heard_time: np.ndarray  # (N,) float64, s: when that was (-inf: never)
 

@@ -604,6 +604,9 @@ class Coaware(CompiledController):
         return int(self.params.neighbours) if heard else 0
 
     def new_memory(self, n_drones: int) -> CoawareMemory:
+        # the messages predict_heard_turns remembers; a column only without it (100,000 drones
+        # would otherwise carry 19 MB that nothing reads)
+        heard = max(1, self.params.neighbours) if self.params.predict_heard_turns else 1
         return CoawareMemory(
             side=np.zeros(n_drones),
             side_time=np.zeros(n_drones),
@@ -617,8 +620,8 @@ class Coaware(CompiledController):
             tracks=new_tracks(n_drones),
             turn_sign=np.zeros(n_drones),
             hidden_goal=np.zeros(n_drones),
-            heard_id=np.zeros((n_drones, max(1, self.params.neighbours)), np.int64),
-            heard_velocity=np.zeros((n_drones, max(1, self.params.neighbours), 2)),
+            heard_id=np.zeros((n_drones, heard), np.int64),
+            heard_velocity=np.zeros((n_drones, heard, 2)),
             heard_time=np.full(n_drones, -np.inf),
         )
 
