@@ -232,3 +232,34 @@ def test_bad_sweep_and_tune_input_exits_2(tmp_path, args, says):
     assert done.returncode == 2, done.stderr
     assert says in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "out").exists(), "bad input left a folder behind"
+
+
+def test_ctrl_c_that_lands_in_a_finalizer_is_noted_and_printed_without_a_traceback():
+    # Python swallows an exception raised in a finalizer and prints it with its traceback: a
+    # Ctrl-C landing in numba's type cache finalizer did, at the end of a sweep it stopped
+    from swarmnav.sweep import _CtrlC
+
+    class Finalizer:
+        def __init__(self, error):
+            self.error = error
+
+        def __del__(self):
+            raise self.error
+
+    reported = []
+    before = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: reported.append(type(unraisable.exc_value))
+    try:
+        with _CtrlC() as ctrl_c:
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+            assert ctrl_c.pressed
+            Finalizer(KeyboardInterrupt())  # dropped at once
+            Finalizer(ValueError("any other"))
+        Finalizer(KeyboardInterrupt())  # after the sweep: the hook from before it again
+    finally:
+        sys.unraisablehook = before
+    assert reported == [ValueError, KeyboardInterrupt]

@@ -16,6 +16,7 @@ import itertools
 import json
 import math
 import signal
+import sys
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -212,24 +213,35 @@ def _journal(directory: Path) -> dict[str, dict]:
 class _CtrlC:
     """While active (on the main thread), remembers that Ctrl-C was pressed, besides raising
     KeyboardInterrupt as Python does: a KeyboardInterrupt that lands in a finalizer (numba's type
-    cache has one) is printed and swallowed, and the sweep would run on to its end."""
+    cache has one) is swallowed, and the sweep would run on to its end. Python also prints such a
+    one with its traceback ("Exception ignored in ..."); once the press is noted that says nothing
+    the user needs, so it is not printed (every other unraisable exception is, as before)."""
 
     def __init__(self) -> None:
         self.pressed = False
         self._before = None
+        self._hook_before = None
 
     def _handler(self, signum, frame) -> None:
         self.pressed = True
         signal.default_int_handler(signum, frame)
 
+    def _unraisable(self, unraisable) -> None:
+        if self.pressed and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return
+        self._hook_before(unraisable)
+
     def __enter__(self) -> _CtrlC:
         if threading.current_thread() is threading.main_thread():
             self._before = signal.signal(signal.SIGINT, self._handler)
+            self._hook_before = sys.unraisablehook
+            sys.unraisablehook = self._unraisable
         return self
 
     def __exit__(self, *exc) -> None:
         if self._before is not None:
             signal.signal(signal.SIGINT, self._before)
+            sys.unraisablehook = self._hook_before
 
 
 def run_sweep(
