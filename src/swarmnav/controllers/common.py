@@ -161,6 +161,8 @@ def heard_clearance(i, obs, turn, command, steps, paths):
     speed = norm(vx, vy)
     n = obs.neighbour_count[i]
     for k in range(n):
+        if paths[k, RATE] == 0.0 and paths[k, ACCEL] == 0.0:
+            continue  # flown straight on below, from its message: no flight to set up
         paths[k, PATH_X] = obs.neighbour_position[i, k, 0]
         paths[k, PATH_Y] = obs.neighbour_position[i, k, 1]
         nx = vx + obs.neighbour_velocity[i, k, 0]

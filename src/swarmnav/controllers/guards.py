@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from swarmnav.controllers.common import ACCEL, RATE, heard_clearance, heard_motion
+from swarmnav.controllers.common import heard_clearance, heard_motion
 from swarmnav.controllers.course import usable_returns
 from swarmnav.controllers.edges import free_way, turn_clearance, unmark_near
 from swarmnav.geometry import borrowing_inline, norm, wrap_angle
@@ -93,12 +93,9 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     # look as far as the drone takes to stop, and half a second more
     steps = int(min(HEARD_HORIZON, speed / config.max_accel + 0.5) / config.dt) + 1
     paths = W.heard_paths
-    if params.predict_heard_turns:
-        heard_motion(i, obs, memory.heard_id[i], memory.heard_velocity[i], memory.heard_time[i], paths)
-    else:
-        for k in range(obs.neighbour_count[i]):
-            paths[k, RATE] = 0.0
-            paths[k, ACCEL] = 0.0
+    # without predict_heard_turns no two messages count as fresh: every heard drone flies straight on
+    since = memory.heard_time[i] if params.predict_heard_turns else -np.inf
+    heard_motion(i, obs, memory.heard_id[i], memory.heard_velocity[i], since, paths)
     turning = heard_clearance(i, obs, turn, command, steps, paths)
     if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps, paths) <= turning + HEARD_GAIN:
         return
