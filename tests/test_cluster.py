@@ -173,12 +173,20 @@ def test_a_worker_killed_mid_sweep_loses_nothing(dask_cluster, tmp_path):
     assert all(by_id[r["run_id"]] == r for r in comparable(local / "results.parquet"))
 
 
-def test_ctrl_c_keeps_what_finished_and_a_second_start_resumes(local_results, tmp_path):
+def test_ctrl_c_keeps_what_finished_and_a_second_start_resumes(tmp_path):
+    # 40 short runs: the press, sent at the second finished run, must find most of them still to
+    # run even when this process is slow to see that (each run takes some 40 ms here)
+    seeds = 10
+    axes = parse_grid(["formation.spacing=10,14"])
+    runs = plan(SCENARIO, axes, ["coaware", "direct"], list(range(seeds)), BASE)
+    reference = tmp_path / "reference"
+    run_sweep(runs, reference, axes, Executor(workers=1))
+    out = tmp_path / "sweep"
     command = [str(BIN / "swarmnav"), "sweep", SCENARIO, "--grid", "formation.spacing=10,14", "--controllers",
-               "coaware,direct", "--seeds", "2", *[a for s in BASE for a in ("--set", s)], "--out", str(tmp_path),
+               "coaware,direct", "--seeds", str(seeds), *[a for s in BASE for a in ("--set", s)], "--out", str(out),
                "--workers", "1"]  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    journal = tmp_path / "runs.jsonl"
+    journal = out / "runs.jsonl"
     # the loop ends at the second finished run; the bound only covers a cold compile on a busy machine
     # (120 s was once too little, with a 10,000-drone run beside the suite)
     deadline = time.time() + 600
@@ -188,12 +196,42 @@ def test_ctrl_c_keeps_what_finished_and_a_second_start_resumes(local_results, tm
     _, err = run.communicate(timeout=120)
     assert run.returncode == 130, err
     assert "run the same command again to resume" in err and "Traceback" not in err
-    kept = pq.read_table(tmp_path / "results.parquet").num_rows
-    assert 2 <= kept < 8
+    kept = pq.read_table(out / "results.parquet").num_rows
+    assert 2 <= kept < len(runs)
+    assert (out / "summary.md").is_file() and (out / "sweep-collisions.png").stat().st_size > 0
     again = subprocess.run(command, capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
-    assert f"{8 - kept} runs ran, {kept} were already in" in " ".join(again.stdout.split())
-    assert comparable(tmp_path / "results.parquet") == comparable(local_results)
+    assert f"{len(runs) - kept} runs ran, {kept} were already in" in " ".join(again.stdout.split())
+    assert comparable(out / "results.parquet") == comparable(reference / "results.parquet")
+
+
+def test_ctrl_c_while_a_sweep_writes_its_results_lets_it_finish(tmp_path):
+    # the press lands as the last run is reported: nothing is left to stop, and the figures are
+    # drawn whole (once, a Ctrl-C inside matplotlib's import made the process abort at exit)
+    axes, runs = small_plan()
+
+    def press_at_the_end(done, total):
+        if done == total:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    handler_before = signal.getsignal(signal.SIGINT)
+    outcome = run_sweep(runs, tmp_path, axes, Executor(workers=1), press_at_the_end)
+    assert not outcome.interrupted and outcome.ran == len(runs)
+    assert pq.read_table(tmp_path / "results.parquet").num_rows == len(runs)
+    assert (tmp_path / "sweep-collisions.png").stat().st_size > 0
+    assert signal.getsignal(signal.SIGINT) is handler_before
+
+
+def test_ctrl_c_between_runs_stops_the_sweep_there(tmp_path):
+    axes, runs = small_plan()
+
+    def press_at_the_third(done, total):
+        if done == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    outcome = run_sweep(runs, tmp_path, axes, Executor(workers=1), press_at_the_third)
+    assert outcome.interrupted and outcome.ran == 3
+    assert pq.read_table(tmp_path / "results.parquet").num_rows == 3
 
 
 def test_tune_with_sqlite_continues_the_same_study(tmp_path):
@@ -232,34 +270,3 @@ def test_bad_sweep_and_tune_input_exits_2(tmp_path, args, says):
     assert done.returncode == 2, done.stderr
     assert says in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "out").exists(), "bad input left a folder behind"
-
-
-def test_ctrl_c_that_lands_in_a_finalizer_is_noted_and_printed_without_a_traceback():
-    # Python swallows an exception raised in a finalizer and prints it with its traceback: a
-    # Ctrl-C landing in numba's type cache finalizer did, at the end of a sweep it stopped
-    from swarmnav.sweep import _CtrlC
-
-    class Finalizer:
-        def __init__(self, error):
-            self.error = error
-
-        def __del__(self):
-            raise self.error
-
-    reported = []
-    before = sys.unraisablehook
-    sys.unraisablehook = lambda unraisable: reported.append(type(unraisable.exc_value))
-    try:
-        with _CtrlC() as ctrl_c:
-            try:
-                os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(1.0)
-            except KeyboardInterrupt:
-                pass
-            assert ctrl_c.pressed
-            Finalizer(KeyboardInterrupt())  # dropped at once
-            Finalizer(ValueError("any other"))
-        Finalizer(KeyboardInterrupt())  # after the sweep: the hook from before it again
-    finally:
-        sys.unraisablehook = before
-    assert reported == [ValueError, KeyboardInterrupt]

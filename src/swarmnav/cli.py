@@ -5,6 +5,7 @@ exits 130, both after writing what they had."""
 
 from __future__ import annotations
 
+import faulthandler
 import hashlib
 import json
 import os
@@ -733,6 +734,8 @@ def _usage_error(exc: BaseException) -> bool:
 
 def main() -> None:
     """Entry point: runs the app and turns bad input into exit status 2 without a traceback."""
+    # a crash in native code (numba's, a C extension's) prints where Python was, for a report
+    faulthandler.enable()
     try:
         code = app(standalone_mode=False)  # the CLI library returns typer.Exit's code here
     except BadInput as exc:

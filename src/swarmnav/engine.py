@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from contextlib import ExitStack
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from swarmnav.drones import new_swarm_state
 from swarmnav.events import EventLog, new_event_buffer
 from swarmnav.faults import fault_table
 from swarmnav.geometry import drone_split
+from swarmnav.interrupt import stoppable
 from swarmnav.jitcache import jit_enabled, note_compiled
 from swarmnav.metrics import finalize, new_accumulators, squad_metrics
 from swarmnav.neighbours import neighbour_params, new_channel
@@ -238,40 +240,43 @@ class Simulation:
         total = scn.steps
         last_progress = time.perf_counter()
         steps_done = 0
-        for step in range(total):
-            self._steps_so_far = step
-            begin_step_from_python(split, sense_scratch, step, system, state, events, scratch)
-            obs = observations(step * scn.dt, system, state, scratch.active)
-            tick = time.perf_counter_ns()
-            try:
-                commands = self.controller.act(obs)
-            except (KeyboardInterrupt, ControllerFault):
-                raise
-            except Exception as exc:
-                raise ControllerFault(
-                    f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
-                    f"at step {step} (t = {step * scn.dt:g} s)"
-                ) from exc
-            if system.params.safety_filter:
-                filter_commands(obs, system.params.barrier, commands)
-            elapsed = time.perf_counter_ns() - tick
-            n_active = int(scratch.active.sum())
-            if n_active:
-                decision_ns.append(elapsed / n_active)
-            self._check(commands, scratch.active, step)
-            done = finish_step_from_python(
-                split, step, system, state, commands, Output(events, recorder.buffers()), scratch
-            )
-            steps_done = step + 1
-            if events.count[0] > system.params.event_limit:
-                _drain(events, log)
-            if recorder.full:
-                recorder.grow()
-            if done:
-                break
-            if progress is not None and time.perf_counter() - last_progress > 0.2:
-                last_progress = time.perf_counter()
-                progress(steps_done, total)
+        with ExitStack() as region:
+            for step in range(total):
+                if step == 1:  # after the first step, which compiles (or loads) the phases and warms the controller
+                    region.enter_context(stoppable())
+                self._steps_so_far = step
+                begin_step_from_python(split, sense_scratch, step, system, state, events, scratch)
+                obs = observations(step * scn.dt, system, state, scratch.active)
+                tick = time.perf_counter_ns()
+                try:
+                    commands = self.controller.act(obs)
+                except (KeyboardInterrupt, ControllerFault):
+                    raise
+                except Exception as exc:
+                    raise ControllerFault(
+                        f"controller {self.controller.name} raised {type(exc).__name__}: {exc} "
+                        f"at step {step} (t = {step * scn.dt:g} s)"
+                    ) from exc
+                if system.params.safety_filter:
+                    filter_commands(obs, system.params.barrier, commands)
+                elapsed = time.perf_counter_ns() - tick
+                n_active = int(scratch.active.sum())
+                if n_active:
+                    decision_ns.append(elapsed / n_active)
+                self._check(commands, scratch.active, step)
+                done = finish_step_from_python(
+                    split, step, system, state, commands, Output(events, recorder.buffers()), scratch
+                )
+                steps_done = step + 1
+                if events.count[0] > system.params.event_limit:
+                    _drain(events, log)
+                if recorder.full:
+                    recorder.grow()
+                if done:
+                    break
+                if progress is not None and time.perf_counter() - last_progress > 0.2:
+                    last_progress = time.perf_counter()
+                    progress(steps_done, total)
         return steps_done
 
     def _check(self, commands: Commands, active: np.ndarray, step: int) -> None:
@@ -292,24 +297,25 @@ class Simulation:
         chunk = int(min(256, max(16, 400_000 // max(1, n))))
         step = 0
         total = scn.steps
-        while step < total:
-            self._steps_so_far = step
-            # the recorder's buffers may have grown
-            done, why = self._advance(split, step, self._chunk_end(step, chunk, total), records,
-                                      Output(events, recorder.buffers()))  # fmt: skip
-            step += done
-            self._steps_so_far = step
-            if why == BAD_COMMAND:
-                self._check(control.commands, state.swarm.status == ACTIVE, step)
-            if events.count[0] > system.params.event_limit:
-                _drain(events, log)
-            if recorder.full:
-                recorder.grow()
-            decision_ns.append(self._time_decision(system, state, control, scratch))
-            if why == ALL_ARRIVED:
-                break
-            if progress is not None:
-                progress(step, total)
+        with stoppable():  # in a batch, Ctrl-C stops a run here, never in the compile before (swarmnav.interrupt)
+            while step < total:
+                self._steps_so_far = step
+                # the recorder's buffers may have grown
+                done, why = self._advance(split, step, self._chunk_end(step, chunk, total), records,
+                                          Output(events, recorder.buffers()))  # fmt: skip
+                step += done
+                self._steps_so_far = step
+                if why == BAD_COMMAND:
+                    self._check(control.commands, state.swarm.status == ACTIVE, step)
+                if events.count[0] > system.params.event_limit:
+                    _drain(events, log)
+                if recorder.full:
+                    recorder.grow()
+                decision_ns.append(self._time_decision(system, state, control, scratch))
+                if why == ALL_ARRIVED:
+                    break
+                if progress is not None:
+                    progress(step, total)
         return step
 
     def _chunk_end(self, step: int, chunk: int, total: int) -> int:

@@ -24,6 +24,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
+from swarmnav.interrupt import hold_ctrl_c, stoppable
+
 # more jobs than this on this machine run on a LocalCluster; fewer on a process pool (see above)
 CLUSTER_FROM = 256
 
@@ -93,10 +95,10 @@ class Executor:
                     yield Outcome(k, error=exc)
         elif where == "process-pool":
             workers = min(self.workers or os.cpu_count() or 1, len(arguments))
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            with ProcessPoolExecutor(max_workers=workers, initializer=hold_ctrl_c) as pool:
                 futures = {pool.submit(job, a): k for k, a in enumerate(arguments)}
                 try:
-                    for future in as_completed(futures):
+                    for future in _waiting(as_completed(futures)):
                         yield _outcome(futures[future], future)
                 finally:
                     for future in futures:
@@ -124,7 +126,7 @@ class Executor:
             futures = client.map(job, list(arguments), pure=False, retries=2)
             index = {f.key: k for k, f in enumerate(futures)}
             try:
-                for future in dask_completed(futures):
+                for future in _waiting(dask_completed(futures)):
                     yield _outcome(index[future.key], future)
             finally:
                 client.cancel(futures)
@@ -132,6 +134,17 @@ class Executor:
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def _waiting(completed: Iterator) -> Iterator:
+    """The futures of ``completed`` as they finish; a Ctrl-C may stop the wait for the next one
+    (swarmnav.interrupt), but not the caller's work on the one before it."""
+    while True:
+        with stoppable():
+            future = next(completed, None)
+        if future is None:
+            return
+        yield future
 
 
 def _outcome(k: int, future) -> Outcome:

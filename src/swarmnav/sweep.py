@@ -15,9 +15,6 @@ import hashlib
 import itertools
 import json
 import math
-import signal
-import sys
-import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +22,7 @@ from pathlib import Path
 import yaml
 
 from swarmnav.experiments import estimate, markdown_cell
+from swarmnav.interrupt import CtrlC
 from swarmnav.scenarios.load import ScenarioError
 
 # measures that differ between two runs of the same job (the machine's speed), left out when
@@ -210,40 +208,6 @@ def _journal(directory: Path) -> dict[str, dict]:
     return rows
 
 
-class _CtrlC:
-    """While active (on the main thread), remembers that Ctrl-C was pressed, besides raising
-    KeyboardInterrupt as Python does: a KeyboardInterrupt that lands in a finalizer (numba's type
-    cache has one) is swallowed, and the sweep would run on to its end. Python also prints such a
-    one with its traceback ("Exception ignored in ..."); once the press is noted that says nothing
-    the user needs, so it is not printed (every other unraisable exception is, as before)."""
-
-    def __init__(self) -> None:
-        self.pressed = False
-        self._before = None
-        self._hook_before = None
-
-    def _handler(self, signum, frame) -> None:
-        self.pressed = True
-        signal.default_int_handler(signum, frame)
-
-    def _unraisable(self, unraisable) -> None:
-        if self.pressed and isinstance(unraisable.exc_value, KeyboardInterrupt):
-            return
-        self._hook_before(unraisable)
-
-    def __enter__(self) -> _CtrlC:
-        if threading.current_thread() is threading.main_thread():
-            self._before = signal.signal(signal.SIGINT, self._handler)
-            self._hook_before = sys.unraisablehook
-            sys.unraisablehook = self._unraisable
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self._before is not None:
-            signal.signal(signal.SIGINT, self._before)
-            sys.unraisablehook = self._hook_before
-
-
 def run_sweep(
     runs: Sequence[SweepRun],
     directory: Path,
@@ -260,7 +224,9 @@ def run_sweep(
     interrupted = False
     count = 0
     journal = None  # opened with the first result: a sweep that cannot start leaves nothing behind
-    with _CtrlC() as ctrl_c:
+    # Ctrl-C stops the batch between runs or inside one's step loop, never in the middle of an
+    # import or a file being written (swarmnav.interrupt): what finished is always written out
+    with CtrlC() as ctrl_c:
         try:
             for outcome in executor.run(execute, todo):
                 run = todo[outcome.index]
@@ -280,7 +246,7 @@ def run_sweep(
                 count += 1
                 if progress is not None:
                     progress(skipped + count, len(runs))
-                if ctrl_c.pressed:  # a Ctrl-C that something swallowed: stop here all the same
+                if ctrl_c.pressed and count < len(todo):
                     interrupted = True
                     break
         except KeyboardInterrupt:
@@ -288,9 +254,9 @@ def run_sweep(
         finally:
             if journal is not None:
                 journal.close()
-    directory.mkdir(parents=True, exist_ok=True)
-    rows = [done[r.run_id] for r in runs if r.run_id in done]
-    files = write_results(rows, directory, axes)
+        directory.mkdir(parents=True, exist_ok=True)
+        rows = [done[r.run_id] for r in runs if r.run_id in done]
+        files = write_results(rows, directory, axes)
     failed = sum(row.get("status") == "failed" for row in rows)
     return SweepOutcome(rows, count, skipped, failed, interrupted, files)
 
