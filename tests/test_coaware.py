@@ -661,6 +661,29 @@ def test_a_turn_waits_for_a_heard_drone_that_turns_into_its_path():
     assert np.all(turning_heard_scene(-4.0, predict_heard_turns=True) == 0.0)
 
 
+def turn_back_scene(other, other_velocity, **params):
+    """A drone at (100, 100) flying east at 6 m/s in avoidance (an obstacle to its north-east),
+    its destination far behind it to the west-north-west, with one drone heard at ``other``."""
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
+    obs = observation((100, 100), 0, (-200, 60), ranges, velocity=(6, 0), neighbours=[(other, other_velocity)])
+    v, mode, _ = decide(Coaware(**params), obs)
+    assert mode == "avoidance"
+    return v
+
+
+def test_a_turn_back_goes_round_away_from_the_nearest_heard_drone():
+    # a drone alongside at the right front, flying on at the same speed: the short way round
+    # (right) sweeps the heading past its bearing, so the turn goes left
+    alongside = ((104.0, 97.0), (6.0, 0.0))
+    assert -180.0 < course_of(turn_back_scene(*alongside, heard_turn_side=False)) < -90.0
+    assert 90.0 < course_of(turn_back_scene(*alongside, heard_turn_side=True)) <= 180.0
+    assert np.all(turn_back_scene(*alongside) == turn_back_scene(*alongside, heard_turn_side=False))  # opt-in
+    # at the left front instead, the short way passes nowhere near it: the turn goes on
+    left = ((104.0, 103.0), (6.0, 0.0))
+    assert np.all(turn_back_scene(*left, heard_turn_side=True) == turn_back_scene(*left, heard_turn_side=False))
+    assert -180.0 < course_of(turn_back_scene(*left, heard_turn_side=True)) < -90.0
+
+
 def test_heard_clearance_follows_the_drone_s_turn():
     # a drone at 8 m/s heading east turns at 90°/s along an arc of radius 5.1 m while braking;
     # a still drone at (5, -5) lies on the right turn's arc

@@ -185,6 +185,16 @@ class CoawareParams(ControllerParams):
         "heard flying straight on) comes within track_keepout of a heard drone waits: the drone brakes straight on "
         "first, if that keeps it farther from them and clear of every return",
     )
+    heard_turn_side: bool = Field(
+        False,
+        description="opt-in: at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest "
+        "drone heard (within the heard_turn_guard's look ahead) goes the other way round, if that way's path stays "
+        "track_keepout clear of every heard drone and clear of every return: two drones sent back at once then each "
+        "turn away from the other. Only with heard_turn_guard. Measured (benchmarks/RESULTS.md, session 17): the "
+        "10,000-drone fleet's drone contacts on seeds 1 and 3 are gone with it, most likely a reshuffle (it changes "
+        "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
+        "facing back for 583 s, so it is off",
+    )
     predict_heard_turns: bool = Field(
         False,
         description="opt-in: heard_turn_guard predicts each heard drone turning and accelerating on as its last two "

@@ -80,7 +80,12 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     straight on (``common.heard_clearance``; with the opt-in ``predict_heard_turns``, turning on
     as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
     one, and braking straight on keeps the drone farther from them and clear of every return, it
-    brakes straight on first: the slower it flies, the tighter the turn. Off without
+    brakes straight on first: the slower it flies, the tighter the turn. Before that, with the
+    opt-in ``heard_turn_side``, a turn of more than 90° whose sweep passes the nearest heard drone's
+    bearing goes the other way round when that way's path keeps ``track_keepout`` from every heard
+    drone and is clear of every return: two drones sent back at the same step each turned the
+    short way, toward the other, and met (the 10,000-drone fleet, session 16); each drone's
+    guard saw the other flying straight on, so neither waited. Off without
     ``heard_turn_guard``."""
     if not params.heard_turn_guard:
         return
@@ -96,12 +101,39 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     # without predict_heard_turns no two messages count as fresh: every heard drone flies straight on
     since = memory.heard_time[i] if params.predict_heard_turns else -np.inf
     heard_motion(i, obs, memory.heard_id[i], memory.heard_velocity[i], since, paths)
+    if params.heard_turn_side and abs(turn) > 0.5 * math.pi:
+        # a turn back sweeps every bearing between the heading and the command: not the nearest
+        # heard drone's, when going the other way round keeps clear of every drone and return
+        reach = speed * steps * config.dt + params.track_keepout
+        if swept_past_nearest_heard(s, obs, turn, reach):
+            around = turn - math.copysign(2.0 * math.pi, turn)
+            first = math.copysign(math.pi - 1e-3, around)
+            if heard_clearance(i, obs, around, command, steps, paths) >= params.track_keepout and clear_of_every_return(
+                s, obs, W, first, speed
+            ):
+                command_toward(s, command, first, out_velocity)
+                return
     turning = heard_clearance(i, obs, turn, command, steps, paths)
     if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps, paths) <= turning + HEARD_GAIN:
         return
     if clear_of_every_return(s, obs, W, 0.0, speed):
         out_velocity[i, 0] = 0.0
         out_velocity[i, 1] = 0.0
+
+
+@borrowing_inline
+def swept_past_nearest_heard(s, obs, turn, reach):
+    """Whether the nearest drone that drone ``s.i`` hears within ``reach`` (m) lies between its
+    heading and a turn of ``turn`` rad: the bearings its heading sweeps, turning that way."""
+    i = s.i
+    nearest = reach * reach
+    bearing = math.nan
+    for k in range(obs.neighbour_count[i]):
+        x, y = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
+        if x * x + y * y < nearest:
+            nearest = x * x + y * y
+            bearing = wrap_angle(math.atan2(y, x) - s.heading)
+    return bearing * turn > 0.0 and abs(bearing) < abs(turn)
 
 
 @borrowing_inline
