@@ -123,16 +123,16 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
 
 @borrowing_inline
 def swept_past_nearest_heard(s, obs, turn, reach):
-    """Whether the nearest drone that drone ``s.i`` hears within ``reach`` (m) lies between its
+    """Whether the nearest drone that drone ``s.i`` hears (the channel's first: it lists them
+    nearest first, by the positions it gives) is within ``reach`` (m) and lies between its
     heading and a turn of ``turn`` rad: the bearings its heading sweeps, turning that way."""
     i = s.i
-    nearest = reach * reach
-    bearing = math.nan
-    for k in range(obs.neighbour_count[i]):
-        x, y = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
-        if x * x + y * y < nearest:
-            nearest = x * x + y * y
-            bearing = wrap_angle(math.atan2(y, x) - s.heading)
+    if obs.neighbour_count[i] == 0:
+        return False
+    x, y = obs.neighbour_position[i, 0, 0], obs.neighbour_position[i, 0, 1]
+    if x * x + y * y >= reach * reach:
+        return False
+    bearing = wrap_angle(math.atan2(y, x) - s.heading)
     return bearing * turn > 0.0 and abs(bearing) < abs(turn)
 
 
