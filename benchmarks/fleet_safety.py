@@ -70,6 +70,8 @@ def main() -> None:
     rows, late = [], []
     for seed in (int(s) for s in args.seeds.split(",")):
         row, squads = run_one(overrides, seed)
+        # each seed as it ends: a 10,000-drone seed takes minutes, and a stopped run keeps these
+        print(f"seed {seed}: " + ", ".join(f"{k} {v}" for k, v in row.items() if k != "seed"), flush=True)
         rows.append(row)
         late += squads
     columns = list(rows[0])

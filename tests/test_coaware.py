@@ -516,9 +516,9 @@ def test_a_turn_on_the_spot_goes_on_the_way_it_began():
             out.append(course_of(commands.velocity[0]))
         return out
 
-    first, second = turns(turn_one_way=True)
+    first, second = turns()
     assert first > 90.0 and second > 90.0  # both left: the turn began that way
-    first, second = turns()  # off by default: the turn flips with the command
+    first, second = turns(turn_one_way=False)  # the paper's rule: the turn flips with the command
     assert first > 90.0 and second < -90.0
 
 

@@ -301,6 +301,22 @@ def test_replayed_stress_world_no_longer_deadlocks():
     assert m["arrived"] == 6 and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
 
 
+def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
+    # stress-44571 (clean, seeds 40,000 on, session 18): follower 4 of 7 in a pocket between two
+    # polygons, stopped, its destination east. Turning left toward a course back west, it chose
+    # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
+    # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
+    # three behind it waited. turn_one_way keeps a turn on the spot
+    # going the way it began; without it the drone still turns back and forth here (should that
+    # stop, the world stays as a regression test for the default)
+    world = WORLDS / "stress-44571.yaml"
+    m = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
+    assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    assert m["longest_stall_s"] < 10.0
+    off = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.turn_one_way=false"])).metrics
+    assert off["arrived"] < 7 and off["longest_stall_s"] > 500.0
+
+
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its

@@ -46,6 +46,7 @@ EXTRAS = {
     "merge_unseen_gaps": "a gap whose edges were not seen to end is closed",
     "track_movers": "other drones tracked and avoided where they will be",
     "keep_off_tracks": "the speed of approach to tracked drones capped",
+    "turn_one_way": "a turn on the spot goes on the way it began until the command is within 90 degrees",
     "turn_guard": "no turn whose arc passes too close to a return while another turn is clear",
     "heard_turn_guard": "a turn at speed whose path meets a heard drone waits while the drone brakes",
     "keep_off_jointly": "the keep-offs are one linear program (one after another, a cap can undo another)",

@@ -166,10 +166,10 @@ class CoawareParams(ControllerParams):
         description="the way checked for the stopping-distance limit is f_s + d_u/2 plus this on either side, m",
     )
     turn_one_way: bool = Field(
-        False,
+        True,
         description="a drone turning on the spot (slower than min_speed, its command more than 90 degrees off its "
-        "heading) keeps turning the way it started until the command is within 90 degrees of its heading. Off by "
-        "default: it ends the stress worlds' deadlocks, but the 10,000-drone fleets had more drone contacts with it "
+        "heading) keeps turning the way it started until the command is within 90 degrees of its heading: a course "
+        "that flips with the heading as the view turns otherwise turns the drone back and forth for good "
         "(docs/method.md)",
     )
     turn_guard: bool = Field(
@@ -352,6 +352,7 @@ LITERAL = {
     "avoid_toward_slot": False,
     "slot_horizon": False,
     "stopping_limit": False,
+    "turn_one_way": False,
     "turn_guard": False,
     "heard_turn_guard": False,
     "keep_off_jointly": False,

@@ -51,7 +51,10 @@ def turn_one_way(s, params, memory, out_velocity):
     turned back and forth by one step and stood still for 570 s (a stress world, issue 19). A
     command within 90° of the heading, or a speed above ``min_speed``, ends the turn: two drones
     side by side that each kept to the way they began a turn at 7 m/s turned into each other.
-    Off without ``turn_one_way``."""
+    On by default since stress world 44571 (session 18): a follower stopped in a pocket between
+    two polygons, turning left toward a course back west, chose one round the southern polygon
+    once it faced 67-76°, and turning right toward that, chose west again once it faced 22-31°,
+    for 550 s. Off without ``turn_one_way``."""
     if not params.turn_one_way:
         return
     i = s.i
