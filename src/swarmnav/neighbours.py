@@ -81,8 +81,6 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
             for gx in range(cx - ring, cx + ring + 1, stride):
                 if gx < 0 or gx >= grid.nx:
                     continue
-                if cell_beyond(px, py, gx, gy, grid, slack, limit_sq):
-                    continue
                 c = gy * grid.nx + gx
                 for s in range(grid.start[c], grid.start[c + 1]):
                     j = grid.items[s]
@@ -108,28 +106,6 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
                     if count == k_max:
                         limit_sq = dist[k_max - 1]
     return count
-
-
-@borrowing_inline
-def cell_beyond(px, py, gx, gy, grid, slack, limit_sq):
-    """Whether every message the drones of cell (``gx``, ``gy``) of ``grid`` can have sent lies
-    farther than ``limit_sq`` (squared) from (``px``, ``py``): the cell's box, grown by ``slack``
-    (how far a delayed message's sender may have flown since) and by a micrometre against the
-    rounding of the binning, is (``limit_sq`` is the range's square until the k-th nearest is
-    found, and a message farther is not heard either way). The border cells hold every drone
-    beyond them as well (``geometry.cell_of`` clamps), so their box runs on without end that
-    way. In the spawn
-    strip of a fleet a cell holds a dozen drones or more and the eight nearest usually lie
-    within a few of the nine cells round the drone's own: the search skips the others, with
-    the same results bit for bit."""
-    grow = slack + 1e-6
-    low_x = -np.inf if gx == 0 else grid.x0 + gx * grid.cell - grow
-    high_x = np.inf if gx == grid.nx - 1 else grid.x0 + (gx + 1) * grid.cell + grow
-    low_y = -np.inf if gy == 0 else grid.y0 + gy * grid.cell - grow
-    high_y = np.inf if gy == grid.ny - 1 else grid.y0 + (gy + 1) * grid.cell + grow
-    ex = max(0.0, low_x - px, px - high_x)
-    ey = max(0.0, low_y - py, py - high_y)
-    return ex * ex + ey * ey > limit_sq
 
 
 # Nine parameters: the drone range of a thread and its scratch on top of the search's own.
