@@ -306,9 +306,9 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
     # polygons, stopped, its destination east. Turning left toward a course back west, it chose
     # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
     # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
-    # three behind it waited. turn_one_way keeps a turn on the spot
-    # going the way it began; without it the drone still turns back and forth here (should that
-    # stop, the world stays as a regression test for the default)
+    # three behind it waited. turn_one_way keeps a turn on the spot going the way it began;
+    # without it the drone still turns back and forth here (should that stop, the world stays as
+    # a regression test for the default)
     world = WORLDS / "stress-44571.yaml"
     m = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
     assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0

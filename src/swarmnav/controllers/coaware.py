@@ -44,6 +44,8 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
 ``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
                            return in its way
+``turn_one_way``           a turn on the spot goes on the way it began until the command is
+                           within 90° of the heading
 ``turn_guard``             a turn whose arc passes too close to a return gives way to the
                            nearest turn whose arc is clear
 ``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes

@@ -24,6 +24,9 @@ GUARD_FAN = 11
 # guard_turn_from_heard looks at most this far ahead (s), and brakes only if that keeps it this much farther (m)
 HEARD_HORIZON = 2.5
 HEARD_GAIN = 0.25
+# a turn commanded the other way round (turn_one_way, heard_turn_side): as far as the drone
+# turns that way, just short of the half turn, so that drones.py turns it that way
+SHORT_OF_HALF_TURN = math.pi - 1e-3
 
 
 @borrowing_inline
@@ -69,8 +72,7 @@ def turn_one_way(s, params, memory, out_velocity):
     if memory.turn_sign[i] == 0.0 or memory.turn_sign[i] == way:
         memory.turn_sign[i] = way
         return
-    # the other way round: as far as the drone turns that way, short of the half turn
-    command_toward(s, command, memory.turn_sign[i] * (math.pi - 1e-3), out_velocity)
+    command_toward(s, command, memory.turn_sign[i] * SHORT_OF_HALF_TURN, out_velocity)
 
 
 @borrowing_inline
@@ -110,7 +112,7 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
         reach = speed * steps * config.dt + params.track_keepout
         if swept_past_nearest_heard(s, obs, turn, reach):
             around = turn - math.copysign(2.0 * math.pi, turn)
-            first = math.copysign(math.pi - 1e-3, around)
+            first = math.copysign(SHORT_OF_HALF_TURN, around)
             if heard_clearance(i, obs, around, command, steps, paths) >= params.track_keepout and clear_of_every_return(
                 s, obs, W, first, speed
             ):
