@@ -760,3 +760,32 @@ def test_a_turn_across_a_heard_drone_waits_while_the_drone_brakes():
     assert course_of(v) < -90.0  # the right turn, its arc through the other drone
     v = heard_turn_scene()
     assert np.all(v == 0.0)  # braking straight on, which passes 4 m from it
+
+
+def guarded_turn_scene(**params):
+    """A drone at (100, 100) flying east at 8 m/s, 7 m from an obstacle (radius 3 m) at 50° to its
+    left, its destination beyond it at 60°, and a still drone heard 5.7 m away at -45°. Its course
+    turns it left, round the obstacle; that arc runs into the obstacle, so the turn guard's nearest
+    clear turn of the fan sends it back the short way, to the right, across the heard drone."""
+    other = (104.0, 96.0)
+    obstacle = (100 + 7 * math.cos(math.radians(50)), 100 + 7 * math.sin(math.radians(50)), 3.0)
+    ranges = scan((100, 100), 0, obstacles_from(circles=[obstacle]), others=[other])
+    destination = (100 + 300 * math.cos(math.radians(60)), 100 + 300 * math.sin(math.radians(60)))
+    obs = observation((100, 100), 0, destination, ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
+    v, mode, _ = decide(Coaware(**params), obs)
+    assert mode == "avoidance"
+    return v
+
+
+def test_the_heard_guard_after_the_turn_guard_checks_the_turn_it_put_in_place():
+    assert course_of(guarded_turn_scene(turn_guard=False)) > 90.0  # left, round the obstacle
+    assert course_of(guarded_turn_scene(heard_turn_guard=False)) < -90.0  # the fan's turn back, to the right
+    # by default the heard guard checked the left turn, which passes nowhere near the heard drone
+    assert np.all(guarded_turn_scene() == guarded_turn_scene(heard_turn_guard=False))
+    # after the turn guard it checks the turn back, whose sweep crosses the heard drone's bearing:
+    # brake straight on first
+    assert np.all(guarded_turn_scene(heard_guard_after_turn_guard=True) == 0.0)
+    assert np.all(
+        guarded_turn_scene(heard_guard_after_turn_guard=True, heard_turn_guard=False)
+        == guarded_turn_scene(heard_turn_guard=False)
+    )

@@ -50,6 +50,7 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
                            nearest turn whose arc is clear
 ``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes
 ``heard_turn_side``        opt-in: a turn back at speed goes round away from the nearest heard drone
+``heard_guard_after_turn_guard`` opt-in: the heard guard checks the turn the turn guard leaves
 ``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
@@ -236,8 +237,12 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle (guards.py)
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
         turn_one_way(s, params, memory, out.velocity)
-        guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
+        if not params.heard_guard_after_turn_guard:
+            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
         guard_turn(s, obs, W, params, out.velocity)
+        # opt-in: the turn guard_turn leaves is the one flown, and guard_turn counts no heard drone
+        if params.heard_guard_after_turn_guard:
+            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
     if params.heard_turn_guard and params.predict_heard_turns:
         remember_heard(i, obs, memory.heard_id[i], memory.heard_velocity[i])

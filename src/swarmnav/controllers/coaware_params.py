@@ -195,6 +195,14 @@ class CoawareParams(ControllerParams):
         "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
         "facing back for 583 s, so it is off",
     )
+    heard_guard_after_turn_guard: bool = Field(
+        False,
+        description="opt-in: heard_turn_guard checks the turn that turn_guard leaves, the one flown; false "
+        "(default): the command before turn_guard, so that a turn turn_guard puts in its place is flown unchecked "
+        "against the drones heard (turn_guard counts no return on a heard drone). Measured (benchmarks/RESULTS.md, "
+        "session 19): on the 10,000-drone fleet's seed 1 the one drone contact is gone with it, but 9,990 drones "
+        "arrive against 9,996, so it is off",
+    )
     predict_heard_turns: bool = Field(
         False,
         description="opt-in: heard_turn_guard predicts each heard drone turning and accelerating on as its last two "

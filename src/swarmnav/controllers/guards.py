@@ -3,7 +3,8 @@ are chosen in collision-aware formation or avoidance, the command is turned and 
 the drone, flown as ``drones.py`` flies it (along its heading, turning at most ``max_turn_rate``,
 braking at most ``max_accel``), keeps clear: a turn on the spot kept one way
 (:func:`turn_one_way`), the turn guards for heard drones and for returns
-(:func:`guard_turn_from_heard`, :func:`guard_turn`) and the stopping-distance limit
+(:func:`guard_turn_from_heard`, :func:`guard_turn`; the other way round with the opt-in
+``heard_guard_after_turn_guard``) and the stopping-distance limit
 (:func:`limit_to_stopping_distance`). Each is an extra behind its own parameter
 (docs/method.md)."""
 
@@ -90,7 +91,10 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     bearing goes the other way round when that way's path keeps ``track_keepout`` from every heard
     drone and is clear of every return: two drones sent back at the same step each turned the
     short way, toward the other, and met (the 10,000-drone fleet, session 16); each drone's
-    guard saw the other flying straight on, so neither waited. Off without
+    guard saw the other flying straight on, so neither waited. It runs before :func:`guard_turn`,
+    which counts no return on a heard drone, so a turn that guard_turn puts in place of the one
+    checked is flown unchecked against the heard drones; with the opt-in
+    ``heard_guard_after_turn_guard`` it runs after it and checks that turn. Off without
     ``heard_turn_guard``."""
     if not params.heard_turn_guard:
         return
