@@ -200,8 +200,8 @@ class CoawareParams(ControllerParams):
         description="opt-in: heard_turn_guard checks the turn that turn_guard leaves, the one flown; false "
         "(default): the command before turn_guard, so that a turn turn_guard puts in its place is flown unchecked "
         "against the drones heard (turn_guard counts no return on a heard drone). Measured (benchmarks/RESULTS.md, "
-        "session 19): on the 10,000-drone fleet's seed 1 the one drone contact is gone with it, but 9,990 drones "
-        "arrive against 9,996, so it is off",
+        "session 19): on the 10,000-drone fleet's seeds 1-4 no drone contact with it against the default's one, but "
+        "10 drones not arrived against 8, so it is off",
     )
     predict_heard_turns: bool = Field(
         False,
