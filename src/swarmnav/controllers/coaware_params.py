@@ -201,7 +201,8 @@ class CoawareParams(ControllerParams):
         "(default): the command before turn_guard, so that a turn turn_guard puts in its place is flown unchecked "
         "against the drones heard (turn_guard counts no return on a heard drone). Measured (benchmarks/RESULTS.md, "
         "session 19): on the 10,000-drone fleet's seeds 1-4 no drone contact with it against the default's one, but "
-        "10 drones not arrived against 8, so it is off",
+        "10 drones not arrived against 8, so it is off; seed 5, run after, again 0 contacts against 1 and 4 drones "
+        "not arrived against none",
     )
     predict_heard_turns: bool = Field(
         False,
