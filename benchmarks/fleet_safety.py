@@ -18,6 +18,8 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
+
 import swarmnav
 
 LATE_LISTED = 20  # squads not arrived listed by name
@@ -31,7 +33,10 @@ def fleet_overrides(drones: int, obstacles: int, side: float, duration: float) -
 def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
     """One run's row and a line for each squad that did not arrive."""
     tick = time.perf_counter()
-    metrics = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed).metrics
+    result = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed)
+    metrics = result.metrics
+    ends = last_positions(result)
+    arrived_drones = {e["drone"] for e in result.event_log if e["event"] == "arrival"}
     squads = metrics.get("squads", {})
     kept = metrics.get("squad_summary", {}).get("formation_kept_fraction", {}).get("mean")
     last = metrics["time_to_destination_s"]
@@ -52,8 +57,48 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
             stalls = ", ".join(f"{metrics['per_drone'][str(d)]['longest_stall_s']:.0f}" for d in squad["drones"])
             drones = f"{squad['drones'][0]}-{squad['drones'][-1]}"
             arrived = squad["arrived"]
-            late.append(f"seed {seed}, squad {name} (drones {drones}): {arrived} arrived, longest stalls {stalls} s")
+            late.append(f"seed {seed}, squad {name} (drones {drones}): {arrived} arrived, longest stalls {stalls} s; "
+                        + where_late(result, ends, arrived_drones, squad["drones"]))  # fmt: skip
     return row, late
+
+
+def last_positions(result: swarmnav.Result) -> tuple[np.ndarray, np.ndarray]:
+    """Each drone's position (N, 2) and mode (N,) at the last recorded step."""
+    table = result.trajectory
+    t = table.column("t").to_numpy()
+    last = t == t.max()
+    drone = table.column("drone").to_numpy()[last] - 1
+    xy = np.empty((result.world.destination.shape[0], 2))
+    xy[drone, 0] = table.column("x").to_numpy()[last]
+    xy[drone, 1] = table.column("y").to_numpy()[last]
+    modes = np.empty(xy.shape[0], dtype=object)
+    modes[drone] = table.column("mode").to_numpy(zero_copy_only=False)[last]
+    return xy, modes
+
+
+CROWD_RADIUS = 20.0  # m: "the crowd" round a late drone, as session 19 counted squad 1844's
+
+
+def where_late(result: swarmnav.Result, ends: tuple[np.ndarray, np.ndarray], arrived: set[int],
+               drones: list[int]) -> str:  # fmt: skip
+    """Where a squad's drones that did not arrive were at the last recorded step: how far from
+    their destination, in which mode, and how many drones (how many of them arrived) stood within
+    CROWD_RADIUS of them: the parking lot of sessions 12-19 is a crowd of arrived drones at the
+    destinations."""
+    xy, modes = ends
+    arrived_mask = np.zeros(xy.shape[0], dtype=bool)
+    arrived_mask[[d - 1 for d in arrived]] = True
+    parts = []
+    for d in drones:
+        if d in arrived:
+            continue
+        i = d - 1
+        to_goal = float(np.hypot(*(xy[i] - result.world.destination[i])))
+        near = np.hypot(*(xy - xy[i]).T) < CROWD_RADIUS
+        near[i] = False
+        parts.append(f"{d} {to_goal:.0f} m from its destination, {modes[i]}, within {CROWD_RADIUS:g} m "
+                     f"{int(near.sum())} drones ({int((near & arrived_mask).sum())} arrived)")  # fmt: skip
+    return "; ".join(parts) if parts else "every drone arrived"
 
 
 def main() -> None:
