@@ -282,6 +282,12 @@ def test_stress_summary_and_failing_worlds(tmp_path):
     summary, trials = run_stress(4, controller="direct", workers=1, out=tmp_path)
     assert summary["trials"] == 4 and len(trials) == 4
     assert summary["runs_clean"] + len(summary["failing_seeds"]) == 4
+    # the seeds named are those of the worlds that hold the extremes
+    by_seed = {t.seed: t for t in trials}
+    assert by_seed[summary["min_clearance_seed"]].min_clearance == summary["min_clearance_m"]
+    assert summary["min_clearance_m"] == min(t.min_clearance for t in trials if t.min_clearance is not None)
+    if summary["worst_formation_recovery_s"] is not None:
+        assert by_seed[summary["worst_formation_recovery_seed"]].recovery == summary["worst_formation_recovery_s"]
     written = sorted(p.name for p in (tmp_path / "failing").glob("*.yaml")) if summary["failing_seeds"] else []
     assert len(written) == len(summary["failing_seeds"])
     for name in written:  # a failing world replays as a scenario file

@@ -181,8 +181,10 @@ def run_stress(
         for t in failing:
             (folder / f"{t.scenario['name']}.yaml").write_text(yaml.safe_dump(t.scenario, sort_keys=False))
             write_failing_replay(t, folder / t.scenario["name"])
-    clearances = [t.min_clearance for t in results if t.min_clearance is not None]
-    recoveries = [t.recovery for t in results if t.recovery is not None]
+    # the world of the least clearance and of the slowest recovery: the ones to replay first
+    # (the lower seed of equals)
+    closest = min((t for t in results if t.min_clearance is not None), key=lambda t: t.min_clearance, default=None)
+    slowest = max((t for t in results if t.recovery is not None), key=lambda t: (t.recovery, -t.seed), default=None)
     summary = {
         "controller": controller,
         "noise_std": noise,
@@ -190,8 +192,10 @@ def run_stress(
         "runs_clean": sum(t.clean for t in results),
         "collisions": sum(t.collisions for t in results),
         "drones_not_arrived": sum(t.not_arrived for t in results),
-        "min_clearance_m": min(clearances) if clearances else None,
-        "worst_formation_recovery_s": max(recoveries) if recoveries else None,
+        "min_clearance_m": closest.min_clearance if closest else None,
+        "min_clearance_seed": closest.seed if closest else None,
+        "worst_formation_recovery_s": slowest.recovery if slowest else None,
+        "worst_formation_recovery_seed": slowest.seed if slowest else None,
         "failing_seeds": [t.seed for t in failing],
     }
     return summary, results
