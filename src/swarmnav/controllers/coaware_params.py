@@ -193,7 +193,9 @@ class CoawareParams(ControllerParams):
         "turn away from the other. Only with heard_turn_guard. Measured (benchmarks/RESULTS.md, session 17): the "
         "10,000-drone fleet's drone contacts on seeds 1 and 3 are gone with it, most likely a reshuffle (it changes "
         "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
-        "facing back for 583 s, so it is off",
+        "facing back for 583 s, so it is off. Session 20, on today's code: the default's contacts on seeds 5 and 7 are "
+        "this crossing, both seeds are 0 / 0 with it, and that stress world is clean with it; off until the rest of "
+        "the round has been run",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
@@ -201,8 +203,8 @@ class CoawareParams(ControllerParams):
         "(default): the command before turn_guard, so that a turn turn_guard puts in its place is flown unchecked "
         "against the drones heard (turn_guard counts no return on a heard drone). Measured (benchmarks/RESULTS.md, "
         "session 19): on the 10,000-drone fleet's seeds 1-4 no drone contact with it against the default's one, but "
-        "10 drones not arrived against 8, so it is off; seed 5, run after, again 0 contacts against 1 and 4 drones "
-        "not arrived against none",
+        "10 drones not arrived against 8, so it is off. Over seeds 1-7 (session 20): 2 contacts against 3, and 25 "
+        "drones not arrived against 9",
     )
     predict_heard_turns: bool = Field(
         False,
