@@ -51,14 +51,31 @@ def test_a_second_press_raises_anywhere():
 
 
 def test_outside_a_ctrl_c_python_raises_as_ever_and_the_handler_comes_back():
-    before = signal.getsignal(signal.SIGINT)
-    with CtrlC():
-        assert signal.getsignal(signal.SIGINT) is not before
-    assert signal.getsignal(signal.SIGINT) is before
-    with pytest.raises(KeyboardInterrupt):
-        press()
-    with stoppable():  # no CtrlC: the region changes nothing
-        pass
+    # Python's own handler, whatever this process inherited: a shell without job control starts
+    # a background job with SIGINT ignored, and Python then installs no handler of its own
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with CtrlC():
+            assert signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        with pytest.raises(KeyboardInterrupt):
+            press()
+        with stoppable():  # no CtrlC: the region changes nothing
+            pass
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+
+
+def test_a_ctrl_c_hands_back_an_ignored_sigint_as_it_found_it():
+    inherited = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with CtrlC() as ctrl_c:
+            press()
+            assert ctrl_c.pressed
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        press()  # ignored, as before the CtrlC
+    finally:
+        signal.signal(signal.SIGINT, inherited)
 
 
 def test_a_ctrl_c_inside_another_shares_its_presses():
