@@ -194,8 +194,8 @@ class CoawareParams(ControllerParams):
         "10,000-drone fleet's drone contacts on seeds 1 and 3 are gone with it, most likely a reshuffle (it changes "
         "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
         "facing back for 583 s, so it is off. Session 20, on today's code: the default's contacts on seeds 5 and 7 are "
-        "this crossing, both seeds are 0 / 0 with it, and that stress world is clean with it; off until the rest of "
-        "the round has been run",
+        "this crossing, both seeds are 0 / 0 with it, and stress seeds 0-9,999 (that world among them) are clean "
+        "with it; off until the rest of the round has been run",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
