@@ -35,8 +35,6 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
     tick = time.perf_counter()
     result = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed)
     metrics = result.metrics
-    ends = last_positions(result)
-    arrived_drones = {e["drone"] for e in result.event_log if e["event"] == "arrival"}
     squads = metrics.get("squads", {})
     kept = metrics.get("squad_summary", {}).get("formation_kept_fraction", {}).get("mean")
     last = metrics["time_to_destination_s"]
@@ -52,13 +50,14 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
         "wall s": f"{time.perf_counter() - tick:.0f}",
     }
     late = []
-    for name, squad in squads.items():
-        if not squad["all_arrived"]:
-            stalls = ", ".join(f"{metrics['per_drone'][str(d)]['longest_stall_s']:.0f}" for d in squad["drones"])
-            drones = f"{squad['drones'][0]}-{squad['drones'][-1]}"
-            arrived = squad["arrived"]
-            late.append(f"seed {seed}, squad {name} (drones {drones}): {arrived} arrived, longest stalls {stalls} s; "
-                        + where_late(result, ends, arrived_drones, squad["drones"]))  # fmt: skip
+    short = {name: squad for name, squad in squads.items() if not squad["all_arrived"]}
+    if short:  # after the wall time, and only for a run with drones to place: it reads every event
+        ends, arrived = last_positions(result), arrived_drones(result)
+    for name, squad in short.items():
+        stalls = ", ".join(f"{metrics['per_drone'][str(d)]['longest_stall_s']:.0f}" for d in squad["drones"])
+        drones = f"{squad['drones'][0]}-{squad['drones'][-1]}"
+        late.append(f"seed {seed}, squad {name} (drones {drones}): {squad['arrived']} arrived, longest stalls "
+                    f"{stalls} s; " + where_late(result, ends, arrived, squad["drones"]))  # fmt: skip
     return row, late
 
 
@@ -76,28 +75,33 @@ def last_positions(result: swarmnav.Result) -> tuple[np.ndarray, np.ndarray]:
     return xy, modes
 
 
+def arrived_drones(result: swarmnav.Result) -> np.ndarray:
+    """Whether each drone (N,) arrived: metrics.json counts arrivals, its events name them."""
+    arrived = np.zeros(result.world.destination.shape[0], dtype=bool)
+    arrived[[e["drone"] - 1 for e in result.event_log if e["event"] == "arrival"]] = True
+    return arrived
+
+
 CROWD_RADIUS = 20.0  # m: "the crowd" round a late drone, as session 19 counted squad 1844's
 
 
-def where_late(result: swarmnav.Result, ends: tuple[np.ndarray, np.ndarray], arrived: set[int],
+def where_late(result: swarmnav.Result, ends: tuple[np.ndarray, np.ndarray], arrived: np.ndarray,
                drones: list[int]) -> str:  # fmt: skip
     """Where a squad's drones that did not arrive were at the last recorded step: how far from
     their destination, in which mode, and how many drones (how many of them arrived) stood within
     CROWD_RADIUS of them: the parking lot of sessions 12-19 is a crowd of arrived drones at the
     destinations."""
     xy, modes = ends
-    arrived_mask = np.zeros(xy.shape[0], dtype=bool)
-    arrived_mask[[d - 1 for d in arrived]] = True
     parts = []
     for d in drones:
-        if d in arrived:
-            continue
         i = d - 1
+        if arrived[i]:
+            continue
         to_goal = float(np.hypot(*(xy[i] - result.world.destination[i])))
         near = np.hypot(*(xy - xy[i]).T) < CROWD_RADIUS
         near[i] = False
         parts.append(f"{d} {to_goal:.0f} m from its destination, {modes[i]}, within {CROWD_RADIUS:g} m "
-                     f"{int(near.sum())} drones ({int((near & arrived_mask).sum())} arrived)")  # fmt: skip
+                     f"{int(near.sum())} drones ({int((near & arrived).sum())} arrived)")  # fmt: skip
     return "; ".join(parts) if parts else "every drone arrived"
 
 
