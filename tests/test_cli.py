@@ -35,6 +35,8 @@ def swarmnav_cli(*args, cwd=None, umask=None, timeout=300):
         ((), "Usage"),
         (("run", "paper", "--seed", "abc"), "--seed"),
         (("stress", "--trials", "0"), "--trials"),
+        (("stress", "--trials", "2", "--set", "swarm.cnt=3", "--out", "st"), "swarm.cnt"),
+        (("stress", "--trials", "2", "--set", "controller.params.no_such_rule=true", "--out", "st"), "no_such_rule"),
         (("run", "paper", "--no-such-flag"), "--no-such-flag"),
         (("no-such-command",), "no-such-command"),
         (("run", "paper", "--out", "/proc/x"), "--out"),

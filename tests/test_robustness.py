@@ -1,5 +1,6 @@
 """Fuzzed validation, faults, numerical guards, interruption and the stress command."""
 
+import csv
 import json
 import math
 import subprocess
@@ -13,7 +14,7 @@ from hypothesis import strategies as st
 
 import swarmnav
 from swarmnav.scenarios.load import ScenarioError, validate
-from swarmnav.stress import random_world, run_stress
+from swarmnav.stress import random_world, run_stress, stress_world, write_trials
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
 
@@ -292,6 +293,19 @@ def test_stress_summary_and_failing_worlds(tmp_path):
     assert len(written) == len(summary["failing_seeds"])
     for name in written:  # a failing world replays as a scenario file
         assert swarmnav.load_scenario(tmp_path / "failing" / name).name.startswith("stress-")
+
+
+def test_stress_applies_overrides_to_every_world_and_writes_a_row_per_world(tmp_path):
+    summary, trials = run_stress(3, controller="direct", first_seed=5, workers=1, overrides=["swarm.count=2"])
+    assert summary["overrides"] == ["swarm.count=2"]
+    assert [t.scenario["swarm"]["count"] for t in trials] == [2, 2, 2]
+    assert stress_world(6, 0.3).model_dump() == random_world(6, 0.3).model_dump()  # no overrides: the world as drawn
+    rows = list(csv.DictReader(write_trials(trials[::-1], tmp_path / "trials.csv").open()))
+    assert [int(r["seed"]) for r in rows] == [5, 6, 7]  # in seed order, whatever order they came in
+    for row, t in zip(rows, trials, strict=True):
+        assert (row["clean"] == "True") == t.clean and int(row["collisions"]) == t.collisions
+        assert float(row["min_clearance_m"]) == t.min_clearance  # written exactly, not rounded
+        assert row["formation_recovery_s"] == ("" if t.recovery is None else repr(t.recovery))
 
 
 WORLDS = Path(__file__).parent / "worlds"

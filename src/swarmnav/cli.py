@@ -545,22 +545,27 @@ def stress(
     out_dir: Annotated[Path, typer.Option("--out", help="where failing worlds are written")] = Path("runs/stress"),
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
     scheduler: SchedulerOption = None,
+    set_: SetOption = None,
 ) -> None:
-    """Run random worlds in parallel and summarise; failing worlds are written out to replay."""
-    from swarmnav.stress import run_stress
+    """Run random worlds in parallel and summarise; failing worlds are written out to replay.
+    --set applies to every world (--set controller.params.turn_guard=false)."""
+    from swarmnav.stress import run_stress, stress_world, write_trials
 
     _check_controllers([controller])
+    _bad_input_from(lambda: stress_world(first_seed, noise, controller, set_ or []))
     _scheduler_errors(lambda: check_scheduler(scheduler))
     _check_out(out_dir)
     stage(f"stress: {trials} random worlds with {controller}" + _where(trials, workers, scheduler))
     with Progress("stress", trials, "worlds", delay=0.0) as progress:
-        summary, _ = run_stress(trials, noise, controller, first_seed, workers, out_dir, progress.update, scheduler)
+        summary, results = run_stress(trials, noise, controller, first_seed, workers, out_dir, progress.update,
+                                      scheduler, overrides=set_ or [])  # fmt: skip
     table = Table(title=f"stress: {controller}, noise_std {noise:g}, {trials} worlds", show_header=False)
     for key, value in summary.items():
         table.add_row(key, json.dumps(value) if isinstance(value, list) else str(value))
     out.print(table)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_trials(results, out_dir / "trials.csv")
     if summary["failing_seeds"]:
         out.print(f"failing worlds written to {out_dir / 'failing'}; replay one with swarmnav run <file>")
 

@@ -9,8 +9,9 @@ that a way always exists. Half the worlds also schedule one random fault.
 
 from __future__ import annotations
 
+import csv
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import yaml
 from shapely.geometry import LineString, Point, Polygon, box
 
 from swarmnav.executor import Executor
-from swarmnav.scenarios.load import validate
+from swarmnav.scenarios.load import load_scenario, validate
 from swarmnav.scenarios.model import Scenario
 from swarmnav.world import rectangle_corners
 
@@ -114,11 +115,21 @@ class Trial:
     scenario: dict
 
 
-def _trial(job: tuple[int, float, str]) -> Trial:
+def stress_world(
+    seed: int, noise_std: float = 0.0, controller: str = "coaware", overrides: Sequence[str] = ()
+) -> Scenario:
+    """:func:`random_world` with ``overrides`` applied (``--set`` paths, as for ``swarmnav run``:
+    ``controller.params.turn_guard=false``). Raises ScenarioError for an override that does not
+    fit the scenario format."""
+    world = random_world(seed, noise_std, controller)
+    return load_scenario(world, list(overrides)) if overrides else world
+
+
+def _trial(job: tuple[int, float, str, tuple[str, ...]]) -> Trial:
     from swarmnav.engine import simulate
 
-    seed, noise, controller = job
-    scn = random_world(seed, noise, controller)
+    seed, noise, controller, overrides = job
+    scn = stress_world(seed, noise, controller, overrides)
     m = simulate(scn, seed=seed).metrics
     collisions = m["obstacle_collisions"] + m["drone_collisions"]
     not_arrived = 0 if m["all_arrived"] else _live(scn) - m["arrived"]
@@ -160,11 +171,15 @@ def run_stress(
     out: Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     scheduler: str | None = None,
+    *,
+    overrides: Sequence[str] = (),
 ) -> tuple[dict, list[Trial]]:
-    """Run ``trials`` random worlds; returns the summary and every trial. Failing worlds are
-    written to ``out/failing/`` as scenario files; ``progress(done, total)`` is called as worlds
+    """Run ``trials`` random worlds, each with ``overrides`` applied (:func:`stress_world`);
+    returns the summary and every trial. Failing worlds are written to ``out/failing/`` as
+    scenario files (the overrides in them); ``progress(done, total)`` is called as worlds
     finish."""
-    jobs = [(first_seed + k, noise, controller) for k in range(trials)]
+    stress_world(first_seed, noise, controller, overrides)  # a bad override fails here, not in a worker
+    jobs = [(first_seed + k, noise, controller, tuple(overrides)) for k in range(trials)]
     results: list[Trial | None] = [None] * trials
     count = 0
     for outcome in Executor(scheduler, workers).run(_trial, jobs):
@@ -188,6 +203,7 @@ def run_stress(
     summary = {
         "controller": controller,
         "noise_std": noise,
+        "overrides": list(overrides),
         "trials": trials,
         "runs_clean": sum(t.clean for t in results),
         "collisions": sum(t.collisions for t in results),
@@ -199,3 +215,19 @@ def run_stress(
         "failing_seeds": [t.seed for t in failing],
     }
     return summary, results
+
+
+TRIAL_COLUMNS = ("seed", "clean", "status", "collisions", "drones_not_arrived", "min_clearance_m",
+                 "formation_recovery_s")  # fmt: skip
+
+
+def write_trials(trials: Sequence[Trial], path: Path) -> Path:
+    """``trials.csv``: one row per world, in seed order (:data:`TRIAL_COLUMNS`; empty where a
+    measure has no value), so that a block's whole spread can be read, not only its extremes."""
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(TRIAL_COLUMNS)
+        for t in sorted(trials, key=lambda t: t.seed):
+            row = (t.seed, t.clean, t.status, t.collisions, t.not_arrived, t.min_clearance, t.recovery)
+            writer.writerow("" if v is None else repr(v) if isinstance(v, float) else v for v in row)
+    return path
