@@ -337,6 +337,20 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
     assert off["arrived"] < 7 and off["longest_stall_s"] > 500.0
 
 
+def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_asked():
+    # stress-68374 (noise 0.3, session 21): follower 7, 2.7 m from a circle of 16 m radius on its
+    # right at 8 m/s, saw its leader 13.5 m ahead as a mover whose cone joined the circle's; the
+    # mover's side, right, sent it back round through the circle's side while it braked, to
+    # 0.62 m of it. With mover_side_in_view the joined cone runs out of view on that side, so the
+    # circle is passed by its own rules (on the left) and the drone keeps Algorithm 4's margin
+    world = WORLDS / "stress-68374-noise.yaml"
+    on = "controller.params.mover_side_in_view=true"
+    for overrides, least in (([], 1.0), ([on], 1.5)):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
+        assert (m["min_obstacle_clearance_m"] >= least) == bool(overrides), (overrides, m["min_obstacle_clearance_m"])
+
+
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its

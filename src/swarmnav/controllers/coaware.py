@@ -64,6 +64,7 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``edge_margin_beams``      a visible edge is cleared by this much more arc (0: ``f_s + d_u/2`` only)
 ``merge_unseen_gaps``      a gap whose inner edges were not both seen to end is closed
 ``track_movers``           drone-sized returns are tracked and avoided where they will be
+``mover_side_in_view``     opt-in: a mover's side is not taken where its cone runs out of view
 ``keep_off_tracks``        the speed of approach to tracked drones is capped (``track_keepout``)
 ========================== ==================================================================
 

@@ -302,6 +302,14 @@ class CoawareParams(ControllerParams):
         description="a moving return (another drone) that will pass within twice the safety margin sooner "
         "than this is avoided where it will be, not where it is (0: off), s",
     )
+    mover_side_in_view: bool = Field(
+        False,
+        description="opt-in: the side that widens a moving drone's miss is not taken when the cone in the way runs "
+        "out of the view on that side (the mover's cone joined an obstacle's that reaches the view's edge): the "
+        "cone is then passed by the obstacle's rules. Without it, a follower 2.7 m from a 16 m circle on its right "
+        "took its leader's side, right, and turned back through the circle's side at 8 m/s, to 0.6 m of it "
+        "(stress world 68374, noise 0.3; benchmarks/RESULTS.md, session 21)",
+    )
     mover_size: float = Field(
         1.5, gt=0, description="only a return no wider than this (m) is tracked as a possible moving drone"
     )

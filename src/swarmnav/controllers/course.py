@@ -92,8 +92,12 @@ def choose_course(s, aim, commit, W, config, params, memory):
     left, right, gap_left, gap_right = passing_headings(q, k, cones, params)
     no_edge = not cones.left_visible[q] and not cones.right_visible[q]
     mover = int(memory.mover_beam[i])
-    if cones.first[q] <= mover <= cones.last[q]:
-        side = memory.mover_side[i]  # a moving drone: the side that widens the miss (tracking.py)
+    if cones.first[q] <= mover <= cones.last[q] and not (
+        params.mover_side_in_view and runs_out_of_view_on(q, memory.mover_side[i], W)
+    ):
+        # a moving drone: the side that widens the miss (tracking.py); with mover_side_in_view, not
+        # where the mover's cone joined an obstacle's that runs out of view on that side
+        side = memory.mover_side[i]
     elif gap_left != gap_right:
         # lines 4-7: more than one obstacle, and the gap beside this one is passable (the gap rule
         # kept them apart): "align the UAV to pass through the obstacles"
@@ -291,7 +295,15 @@ def tangent_line_side(toward_destination, left, right, W, config):
 @borrowing_inline
 def runs_out_of_view_on_one_side(q, W):
     """Whether joined cone ``q``'s obstacle reaches the edge of the field of view on one side only."""
-    return (W.joined.last[q] == W.beam_angles.shape[0] - 1) != (W.joined.first[q] == 0)
+    return runs_out_of_view_on(q, LEFT, W) != runs_out_of_view_on(q, RIGHT, W)
+
+
+@borrowing_inline
+def runs_out_of_view_on(q, side, W):
+    """Whether joined cone ``q`` reaches the edge of the field of view on ``side`` (LEFT: its last,
+    leftmost beam; RIGHT: its first). Passing it on that side turns the drone back past the edge,
+    through whatever lies there unseen."""
+    return W.joined.last[q] == W.beam_angles.shape[0] - 1 if side == LEFT else W.joined.first[q] == 0
 
 
 @borrowing_inline
