@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.drones import DroneParams, integrate, propulsion_power
+from swarmnav.drones import DroneParams, initial_headings, integrate, propulsion_power
 from swarmnav.records import SwarmState
 from swarmnav.scenarios.model import DroneSpec
 
@@ -53,3 +53,14 @@ def test_energy_includes_work_of_acceleration():
     )
     assert energy == pytest.approx(0.5 * 2.0 * speed**2)
     assert path == pytest.approx(speed * 0.05)
+
+
+def test_initial_headings_are_the_c_librarys_atan2_bit_for_bit():
+    # numpy's own arctan2 differs in the last bit between CPUs with AVX-512 and without; the C
+    # library's is the same on both, so a run starts the same wherever it runs
+    rng = np.random.default_rng(7)
+    spawn, destination = rng.uniform(-500, 500, (1000, 2)), rng.uniform(-500, 500, (1000, 2))
+    got = initial_headings(spawn, destination)
+    want = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(spawn, destination, strict=True)]
+    assert got.dtype == np.float64 and got.tolist() == want
+    assert initial_headings(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
