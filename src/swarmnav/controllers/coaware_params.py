@@ -195,7 +195,10 @@ class CoawareParams(ControllerParams):
         "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
         "facing back for 583 s, so it is off. Session 20, on today's code: the default's contacts on seeds 5 and 7 are "
         "this crossing, both seeds are 0 / 0 with it, and stress seeds 0-9,999 (that world among them) are clean "
-        "with it; off until the rest of the round has been run",
+        "with it. Session 22: stress seeds 10,000-19,999 clean and with noise 0.3 are clean with it too, but the "
+        "built-in crossing scenario is not: 14 of its 16 drones arrive (16 without it), two of them flying off side "
+        "by side 3 m apart, each one's avoidance course turned toward the other and held straight on by the "
+        "keep-off, for the last 165 s of the run; so it stays off",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
