@@ -351,6 +351,20 @@ def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_a
         assert (m["min_obstacle_clearance_m"] >= least) == bool(overrides), (overrides, m["min_obstacle_clearance_m"])
 
 
+def test_two_drones_held_side_by_side_turn_away_from_each_other_if_asked():
+    # ring-swap-12 (session 22): twelve drones swap across a ring. Two pairs end up side by side,
+    # each drone's destination behind it on the other's side: each one's avoidance course turns
+    # toward the other, the keep-off holds it straight on, and the pair flies off together for
+    # the rest of the run. With leave_alongside each turns away from the other and both arrive
+    world = WORLDS / "ring-swap-12.yaml"
+    off = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
+    on = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.leave_alongside=true"])).metrics
+    for m in (off, on):
+        assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    assert off["arrived"] <= off["drones"] - 2
+    assert on["all_arrived"], on["arrived"]
+
+
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its

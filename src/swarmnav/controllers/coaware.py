@@ -51,6 +51,7 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes
 ``heard_turn_side``        opt-in: a turn back at speed goes round away from the nearest heard drone
 ``heard_guard_after_turn_guard`` opt-in: the heard guard checks the turn the turn guard leaves
+``leave_alongside``        opt-in: a drone the keep-off holds straight on beside another turns away from it
 ``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
@@ -111,7 +112,14 @@ from swarmnav.controllers.edges import (
     new_groups,
     unmark_near,
 )
-from swarmnav.controllers.guards import guard_turn, guard_turn_from_heard, limit_to_stopping_distance, turn_one_way
+from swarmnav.controllers.guards import (
+    commanded_turn,
+    guard_turn,
+    guard_turn_from_heard,
+    leave_alongside,
+    limit_to_stopping_distance,
+    turn_one_way,
+)
 from swarmnav.controllers.orca_core import new_lines
 from swarmnav.controllers.slots import head_for, no_leader_heading, slot_behind, track_slot
 from swarmnav.controllers.tracking import MAX_BLOBS, TRACKS, keep_off_tracks, new_tracks, track_movers
@@ -234,9 +242,12 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         else:
             lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
             mode = SELF_LEAD
+    wanted_turn = commanded_turn(s, out.velocity)[1] if params.leave_alongside else 0.0
     keep_off(s, obs, params, memory, W, out.velocity)
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle (guards.py)
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        if params.leave_alongside:
+            leave_alongside(s, obs, params, wanted_turn, out.velocity)
         turn_one_way(s, params, memory, out.velocity)
         if not params.heard_guard_after_turn_guard:
             guard_turn_from_heard(s, obs, W, params, memory, out.velocity)

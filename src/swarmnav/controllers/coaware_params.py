@@ -200,6 +200,15 @@ class CoawareParams(ControllerParams):
         "by side 3 m apart, each one's avoidance course turned toward the other and held straight on by the "
         "keep-off, for the last 165 s of the run; so it stays off",
     )
+    leave_alongside: bool = Field(
+        False,
+        description="opt-in: in avoidance and collision-aware formation, when the keep-off cut more than half of a "
+        "turn toward the nearest heard drone, that drone is within R_c and keeps pace (relative speed below "
+        "mate_speed), the drone flies faster than min_speed and its destination is more than 90 degrees off its "
+        "heading, it turns the other way round, away from that drone. Two drones side by side, each with its "
+        "destination behind it on the other's side, otherwise fly off together for good: each one's course turns "
+        "toward the other and the keep-off holds it straight on (ring swaps, benchmarks/RESULTS.md, session 22)",
+    )
     heard_guard_after_turn_guard: bool = Field(
         False,
         description="opt-in: heard_turn_guard checks the turn that turn_guard leaves, the one flown; false "

@@ -131,6 +131,38 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
 
 
 @borrowing_inline
+def leave_alongside(s, obs, params, wanted_turn, out_velocity):
+    """Opt-in ``leave_alongside``: a drone held straight on beside another turns away from it.
+
+    Two drones side by side, each flying away from a destination behind it on the other's side,
+    lock: each one's avoidance course turns toward the other (its destination's side), the
+    keep-off from the other holds it straight on, and they fly off together for good (ring swaps,
+    session 22: a pair lost in 4 of 80, 2 km outside the arena at 300 s). So when the keep-off
+    cut more than half of a turn of ``wanted_turn`` rad (7.5° at least) toward the nearest heard
+    drone, that drone is within R_c and keeps pace (relative speed below ``mate_speed``), the drone flies faster
+    than ``min_speed`` and its destination is more than 90° off its heading, it turns the other
+    way round, away from that drone, just short of the half turn; it decides again at the next
+    step."""
+    i = s.i
+    if obs.neighbour_count[i] == 0 or abs(s.toward_destination) <= 0.5 * math.pi:
+        return
+    if wanted_turn * s.toward_destination <= 0.0 or abs(wanted_turn) < 0.5 * GUARD_STEP:
+        return
+    if norm(s.vx, s.vy) <= params.min_speed:
+        return
+    command, turn = commanded_turn(s, out_velocity)
+    if abs(turn) >= 0.5 * abs(wanted_turn) and turn * wanted_turn > 0.0:
+        return
+    x, y = obs.neighbour_position[i, 0, 0], obs.neighbour_position[i, 0, 1]
+    ux, uy = obs.neighbour_velocity[i, 0, 0], obs.neighbour_velocity[i, 0, 1]
+    if norm(x, y) > obs.config.collision_radius or norm(ux, uy) > params.mate_speed:
+        return
+    if wrap_angle(math.atan2(y, x) - s.heading) * wanted_turn <= 0.0:
+        return
+    command_toward(s, command, math.copysign(SHORT_OF_HALF_TURN, -wanted_turn), out_velocity)
+
+
+@borrowing_inline
 def swept_past_nearest_heard(s, obs, turn, reach):
     """Whether the nearest drone that drone ``s.i`` hears (the channel's first: it lists them
     nearest first, by the positions it gives) is within ``reach`` (m) and lies between its
