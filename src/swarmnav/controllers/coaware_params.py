@@ -320,7 +320,9 @@ class CoawareParams(ControllerParams):
         "out of the view on that side (the mover's cone joined an obstacle's that reaches the view's edge): the "
         "cone is then passed by the obstacle's rules. Without it, a follower 2.7 m from a 16 m circle on its right "
         "took its leader's side, right, and turned back through the circle's side at 8 m/s, to 0.6 m of it "
-        "(stress world 68374, noise 0.3; benchmarks/RESULTS.md, session 21)",
+        "(stress world 68374, noise 0.3; benchmarks/RESULTS.md, session 21). Session 22: four blocks of 10,000 stress "
+        "worlds are clean with it, and on seeds 60,000-69,999 with noise 0.3 the least clearance goes from 0.62 m to "
+        "1.65 m; off until a fleet has been run with it",
     )
     mover_size: float = Field(
         1.5, gt=0, description="only a return no wider than this (m) is tracked as a possible moving drone"
