@@ -207,7 +207,9 @@ class CoawareParams(ControllerParams):
         "mate_speed), the drone flies faster than min_speed and its destination is more than 90 degrees off its "
         "heading, it turns the other way round, away from that drone. Two drones side by side, each with its "
         "destination behind it on the other's side, otherwise fly off together for good: each one's course turns "
-        "toward the other and the keep-off holds it straight on (ring swaps, benchmarks/RESULTS.md, session 22)",
+        "toward the other and the keep-off holds it straight on (ring swaps: 8 of 400 worlds lose such a pair without "
+        "it, none with it). Off: on the 10,000-drone fleet's seeds 1-3 it has 2 drone contacts where the default has "
+        "none, though every drone arrives (benchmarks/RESULTS.md, session 22)",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
