@@ -60,6 +60,14 @@ def outcome(overrides: list[str]) -> dict:
     return {"not_arrived": m["drones"] - m["arrived"], "fled": fled, "contacts": contacts}
 
 
+def failed(o: dict) -> bool:
+    return o["not_arrived"] > 0 or o["contacts"] > 0
+
+
+def empty_tally() -> dict:
+    return {"worlds": 0, "failed": 0, "not_arrived": 0, "fled": 0, "contacts": 0}
+
+
 def seed_range(text: str) -> range:
     first, _, last = text.partition("-")
     return range(int(first), int(last or first) + 1)
@@ -80,26 +88,22 @@ def main() -> None:
     for name, extra in arms.items():
         print(f"arm {name}: crossing" + "".join(f" --set {o}" for o in extra))
     counts = [int(c) for c in args.counts.split(",")]
-    totals = {name: {"worlds": 0, "failed": 0, "not_arrived": 0, "fled": 0, "contacts": 0} for name in arms}
-    rows, differ = [], []
+    totals = {name: empty_tally() for name in arms}
+    rows, failing = [], []
     for count in counts:
-        per = {name: {"worlds": 0, "failed": 0, "not_arrived": 0, "fled": 0, "contacts": 0} for name in arms}
+        per = {name: empty_tally() for name in arms}
         for seed in seed_range(args.seeds):
             for noise in (float(v) for v in args.noise.split(",")):
                 world = ring_overrides(count, seed, args.radius, args.jitter, noise, args.duration)
-                seen = {}
-                for name, extra in arms.items():
-                    o = outcome(world + extra)
-                    seen[name] = o
-                    failed = o["not_arrived"] > 0 or o["contacts"] > 0
+                seen = {name: outcome(world + extra) for name, extra in arms.items()}
+                for name, o in seen.items():
                     for tally in (per[name], totals[name]):
                         tally["worlds"] += 1
-                        tally["failed"] += failed
+                        tally["failed"] += failed(o)
                         for key in ("not_arrived", "fled", "contacts"):
                             tally[key] += o[key]
-                fails = {name: o["not_arrived"] > 0 or o["contacts"] > 0 for name, o in seen.items()}
-                if any(fails.values()):
-                    differ.append(f"N={count} seed={seed} noise={noise:g}: " + "; ".join(
+                if any(failed(o) for o in seen.values()):
+                    failing.append(f"N={count} seed={seed} noise={noise:g}: " + "; ".join(
                         f"{name} {o['not_arrived']} not arrived ({o['fled']} fled), {o['contacts']} contacts"
                         for name, o in seen.items()))  # fmt: skip
         rows.append((str(count), per))
@@ -112,7 +116,7 @@ def main() -> None:
     print("  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)))
     for r in table:
         print("  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)))
-    for line in differ:
+    for line in failing:
         print("  failed: " + line)
 
 

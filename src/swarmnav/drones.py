@@ -167,7 +167,7 @@ def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:
     seed flew differently on two machines of the same kind (the golden digests moved between an
     AVX-512 host and an AVX2 one, session 22)."""
     d = destination - spawn
-    return np.array([math.atan2(dy, dx) for dx, dy in d.tolist()], dtype=np.float64).reshape(len(d))
+    return np.array([math.atan2(dy, dx) for dx, dy in d.tolist()], dtype=np.float64)
 
 
 __all__ = [

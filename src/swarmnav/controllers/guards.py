@@ -137,12 +137,12 @@ def leave_alongside(s, obs, params, wanted_turn, out_velocity):
     Two drones side by side, each flying away from a destination behind it on the other's side,
     lock: each one's avoidance course turns toward the other (its destination's side), the
     keep-off from the other holds it straight on, and they fly off together for good (ring swaps,
-    session 22: a pair lost in 4 of 80, 2 km outside the arena at 300 s). So when the keep-off
-    cut more than half of a turn of ``wanted_turn`` rad (7.5° at least) toward the nearest heard
-    drone, that drone is within R_c and keeps pace (relative speed below ``mate_speed``), the drone flies faster
-    than ``min_speed`` and its destination is more than 90° off its heading, it turns the other
-    way round, away from that drone, just short of the half turn; it decides again at the next
-    step."""
+    session 22: such pairs in 8 of 400 worlds, about 2 km outside the arena at 300 s). So when the
+    keep-off cut more than half of a turn of ``wanted_turn`` rad (7.5° at least) toward the nearest
+    heard drone, that drone is within R_c and keeps pace (relative speed below ``mate_speed``), the
+    drone flies faster than ``min_speed`` and its destination is more than 90° off its heading, it
+    turns the other way round, away from that drone, just short of the half turn; it decides again
+    at the next step."""
     i = s.i
     if obs.neighbour_count[i] == 0 or abs(s.toward_destination) <= 0.5 * math.pi:
         return
