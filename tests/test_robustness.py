@@ -365,6 +365,21 @@ def test_two_drones_held_side_by_side_turn_away_from_each_other_if_asked():
     assert on["all_arrived"], on["arrived"]
 
 
+def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
+    # ring-swap-20 (session 22): when the ring reaches the centre, drones 14 and 15, 3.7 m apart
+    # at 4-5 m/s, are sent back within a step of each other (18.65 and 18.70 s), 14 turning right
+    # and 15 left, each toward the other. Flying every heard drone straight on (the default),
+    # neither's heard-turn guard sees the other's sweep, and they meet. With predict_heard_turns
+    # the guard flies each heard drone on as its last two messages show, turning, and the drone
+    # brakes straight on first
+    world = WORLDS / "ring-swap-20.yaml"
+    straight = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
+    predicted = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.predict_heard_turns=true"]))
+    assert straight["drone_collisions"] >= 1
+    assert predicted.metrics["drone_collisions"] == 0 and predicted.metrics["obstacle_collisions"] == 0
+    assert predicted.metrics["all_arrived"], predicted.metrics["arrived"]
+
+
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its

@@ -209,7 +209,9 @@ class CoawareParams(ControllerParams):
         "destination behind it on the other's side, otherwise fly off together for good: each one's course turns "
         "toward the other and the keep-off holds it straight on (ring swaps: 8 of 400 worlds lose such a pair without "
         "it, none with it). Off: on the 10,000-drone fleet's seeds 1-3 it has 2 drone contacts where the default has "
-        "none, though every drone arrives (benchmarks/RESULTS.md, session 22)",
+        "none, though every drone arrives (benchmarks/RESULTS.md, session 22). Session 23: with predict_heard_turns "
+        "as well, ring swaps have no failure in 600 worlds and those fleet seeds no contact, but 2 of 10,000 noisy "
+        "stress worlds fail with predict_heard_turns, so both stay off",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
@@ -225,7 +227,10 @@ class CoawareParams(ControllerParams):
         description="opt-in: heard_turn_guard predicts each heard drone turning and accelerating on as its last two "
         "messages show (at most max_turn_rate and max_accel); false (default): every heard drone flies straight on "
         "at its velocity. Measured on the 10,000-drone fleet (benchmarks/RESULTS.md, session 16): more drones "
-        "arrive, but 2 drone contacts on seeds 1-4 against the default's 1, so it is off",
+        "arrive, but 2 drone contacts on seeds 1-4 against the default's 1, so it is off. Session 23: it removes the "
+        "contacts of ring swaps' centre crowd (tests/worlds/ring-swap-20.yaml: two drones sent back within a step of "
+        "each other, each toward the other); with leave_alongside, no fleet contact on seeds 1-3, but stress worlds "
+        "14,506 and 14,660 with noise 0.3 fail with it (an obstacle contact 1.09 m deep), so it stays off",
     )
     keep_off_jointly: bool = Field(
         True,
