@@ -380,6 +380,23 @@ def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
     assert predicted.metrics["all_arrived"], predicted.metrics["arrived"]
 
 
+def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
+    # stress-14660 (noise 0.3, session 23), with predict_heard_turns: follower 5, at 8.4 m/s and
+    # 2.3 m beside a polygon, is sent back the short way, through the polygon's side (a path
+    # 0.34 m clear). No turn of turn_guard's fan is clear by f_s + d_u/2, so the command stands
+    # and the drone meets the polygon. With turn_guard_fallback it takes the fan's widest path
+    # (30 degrees the other way, 2.03 m clear) and passes
+    world = WORLDS / "stress-14660-noise.yaml"
+    predict = "controller.params.predict_heard_turns=true"
+    stands = swarmnav.simulate(swarmnav.load_scenario(world, [predict])).metrics
+    widest = swarmnav.simulate(swarmnav.load_scenario(world, [predict, "controller.params.turn_guard_fallback=true"]))
+    assert stands["obstacle_collisions"] >= 1
+    m = widest.metrics
+    assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+    assert m["arrived"] == m["drones"] - 1  # drone 2 is stuck by a fault
+    assert m["min_obstacle_clearance_m"] >= 1.5, m["min_obstacle_clearance_m"]
+
+
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its

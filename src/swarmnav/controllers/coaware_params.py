@@ -179,6 +179,16 @@ class CoawareParams(ControllerParams):
         "it hears gives way to the nearest turn of a 15-degree fan whose arc is clear (none clear: the command "
         "stands)",
     )
+    turn_guard_fallback: bool = Field(
+        False,
+        description="opt-in: when turn_guard finds no turn of its fan clear and the drone cannot stop within f_s + "
+        "d_u/2, the command takes the turn whose path keeps the most clearance from the returns, if that is more "
+        "than the command's own; false (default): the command stands. Stress world 14,660 with noise 0.3 and "
+        "predict_heard_turns (session 23): a drone at 8.4 m/s, 2.3 m beside a polygon, was sent back the short "
+        "way, through the polygon's side (a path 0.34 m clear), where a turn of 30 degrees the other way kept 2.03 "
+        "m, and met it. Without the stopping condition it sent drones turning on the spot near obstacles straight "
+        "on (stress world 13,823: 2 mm from one)",
+    )
     heard_turn_guard: bool = Field(
         True,
         description="at speed, a turn of more than 15 degrees whose path (flown as drones.py flies it, every drone "
@@ -394,6 +404,7 @@ LITERAL = {
     "stopping_limit": False,
     "turn_one_way": False,
     "turn_guard": False,
+    "turn_guard_fallback": False,
     "heard_turn_guard": False,
     "keep_off_jointly": False,
     "remember_side": False,

@@ -184,7 +184,9 @@ def guard_turn(s, obs, W, params, out_velocity):
     ``max_accel``: a course across an obstacle's front chosen 5 m from it at 8 m/s sweeps the
     drone into it, whatever speed is then commanded (issue 19). When the commanded turn's path
     (the arc, then the stopping distance straight on) is not clear, the command takes the
-    nearest turn of a fan (every ``GUARD_STEP``) whose path is; if none is, it is left alone.
+    nearest turn of a fan (every ``GUARD_STEP``) whose path is; if none is, it is left alone, or
+    with the opt-in ``turn_guard_fallback`` a drone that cannot stop within the margin takes the
+    fan's turn whose path keeps the most clearance, if that is more than the command's own.
 
     Only returns on no drone it hears count (:func:`still_returns`): a drone flying alongside
     moves with the turning one, so its return now is not where the arc meets it, and two drones
@@ -204,14 +206,27 @@ def guard_turn(s, obs, W, params, out_velocity):
     margin = config.safe_distance + config.width / 2.0
     rate = config.max_turn_rate
     rr = still_returns(s, obs, params, W)
-    if turn_clearance(rr, W.directions, turn, speed, rate, stop, margin) >= margin:
+    own = turn_clearance(rr, W.directions, turn, speed, rate, stop, margin)
+    if own >= margin:
         return
     best, best_off = turn, np.inf
+    # with turn_guard_fallback, the fan's widest path where none is clear, if it is wider than the command's
+    widest, widest_clearance = turn, own
     for k in range(-GUARD_FAN, GUARD_FAN + 1):
         candidate = k * GUARD_STEP
         off = abs(wrap_angle(candidate - turn))
-        if off < best_off and turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin) >= margin:
+        if off >= best_off and not params.turn_guard_fallback:
+            continue  # a nearer clear turn is taken already
+        clearance = turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin)
+        if off < best_off and clearance >= margin:
             best, best_off = candidate, off
+        if clearance > widest_clearance:
+            widest, widest_clearance = candidate, clearance
+    # only a drone that cannot stop within the margin sweeps an arc worth choosing: nearly still,
+    # it turns on the spot (turn_one_way), and the fan's widest path was a dash straight on
+    # beside an obstacle (stress world 13,823: 2 mm from it)
+    if best_off == np.inf and params.turn_guard_fallback and stop > margin:
+        best = widest
     command_toward(s, command, best, out_velocity)
 
 
