@@ -187,8 +187,9 @@ class CoawareParams(ControllerParams):
         "predict_heard_turns (session 23): a drone at 8.4 m/s, 2.3 m beside a polygon, was sent back the short "
         "way, through the polygon's side (a path 0.34 m clear), where a turn of 30 degrees the other way kept 2.03 "
         "m, and met it. Without the stopping condition it sent drones turning on the spot near obstacles straight "
-        "on (stress world 13,823: 2 mm from one). With leave_alongside and predict_heard_turns: clean on 20,000 noisy "
-        "stress worlds, but 6 drones not arrived on the 10,000-drone fleet's seed 2 (the two alone: 1), so it is off",
+        "on (stress world 13,823: 2 mm from one). With leave_alongside and predict_heard_turns: one failure (world "
+        "14,506) in 20,000 noisy stress worlds, but 9 drones not arrived on the 10,000-drone fleet's seeds 1-3 (the "
+        "two alone: 2), so it is off",
     )
     heard_turn_guard: bool = Field(
         True,
