@@ -209,23 +209,24 @@ def guard_turn(s, obs, W, params, out_velocity):
     own = turn_clearance(rr, W.directions, turn, speed, rate, stop, margin)
     if own >= margin:
         return
+    # turn_guard_fallback: where no turn is clear, the fan's widest path, if wider than the
+    # command's. Only for a drone that cannot stop within the margin: nearly still, it turns on
+    # the spot (turn_one_way), and the widest path was a dash straight on beside an obstacle
+    # (stress world 13,823: 2 mm from it)
+    fallback = params.turn_guard_fallback and stop > margin
     best, best_off = turn, np.inf
-    # with turn_guard_fallback, the fan's widest path where none is clear, if it is wider than the command's
     widest, widest_clearance = turn, own
     for k in range(-GUARD_FAN, GUARD_FAN + 1):
         candidate = k * GUARD_STEP
         off = abs(wrap_angle(candidate - turn))
-        if off >= best_off and not params.turn_guard_fallback:
+        if off >= best_off and not fallback:
             continue  # a nearer clear turn is taken already
         clearance = turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin)
         if off < best_off and clearance >= margin:
             best, best_off = candidate, off
         if clearance > widest_clearance:
             widest, widest_clearance = candidate, clearance
-    # only a drone that cannot stop within the margin sweeps an arc worth choosing: nearly still,
-    # it turns on the spot (turn_one_way), and the fan's widest path was a dash straight on
-    # beside an obstacle (stress world 13,823: 2 mm from it)
-    if best_off == np.inf and params.turn_guard_fallback and stop > margin:
+    if fallback and best_off == np.inf:
         best = widest
     command_toward(s, command, best, out_velocity)
 
