@@ -10,7 +10,9 @@ Usage::
 Each run is ``swarmnav run fleet`` with the same overrides (the defaults: 10,000 drones, 1,000
 obstacles, a 4 km arena, 800 s), recorded every 200 steps and not saved; a 10,000-drone run takes
 7-11 min alone on the project's 2-core machine. Contacts are counted once per entry, separations
-and clearances are edge to edge (docs/outputs.md).
+and clearances are edge to edge (docs/outputs.md). Each contact is listed with its time, its
+drones (1-based, as ``events.jsonl`` and ``swarmnav.capture.capture`` name them) and their modes,
+so that it can be captured without running the seed again to find it.
 """
 
 from __future__ import annotations
@@ -30,8 +32,8 @@ def fleet_overrides(drones: int, obstacles: int, side: float, duration: float) -
             f"arena.height={side:g}", f"duration={duration:g}", "record_every=200"]  # fmt: skip
 
 
-def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
-    """One run's row and a line for each squad that did not arrive."""
+def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str], list[str]]:
+    """One run's row, a line for each squad that did not arrive and a line for each contact."""
     tick = time.perf_counter()
     result = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed)
     metrics = result.metrics
@@ -58,7 +60,26 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str]]:
         drones = f"{squad['drones'][0]}-{squad['drones'][-1]}"
         late.append(f"seed {seed}, squad {name} (drones {drones}): {squad['arrived']} arrived, longest stalls "
                     f"{stalls} s; " + where_late(result, ends, arrived, squad["drones"]))  # fmt: skip
-    return row, late
+    return row, late, contacts(result, seed)
+
+
+def contacts(result: swarmnav.Result, seed: int) -> list[str]:
+    """A line for each contact of the run: when, which drones (1-based) and in which mode each was."""
+    mode: dict[int, str] = {}
+    lines = []
+    for e in result.event_log:
+        kind = e["event"]
+        if kind == "mode":
+            mode[e["drone"]] = e["to"]
+        elif kind == "drone_collision":
+            a, b = e["drone"], e["other"]
+            lines.append(f"seed {seed}, drone contact at {e['t']:.2f} s: drones {a} ({mode.get(a)}) and {b} "
+                         f"({mode.get(b)})")  # fmt: skip
+        elif kind == "obstacle_collision":
+            a = e["drone"]
+            lines.append(f"seed {seed}, obstacle contact at {e['t']:.2f} s: drone {a} ({mode.get(a)}), obstacle "
+                         f"{e['obstacle']}, clearance {e['clearance_m']:.2f} m at entry")  # fmt: skip
+    return lines
 
 
 def last_positions(result: swarmnav.Result) -> tuple[np.ndarray, np.ndarray]:
@@ -116,18 +137,21 @@ def main() -> None:
     args = parser.parse_args()
     overrides = fleet_overrides(args.drones, args.obstacles, args.side, args.duration) + args.set
     print("swarmnav run fleet " + " ".join(f"--set {o}" for o in overrides))
-    rows, late = [], []
+    rows, late, contact_lines = [], [], []
     for seed in (int(s) for s in args.seeds.split(",")):
-        row, squads = run_one(overrides, seed)
+        row, squads, seed_contacts = run_one(overrides, seed)
         # each seed as it ends: a 10,000-drone seed takes minutes, and a stopped run keeps these
         print(f"seed {seed}: " + ", ".join(f"{k} {v}" for k, v in row.items() if k != "seed"), flush=True)
         rows.append(row)
         late += squads
+        contact_lines += seed_contacts
     columns = list(rows[0])
     widths = [max(len(c), *(len(str(r[c])) for r in rows)) for c in columns]
     print("  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True)))
     for r in rows:
         print("  ".join(str(r[c]).rjust(w) for c, w in zip(columns, widths, strict=True)))
+    for line in contact_lines:
+        print("  " + line)
     for line in late[:LATE_LISTED]:
         print("  not arrived: " + line)
     if len(late) > LATE_LISTED:
