@@ -219,10 +219,10 @@ def guard_turn(s, obs, W, params, out_velocity):
     for k in range(-GUARD_FAN, GUARD_FAN + 1):
         candidate = k * GUARD_STEP
         off = abs(wrap_angle(candidate - turn))
-        if off >= best_off and not fallback:
-            continue  # a nearer clear turn is taken already
+        if off >= best_off:
+            continue  # a nearer clear turn is taken already, and the widest path is then not wanted
         clearance = turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin)
-        if off < best_off and clearance >= margin:
+        if clearance >= margin:
             best, best_off = candidate, off
         if clearance > widest_clearance:
             widest, widest_clearance = candidate, clearance
