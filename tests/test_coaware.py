@@ -637,7 +637,10 @@ def test_a_drone_heard_is_kept_off_by_the_keep_offs_together():
 def turning_heard_scene(turn_deg, **params):
     """heard_turn_scene's drone, with a drone 12.6 m to its south-south-east flying west at
     6 m/s, heard at two steps between which it turned by ``turn_deg`` (negative: right, up
-    toward the first drone's right turn). Returns the first drone's command at the second step."""
+    toward the first drone's right turn). Returns the first drone's command at the second step.
+    ``heard_turn_side`` is off unless asked: the turn is more than 90°, and it is the braking that
+    is tested."""
+    params.setdefault("heard_turn_side", False)
     other = (104.0, 88.0)
     ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
     heading = math.radians(180.0 + turn_deg)
@@ -677,7 +680,7 @@ def test_a_turn_back_goes_round_away_from_the_nearest_heard_drone():
     alongside = ((104.0, 97.0), (6.0, 0.0))
     assert -180.0 < course_of(turn_back_scene(*alongside, heard_turn_side=False)) < -90.0
     assert 90.0 < course_of(turn_back_scene(*alongside, heard_turn_side=True)) <= 180.0
-    assert np.all(turn_back_scene(*alongside) == turn_back_scene(*alongside, heard_turn_side=False))  # opt-in
+    assert np.all(turn_back_scene(*alongside) == turn_back_scene(*alongside, heard_turn_side=True))  # the default
     # at the left front instead, the short way passes nowhere near it: the turn goes on
     left = ((104.0, 103.0), (6.0, 0.0))
     assert np.all(turn_back_scene(*left, heard_turn_side=True) == turn_back_scene(*left, heard_turn_side=False))
@@ -746,7 +749,10 @@ def test_heard_clearance_follows_a_heard_drone_s_turn():
 
 def heard_turn_scene(**params):
     """A drone at (100, 100) flying east at 8 m/s, aware of an obstacle to its north-east, its
-    destination due south: its command turns it right, across a still drone 5.7 m away at -45°."""
+    destination due south: its command turns it right, across a still drone 5.7 m away at -45°.
+    ``heard_turn_side`` is off unless asked (the turn is more than 90°: it would go round the
+    other way)."""
+    params.setdefault("heard_turn_side", False)
     other = (104.0, 96.0)
     ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
     obs = observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
@@ -760,6 +766,8 @@ def test_a_turn_across_a_heard_drone_waits_while_the_drone_brakes():
     assert course_of(v) < -90.0  # the right turn, its arc through the other drone
     v = heard_turn_scene()
     assert np.all(v == 0.0)  # braking straight on, which passes 4 m from it
+    # with heard_turn_side (the default) the turn back goes the other way round, away from it
+    assert course_of(heard_turn_scene(heard_turn_side=True)) > 90.0
 
 
 def guarded_turn_scene(**params):

@@ -309,6 +309,13 @@ def test_stress_applies_overrides_to_every_world_and_writes_a_row_per_world(tmp_
 
 
 WORLDS = Path(__file__).parent / "worlds"
+# coaware's defaults before session 25, which the worlds below were found with: some of their
+# failures are gone with today's defaults, so the rule each test is about is shown against these
+BEFORE_SESSION_25 = [
+    "controller.params.aware_dwell=5",
+    "controller.params.heard_turn_side=false",
+    "controller.params.leave_alongside=false",
+]
 
 
 def test_replayed_stress_world_no_longer_deadlocks():
@@ -327,13 +334,15 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
     # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
     # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
     # three behind it waited. turn_one_way keeps a turn on the spot going the way it began;
-    # without it the drone still turns back and forth here (should that stop, the world stays as
-    # a regression test for the default)
+    # without it, with the defaults before session 25, the drone still turns back and forth here
+    # (today's defaults alone no longer bring it there; the world stays as a regression test)
     world = WORLDS / "stress-44571.yaml"
-    m = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
-    assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
-    assert m["longest_stall_s"] < 10.0
-    off = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.turn_one_way=false"])).metrics
+    for overrides in ([], BEFORE_SESSION_25):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+        assert m["longest_stall_s"] < 10.0
+    off = ["controller.params.turn_one_way=false", *BEFORE_SESSION_25]
+    off = swarmnav.simulate(swarmnav.load_scenario(world, off)).metrics
     assert off["arrived"] < 7 and off["longest_stall_s"] > 500.0
 
 
@@ -351,14 +360,17 @@ def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_a
         assert (m["min_obstacle_clearance_m"] >= least) == bool(overrides), (overrides, m["min_obstacle_clearance_m"])
 
 
-def test_two_drones_held_side_by_side_turn_away_from_each_other_if_asked():
+def test_two_drones_held_side_by_side_turn_away_from_each_other():
     # ring-swap-12 (session 22): twelve drones swap across a ring. Two pairs end up side by side,
     # each drone's destination behind it on the other's side: each one's avoidance course turns
     # toward the other, the keep-off holds it straight on, and the pair flies off together for
-    # the rest of the run. With leave_alongside each turns away from the other and both arrive
+    # the rest of the run. With leave_alongside (on since session 25) each turns away from the
+    # other and both arrive; heard_turn_side alone, on today, also keeps these pairs from forming
     world = WORLDS / "ring-swap-12.yaml"
-    off = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
-    on = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.leave_alongside=true"])).metrics
+    off = swarmnav.simulate(swarmnav.load_scenario(world, BEFORE_SESSION_25)).metrics
+    alongside = [*BEFORE_SESSION_25, "controller.params.leave_alongside=true"]
+    on = swarmnav.simulate(swarmnav.load_scenario(world, alongside)).metrics
+    assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["all_arrived"]
     for m in (off, on):
         assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
     assert off["arrived"] <= off["drones"] - 2
@@ -371,10 +383,14 @@ def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
     # and 15 left, each toward the other. Flying every heard drone straight on (the default),
     # neither's heard-turn guard sees the other's sweep, and they meet. With predict_heard_turns
     # the guard flies each heard drone on as its last two messages show, turning, and the drone
-    # brakes straight on first
+    # brakes straight on first. heard_turn_side (on since session 25) removes this contact too, by
+    # turning one of them the other way round, so it is off here
     world = WORLDS / "ring-swap-20.yaml"
-    straight = swarmnav.simulate(swarmnav.load_scenario(world)).metrics
-    predicted = swarmnav.simulate(swarmnav.load_scenario(world, ["controller.params.predict_heard_turns=true"]))
+    side_off = "controller.params.heard_turn_side=false"
+    straight = swarmnav.simulate(swarmnav.load_scenario(world, [side_off])).metrics
+    predict = [side_off, "controller.params.predict_heard_turns=true"]
+    predicted = swarmnav.simulate(swarmnav.load_scenario(world, predict))
+    assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["drone_collisions"] == 0
     assert straight["drone_collisions"] >= 1
     assert predicted.metrics["drone_collisions"] == 0 and predicted.metrics["obstacle_collisions"] == 0
     assert predicted.metrics["all_arrived"], predicted.metrics["arrived"]
@@ -385,11 +401,12 @@ def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
     # 2.3 m beside a polygon, is sent back the short way, through the polygon's side (a path
     # 0.34 m clear). No turn of turn_guard's fan is clear by f_s + d_u/2, so the command stands
     # and the drone meets the polygon. With turn_guard_fallback it takes the fan's widest path
-    # (30 degrees the other way, 2.03 m clear) and passes
+    # (30 degrees the other way, 2.03 m clear) and passes. With aware_dwell 15 s (the default since
+    # session 25) the drone does not come to that corner, so the defaults before it are set
     world = WORLDS / "stress-14660-noise.yaml"
-    predict = "controller.params.predict_heard_turns=true"
-    stands = swarmnav.simulate(swarmnav.load_scenario(world, [predict])).metrics
-    widest = swarmnav.simulate(swarmnav.load_scenario(world, [predict, "controller.params.turn_guard_fallback=true"]))
+    predict = ["controller.params.predict_heard_turns=true", *BEFORE_SESSION_25]
+    stands = swarmnav.simulate(swarmnav.load_scenario(world, predict)).metrics
+    widest = swarmnav.simulate(swarmnav.load_scenario(world, [*predict, "controller.params.turn_guard_fallback=true"]))
     assert stands["obstacle_collisions"] >= 1
     m = widest.metrics
     assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0

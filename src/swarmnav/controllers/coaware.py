@@ -49,9 +49,9 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``turn_guard``             a turn whose arc passes too close to a return gives way to the
                            nearest turn whose arc is clear
 ``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes
-``heard_turn_side``        opt-in: a turn back at speed goes round away from the nearest heard drone
+``heard_turn_side``        a turn back at speed goes round away from the nearest heard drone
 ``heard_guard_after_turn_guard`` opt-in: the heard guard checks the turn the turn guard leaves
-``leave_alongside``        opt-in: a drone the keep-off holds straight on beside another turns away from it
+``leave_alongside``        a drone the keep-off holds straight on beside another turns away from it
 ``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the

@@ -126,11 +126,13 @@ class CoawareParams(ControllerParams):
         0.5, ge=0, description="mask_formation_mates: a heard drone closing faster than this is an obstacle, m/s"
     )
     aware_dwell: float = Field(
-        5.0,
+        15.0,
         ge=0,
         description="Algorithm 1: a drone stays in collision-aware formation this long after it last sensed a "
         "return, so that a far obstacle flickering at the sensor's range does not switch its mode every step "
-        "(entering is immediate; 0: it leaves the step nothing is sensed, the paper), s",
+        "(entering is immediate; 0: it leaves the step nothing is sensed, the paper). 15 s (120 m at paper's 8 m/s, "
+        "three sensor ranges) flies paper's field as one field: 0.098 switches per drone-second on seeds 0-9 "
+        "against 0.135 with 5 s, the default before session 25 (benchmarks/RESULTS.md), s",
     )
     avoid_dwell: float = Field(
         0.5,
@@ -198,8 +200,8 @@ class CoawareParams(ControllerParams):
         "first, if that keeps it farther from them and clear of every return",
     )
     heard_turn_side: bool = Field(
-        False,
-        description="opt-in: at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest "
+        True,
+        description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest "
         "drone heard (within the heard_turn_guard's look ahead) goes the other way round, if that way's path stays "
         "track_keepout clear of every heard drone and clear of every return: two drones sent back at once then each "
         "turn away from the other. Only with heard_turn_guard. Measured (benchmarks/RESULTS.md, session 17): the "
@@ -210,11 +212,12 @@ class CoawareParams(ControllerParams):
         "with it. Session 22: stress seeds 10,000-19,999 clean and with noise 0.3 are clean with it too, but the "
         "built-in crossing scenario is not: 14 of its 16 drones arrive (16 without it), two of them flying off side "
         "by side 3 m apart, each one's avoidance course turned toward the other and held straight on by the "
-        "keep-off, for the last 165 s of the run; so it stays off",
+        "keep-off, for the last 165 s of the run; so it stayed off. On since session 25, with leave_alongside (which "
+        "unlocks that pair: crossing 16 of 16) and aware_dwell 15 s: the rule written before their runs held",
     )
     leave_alongside: bool = Field(
-        False,
-        description="opt-in: in avoidance and collision-aware formation, when the keep-off cut more than half of a "
+        True,
+        description="in avoidance and collision-aware formation, when the keep-off cut more than half of a "
         "turn toward the nearest heard drone, that drone is within R_c and keeps pace (relative speed below "
         "mate_speed), the drone flies faster than min_speed and its destination is more than 90 degrees off its "
         "heading, it turns the other way round, away from that drone. Two drones side by side, each with its "
@@ -223,7 +226,8 @@ class CoawareParams(ControllerParams):
         "it, none with it). Off: on the 10,000-drone fleet's seeds 1-3 it has 2 drone contacts where the default has "
         "none, though every drone arrives (benchmarks/RESULTS.md, session 22). Session 23: with predict_heard_turns "
         "as well, ring swaps have no failure in 600 worlds and those fleet seeds no contact, but 2 of 10,000 noisy "
-        "stress worlds fail with predict_heard_turns, so both stay off",
+        "stress worlds fail with predict_heard_turns, so both stay off. On since session 25, with heard_turn_side and "
+        "aware_dwell 15 s: the rule written before their runs held",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
@@ -422,6 +426,8 @@ LITERAL = {
     "mask_formation_mates": False,
     "keep_off_heard": False,
     "aware_dwell": 0.0,
+    "heard_turn_side": False,
+    "leave_alongside": False,
     "avoid_release": 0.0,
     "avoid_dwell": 0.0,
 }

@@ -86,9 +86,9 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     straight on (``common.heard_clearance``; with the opt-in ``predict_heard_turns``, turning on
     as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
     one, and braking straight on keeps the drone farther from them and clear of every return, it
-    brakes straight on first: the slower it flies, the tighter the turn. Before that, with the
-    opt-in ``heard_turn_side``, a turn of more than 90° whose sweep passes the nearest heard drone's
-    bearing goes the other way round when that way's path keeps ``track_keepout`` from every heard
+    brakes straight on first: the slower it flies, the tighter the turn. Before that, with
+    ``heard_turn_side`` (on since session 25), a turn of more than 90° whose sweep passes the
+    nearest heard drone's bearing goes the other way round when that way's path keeps ``track_keepout`` from every heard
     drone and is clear of every return: two drones sent back at the same step each turned the
     short way, toward the other, and met (the 10,000-drone fleet, session 16); each drone's
     guard saw the other flying straight on, so neither waited. It runs before :func:`guard_turn`,
@@ -132,7 +132,7 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
 
 @borrowing_inline
 def leave_alongside(s, obs, params, wanted_turn, out_velocity):
-    """Opt-in ``leave_alongside``: a drone held straight on beside another turns away from it.
+    """``leave_alongside`` (on since session 25): a drone held straight on beside another turns away from it.
 
     Two drones side by side, each flying away from a destination behind it on the other's side,
     lock: each one's avoidance course turns toward the other (its destination's side), the
