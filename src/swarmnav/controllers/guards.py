@@ -88,14 +88,14 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     one, and braking straight on keeps the drone farther from them and clear of every return, it
     brakes straight on first: the slower it flies, the tighter the turn. Before that, with
     ``heard_turn_side`` (on since session 25), a turn of more than 90° whose sweep passes the
-    nearest heard drone's bearing goes the other way round when that way's path keeps ``track_keepout`` from every heard
-    drone and is clear of every return: two drones sent back at the same step each turned the
-    short way, toward the other, and met (the 10,000-drone fleet, session 16); each drone's
-    guard saw the other flying straight on, so neither waited. It runs before :func:`guard_turn`,
-    which counts no return on a heard drone, so a turn that guard_turn puts in place of the one
-    checked is flown unchecked against the heard drones; with the opt-in
-    ``heard_guard_after_turn_guard`` it runs after it and checks that turn. Off without
-    ``heard_turn_guard``."""
+    nearest heard drone's bearing goes the other way round when that way's path keeps
+    ``track_keepout`` from every heard drone and is clear of every return: two drones sent back
+    at the same step each turned the short way, toward the other, and met (the 10,000-drone
+    fleet, session 16); each drone's guard saw the other flying straight on, so neither waited.
+    It runs before :func:`guard_turn`, which counts no return on a heard drone, so a turn that
+    guard_turn puts in place of the one checked is flown unchecked against the heard drones;
+    with the opt-in ``heard_guard_after_turn_guard`` it runs after it and checks that turn. Off
+    without ``heard_turn_guard``."""
     if not params.heard_turn_guard:
         return
     i = s.i
