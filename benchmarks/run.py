@@ -15,8 +15,11 @@ itself, without start-up, compilation or writing files. Usage::
     python benchmarks/run.py --sizes 100,1000,10000,100000 --json
     python benchmarks/run.py --fleet-only --sizes 10000     # swarmnav and RVO2 at N = 10,000
 
-Each fleet row is followed by RVO2's (pyrvo, ``pip install -e '.[bench]'``) at the same N and M
-and the ratio of the two, measured in the same run (``--no-rvo2`` leaves them out).
+Each fleet row is followed by RVO2's at the same N and M and the ratio of the two, measured in the
+same run (``--no-rvo2`` leaves them out): the ``pyrvo`` wheel (``pip install -e '.[bench]'``),
+which runs on one thread, and, once ``python benchmarks/build_rvo2.py`` has built it, RVO2 at its
+best: the same source compiled here with its own OpenMP, on one thread and on every core.
+``--controllers coaware,orca`` times swarmnav's ``orca`` beside it, ORCA against ORCA.
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ for cx, cy, r in world.field_circles:
 sim.process_obstacles()
 goal = world.destination
 cruise = drone.cruise_speed
-spent = 0.0
+spent = cpu = 0.0
 for _ in range(steps):
     for i in range(n):
         p = sim.get_agent_position(i)
@@ -88,10 +91,11 @@ for _ in range(steps):
         d = math.hypot(gx, gy)
         k = cruise / d if d > cruise * scn.dt else 0.0
         sim.set_agent_pref_velocity(i, (gx * k, gy * k))
-    tick = time.perf_counter()
+    tick, cpu_tick = time.perf_counter(), time.process_time()
     sim.do_step()
     spent += time.perf_counter() - tick
-print(json.dumps({"steps": steps, "wall": spent}))
+    cpu += time.process_time() - cpu_tick  # every thread's: OpenMP's too
+print(json.dumps({"steps": steps, "wall": spent, "cpu": cpu, "module": pyrvo.__file__}))
 """
 
 
@@ -118,47 +122,81 @@ def paper_speed(repeat: int) -> list[dict]:
     return rows
 
 
-def fleet_speed(sizes: list[int], obstacles: list[int], steps: int, rvo2: bool = True, sides: int = 16) -> list[dict]:
+# RVO2 three ways: the wheel, and the build of build_rvo2.py (when there) on one thread and on all
+RVO2_OPENMP = Path(__file__).resolve().parent / ".rvo2-openmp"
+
+
+def rvo2_builds(openmp: Path) -> list[tuple[str, dict]]:
+    """(label, environment changes) of each RVO2 to time; the OpenMP build only if it is there
+    (its directory goes in front of PYTHONPATH, and so before the environment's wheel)."""
+    builds = [("RVO2 (pyrvo wheel, 1 thread)", {})]
+    if (openmp / "pyrvo").is_dir():
+        builds += [
+            ("RVO2 (built here, OpenMP, 1 thread)", {"PYTHONPATH": openmp, "OMP_NUM_THREADS": "1"}),
+            (f"RVO2 (built here, OpenMP, {os.cpu_count()} threads)", {"PYTHONPATH": openmp}),
+        ]
+    return builds
+
+
+def fleet_speed(
+    sizes: list[int],
+    obstacles: list[int],
+    steps: int,
+    controllers: tuple[str, ...] = ("coaware",),
+    rvo2: Path | None = RVO2_OPENMP,
+    sides: int = 16,
+) -> list[dict]:
+    """swarmnav's ``controllers`` on fleet N, M for every size and obstacle count, each (N, M)
+    followed by RVO2's rows (``rvo2``: where build_rvo2.py put its OpenMP build; None: no RVO2)."""
     rows = []
     for n in sizes:
         for m in obstacles:
-            every = 20
-            done = subprocess.run(
-                [sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), str(every)],
-                capture_output=True,
-                text=True,
-                cwd=ROOT,
-            )
-            if done.returncode != 0:
-                rows.append({"case": f"fleet N={n} M={m}", "error": done.stderr.strip().splitlines()[-1]})
-                continue
-            out = json.loads(done.stdout.strip().splitlines()[-1])
-            ours = out["steps"] * n / out["wall"]
-            rows.append(
-                {
-                    "case": f"fleet N={n} M={m}",
-                    "agent_steps_per_s": ours,
-                    "ms_per_step": 1000 * out["wall"] / out["steps"],
-                    "peak_rss_mb": out["rss_mb"],
-                    "steps": out["steps"],
-                }
-            )
-            if rvo2:
-                rows.append(rvo2_speed(n, m, steps, ours, sides))
+            ours = {}
+            for controller in controllers:
+                row = swarmnav_speed(n, m, steps, controller)
+                rows.append(row)
+                if "agent_steps_per_s" in row:
+                    ours[controller] = row["agent_steps_per_s"]
+            if rvo2 is not None:
+                rows += [rvo2_speed(n, m, steps, ours, sides, label, env) for label, env in rvo2_builds(rvo2)]
     return rows
 
 
-def rvo2_speed(n: int, m: int, steps: int, ours: float, sides: int = 16) -> dict:
-    """RVO2 on fleet N, M (RVO2_CHILD), with swarmnav's agent-steps/s ``ours`` over RVO2's."""
-    case = f"  RVO2 (pyrvo) N={n} M={m}"
-    done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps), str(sides)],
+def swarmnav_speed(n: int, m: int, steps: int, controller: str) -> dict:
+    """One fleet row: ``controller`` on fleet N, M in a fresh process (FLEET_CHILD)."""
+    case = f"fleet N={n} M={m}" + ("" if controller == "coaware" else f", {controller}")
+    done = subprocess.run([sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), "20", controller],
                           capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    if done.returncode != 0:
+        return {"case": case, "error": done.stderr.strip().splitlines()[-1]}
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    return {"case": case, "controller": controller, "agent_steps_per_s": out["steps"] * n / out["wall"],
+            "ms_per_step": 1000 * out["wall"] / out["steps"], "peak_rss_mb": out["rss_mb"],
+            "steps": out["steps"]}  # fmt: skip
+
+
+def rvo2_speed(
+    n: int, m: int, steps: int, ours: dict, sides: int = 16, label: str = "RVO2", env: dict | None = None
+) -> dict:
+    """RVO2 on fleet N, M (RVO2_CHILD) with ``env``'s changes to the environment, and each of
+    ``ours`` (controller: agent-steps/s) over RVO2's."""
+    case = f"  {label} N={n} M={m}"
+    environment = dict(os.environ)
+    for key, value in (env or {}).items():
+        # a path goes in front of the caller's PYTHONPATH (a worktree's swarmnav, say), not in its place
+        before = [str(value)] + ([os.environ[key]] if os.environ.get(key) else [])
+        environment[key] = os.pathsep.join(before) if key == "PYTHONPATH" else value
+    done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps), str(sides)],
+                          capture_output=True, text=True, cwd=ROOT, env=environment)  # fmt: skip
     if done.returncode != 0:
         return {"case": case, "error": (done.stderr.strip().splitlines() or ["failed"])[-1]}
     out = json.loads(done.stdout.strip().splitlines()[-1])
+    wanted = (env or {}).get("PYTHONPATH")
+    if wanted is not None and not Path(out["module"]).resolve().is_relative_to(Path(wanted).resolve()):
+        return {"case": case, "error": f"timed the pyrvo in {out['module']}, not the one in {wanted}"}
     theirs = out["steps"] * n / out["wall"]
     return {"case": case, "agent_steps_per_s": theirs, "ms_per_step": 1000 * out["wall"] / out["steps"],
-            "ratio": ours / theirs}  # fmt: skip
+            "cores_busy": out["cpu"] / out["wall"], "ratio": {c: v / theirs for c, v in ours.items()}}  # fmt: skip
 
 
 def process_times() -> list[dict]:
@@ -201,6 +239,8 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--no-rvo2", action="store_true", help="leave out RVO2's rows (pyrvo: the bench extra)")
+    parser.add_argument("--controllers", default="coaware", help="swarmnav's controllers timed on the fleet")
+    parser.add_argument("--rvo2-openmp", type=Path, default=RVO2_OPENMP, help="build_rvo2.py's RVO2 (if built)")
     parser.add_argument("--fleet-only", action="store_true", help="only the fleet rows (and RVO2's)")
     parser.add_argument("--rvo2-sides", type=int, default=16, help="RVO2's polygon for each circular obstacle")
     args = parser.parse_args()
@@ -209,7 +249,8 @@ def main() -> None:
         [int(x) for x in args.sizes.split(",")],
         [int(x) for x in args.obstacles.split(",")],
         args.steps,
-        rvo2=not args.no_rvo2,
+        controllers=tuple(args.controllers.split(",")),
+        rvo2=None if args.no_rvo2 else args.rvo2_openmp,
         sides=args.rvo2_sides,
     )
     if not args.fleet_only:
@@ -224,19 +265,22 @@ def main() -> None:
         print(json.dumps({"machine": machine, "rows": rows}, indent=2))
         return
     print(f"machine: {machine}")
+    if not args.no_rvo2 and not (args.rvo2_openmp / "pyrvo").is_dir():
+        print(f"RVO2 with OpenMP is not built in {args.rvo2_openmp}: python benchmarks/build_rvo2.py adds its rows")
     print(
-        f"{'case':46} {'steps/s':>12} {'x real time':>12} {'agent-steps/s':>14} {'ms/step':>9} {'peak MB':>9} {'s':>7}"
-        f" {'swarmnav/RVO2':>13}"
+        f"{'case':56} {'steps/s':>12} {'x real time':>12} {'agent-steps/s':>14} {'ms/step':>9} {'peak MB':>9} {'s':>7}"
+        f" {'cores busy':>10}  swarmnav / RVO2"
     )
     for r in rows:
 
         def f(key, fmt, r=r):
             return format(r[key], fmt) if key in r else ""
 
+        ratios = ", ".join(f"{c} {v:.2f}" for c, v in r.get("ratio", {}).items())
         print(
-            f"{r['case']:46} {f('steps_per_s', ',.0f'):>12} {f('real_time_factor', ',.0f'):>12} "
+            f"{r['case']:56} {f('steps_per_s', ',.0f'):>12} {f('real_time_factor', ',.0f'):>12} "
             f"{f('agent_steps_per_s', ',.0f'):>14} {f('ms_per_step', '.2f'):>9} {f('peak_rss_mb', ',.0f'):>9} "
-            f"{f('seconds', '.1f'):>7} {f('ratio', '.2f'):>13} {r.get('error', '')}"
+            f"{f('seconds', '.1f'):>7} {f('cores_busy', '.1f'):>10}  {ratios}{r.get('error', '')}"
         )
 
 
