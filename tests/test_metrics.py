@@ -51,6 +51,30 @@ def test_drone_contacts_counted_once_per_contact():
     assert m["min_separation_m"] == pytest.approx(0.1 - 0.5)
 
 
+def test_nearest_drone_and_contacts_in_a_crowd_are_brute_forces():
+    """A crowd over the corners of four grid cells, and a clump beyond the grid's edge (binned in
+    its edge cells), wandering: the least separation and the contacts counted are what comparing
+    every pair gives, though the nearest search stops as soon as no unsearched cell can hold a
+    nearer drone."""
+    rng = np.random.default_rng(5)
+    n, steps, width = 340, 25, 0.5
+    start = np.concatenate([rng.uniform(-30.0, 30.0, (300, 2)), rng.uniform((195.0, -10.0), (235.0, 10.0), (40, 2))])
+    positions = start + np.cumsum(rng.normal(0.0, 0.3, (steps, n, 2)), axis=0)
+    m = score_trajectory(positions, 0.1, 12.0, 1.5, [-1] * n, obstacles_from(extent=200.0), width=width)
+    least, contacts, touching = np.inf, 0, set()
+    for k in range(1, steps):
+        d = np.hypot(*(positions[k][:, None, :] - positions[k][None, :, :]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        least = min(least, d.min() - width)
+        now = {(i, j) for i, j in zip(*np.nonzero(d < width), strict=True) if i < j}
+        contacts += len(now - touching)
+        touching = now
+    assert (positions[1:, 300:, 0] > 200.0).any()  # some of the clump is beyond the grid
+    assert contacts > 20
+    assert m["drone_collisions"] == contacts
+    assert m["min_separation_m"] == pytest.approx(least, abs=1e-12)
+
+
 def test_formation_metrics_by_hand():
     # follower distances after steps 1..9 (sample 0 is the start and is not scored)
     d = [20.0, 16.0, 12.0, 12.5, 11.0, 12.0, 12.0, 14.0, 12.0]

@@ -63,6 +63,32 @@ def test_each_drone_hears_its_k_nearest_within_range_nearest_first_with_the_dela
     assert checked > 100
 
 
+def test_a_crowd_hears_its_k_nearest_when_drones_leave_the_grid():
+    """120 drones over a few cells of the drone grid, flying east out of the arena and out of the
+    grid (whose edge cells then hold drones beyond them): each still hears exactly its 8 nearest,
+    though the search skips cells whose nearest corner lies beyond the 8th."""
+    k, delay = 8, 2
+    crowd = ["swarm.count=120", "duration=30", "arena.width=300", "arena.height=300", "destination=[290, 150]",
+             "swarm.spawn.region=[[150, 20], [295, 280]]", "swarm.spawn.min_separation=6"]  # fmt: skip
+    channel = [f"sensors.neighbour.max_neighbours={k}", f"sensors.neighbour.delay={delay}"]
+    scn = swarmnav.load_scenario("open", crowd + channel)
+    listener = Listener()
+    result = swarmnav.simulate(scn, controller=listener, seed=1)
+    assert result.metrics["status"] == "completed", result.metrics.get("error")
+    positions = [h[4] for h in listener.heard]
+    reach = scn.sensors.neighbour.range
+    beyond = 0
+    for step, (_, count, ids, _, pos) in enumerate(listener.heard):
+        sent = positions[max(0, step - delay)]
+        beyond += int((pos[:, 0] > scn.arena.width + 2 * scn.sensors.obstacle.range).sum())
+        for i in range(pos.shape[0]):
+            d = np.hypot(*(sent - pos[i]).T)
+            d[i] = np.inf
+            expected = [j + 1 for j in np.argsort(d, kind="stable") if d[j] < reach][:k]
+            assert ids[i, : count[i]].tolist() == expected, (step, i)
+    assert beyond > 1000  # drone-steps outside the grid, whose edge is within two cells of the arena's
+
+
 def test_lost_messages_are_drawn_from_the_seed():
     full, _ = listen(["sensors.neighbour.max_neighbours=7", "sensors.neighbour.range=1000"])
     half, _ = listen(

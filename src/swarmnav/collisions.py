@@ -147,6 +147,14 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
     # nearest other drone: ring search over the drone grid, whose cell is its own
     # (world.drone_grid), as far as over the obstacles' grid
     cx, cy = cell_of(px, py, D)
+    # every drone beyond ring r lies at least r cells and `inner` away: the distance to the nearest
+    # side of the drone's own cell (less a hair for rounding; negative, so no help, outside the grid)
+    inner = min(px - (D.x0 + cx * D.cell), D.x0 + (cx + 1) * D.cell - px,
+                py - (D.y0 + cy * D.cell), D.y0 + (cy + 1) * D.cell - py) - 1e-9  # fmt: skip
+    # squared distances, one sqrt at the end: sqrt and the subtraction keep order, so the least gap
+    # comes out the same to the last bit, and a pair that touches is nearer than `touch_sq`
+    best_sq = np.inf
+    touch_sq = body_width * body_width * (1.0 + 1e-6)
     best = np.inf
     n_touch = 0 * n  # not 0: numba would compile its users once more for a literal
     ring = 0
@@ -167,13 +175,15 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
                         continue
                     ddx = pos[j, 0] - px
                     ddy = pos[j, 1] - py
-                    gap = math.sqrt(ddx * ddx + ddy * ddy) - body_width
-                    if gap < best:
-                        best = gap
-                    if gap < 0.0 and j > i and n_touch < SLOTS:
+                    d_sq = ddx * ddx + ddy * ddy
+                    if d_sq < best_sq:
+                        best_sq = d_sq
+                    if d_sq < touch_sq and j > i and n_touch < SLOTS and math.sqrt(d_sq) - body_width < 0.0:
                         touching[n_touch] = j
                         n_touch += 1
-        if best < np.inf and best + body_width <= ring * D.cell:
+        best = math.sqrt(best_sq) - body_width
+        # stop once nothing unsearched can be nearer, nor touch (a body width away)
+        if best < np.inf and max(best, 0.0) + body_width <= ring * D.cell + inner:
             break
         ring += 1
     memory.separation[i] = best

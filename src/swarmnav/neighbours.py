@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.geometry import borrowing, borrowing_inline, compiled_only, inlined_copy
+from swarmnav.geometry import borrowing, borrowing_inline, cell_of, compiled_only, inlined_copy
 from swarmnav.records import Hearing, NeighbourChannel, NeighbourParams, Parallel
 from swarmnav.sensors import hash_uniform
 
@@ -61,16 +61,21 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
     drone's own, and the search stops at the first ring that lies wholly beyond the k-th nearest
     so far: in a fleet the nearest eight are one or two rings away, where the range of 150 m spans
     four (1,000 drones: the channel's cost fell from 0.55 to 0.22 µs per drone-step, results
-    unchanged)."""
+    unchanged). Once it has k, a cell whose rectangle lies beyond the k-th nearest is skipped whole
+    (:func:`_cell_beyond`): the far corners of the ring round the drone's own cell."""
     k_max = params.max_neighbours
     heard = hearing.heard
     px, py = swarm.position[i, 0], swarm.position[i, 1]
-    cx = int((px - grid.x0) // grid.cell)
-    cy = int((py - grid.y0) // grid.cell)
+    # clamped, as bin_points bins: a drone beyond the grid searches from its edge cells, where the
+    # drones beyond it with it are (unclamped, its rings missed the grid and it heard no one)
+    cx, cy = cell_of(px, py, grid)
     limit_sq = params.range * params.range
     ids = sensed.neighbour_id
     count = 0
     slack = params.search - params.range  # how far a delayed message's sender may have flown since
+    # a drone outside the grid shares its edge cells with drones binned there from outside, which a
+    # cell's rectangle does not bound: only inside it are whole cells skipped
+    inside = grid.x0 <= px <= grid.x0 + grid.nx * grid.cell and grid.y0 <= py <= grid.y0 + grid.ny * grid.cell
     for ring in range(hearing.cells + 1):
         nearest_in_ring = (ring - 1) * grid.cell - slack
         if count == k_max and nearest_in_ring > 0.0 and nearest_in_ring * nearest_in_ring > limit_sq:
@@ -80,6 +85,8 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
             stride = 1 if gy == cy - ring or gy == cy + ring else 2 * ring
             for gx in range(cx - ring, cx + ring + 1, stride):
                 if gx < 0 or gx >= grid.nx:
+                    continue
+                if count == k_max and inside and _cell_beyond(px, py, gx, gy, grid, slack, limit_sq):
                     continue
                 c = gy * grid.nx + gx
                 for s in range(grid.start[c], grid.start[c + 1]):
@@ -106,6 +113,20 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
                     if count == k_max:
                         limit_sq = dist[k_max - 1]
     return count
+
+
+@borrowing_inline
+def _cell_beyond(px, py, gx, gy, grid, slack, limit_sq):
+    """Whether every message from cell (gx, gy) is farther from (px, py) than ``limit_sq`` (a
+    squared distance): the cell's rectangle is, by more than ``slack`` and a hair for rounding.
+    A fleet's ring of cells round the drone's own holds its 8 nearest, and its far corners no one
+    nearer."""
+    left = grid.x0 + gx * grid.cell
+    bottom = grid.y0 + gy * grid.cell
+    ex = max(0.0, left - px, px - (left + grid.cell))
+    ey = max(0.0, bottom - py, py - (bottom + grid.cell))
+    near = math.sqrt(ex * ex + ey * ey) - slack - 1e-9
+    return near > 0.0 and near * near > limit_sq
 
 
 # Nine parameters: the drone range of a thread and its scratch on top of the search's own.
