@@ -66,8 +66,8 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
     k_max = params.max_neighbours
     heard = hearing.heard
     px, py = swarm.position[i, 0], swarm.position[i, 1]
-    # clamped, as bin_points bins: a drone beyond the grid searches from its edge cells, where the
-    # drones beyond it with it are (unclamped, its rings missed the grid and it heard no one)
+    # clamped, as bin_points bins: a drone beyond the grid searches from the edge cell that holds
+    # the drones beyond the edge with it (rings counted from a cell outside the grid missed them)
     cx, cy = cell_of(px, py, grid)
     limit_sq = params.range * params.range
     ids = sensed.neighbour_id
