@@ -66,7 +66,7 @@ def test_each_drone_hears_its_k_nearest_within_range_nearest_first_with_the_dela
 def test_a_crowd_hears_its_k_nearest_when_drones_leave_the_grid():
     """120 drones over a few cells of the drone grid, flying east out of the arena and out of the
     grid (whose edge cells then hold drones beyond them): each still hears exactly its 8 nearest,
-    though the search skips cells whose nearest corner lies beyond the 8th."""
+    though the search skips cells whose nearest point lies beyond the 8th."""
     k, delay = 8, 2
     crowd = ["swarm.count=120", "duration=30", "arena.width=300", "arena.height=300", "destination=[290, 150]",
              "swarm.spawn.region=[[150, 20], [295, 280]]", "swarm.spawn.min_separation=6"]  # fmt: skip
