@@ -126,15 +126,14 @@ def paper_speed(repeat: int) -> list[dict]:
 RVO2_OPENMP = Path(__file__).resolve().parent / ".rvo2-openmp"
 
 
-def rvo2_builds(openmp: Path) -> list[tuple[str, dict]]:
-    """(label, environment changes) of each RVO2 to time; the OpenMP build only if it is there
-    (its directory goes in front of PYTHONPATH, and so before the environment's wheel)."""
-    builds = [("RVO2 (pyrvo wheel, 1 thread)", {})]
+def rvo2_builds(openmp: Path) -> list[tuple[str, Path | None, int | None]]:
+    """(label, the directory its pyrvo is imported from, its OpenMP threads) of each RVO2 to time:
+    the environment's wheel (None: as installed), and build_rvo2.py's build in ``openmp`` if it is
+    there, on one thread and on every core (None: OpenMP's default)."""
+    builds: list[tuple[str, Path | None, int | None]] = [("RVO2 (pyrvo wheel, 1 thread)", None, None)]
     if (openmp / "pyrvo").is_dir():
-        builds += [
-            ("RVO2 (built here, OpenMP, 1 thread)", {"PYTHONPATH": openmp, "OMP_NUM_THREADS": "1"}),
-            (f"RVO2 (built here, OpenMP, {os.cpu_count()} threads)", {"PYTHONPATH": openmp}),
-        ]
+        builds += [("RVO2 (built here, OpenMP, 1 thread)", openmp, 1),
+                   (f"RVO2 (built here, OpenMP, {os.cpu_count()} threads)", openmp, None)]  # fmt: skip
     return builds
 
 
@@ -158,7 +157,7 @@ def fleet_speed(
                 if "agent_steps_per_s" in row:
                     ours[controller] = row["agent_steps_per_s"]
             if rvo2 is not None:
-                rows += [rvo2_speed(n, m, steps, ours, sides, label, env) for label, env in rvo2_builds(rvo2)]
+                rows += [rvo2_speed(n, m, steps, ours, sides, build) for build in rvo2_builds(rvo2)]
     return rows
 
 
@@ -175,25 +174,24 @@ def swarmnav_speed(n: int, m: int, steps: int, controller: str) -> dict:
             "steps": out["steps"]}  # fmt: skip
 
 
-def rvo2_speed(
-    n: int, m: int, steps: int, ours: dict, sides: int = 16, label: str = "RVO2", env: dict | None = None
-) -> dict:
-    """RVO2 on fleet N, M (RVO2_CHILD) with ``env``'s changes to the environment, and each of
+def rvo2_speed(n: int, m: int, steps: int, ours: dict, sides: int = 16, build=("RVO2", None, None)) -> dict:
+    """RVO2 on fleet N, M (RVO2_CHILD) as ``build`` (one of :func:`rvo2_builds`), and each of
     ``ours`` (controller: agent-steps/s) over RVO2's."""
+    label, pyrvo_dir, threads = build
     case = f"  {label} N={n} M={m}"
     environment = dict(os.environ)
-    for key, value in (env or {}).items():
-        # a path goes in front of the caller's PYTHONPATH (a worktree's swarmnav, say), not in its place
-        before = [str(value)] + ([os.environ[key]] if os.environ.get(key) else [])
-        environment[key] = os.pathsep.join(before) if key == "PYTHONPATH" else value
+    if pyrvo_dir is not None:
+        # in front of the caller's PYTHONPATH (a worktree's swarmnav, say), not in its place
+        environment["PYTHONPATH"] = os.pathsep.join(p for p in (str(pyrvo_dir), os.environ.get("PYTHONPATH")) if p)
+    if threads is not None:
+        environment["OMP_NUM_THREADS"] = str(threads)
     done = subprocess.run([sys.executable, "-c", RVO2_CHILD, str(n), str(m), str(steps), str(sides)],
                           capture_output=True, text=True, cwd=ROOT, env=environment)  # fmt: skip
     if done.returncode != 0:
         return {"case": case, "error": (done.stderr.strip().splitlines() or ["failed"])[-1]}
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    wanted = (env or {}).get("PYTHONPATH")
-    if wanted is not None and not Path(out["module"]).resolve().is_relative_to(Path(wanted).resolve()):
-        return {"case": case, "error": f"timed the pyrvo in {out['module']}, not the one in {wanted}"}
+    if pyrvo_dir is not None and not Path(out["module"]).resolve().is_relative_to(pyrvo_dir.resolve()):
+        return {"case": case, "error": f"timed the pyrvo in {out['module']}, not the one in {pyrvo_dir}"}
     theirs = out["steps"] * n / out["wall"]
     return {"case": case, "agent_steps_per_s": theirs, "ms_per_step": 1000 * out["wall"] / out["steps"],
             "cores_busy": out["cpu"] / out["wall"], "ratio": {c: v / theirs for c, v in ours.items()}}  # fmt: skip
