@@ -3,9 +3,7 @@ dependency the package does not declare shows up as a failure here)."""
 
 import io
 import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,13 +12,7 @@ import yaml
 import swarmnav
 from swarmnav import console
 from swarmnav.scenarios.load import ScenarioError, validate
-
-
-def console_script() -> str:
-    beside = Path(sys.executable).with_name("swarmnav")
-    found = str(beside) if beside.exists() else shutil.which("swarmnav")
-    assert found, "the swarmnav console script is not installed"
-    return found
+from swarmnav.testing import console_script
 
 
 def swarmnav_cli(*args, cwd=None, umask=None, timeout=300):
@@ -143,8 +135,9 @@ def test_progress_off_a_terminal_prints_plain_lines_and_a_finished_one(monkeypat
         for done in (3, 7):
             progress.update(done)
     lines = buffer.getvalue().splitlines()
-    assert lines[0].startswith("paper: 3/10 runs (30 %)") and "left" in lines[0]
-    assert lines[1].startswith("paper: 7/10 runs (70 %)")
+    # the rate, and with it the time left, is measured from the first units done on
+    assert lines[0] == "paper: 3/10 runs (30 %)"
+    assert lines[1].startswith("paper: 7/10 runs (70 %)") and "left" in lines[1]
     assert lines[-1].startswith("paper: finished, 7 runs in")
 
 
@@ -153,5 +146,5 @@ def test_a_long_command_off_a_terminal_is_never_silent(tmp_path):
     assert done.returncode == 0, done.stderr
     # the stage line comes first, whatever the speed; plain progress lines follow every 5 s
     # (the test above) on runs long enough to need them
-    assert done.stderr.splitlines()[0] == "compare open: 2 controllers × 2 seeds, 4 runs"
+    assert done.stderr.splitlines()[0].startswith("compare open: 2 controllers × 2 seeds, 4 runs")
     assert (tmp_path / "c" / "compare.md").exists()

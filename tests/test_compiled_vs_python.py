@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from swarmnav.controllers import BUILTINS
+
 RUN = """
 import json, sys, swarmnav
 scn = swarmnav.load_scenario("gap", ["swarm.count=3", "duration=4", "sensors.obstacle.beams=9",
@@ -30,7 +32,7 @@ def run(controller: str, jit: bool) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("controller", ["coaware", "forcefield", "direct", "orca", "cbf", "vasarhelyi", "olfati"])
+@pytest.mark.parametrize("controller", list(BUILTINS))
 def test_same_results_with_and_without_jit(controller):
     compiled, python = run(controller, True), run(controller, False)
     assert compiled.keys() == python.keys()

@@ -53,7 +53,7 @@ def test_the_page_is_one_file_that_loads_nothing(run_dir):
 
 def test_the_packed_positions_are_the_trajectory_to_within_a_centimetre(run_dir):
     data = page_data(run_dir / "replay.html")
-    _, trajectory, scenario, _ = read_run(run_dir)
+    trajectory = read_run(run_dir).trajectory
     frames = dense_frames(trajectory)
     q = data["quantization"]
     n = len(data["drones"])
@@ -75,7 +75,7 @@ def test_a_large_run_is_decimated_to_the_budget_and_keeps_its_last_frame(run_dir
     times = np.frombuffer(base64.b64decode(data["times"]), np.float64)
     n = len(data["drones"])
     assert data["frames"] * n <= 500 + n and data["every"] > 1
-    _, trajectory, _, _ = read_run(run_dir)
+    trajectory = read_run(run_dir).trajectory
     assert times[-1] == dense_frames(trajectory).t[-1]
 
 
@@ -136,7 +136,7 @@ def hex_rgb(colour):
 
 @needs_browser
 def test_drones_are_drawn_where_the_trajectory_says(browser, run_dir):
-    _, trajectory, _, _ = read_run(run_dir)
+    trajectory = read_run(run_dir).trajectory
     frames = dense_frames(trajectory)
     page, problems = open_replay(browser, run_dir)
     for k in (0, len(frames.t) // 3, len(frames.t) - 1):

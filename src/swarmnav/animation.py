@@ -58,7 +58,8 @@ def animate_run(
 
     if file_format not in FORMATS:
         raise ValueError(f"format: {file_format!r} is not one of {FORMATS}")
-    metrics, trajectory, scenario, _ = read_run(directory)
+    run = read_run(directory)
+    metrics, trajectory, scenario = run.metrics, run.trajectory, run.scenario
     f = dense_frames(trajectory)
     colours = np.array([matplotlib.colors.to_rgba(MODE_COLOURS[m]) for m in MODES])
     times = frame_times(float(f.t[0]), float(f.t[-1]), fps, speed)

@@ -130,7 +130,7 @@ def _load(scenario: str, overrides: list[str] | None):
         raise BadInput([f"{scenario}: " + p if not p.startswith(str(scenario)) else p for p in exc.problems]) from None
 
 
-def _summary(metrics: dict) -> Table:
+def _summary(metrics: dict, jit: str = "auto") -> Table:
     table = Table(
         title=f"{metrics['scenario']} · {metrics['controller']} · seed {metrics['seed']}",
         show_header=False,
@@ -163,7 +163,7 @@ def _summary(metrics: dict) -> Table:
         ("formation kept", fmt(metrics["formation_kept_fraction"])),
         ("energy", fmt(metrics["energy_J"] / 1000.0, " kJ")),
         ("steps (wall time)", f"{metrics['steps']} ({metrics['wall_time_s']:.2f} s)"),
-        ("execution", "interpreted (kernels still compiling)" if interpreted else "compiled"),
+        ("execution", _execution(interpreted, jit)),
         (
             "decision mean / p99",
             f"{fmt(metrics['decision_us_mean'])} / {fmt(metrics['decision_us_p99'])} µs",
@@ -176,13 +176,20 @@ def _summary(metrics: dict) -> Table:
     return table
 
 
+def _execution(interpreted: bool, jit: str) -> str:
+    if not interpreted:
+        return "compiled"
+    # under --jit auto an interpreted run is the head start of a compilation still going on
+    return "interpreted (kernels compiling in the background)" if jit == "auto" else "interpreted"
+
+
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file or a built-in name")],
     controller: Annotated[
         str | None, typer.Option(help=_controller_help("the controller (default: the scenario's)"))
     ] = None,
-    seed: Annotated[int | None, typer.Option(help="seed (default: the scenario's)")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="seed (default: the scenario's)")] = None,
     out_dir: Annotated[
         Path | None,
         typer.Option("--out", help="output folder (default: runs/<scenario>-<controller>-<seed>[-set-<digest>])"),
@@ -201,23 +208,27 @@ def run(
 ) -> None:
     """Simulate one scenario and write metrics.json, trajectory.parquet, scenario.yaml, events.jsonl."""
     from swarmnav.controllers import make_controller
-    from swarmnav.engine import Simulation
+    from swarmnav.engine import Simulation, refuse_beyond_memory
     from swarmnav.result import scenario_text
     from swarmnav.tiers import JIT_MODES
 
     if jit not in JIT_MODES:
         raise BadInput([f"--jit: {jit!r} is not one of {', '.join(JIT_MODES)}"])
-    scn = _load(scenario, set_)
-    name = controller or scn.controller.name
-    params = scn.controller.params if name == scn.controller.name else {}
+    # --controller is --set controller.name, first: the scenario's parameters then stay with its
+    # own controller, and those of --set controller.params.KEY go to this one (swarmnav.scenarios.load)
     try:
-        ctrl = make_controller(name, params)
-    except ScenarioError as exc:
-        raise BadInput(
-            [p.replace("controller.name", "--controller") if controller else p for p in exc.problems]
-        ) from None
+        scn = _load(scenario, ([f"controller.name={controller}"] if controller else []) + (set_ or []))
+    except BadInput as exc:
+        raise BadInput([p.replace("controller.name:", "--controller:") if controller else p
+                        for p in exc.lines]) from None  # fmt: skip
+    name = scn.controller.name
+    ctrl = make_controller(name, scn.controller.params)
+    try:
+        refuse_beyond_memory(scn, record_every)
+    except WorldError as exc:
+        raise BadInput([str(exc)]) from None
     run_seed = scn.seed if seed is None else seed
-    directory = _check_out(out_dir or default_run_folder(scn.name, name, run_seed, set_))
+    directory = _check_out(out_dir or default_run_folder(scn.name, _folder_name(name), run_seed, set_))
     ran = scn.model_copy(update={"seed": run_seed}, deep=True)
     ran.controller = type(ran.controller)(name=name, params=ctrl.params.model_dump(mode="json"))
     _check_replace(directory, scenario_text(ran), overwrite)
@@ -231,12 +242,16 @@ def run(
         try:
             result = Simulation(scn, ctrl, run_seed, record_every).run(progress.update)
         except WorldError as exc:
+            progress.finish()
             raise BadInput([str(exc)]) from None
-        finally:
-            progress.finish(_ended_early(progress, scn))
+        except BaseException as exc:
+            progress.finish(interrupted=isinstance(exc, KeyboardInterrupt))
+            raise
+        stopped = result.metrics["status"] == "interrupted"
+        progress.finish("" if stopped else _ended_early(progress, scn), interrupted=stopped)
         result.save(directory)
         metrics = result.metrics
-    out.print(_summary(metrics))
+    out.print(_summary(metrics, jit))
     out.print(f"outputs: {directory}", highlight=False, soft_wrap=True)
     if metrics["status"] == "interrupted":
         err.print("[yellow]interrupted: the outputs hold what ran until then[/yellow]")
@@ -244,6 +259,11 @@ def run(
     if metrics["status"] == "error":
         print_errors([str(metrics.get("error"))])
         raise typer.Exit(1)
+
+
+def _folder_name(controller: str) -> str:
+    """A controller name fit for a folder name (``path/to/mine.py:Mine`` becomes ``mine.py-Mine``)."""
+    return controller.rpartition("/")[2].replace(":", "-")
 
 
 def _ended_early(progress: Progress, scn) -> str:
@@ -423,15 +443,18 @@ def _table2_console(rows, controllers) -> Table:
     return table
 
 
-def _check_controllers(names: list[str]) -> None:
-    from swarmnav.controllers import controller_names
+def _check_controllers(names: list[str], option: str = "--controllers") -> None:
+    """Refuse a controller that does not resolve (swarmnav.controllers.registry), saying why."""
+    from swarmnav.controllers import UnknownController, controller_class
 
-    unknown = [n for n in names if n not in controller_names()]
-    if unknown or not names:
-        raise BadInput(
-            [f"--controllers: unknown controller {n!r} (known: {', '.join(controller_names())})" for n in unknown]
-            or ["--controllers: give at least one controller"]
-        )
+    problems = []
+    for name in names:
+        try:
+            controller_class(name)
+        except UnknownController as exc:
+            problems.append(f"{option}: {exc}")
+    if problems or not names:
+        raise BadInput(problems or [f"{option}: give at least one controller"])
 
 
 def _batch(scn, names: list[str], seeds: list[int], workers: int | None, label: str, scheduler: str | None = None):
@@ -448,9 +471,9 @@ def _where(jobs: int, workers: int | None, scheduler: str | None) -> str:
     from swarmnav.executor import Executor
 
     where = Executor(scheduler, workers).where(jobs)
-    return {"scheduler": f", on the Dask cluster at {scheduler}", "local-cluster": ", on a local Dask cluster"}.get(
-        where, ""
-    )
+    processes = min(workers or os.cpu_count() or 1, jobs)
+    return {"scheduler": f", on the Dask cluster at {scheduler}", "local-cluster": ", on a local Dask cluster",
+            "process-pool": f", on {processes} worker processes"}.get(where, "")  # fmt: skip
 
 
 @app.command()
@@ -541,7 +564,7 @@ def stress(
     trials: Annotated[int, typer.Option(min=1, help="number of random worlds")] = 50,
     noise: Annotated[float, typer.Option(min=0.0, help="range-sensor noise_std, m")] = 0.0,
     controller: Annotated[str, typer.Option(help=_controller_help("the controller"))] = "coaware",
-    first_seed: Annotated[int, typer.Option(help="seed of the first world")] = 0,
+    first_seed: Annotated[int, typer.Option(min=0, help="seed of the first world")] = 0,
     out_dir: Annotated[Path, typer.Option("--out", help="where failing worlds are written")] = Path("runs/stress"),
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
     scheduler: SchedulerOption = None,
@@ -551,7 +574,7 @@ def stress(
     --set applies to every world (--set controller.params.turn_guard=false)."""
     from swarmnav.stress import run_stress, stress_world, write_trials
 
-    _check_controllers([controller])
+    _check_controllers([controller], "--controller")
     _bad_input_from(lambda: stress_world(first_seed, noise, controller, set_ or []))
     _scheduler_errors(lambda: check_scheduler(scheduler))
     _check_out(out_dir)
@@ -586,6 +609,7 @@ def sweep(
 ) -> None:
     """Run the grid × controllers × seeds; results.parquet (one row per run), summary.md and a
     figure per measure. Resumable: runs already in --out are skipped."""
+    from swarmnav.controllers import portable_name
     from swarmnav.executor import Executor
     from swarmnav.sweep import STRESS, parse_grid, plan, run_sweep
 
@@ -598,6 +622,7 @@ def sweep(
         name, default_controllers = "stress", "coaware"
     names = [c.strip() for c in (controllers or default_controllers).split(",") if c.strip()]
     _check_controllers(names)
+    names = [portable_name(n) for n in names]  # a file named relative to here, absolute for the workers
     _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir or Path("runs") / f"sweep-{name}")
     runs = _bad_input_from(lambda: plan(scenario, axes, names, list(range(seeds)), set_ or []))
@@ -629,9 +654,9 @@ def leaderboard(
 ) -> None:
     """Every controller on every scenario and seed, ranked safety first: leaderboard.md,
     leaderboard.csv, leaderboard.png and results.parquet (one row per run)."""
+    from swarmnav.controllers import leaderboard_names, portable_name
     from swarmnav.executor import Executor
     from swarmnav.leaderboard import (
-        DEFAULT_CONTROLLERS,
         DEFAULT_SCENARIOS,
         leaderboard_plan,
         tag_rows,
@@ -639,8 +664,9 @@ def leaderboard(
     )
     from swarmnav.sweep import STRESS, run_sweep
 
-    names = [c.strip() for c in (controllers or ",".join(DEFAULT_CONTROLLERS)).split(",") if c.strip()]
+    names = [c.strip() for c in (controllers or ",".join(leaderboard_names())).split(",") if c.strip()]
     _check_controllers(names)
+    names = [portable_name(n) for n in names]
     chosen = list(scenarios or DEFAULT_SCENARIOS)
     for s in chosen:
         if s != STRESS:
@@ -694,7 +720,7 @@ def tune(
 
     if objective not in OBJECTIVES:
         raise BadInput([f"--objective: {objective!r} is not one of {', '.join(OBJECTIVES)}"])
-    _check_controllers([controller])
+    _check_controllers([controller], "--controller")
     ranges = _bad_input_from(lambda: parse_params(param or [], controller))
     name = "stress" if scenario == STRESS else _load(scenario, None).name
     _scheduler_errors(lambda: check_scheduler(scheduler))

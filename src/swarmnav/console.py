@@ -9,6 +9,7 @@ bound (a swarm that arrives early).
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterable
 
@@ -16,8 +17,18 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, TaskProgressColumn, TextColumn, TimeRemainingColumn
 from rich.progress import Progress as RichProgress
 
-out = Console()
-err = Console(stderr=True)
+# Piped or redirected output is not cut to 80 columns: a table is read in a file or a log, whole
+# (COLUMNS, where set, still rules).
+_PIPED_WIDTH = 200
+
+
+def _console(stderr: bool) -> Console:
+    cut = Console(stderr=stderr).is_terminal or os.environ.get("COLUMNS")
+    return Console(stderr=stderr, width=None if cut else _PIPED_WIDTH)
+
+
+out = _console(False)
+err = _console(True)
 
 # seconds between two plain progress lines where stderr is not a terminal
 PLAIN_EVERY_S = 5.0
@@ -68,26 +79,34 @@ class Progress:
         self._task = None
         self._last_line = self.start
         self._shown = False
+        self._first: tuple[float, int] | None = None  # (when, how many) the first units were done
 
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.finish()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.finish(interrupted=exc_type is not None and issubclass(exc_type, KeyboardInterrupt))
 
     def _rate(self) -> float:
-        elapsed = time.perf_counter() - self.start
-        return self.done / elapsed if elapsed > 0 else 0.0
+        # measured from the first unit done on: the time before it is spent compiling or starting
+        # workers, and counting it made a first ETA of a day for a command of minutes
+        if self._first is None or self.done <= self._first[1]:
+            return 0.0
+        elapsed = time.perf_counter() - self._first[0]
+        return (self.done - self._first[1]) / elapsed if elapsed > 0 else 0.0
 
     def _line(self) -> str:
         rate = self._rate()
         left = (self.total - self.done) / rate if rate > 0 else float("inf")
         eta = f", about {_duration(left)} left" if left != float("inf") else ""
         share = 100.0 * self.done / self.total
-        return f"{self.label}: {self.done:,}/{self.total:,} {self.unit} ({share:.0f} %), {rate:,.0f} {self.unit}/s{eta}"
+        speed = f", {rate:,.0f} {self.unit}/s" if rate > 0 else ""
+        return f"{self.label}: {self.done:,}/{self.total:,} {self.unit} ({share:.0f} %){speed}{eta}"
 
     def update(self, done: int, total: int | None = None) -> None:
         self.done = int(done)
+        if self._first is None and self.done > 0:
+            self._first = (time.perf_counter(), self.done)
         if total is not None:
             self.total = max(1, int(total))
         now = time.perf_counter()
@@ -115,14 +134,19 @@ class Progress:
             self._last_line = now
             self._shown = True
 
-    def finish(self, note: str = "") -> None:
-        """End the display: the bar filled and marked finished, or a last plain line."""
+    def finish(self, note: str = "", interrupted: bool = False) -> None:
+        """End the display: the bar filled and marked finished, or a last plain line; an interrupted
+        task's bar stays where it stopped and says so."""
         elapsed = time.perf_counter() - self.start
-        summary = f"{self.label}: finished, {self.done:,} {self.unit} in {_duration(elapsed)}" + (
+        ended = "interrupted after" if interrupted else "finished,"
+        summary = f"{self.label}: {ended} {self.done:,} {self.unit} in {_duration(elapsed)}" + (
             f" ({note})" if note else ""
         )
         if self._bar is not None:
-            self._bar.update(self._task, completed=self.total, total=self.total, description=f"{self.label} ✓")
+            if interrupted:
+                self._bar.update(self._task, description=f"{self.label} interrupted")
+            else:
+                self._bar.update(self._task, completed=self.total, total=self.total, description=f"{self.label} ✓")
             self._bar.stop()
             self._bar = None
             if note:

@@ -17,9 +17,9 @@ import numpy as np
 
 from swarmnav.codes import ACTIVE, LANDED
 from swarmnav.collisions import SLOTS, new_contact_memory
-from swarmnav.controllers import controller_names, make_controller
-from swarmnav.controllers.base import CompiledController, Controller
+from swarmnav.controllers.base import Controller
 from swarmnav.controllers.cbf import barrier_params, filter_commands
+from swarmnav.controllers.registry import is_builtin, make_controller, name_of, runs_in_compiled_loop
 from swarmnav.drones import new_swarm_state
 from swarmnav.events import EventLog, new_event_buffer
 from swarmnav.faults import fault_table
@@ -53,15 +53,15 @@ from swarmnav.sensors import new_sensed, sensor_params
 from swarmnav.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
-    COMPILED,
     advance,
+    advance_uncached,
     bad_command,
     begin_step_from_python,
     finish_step_from_python,
     new_scratch,
     record,
 )
-from swarmnav.world import World, build_world, drone_grid
+from swarmnav.world import World, WorldError, build_world, drone_grid
 
 EVENT_BUFFER = 65536
 EVENTS_PER_DRONE_STEP = 3 + 2 * SLOTS
@@ -136,14 +136,43 @@ def observations(t: float, system: System, state: State, active: np.ndarray) -> 
                         sensed.neighbour_velocity)  # fmt: skip
 
 
-def _runs_compiled(controller: Controller) -> bool:
-    """Whether :func:`~swarmnav.stepping.advance` can run ``controller``: a built-in, not a
-    subclass that changes its kernel or how it acts."""
-    cls = type(controller)
-    if not isinstance(controller, CompiledController) or cls.act is not CompiledController.act:
-        return False
-    builtin = COMPILED.get(controller.name)
-    return builtin is not None and cls.kernel is builtin.kernel and cls.ParamsTuple is builtin.ParamsTuple
+# bytes a drone's state, sensing and scratch take (a 1,000-drone fleet: 1.09 kB measured), and
+# what one recorded frame takes of a drone (x, y, vx, vy, heading and the mode, 8 bytes each)
+STATE_BYTES_PER_DRONE = 1_100
+FRAME_BYTES_PER_DRONE = 48
+
+
+def memory_needed(scenario: Scenario, record_every: int | None = None) -> int:
+    """About how many bytes a run of ``scenario`` holds at once: every drone's state and its
+    recorded trajectory (swarmnav.recording preallocates the frames of the whole run)."""
+    frames = scenario.steps // (record_every or scenario.record_every) + 2
+    return scenario.swarm.count * (STATE_BYTES_PER_DRONE + FRAME_BYTES_PER_DRONE * frames)
+
+
+def available_memory() -> int | None:
+    """Bytes this machine can give a run now (``MemAvailable``), or None where it cannot tell."""
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def refuse_beyond_memory(scenario: Scenario, record_every: int | None = None) -> None:
+    """Refuse, before anything is built, a run that cannot fit in this machine's memory.
+
+    Raises:
+        WorldError: naming swarm.count, what the run would need and what there is.
+    """
+    need, have = memory_needed(scenario, record_every), available_memory()
+    if have is not None and need > have:
+        raise WorldError("swarm.count", f"{scenario.swarm.count:,} drones for {scenario.duration:g} s need about "
+                         f"{need / 1e9:.1f} GB (state and recorded trajectory), and this machine has "
+                         f"{have / 1e9:.1f} GB available; fewer drones, a shorter duration or a larger "
+                         "record_every would fit")  # fmt: skip
 
 
 class Simulation:
@@ -177,6 +206,7 @@ class Simulation:
         steps in compiled code); any other controller is called from Python every step.
         """
         scn = self.scenario
+        refuse_beyond_memory(scn, self.record_every)
         world = build_world(scn, self.seed)
         n = world.spawn.shape[0]
         split = drone_split(n)
@@ -186,7 +216,9 @@ class Simulation:
         recorder = Recorder(n, scn.steps // self.record_every + 2, *beams)
         events = new_event_buffer(event_capacity(n))
         self.controller.reset(n, system.config)
-        compiled = _runs_compiled(self.controller)
+        compiled = runs_in_compiled_loop(self.controller)
+        builtin = is_builtin(type(self.controller))
+        self._advance_loop = advance if builtin else advance_uncached
         decision_ns: list[float] = []
         log = EventLog(scn.dt)
         status, error = "completed", None
@@ -198,7 +230,8 @@ class Simulation:
         scratch = new_scratch(system, state, control) if compiled else new_scratch(system, state, None)
         if compiled:
             self._warm_up(split, system, state, control, Output(events, recorder.buffers()), scratch)
-            note_compiled(self.controller.name, n)
+            if builtin:
+                note_compiled(self.controller.name, n)
             t_start = time.perf_counter()
         try:
             if compiled:
@@ -222,10 +255,10 @@ class Simulation:
             progress(steps_done, total)
         metrics = self._metrics(world, state, steps_done, wall, decision_ns, status, error)
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
-        if self.controller.name in controller_names():
-            ran.controller = ControllerSpec(name=self.controller.name, params=self.controller.params.model_dump(),
-                                            safety_filter=scn.controller.safety_filter,
-                                            safety_params=dict(scn.controller.safety_params))  # fmt: skip
+        # the scenario.yaml of the run names what flew, by a name another process resolves
+        ran.controller = ControllerSpec(name=name_of(self.controller), params=self.controller.params.model_dump(),
+                                        safety_filter=scn.controller.safety_filter,
+                                        safety_params=dict(scn.controller.safety_params))  # fmt: skip
         trajectory, beams = recorder.table(), recorder.beam_table()
         return Result(ran, self.controller.name, self.seed, metrics, trajectory, log, world, beams)
 
@@ -327,12 +360,12 @@ class Simulation:
         """Steps ``first`` .. ``last - 1`` in compiled code (:func:`~swarmnav.stepping.advance`);
         ``records`` are the run's (system, state, control, scratch)."""
         system, state, control, scratch = records
-        return advance(split, first, last, system, state, control, output, scratch)
+        return self._advance_loop(split, first, last, system, state, control, output, scratch)
 
     def _warm_up(self, split, system, state, control, output, scratch) -> None:
         """Compile (or load from cache) advance() with a zero-step call, so that wall_time_s
         measures simulation, not compilation."""
-        advance(split, 0, 0, system, state, control, output, scratch)
+        self._advance_loop(split, 0, 0, system, state, control, output, scratch)
         self._time_decision(system, state, control, scratch)  # loads the kernel as called on its own, too
 
     def _time_decision(self, system: System, state: State, control: Control, scratch: Scratch) -> float:

@@ -18,6 +18,7 @@ with a worker that died is run again elsewhere (Dask's own rescheduling).
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -113,7 +114,10 @@ class Executor:
         cluster = None
         if where == "local-cluster":
             workers = min(self.workers or os.cpu_count() or 1, len(arguments))
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            # silence_logs: Dask's own warnings at shutdown ("Worker process still alive ... killing")
+            # are about its housekeeping, not the runs, whose errors come back as outcomes
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)  # fmt: skip
             client = Client(cluster)
         else:
             try:

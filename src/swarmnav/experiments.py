@@ -90,7 +90,13 @@ def run_variants(
     # seed by seed, the variants taking turns: the first jobs, one per worker, then compile
     # different controllers side by side (a worker later loads the others' from numba's cache),
     # not the same one on every core at once
-    jobs = [(scenario, v, s, bool(keep(v))) for s in seeds for v in variants]
+    from dataclasses import replace
+
+    from swarmnav.controllers import portable_name
+
+    # a worker resolves the controller by a name that any process resolves (swarmnav.controllers.registry)
+    portable = [replace(v, controller=portable_name(v.controller)) for v in variants]
+    jobs = [(scenario, p, s, bool(keep(v))) for s in seeds for v, p in zip(variants, portable, strict=True)]
     done: list[RunSummary | None] = [None] * len(jobs)
     failed = None
     for count, outcome in enumerate(Executor(scheduler, workers).run(_one, jobs), start=1):

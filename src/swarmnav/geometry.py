@@ -65,6 +65,15 @@ def callable_copy(function):
     return borrowing(_twin(function, "_from_python"))
 
 
+def uncached_copy(function):
+    """A twin of the borrowing ``function`` that numba compiles in each process and never caches
+    (for a loop that inlines a user's kernel: the package's cache is keyed on swarmnav's sources
+    only, so it would serve a stale loop after the user's kernel changed)."""
+    if numba.config.DISABLE_JIT:
+        return function
+    return njit(_nrt=False, no_cfunc_wrapper=True)(_twin(function, "_uncached"))
+
+
 def inlined_copy(function):
     """An inlined twin of the borrowing ``function``, for the one-thread loops (a call per drone
     costs; inlining the whole chunk into its one caller does not).

@@ -65,13 +65,13 @@ def _cache_dir() -> Path:
 def stamp_path(controller: str, drones: int) -> Path:
     """The stamp that says the compiled code of ``controller`` for a swarm of ``drones`` (which
     decides between the one-thread and the all-threads loops) is in numba's cache."""
+    from swarmnav.controllers.registry import BUILTINS, controller_class
     from swarmnav.geometry import drone_split
     from swarmnav.records import Parallel
-    from swarmnav.stepping import COMPILED
 
     kind = "parallel" if isinstance(drone_split(drones), Parallel) else "serial"
     # controllers that share their compiled code (coaware-literal, coaware's) share a stamp
-    family = COMPILED[controller].ParamsTuple.__name__ if controller in COMPILED else controller
+    family = controller_class(controller).ParamsTuple.__name__ if controller in BUILTINS else controller
     return _cache_dir() / f"swarmnav-compiled-{family}-{kind}-{_source_digest()}"
 
 
@@ -95,9 +95,9 @@ def note_compiled(controller: str, drones: int) -> None:
 
 def will_compile(controller: str, drones: int) -> bool:
     """Whether a compiled run of this built-in controller and swarm size compiles first (no stamp)."""
-    from swarmnav.stepping import COMPILED
+    from swarmnav.controllers.registry import BUILTINS
 
-    return jit_enabled() and controller in COMPILED and not is_compiled(controller, drones)
+    return jit_enabled() and controller in BUILTINS and not is_compiled(controller, drones)
 
 
 def _in_package(py_file: str) -> bool:

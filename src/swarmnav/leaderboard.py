@@ -36,7 +36,6 @@ from swarmnav.experiments import Estimate, estimate, markdown_cell
 from swarmnav.sweep import STRESS, plan
 
 DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader-loss", "crossing", STRESS)
-DEFAULT_CONTROLLERS = ("coaware", "coaware-literal", "forcefield", "orca", "cbf", "olfati", "vasarhelyi", "direct")
 
 
 def leaderboard_plan(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int]):

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
+from swarmnav.controllers.registry import paper_names
 from swarmnav.experiments import RunSummary, Variant, estimate, followers, markdown_cell, run_variants
 from swarmnav.scenarios.model import Scenario
 
-CONTROLLERS = ("coaware", "coaware-literal", "forcefield")
+CONTROLLERS = paper_names()  # coaware, its literal reading and the baseline (swarmnav.controllers.registry)
 
 # the paper's Table 2, drones 2..5
 PAPER_SIGMA_BEFORE = {2: 10.5430785734, 3: 5.0412687286, 4: 11.1664821141, 5: 36.9613886179}

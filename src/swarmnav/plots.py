@@ -141,7 +141,8 @@ def plot_run(directory: str | Path) -> list[Path]:
     from swarmnav.result import read_run
 
     d = Path(directory)
-    metrics, trajectory, scenario, _ = read_run(d)
+    run = read_run(d)
+    metrics, trajectory, scenario = run.metrics, run.trajectory, run.scenario
     per_drone = series(trajectory)
     title = f" ({metrics['controller']}, seed {metrics['seed']})"
     outputs = [d / "fig4.png", d / "fig5.png", d / "map.png"]

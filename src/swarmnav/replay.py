@@ -63,7 +63,8 @@ def _world_shapes(scenario: Scenario) -> dict:
 
 def replay_data(directory: str | Path, max_drone_frames: int = MAX_DRONE_FRAMES) -> dict:
     """Everything the player shows of the run in ``directory``, as a JSON-ready dict."""
-    metrics, trajectory, scenario, events = read_run(directory)
+    run = read_run(directory)
+    metrics, trajectory, scenario, events = run.metrics, run.trajectory, run.scenario, run.events
     f = dense_frames(trajectory)
     keep = np.arange(0, len(f.t), decimation(len(f.t), len(f.drones), max_drone_frames))
     if keep[-1] != len(f.t) - 1:

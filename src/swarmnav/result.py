@@ -132,14 +132,38 @@ def atomic_write(path: Path, text: str) -> None:
             os.unlink(tmp)
 
 
-def read_run(directory: str | Path) -> tuple[dict, pa.Table, Scenario, list[dict]]:
-    """Read a run directory back: metrics, trajectory, scenario and events."""
+def read_run(directory: str | Path) -> Result:
+    """A run folder read back as the :class:`Result` that :func:`swarmnav.simulate` gave: its
+    metrics, trajectory, scenario, events and beams, and its world built again from the scenario
+    and seed (the same world, bit for bit)."""
+    from swarmnav.world import build_world
+
     d = Path(directory)
     metrics = json.loads((d / "metrics.json").read_text())
     trajectory = pq.read_table(d / "trajectory.parquet")
     scenario = Scenario.model_validate(yaml.safe_load((d / "scenario.yaml").read_text()))
     events = [json.loads(line) for line in (d / "events.jsonl").read_text().splitlines() if line]
-    return metrics, trajectory, scenario, events
+    log = _EventsRead(events, scenario.dt)
+    return Result(scenario, metrics["controller"], scenario.seed, metrics, trajectory, log,
+                  build_world(scenario, scenario.seed), read_beams(d))  # fmt: skip
+
+
+class _EventsRead(EventLog):
+    """An :class:`EventLog` of events read back from ``events.jsonl``."""
+
+    def __init__(self, events: list[dict], dt: float) -> None:
+        super().__init__(dt)
+        self._list = events
+
+    def __len__(self) -> int:
+        return len(self._list)
+
+    def __iter__(self):
+        return iter(self._list)
+
+    def write_jsonl(self, handle) -> None:
+        for event in self._list:
+            handle.write(json.dumps(event) + "\n")
 
 
 def read_beams(directory: str | Path) -> pa.Table | None:

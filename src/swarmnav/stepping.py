@@ -35,17 +35,19 @@ from swarmnav.codes import (
     STUCK_MODE,
 )
 from swarmnav.collisions import SLOTS, contacts
-from swarmnav.controllers.cbf import Cbf, filter_commands
-from swarmnav.controllers.coaware import Coaware, CoawareLiteral
-from swarmnav.controllers.direct import Direct
-from swarmnav.controllers.forcefield import Forcefield
-from swarmnav.controllers.olfati import Olfati
-from swarmnav.controllers.orca import Orca
-from swarmnav.controllers.vasarhelyi import Vasarhelyi
+from swarmnav.controllers.cbf import filter_commands
 from swarmnav.drones import move, stop_for_good
 from swarmnav.events import raise_event
 from swarmnav.faults import apply_faults, queue_links
-from swarmnav.geometry import Parallel, bin_points, borrowing, borrowing_inline, callable_copy, compiled_only
+from swarmnav.geometry import (
+    Parallel,
+    bin_points,
+    borrowing,
+    borrowing_inline,
+    callable_copy,
+    compiled_only,
+    uncached_copy,
+)
 from swarmnav.metrics import accumulate, note_fault
 from swarmnav.neighbours import sense_neighbours
 from swarmnav.records import Observations, Scene, Scratch, StepScratch
@@ -54,12 +56,10 @@ from swarmnav.sensors import new_sensor_scratch, sense_all
 # Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
 ABSURD_SPEED = 1e6
 
-# the controllers advance() runs in compiled code, by name
-COMPILED = {cls.name: cls for cls in (Direct, Coaware, CoawareLiteral, Forcefield, Orca, Cbf, Vasarhelyi, Olfati)}
 # advance() is compiled once per controller: the class of the parameter tuple picks the kernel
-# (see `decide`), so that a run compiles only the controller it uses, not all of them (a
-# controller with the same parameter tuple and kernel as another, coaware-literal, shares its code)
-_CONTROLLER_OF_PARAMS = {cls.ParamsTuple: cls for cls in COMPILED.values() if cls.__base__ not in COMPILED.values()}
+# (its `controller`, set by CompiledController; see `decide`), so that a run compiles only the
+# controller it uses (a controller with the same parameter tuple as another, coaware-literal,
+# shares its code)
 
 # why advance() stopped
 CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
@@ -68,7 +68,7 @@ CHUNK_DONE, ALL_ARRIVED, BAD_COMMAND, EVENTS_FULL = range(4)
 def decision_scratch(params, beam_angles):
     """The scratch the built-in controller whose parameter tuple ``params`` is works in (its
     ``new_scratch``), made once per run; None if it has none."""
-    cls = _CONTROLLER_OF_PARAMS[type(params)]
+    cls = type(params).controller
     return None if cls.new_scratch is None else cls.new_scratch(beam_angles)
 
 
@@ -77,7 +77,7 @@ def decide(split, scratch, obs, control):
     the observations ``obs``, into ``control.commands``: its ``parallel_kernel`` when ``split``
     is :class:`~swarmnav.records.Parallel` and it has one, else its ``scratch_kernel`` in
     ``scratch`` (from :func:`decision_scratch`) if it has one, else its ``kernel``."""
-    cls = _CONTROLLER_OF_PARAMS[type(control.params)]
+    cls = type(control.params).controller
     if isinstance(split, Parallel) and cls.parallel_kernel is not None:
         cls.parallel_kernel(split.chunks, obs, control.params, control.memory, control.commands)
     elif scratch is not None and cls.scratch_kernel is not None:
@@ -88,7 +88,7 @@ def decide(split, scratch, obs, control):
 
 @overload(decide, inline="always")
 def _decide_compiled(split, scratch, obs, control):
-    cls = _CONTROLLER_OF_PARAMS[control.types[0].instance_class]
+    cls = control.types[0].instance_class.controller
     if split.instance_class is Parallel and cls.parallel_kernel is not None:
         parallel_kernel = cls.parallel_kernel
 
@@ -320,8 +320,8 @@ def new_scratch(system, state, control) -> Scratch:
     (its ``new_scratch``; None for another ``control``), the sensor's and the step's."""
     beam_angles = system.params.sensor.beam_angles
     grid = state.drone_grid
-    builtin = control is not None and type(control.params) in _CONTROLLER_OF_PARAMS
-    return Scratch(decision_scratch(control.params, beam_angles) if builtin else None,
+    compiled = control is not None and hasattr(type(control.params), "controller")
+    return Scratch(decision_scratch(control.params, beam_angles) if compiled else None,
                    new_sensor_scratch(beam_angles, system.obstacles.count),
                    new_step_scratch(state.swarm.position.shape[0], grid.nx * grid.ny,
                                     state.metrics.squads.shape[0]))  # fmt: skip
@@ -355,3 +355,9 @@ def advance(split, first, last, system, state, control, output, scratch):
         if events.count[0] > system.params.event_limit or recording.count[0] >= recording.t.shape[0]:
             return step + 1 - first, EVENTS_FULL
     return last - first, CHUNK_DONE
+
+
+
+# a user's compiled controller runs in this twin, which no process caches (see uncached_copy: the
+# cache would also name the user's module to every later process)
+advance_uncached = uncached_copy(advance)

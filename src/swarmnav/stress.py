@@ -179,7 +179,9 @@ def run_stress(
     scenario files (the overrides in them); ``progress(done, total)`` is called as worlds
     finish."""
     stress_world(first_seed, noise, controller, overrides)  # a bad override fails here, not in a worker
-    jobs = [(first_seed + k, noise, controller, tuple(overrides)) for k in range(trials)]
+    from swarmnav.controllers import portable_name
+
+    jobs = [(first_seed + k, noise, portable_name(controller), tuple(overrides)) for k in range(trials)]
     results: list[Trial | None] = [None] * trials
     count = 0
     for outcome in Executor(scheduler, workers).run(_trial, jobs):

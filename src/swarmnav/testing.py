@@ -214,3 +214,25 @@ def _positions_only(pos: np.ndarray, leader: np.ndarray, velocity: np.ndarray) -
     zeros, flags, codes = np.zeros(n), np.zeros(n, np.bool_), np.zeros(n, np.int64)
     return SwarmState(pos, velocity, zeros, zeros, codes, zeros, zeros, flags, codes, codes, flags, leader,
                       leader, flags, flags, zeros)  # fmt: skip
+
+
+def console_script() -> str:
+    """The installed ``swarmnav`` console script beside this Python (else the one on ``PATH``), so
+    that a test runs the command line as a user does, with the dependencies the package declares."""
+    import shutil
+    import sys
+    from pathlib import Path
+
+    beside = Path(sys.executable).with_name("swarmnav")
+    found = str(beside) if beside.exists() else shutil.which("swarmnav")
+    if not found:
+        raise RuntimeError("the swarmnav console script is not installed (pip install -e .)")
+    return found
+
+
+def run_cli(*args: str, cwd=None, env: dict | None = None, timeout: float = 300):
+    """``swarmnav ARGS...`` in a subprocess; its ``subprocess.CompletedProcess`` (text output)."""
+    import subprocess
+
+    return subprocess.run([console_script(), *args], capture_output=True, text=True, cwd=cwd, env=env,
+                          timeout=timeout)  # fmt: skip

@@ -45,15 +45,16 @@ class ParamRange:
 def parse_params(items: Sequence[str], controller: str) -> list[ParamRange]:
     """Parse ``--param`` options against ``controller``'s parameters; raises ScenarioError naming
     what is wrong."""
-    from swarmnav.controllers import controller_class, controller_names
+    from swarmnav.controllers import UnknownController, controller_class
 
-    if controller not in controller_names():
-        known = ", ".join(controller_names())
-        raise ScenarioError([f"--controller: unknown controller {controller!r} (known: {known})"])
-    fields = controller_class(controller).Params.model_fields
+    try:
+        fields = controller_class(controller).Params.model_fields
+    except UnknownController as exc:
+        raise ScenarioError([f"--controller: {exc}"]) from None
     ranges, problems = [], []
     for item in items:
         name, sep, text = item.partition("=")
+        name = name.removeprefix("controller.params.")  # the path --set takes is a spelling of the same key
         parts = text.split(":")
         if not sep or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
             problems.append(f"--param {item}: expected KEY=LOW:HIGH or KEY=LOW:HIGH:log")

@@ -114,6 +114,8 @@ class CompiledController(Controller):
         # numba's on-disk cache pickles the type by reference: give it an importable home
         tuple_type.__module__ = cls.__module__
         setattr(sys.modules[cls.__module__], name, tuple_type)
+        # the compiled loop picks the kernel by the type of the parameters it is handed
+        tuple_type.controller = cls
         cls.ParamsTuple = tuple_type
 
     def new_memory(self, n_drones: int) -> Any:
@@ -142,6 +144,8 @@ class PerDroneController(Controller):
         for i in np.flatnonzero(obs.active):
             command = self.act_one(obs.drone(int(i)))
             out.velocity[i] = command.velocity
+            if command.mode not in MODES:
+                raise ValueError(f"drone {i + 1}: mode {command.mode!r} is not one of {', '.join(MODES[:5])}")
             out.mode[i] = MODES.index(command.mode)
             out.following[i] = command.following
         return out

@@ -55,6 +55,7 @@ def check_scenario(scn: Scenario) -> list[str]:
             problems.append(f"swarm.positions: {len(swarm.positions)} positions given for swarm.count = {swarm.count}")
         for i, p in enumerate(swarm.positions):
             problems += _check_point(f"swarm.positions[{i}]", p, arena, blocked, inside)
+        problems += _touching_at_start(swarm.positions, swarm.drone.width)
     else:
         (x0, y0), (x1, y1) = scn.spawn_region()
         capacity = spawn_capacity(x1 - x0, y1 - y0, swarm.spawn.min_separation)
@@ -121,3 +122,26 @@ def _check_point(field: str, p, arena, blocked, inside: str) -> list[str]:
     if blocked is not None and blocked.covers(point):
         return [f"{field}: {list(p)} lies inside an obstacle"]
     return []
+
+
+def _touching_at_start(positions, width: float) -> list[str]:
+    """Two drones placed closer than a drone's width would be a contact at the first step (a sweep
+    along x: the positions are checked once, at load)."""
+    import numpy as np
+
+    points = np.asarray(positions, float)
+    order = np.argsort(points[:, 0], kind="stable")
+    problems = []
+    for a in range(len(order)):
+        for b in range(a + 1, len(order)):
+            i, j = order[a], order[b]
+            if points[j, 0] - points[i, 0] >= width:
+                break  # sorted by x: every later drone is farther than a width along x alone
+            if np.hypot(*(points[j] - points[i])) < width:
+                i, j = sorted((int(i), int(j)))
+                problems.append(f"swarm.positions[{j}]: {np.hypot(*(points[j] - points[i])):g} m from "
+                                f"swarm.positions[{i}], closer than swarm.drone.width ({width:g} m): "
+                                "they would touch at the start")  # fmt: skip
+                if len(problems) == 5:
+                    return problems
+    return problems

@@ -71,7 +71,9 @@ def apply_overrides(data: Mapping[str, Any], overrides: Iterable[str]) -> dict[s
     """Return a copy of ``data`` with each ``KEY=VALUE`` applied; VALUE is read as YAML and
     KEY is a dotted path whose numeric parts index lists (``obstacles.0.circle.radius=5``)."""
     result = copy.deepcopy(dict(data))
+    named = _controller_name(result)
     problems = []
+    params_set = set()
     for item in overrides:
         key, sep, text = item.partition("=")
         if not sep or not key:
@@ -85,9 +87,19 @@ def apply_overrides(data: Mapping[str, Any], overrides: Iterable[str]) -> dict[s
             _set_path(result, key.split("."), value)
         except (KeyError, IndexError, TypeError) as exc:
             problems.append(f"--set {key}: {exc.args[0] if exc.args else exc}")
+        if key.startswith("controller.params."):
+            params_set.add(key.split(".")[2])
     if problems:
         raise ScenarioError(problems)
+    if _controller_name(result) != named and isinstance(result["controller"].get("params"), dict):
+        # the file's parameters are another controller's: keep only those set here
+        result["controller"]["params"] = {k: v for k, v in result["controller"]["params"].items() if k in params_set}
     return result
+
+
+def _controller_name(data: Mapping[str, Any]) -> Any:
+    controller = data.get("controller")
+    return controller.get("name", "coaware") if isinstance(controller, dict) else None
 
 
 def _set_path(node: Any, parts: list[str], value: Any) -> None:

@@ -155,7 +155,7 @@ class ObstacleField(Strict):
     radius: tuple[PositiveFloat, PositiveFloat] = (2.0, 8.0)
     clearance: NonNegativeFloat = 30.0
     region: Region | None = None
-    seed: int | None = None
+    seed: int | None = Field(None, ge=0)
 
     @model_validator(mode="after")
     def _ordered_radius(self) -> ObstacleField:
@@ -214,7 +214,7 @@ class Fault(Strict):
 
 class Scenario(Strict):
     name: Annotated[str, Field(min_length=1)]
-    seed: int = 0
+    seed: int = Field(0, ge=0)
     arena: Arena = Arena()
     dt: PositiveFloat = 0.05
     duration: PositiveFloat = 600.0
