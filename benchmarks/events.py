@@ -2,7 +2,7 @@
 
 A fleet's events are nearly all mode switches, so the case is a million mode switches spread over
 8,000 steps and 10,000 drones (as a 10,000-drone run would raise them), plus a million of a mix of
-every kind; each is written through :class:`swarmnav.events.EventLog` to a file on disk, the
+every kind; each is written through :class:`swarmnav.core.events.EventLog` to a file on disk, the
 median of ``--repeat`` runs. Usage::
 
     python benchmarks/events.py
@@ -30,9 +30,9 @@ from swarmnav.codes import (
     FAULT_KINDS,
     MODES,
 )
-from swarmnav.events import EventLog
+from swarmnav.core.events import EventLog
 
-CHUNK = 65_536  # events per drain of the engine's buffer (swarmnav.engine drains it in chunks too)
+CHUNK = 65_536  # events per drain of the engine's buffer (swarmnav.core.engine drains it in chunks too)
 
 
 def events(count: int, kinds: list[int], seed: int = 0) -> tuple[np.ndarray, ...]:

@@ -1,5 +1,5 @@
 """What a LocalCluster costs against a plain process pool, for batches of small runs, as one table
-(this is how :data:`swarmnav.executor.CLUSTER_FROM` was chosen).
+(this is how :data:`swarmnav.experiments.executor.CLUSTER_FROM` was chosen).
 
 Each batch is N runs of ``open`` (3 drones, 15 s), timed whole (start, runs, stop) on each backend
 in alternation, ``--rounds`` times; the table gives the medians. Usage::
@@ -16,8 +16,8 @@ import time
 
 
 def batch_seconds(size: int, backend: dict) -> float:
-    from swarmnav.executor import Executor
-    from swarmnav.sweep import execute, plan
+    from swarmnav.experiments.executor import Executor
+    from swarmnav.experiments.sweep import execute, plan
 
     runs = plan("open", [], ["coaware"], list(range(size)), ["duration=15", "swarm.count=3"])
     start = time.perf_counter()

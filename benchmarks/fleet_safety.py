@@ -11,7 +11,7 @@ Each run is ``swarmnav run fleet`` with the same overrides (the defaults: 10,000
 obstacles, a 4 km arena, 800 s), recorded every 200 steps and not saved; a 10,000-drone run takes
 7-11 min alone on the project's 2-core machine. Contacts are counted once per entry, separations
 and clearances are edge to edge (docs/outputs.md). Each contact is listed with its time, its
-drones (1-based, as ``events.jsonl`` and ``swarmnav.capture.capture`` name them) and their modes,
+drones (1-based, as ``events.jsonl`` and ``swarmnav.experiments.capture.capture`` name them) and their modes,
 so that it can be captured without running the seed again to find it.
 """
 

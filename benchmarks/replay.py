@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import swarmnav
-from swarmnav.replay import write_replay
+from swarmnav.outputs.replay import write_replay
 
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
          "--disable-component-update", "--disable-sync"]  # fmt: skip
@@ -79,7 +79,7 @@ def main() -> None:
         print("| run | drones | frames | file (MB) | ready (s) | frames/s playing | one draw (ms) |")
         print("| --- | --- | --- | --- | --- | --- | --- |")
         for name, page in pages.items():
-            from swarmnav.replay import replay_data
+            from swarmnav.outputs.replay import replay_data
 
             data = replay_data(runs[name])
             r = rows[name]

@@ -5,7 +5,7 @@
 - ``fleet`` at N drones and M obstacles: agent-steps per second, ms per step and the peak
   resident memory of a fresh process running it (the sizes with ``--sizes``);
 - ``swarmnav run paper`` as whole processes: the first one in an empty numba cache (interpreted
-  while the kernels compile in the background, ``swarmnav.tiers``), the time until that
+  while the kernels compile in the background, ``swarmnav.cli.tiers``), the time until that
   compilation is done, a warm run, and a first run with ``--jit always`` (compilation first).
 
 ``wall_time_s`` in ``metrics.json`` is what is timed for the in-process numbers: the simulation
@@ -63,7 +63,7 @@ print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss
 # setting each agent's preferred velocity from Python is left out, which favours RVO2.
 RVO2_CHILD = """
 import json, math, sys, time, numpy as np, pyrvo, swarmnav
-from swarmnav.world import build_world
+from swarmnav.core.world import build_world
 n, m, steps, sides = map(int, sys.argv[1:5])
 side = max(1000, int((n * 1600) ** 0.5))
 scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
@@ -199,7 +199,7 @@ def rvo2_speed(n: int, m: int, steps: int, ours: dict, sides: int = 16, build=("
 
 def process_times() -> list[dict]:
     """``swarmnav run paper`` as whole processes, each first run in an empty numba cache of its own
-    (``NUMBA_CACHE_DIR``, which also holds swarmnav.tiers' stamps): the default first run
+    (``NUMBA_CACHE_DIR``, which also holds swarmnav.cli.tiers' stamps): the default first run
     (``--jit auto``: interpreted while the kernels compile in the background), when that
     compilation is done, a warm run after it, and a first run that compiles first (``--jit always``)."""
     exe = shutil.which("swarmnav") or "swarmnav"

@@ -44,7 +44,8 @@ class Pursuit(PerDroneController):
         c = o.config
         if o.leader_visible:
             lvx, lvy = o.velocity + o.leader_velocity  # the leader's velocity is heard relative to ours
-            vx, vy = pursuit(*o.leader_position, c.spacing, math.sqrt(lvx * lvx + lvy * lvy), self.params.gain, c.max_speed)
+            leader_speed = math.sqrt(lvx * lvx + lvy * lvy)
+            vx, vy = pursuit(*o.leader_position, c.spacing, leader_speed, self.params.gain, c.max_speed)
             return Command((vx, vy), "formation", following=True)
         dx, dy = o.destination - o.position
         vx, vy = pursuit(dx, dy, 0.0, 0.0, self.params.gain, c.cruise_speed)

@@ -1,4 +1,4 @@
-"""Decision captures (swarmnav.capture): a compiled run's decisions, made again from the capture."""
+"""Decision captures (swarmnav.experiments.capture): a compiled run's decisions, made again from the capture."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.capture import DecisionCapture, capture, replay
+from swarmnav.experiments.capture import DecisionCapture, capture, replay
 
 SMALL_FLEET = ["swarm.count=100", "obstacle_field.count=50", "arena.width=400", "arena.height=400", "duration=60"]
 
@@ -55,7 +55,7 @@ def test_replayed_decisions_are_the_run_s_and_an_override_changes_them(captured)
 def test_decisions_replayed_in_python_are_the_compiled_run_s(captured):
     _, path = captured
     code = (
-        "import sys; from swarmnav.capture import DecisionCapture, replay; "
+        "import sys; from swarmnav.experiments.capture import DecisionCapture, replay; "
         "print(replay(DecisionCapture.load(sys.argv[1]))[1])"
     )
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 import swarmnav
-from swarmnav import console
+from swarmnav.cli import console
 from swarmnav.scenarios.load import ScenarioError, validate
 from swarmnav.testing import console_script
 
@@ -100,7 +100,7 @@ def test_a_different_run_is_not_replaced_without_overwrite(written_runs):
 
 
 def test_default_folders_tell_runs_with_different_settings_apart():
-    from swarmnav.cli import default_run_folder
+    from swarmnav.cli.app import default_run_folder
 
     small = default_run_folder("fleet", "coaware", 1, ["swarm.count=300"])
     large = default_run_folder("fleet", "coaware", 1, ["swarm.count=1000"])

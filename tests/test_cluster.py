@@ -14,8 +14,8 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from swarmnav.executor import Executor
-from swarmnav.sweep import TIMING_COLUMNS, parse_grid, plan, run_sweep
+from swarmnav.experiments.executor import Executor
+from swarmnav.experiments.sweep import TIMING_COLUMNS, parse_grid, plan, run_sweep
 
 BIN = Path(sys.executable).parent
 SCENARIO = "open"

@@ -8,8 +8,9 @@ import pytest
 
 import swarmnav
 from swarmnav.codes import MODES
-from swarmnav.controllers.coaware import Coaware, choose_course, new_workspace, situation
-from swarmnav.controllers.common import (
+from swarmnav.controllers.coaware.decision import Coaware, choose_course, new_workspace, situation
+from swarmnav.controllers.coaware.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
+from swarmnav.controllers.shared.common import (
     ACCEL,
     HEARD_PATH_FIELDS,
     RATE,
@@ -20,11 +21,10 @@ from swarmnav.controllers.common import (
     obey_together,
     remember_heard,
 )
-from swarmnav.controllers.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
-from swarmnav.controllers.orca_core import new_lines
-from swarmnav.geometry import beam_directions
-from swarmnav.records import Aim, Groups, Scan
-from swarmnav.sensors import beam_angles
+from swarmnav.controllers.shared.orca_core import new_lines
+from swarmnav.core.geometry import beam_directions
+from swarmnav.core.records import Aim, Groups, Scan
+from swarmnav.sensors.range import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 
 DEST = (600.0, 100.0)  # far east of every constructed scene at (100, 100)
@@ -335,7 +335,7 @@ def test_the_baseline_finishes_the_paper_without_collisions(seed):
 
 
 def test_the_literal_controller_is_coaware_with_every_extra_off():
-    from swarmnav.controllers.coaware import LITERAL, CoawareLiteral
+    from swarmnav.controllers.coaware.decision import LITERAL, CoawareLiteral
 
     literal = CoawareLiteral()
     assert {name: getattr(literal.params, name) for name in LITERAL} == LITERAL

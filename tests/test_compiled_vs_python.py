@@ -1,5 +1,5 @@
 """The compiled path and the pure-Python path (NUMBA_DISABLE_JIT=1) give the same results, bit for
-bit: ``swarmnav run``'s interpreted first run (:mod:`swarmnav.tiers`) relies on it."""
+bit: ``swarmnav run``'s interpreted first run (:mod:`swarmnav.cli.tiers`) relies on it."""
 
 import json
 import os

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.drones import DroneParams, initial_headings, integrate, propulsion_power
-from swarmnav.records import SwarmState
+from swarmnav.core.drones import DroneParams, initial_headings, integrate, propulsion_power
+from swarmnav.core.records import SwarmState
 from swarmnav.scenarios.model import DroneSpec
 
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 import swarmnav
-from swarmnav.engine import Simulation
+from swarmnav.core.engine import Simulation
 
 METRIC_KEYS = {
     "scenario",

@@ -17,7 +17,7 @@ from swarmnav.codes import (
     FAULT_KINDS,
     MODES,
 )
-from swarmnav.events import EventLog, decode
+from swarmnav.core.events import EventLog, decode
 
 
 def test_written_lines_are_json_dumps_of_the_decoded_events():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav.experiments import Variant, comparison_table, estimate, run_batch, run_variants, write_comparison
-from swarmnav.paper import (
+from swarmnav.experiments.batches import Variant, comparison_table, estimate, run_batch, run_variants, write_comparison
+from swarmnav.experiments.paper import (
     PaperRuns,
     ablation_rows,
     outcome,

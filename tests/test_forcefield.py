@@ -7,7 +7,7 @@ import pytest
 
 from swarmnav.controllers.base import DroneConfig
 from swarmnav.controllers.forcefield import Forcefield, _repulsion, repulsive_field
-from swarmnav.geometry import beam_directions
+from swarmnav.core.geometry import beam_directions
 from swarmnav.scenarios.model import Scenario
 from swarmnav.testing import decide, observation, obstacles_from, scan
 

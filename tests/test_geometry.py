@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.geometry import inside_polygon, point_segment_distance, ray_circle, signed_distance, wrap_angle
+from swarmnav.core.geometry import inside_polygon, point_segment_distance, ray_circle, signed_distance, wrap_angle
 from swarmnav.testing import obstacles_from, scan
 
 

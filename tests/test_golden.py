@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import swarmnav
-from swarmnav.stress import random_world
+from swarmnav.experiments.stress import random_world
 from swarmnav.testing import run_digests
 
 GOLDEN = Path(__file__).with_name("golden.json")

@@ -1,4 +1,4 @@
-"""Ctrl-C inside a batch (swarmnav.interrupt): noted at once, raised only where stopping is safe."""
+"""Ctrl-C inside a batch (swarmnav.core.interrupt): noted at once, raised only where stopping is safe."""
 
 import os
 import signal
@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from swarmnav.interrupt import CtrlC, hold_ctrl_c, stoppable
+from swarmnav.core.interrupt import CtrlC, hold_ctrl_c, stoppable
 
 
 def press() -> None:

@@ -6,8 +6,8 @@ import sys
 
 import pyarrow.parquet as pq
 
-from swarmnav.experiments import estimate
-from swarmnav.leaderboard import Standing
+from swarmnav.experiments.batches import estimate
+from swarmnav.experiments.leaderboard import Standing
 
 
 def one(controller, collisions, arrived, kept, time=50.0, energy=10.0):

@@ -9,7 +9,7 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.orca import Orca
-from swarmnav.records import Commands
+from swarmnav.core.records import Commands
 from swarmnav.testing import decide, observation
 
 

@@ -8,9 +8,9 @@ import pytest
 
 import swarmnav
 from swarmnav import Command, PerDroneController
-from swarmnav.console import Progress
-from swarmnav.engine import memory_needed
-from swarmnav.result import read_run
+from swarmnav.cli.console import Progress
+from swarmnav.core.engine import memory_needed
+from swarmnav.core.result import read_run
 from swarmnav.testing import run_cli
 
 
@@ -59,7 +59,7 @@ def test_a_controller_answering_an_unknown_mode_is_told_which_modes_there_are():
 
 
 def test_tune_takes_a_parameter_by_the_path_set_takes(tmp_path):
-    from swarmnav.tune import parse_params
+    from swarmnav.experiments.tune import parse_params
 
     short, long = parse_params(["formation_gain=0.5:2", "controller.params.formation_gain=0.5:2"], "coaware")
     assert short == long
@@ -76,7 +76,7 @@ def test_read_run_gives_back_the_result_simulate_gave(tmp_path):
 
 def test_an_early_eta_does_not_count_the_time_before_the_first_unit(monkeypatch):
     clock = iter([0.0, 100.0, 100.0, 101.0, 101.0])  # 100 s compiling, then 10 units a second
-    monkeypatch.setattr("swarmnav.console.time.perf_counter", lambda: next(clock))
+    monkeypatch.setattr("swarmnav.cli.console.time.perf_counter", lambda: next(clock))
     progress = Progress("x", 1000, "steps", delay=1e9)
     progress.update(1)
     progress.update(11)

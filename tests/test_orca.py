@@ -8,7 +8,7 @@ import numpy as np
 import pyrvo  # RVO2 2.0.3 itself (a test dependency)
 import pytest
 
-from swarmnav.controllers.orca_core import (
+from swarmnav.controllers.shared.orca_core import (
     agent_lines,
     agent_of,
     nearest_agents,

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 import swarmnav
-from swarmnav import engine
 from swarmnav.codes import ACTIVE, LOST
-from swarmnav.collisions import SLOTS, contacts
-from swarmnav.controllers.coaware import coaware_kernel, coaware_kernel_parallel
-from swarmnav.drones import move
-from swarmnav.events import new_event_buffer
-from swarmnav.geometry import bin_points, drone_split
-from swarmnav.records import Commands, Parallel, Scene, Serial, copy_memory
-from swarmnav.sensors import new_sensed, new_sensor_scratch, sense_all
+from swarmnav.controllers.coaware.decision import coaware_kernel, coaware_kernel_parallel
+from swarmnav.core import engine
+from swarmnav.core.collisions import SLOTS, contacts
+from swarmnav.core.drones import move
+from swarmnav.core.events import new_event_buffer
+from swarmnav.core.geometry import bin_points, drone_split
+from swarmnav.core.records import Commands, Parallel, Scene, Serial, copy_memory
+from swarmnav.sensors.range import new_sensed, new_sensor_scratch, sense_all
 
 N = 400
 

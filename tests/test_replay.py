@@ -14,9 +14,9 @@ import pytest
 
 import swarmnav
 from swarmnav.codes import MODE_COLOURS, MODES
-from swarmnav.recording import dense_frames
-from swarmnav.replay import replay_data, write_replay
-from swarmnav.result import read_run
+from swarmnav.core.recording import dense_frames
+from swarmnav.core.result import read_run
+from swarmnav.outputs.replay import replay_data, write_replay
 
 # Debian's chromium (.ci/run installs it); a browser a tool downloads for itself does not run here
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -91,7 +91,7 @@ def test_cli_replay_and_bad_input(run_dir, tmp_path):
 
 @pytest.mark.parametrize("file_format", ["gif", "mp4"])
 def test_animation_is_written(run_dir, tmp_path, file_format):
-    from swarmnav.animation import animate_run
+    from swarmnav.outputs.animation import animate_run
 
     target = tmp_path / f"a.{file_format}"
     animate_run(run_dir, target, file_format, fps=5, speed=20.0)
@@ -213,7 +213,7 @@ def test_the_page_is_not_blank(browser, run_dir, tmp_path):
 
 
 def test_stress_writes_a_replay_of_each_failing_world(tmp_path):
-    from swarmnav.stress import run_stress
+    from swarmnav.experiments.stress import run_stress
 
     summary, trials = run_stress(2, controller="direct", first_seed=2, workers=1, out=tmp_path)  # seed 2 collides
     failing = [t for t in trials if not t.clean]
@@ -226,8 +226,8 @@ def test_stress_writes_a_replay_of_each_failing_world(tmp_path):
 
 
 def test_paper_report_links_the_replays(tmp_path):
-    from swarmnav.experiments import Variant, run_variants
-    from swarmnav.paper import PaperRuns, ablation_rows, paper_report, table2, write_replays
+    from swarmnav.experiments.batches import Variant, run_variants
+    from swarmnav.experiments.paper import PaperRuns, ablation_rows, paper_report, table2, write_replays
 
     scn = swarmnav.load_scenario("paper", ["duration=20"])
     runs = run_variants(scn, [Variant("coaware", "coaware"), Variant("forcefield", "forcefield")], [0], workers=1)
@@ -240,8 +240,8 @@ def test_paper_report_links_the_replays(tmp_path):
 
 
 def test_recorded_beams_are_the_scan_the_drone_took(tmp_path):
+    from swarmnav.core.world import rectangle_corners
     from swarmnav.testing import obstacles_from, scan
-    from swarmnav.world import rectangle_corners
 
     scn = swarmnav.load_scenario("paper", ["record_beams=[1,3]", "duration=40"])
     result = swarmnav.simulate(scn, seed=0)

@@ -13,8 +13,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import swarmnav
+from swarmnav.experiments.stress import random_world, run_stress, stress_world, write_trials
 from swarmnav.scenarios.load import ScenarioError, validate
-from swarmnav.stress import random_world, run_stress, stress_world, write_trials
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
 
@@ -79,7 +79,7 @@ def test_fuzzed_valid_scenarios_run_and_stay_finite(data):
         return
     try:
         result = swarmnav.simulate(scn)
-    except swarmnav.world.WorldError:
+    except swarmnav.core.world.WorldError:
         return  # a spawn too crowded around the obstacles: reported to the user as bad input
     m = result.metrics
     assert m["status"] == "completed"
@@ -265,7 +265,7 @@ def test_ctrl_c_during_a_compiled_run_writes_what_it_has(tmp_path):
             raise KeyboardInterrupt
 
     scn = swarmnav.load_scenario("fleet", ["swarm.count=50"])
-    result = swarmnav.engine.Simulation(scn, seed=1).run(progress=interrupt_after_a_while)
+    result = swarmnav.core.engine.Simulation(scn, seed=1).run(progress=interrupt_after_a_while)
     assert result.metrics["status"] == "interrupted"
     assert 100 <= result.metrics["steps"] < scn.steps
     out = result.save(tmp_path / "r")

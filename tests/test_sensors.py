@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import swarmnav
-from swarmnav.geometry import ray_circle
-from swarmnav.sensors import beam_angles, beams_toward, fast_atan2, hash_normal, hash_uniform
+from swarmnav.core.geometry import ray_circle
+from swarmnav.sensors.range import beam_angles, beams_toward, fast_atan2, hash_normal, hash_uniform
 
 
 def test_beam_fan():

@@ -12,7 +12,8 @@ import pytest
 import yaml
 
 import swarmnav
-from swarmnav import jitcache, tiers
+from swarmnav.cli import tiers
+from swarmnav.core import jitcache
 
 TIMING = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
 

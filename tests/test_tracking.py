@@ -7,10 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from swarmnav.controllers.coaware import Coaware, new_workspace
-from swarmnav.controllers.common import obey_in_turn
-from swarmnav.controllers.orca_core import new_lines
-from swarmnav.controllers.tracking import (
+from swarmnav.controllers.coaware.decision import Coaware, new_workspace
+from swarmnav.controllers.coaware.tracking import (
     LEFT,
     MAX_BLOBS,
     RIGHT,
@@ -19,9 +17,11 @@ from swarmnav.controllers.tracking import (
     keep_off_tracks,
     track_movers,
 )
-from swarmnav.geometry import beam_directions
-from swarmnav.records import Pose, Situation, Slot
-from swarmnav.sensors import beam_angles
+from swarmnav.controllers.shared.common import obey_in_turn
+from swarmnav.controllers.shared.orca_core import new_lines
+from swarmnav.core.geometry import beam_directions
+from swarmnav.core.records import Pose, Situation, Slot
+from swarmnav.sensors.range import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
 
 BETA = beam_angles(31, 180)

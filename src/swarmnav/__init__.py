@@ -7,7 +7,7 @@ and measured.
 True
 """
 
-from swarmnav import jitcache
+from swarmnav.core import jitcache
 
 jitcache.install()  # before any kernel is defined: numba's cache keyed on the whole package's source
 
@@ -22,8 +22,8 @@ from swarmnav.controllers import (  # noqa: E402
     make_controller,
     register,
 )
-from swarmnav.engine import Simulation, simulate  # noqa: E402
-from swarmnav.result import Result, read_run  # noqa: E402
+from swarmnav.core.engine import Simulation, simulate  # noqa: E402
+from swarmnav.core.result import Result, read_run  # noqa: E402
 from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scenario  # noqa: E402
 
 __version__ = "0.1.0"

@@ -15,18 +15,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from swarmnav.collisions import SLOTS, check_contacts, new_contact_memory
 from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, Observations
-from swarmnav.events import new_event_buffer
-from swarmnav.geometry import bin_points
-from swarmnav.metrics import accumulate, finalize, new_accumulators, squad_metrics
-from swarmnav.records import FormationParams, Obstacles, Scene, SensorParams, SwarmState
+from swarmnav.core.collisions import SLOTS, check_contacts, new_contact_memory
+from swarmnav.core.events import new_event_buffer
+from swarmnav.core.geometry import bin_points
+from swarmnav.core.records import FormationParams, Obstacles, Scene, SensorParams, SwarmState
+from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
+from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
 from swarmnav.scenarios.model import Scenario
-from swarmnav.sensors import beam_angles, cast_beams, new_sensor_scratch
-from swarmnav.world import build_obstacles, drone_grid, rectangle_corners
+from swarmnav.sensors.range import beam_angles, cast_beams, new_sensor_scratch
 
 if TYPE_CHECKING:
-    from swarmnav.result import Result
+    from swarmnav.core.result import Result
 
 Circle = tuple[float, float, float]
 PolygonPoints = Sequence[tuple[float, float]]

@@ -34,7 +34,7 @@ from swarmnav.codes import (
     SELF_LEAD,
     STUCK_MODE,
 )
-from swarmnav.records import Commands, DroneConfig, DroneObservation, Observations
+from swarmnav.core.records import Commands, DroneConfig, DroneObservation, Observations
 
 
 @dataclass(frozen=True)
@@ -71,19 +71,19 @@ class Controller(ABC):
     @property
     def wanted_neighbours(self) -> int:
         """How many neighbours this controller asks to hear on the neighbour channel
-        (swarmnav.neighbours) when the scenario's ``sensors.neighbour.max_neighbours`` is unset."""
+        (swarmnav.sensors.neighbours) when the scenario's ``sensors.neighbour.max_neighbours`` is unset."""
         return 0
 
     @abstractmethod
     def act(self, obs: Observations) -> Commands:
-        """Commands for every active drone (:class:`~swarmnav.records.Commands`)."""
+        """Commands for every active drone (:class:`~swarmnav.core.records.Commands`)."""
 
 
 class CompiledController(Controller):
     """A controller whose decisions are a numba kernel ``kernel(obs, params, memory, out)``:
-    ``obs`` the :class:`~swarmnav.records.Observations`, ``params`` the controller's parameters
+    ``obs`` the :class:`~swarmnav.core.records.Observations`, ``params`` the controller's parameters
     as a named tuple of floats with the fields of ``Params`` (booleans as 0.0 or 1.0), ``memory``
-    its per-drone memory (:meth:`new_memory`) and ``out`` the :class:`~swarmnav.records.Commands`
+    its per-drone memory (:meth:`new_memory`) and ``out`` the :class:`~swarmnav.core.records.Commands`
     to write. It must write row ``i`` of ``out`` from row ``i`` of ``obs`` and drone ``i``'s
     memory only.
 
@@ -91,7 +91,7 @@ class CompiledController(Controller):
     ``(N, memory_width)`` array) or their own :meth:`new_memory` (a record of ``(N, ...)``
     arrays). They may set ``parallel_kernel(chunks, obs, params, memory, out)`` too: the same
     decisions with the drones split into ``chunks`` chunks on numba's threads, bit for bit; the
-    engine uses it for swarms that :func:`~swarmnav.geometry.drone_split` splits. And they may
+    engine uses it for swarms that :func:`~swarmnav.core.geometry.drone_split` splits. And they may
     set ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, obs, params, memory, out)``:
     the kernel working in scratch arrays the engine makes once per run instead of once per call.
     """

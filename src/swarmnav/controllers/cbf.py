@@ -44,9 +44,9 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import on_a_heard_drone
-from swarmnav.controllers.orca_core import linear_program2, linear_program3, new_lines
-from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
+from swarmnav.controllers.shared.common import on_a_heard_drone
+from swarmnav.controllers.shared.orca_core import linear_program2, linear_program3, new_lines
+from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination
 
 
 class CbfParams(ControllerParams):

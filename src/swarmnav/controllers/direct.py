@@ -13,9 +13,9 @@ from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed, unit
-from swarmnav.controllers.slots import slot_behind
-from swarmnav.geometry import norm
+from swarmnav.controllers.shared.common import approach_speed, unit
+from swarmnav.controllers.shared.slots import slot_behind
+from swarmnav.core.geometry import norm
 
 
 class DirectParams(ControllerParams):

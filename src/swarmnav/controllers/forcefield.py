@@ -19,7 +19,7 @@ flown into walls it touches. The command is limited to ``max_speed`` (a drone le
 ``cruise_speed``).
 
 A follower places and approaches its slot with the slot tracker coaware uses
-(:mod:`swarmnav.controllers.slots`): it approaches its leader no faster than it could stop
+(:mod:`swarmnav.controllers.shared.slots`): it approaches its leader no faster than it could stop
 ``leader_gap`` short of it. coaware's slot prediction (``lead_time``), heading smoothing and way
 round the leader (``leader_keepout``) are there too, off by default, because on ``paper`` they
 made forcefield worse: with prediction it collided 13 times over seeds 0-9 and never held the
@@ -41,8 +41,7 @@ from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import approach_speed
-from swarmnav.controllers.edges import (
+from swarmnav.controllers.coaware.edges import (
     _point,
     detect_edges,
     hit_points,
@@ -50,9 +49,10 @@ from swarmnav.controllers.edges import (
     merge_close_obstacles,
     new_groups,
 )
-from swarmnav.controllers.slots import keep_off_leader, no_leader_heading, preferred_velocity, track_slot
-from swarmnav.geometry import beam_directions, norm
-from swarmnav.records import ForcefieldMemory, Scan, Slot
+from swarmnav.controllers.shared.common import approach_speed
+from swarmnav.controllers.shared.slots import keep_off_leader, no_leader_heading, preferred_velocity, track_slot
+from swarmnav.core.geometry import beam_directions, norm
+from swarmnav.core.records import ForcefieldMemory, Scan, Slot
 
 MAX_GROUPS = 64
 

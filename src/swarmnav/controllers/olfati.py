@@ -55,8 +55,8 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import next_obstacle
-from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination, track_slot
+from swarmnav.controllers.shared.common import next_obstacle
+from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination, track_slot
 
 
 class OlfatiParams(ControllerParams):

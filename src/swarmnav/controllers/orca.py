@@ -1,14 +1,14 @@
 """``orca``: optimal reciprocal collision avoidance (van den Berg, Guy, Lin, Manocha 2011) as a
-swarm controller, its law RVO2's own (:mod:`swarmnav.controllers.orca_core`, checked against
+swarm controller, its law RVO2's own (:mod:`swarmnav.controllers.shared.orca_core`, checked against
 RVO2 in tests/test_orca.py).
 
 Each drone, from its own observation only:
 
 - **the preferred velocity** comes from the slot tracker every controller shares
-  (:mod:`swarmnav.controllers.slots`): a follower's ``v_pref = v_leader + slot_gain · (slot − p)``,
+  (:mod:`swarmnav.controllers.shared.slots`): a follower's ``v_pref = v_leader + slot_gain · (slot − p)``,
   saturated at ``max_speed``; a drone leading itself flies at its destination at
   ``cruise_speed``, slowing to stop there;
-- **the other agents** are the drones it hears on the neighbour channel (``swarmnav.neighbours``:
+- **the other agents** are the drones it hears on the neighbour channel (``swarmnav.sensors.neighbours``:
   the ``max_neighbours`` nearest within ``neighbour_dist``, nearest first, as RVO2's kd-tree gives
   them), each with our radius;
 - **the obstacles** are what its range sensor sees: every two consecutive beam returns closer than
@@ -42,11 +42,11 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import on_a_heard_drone
-from swarmnav.controllers.orca_core import nearest_obstacle_edges, new_lines, new_velocity
-from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
-from swarmnav.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaParams
-from swarmnav.sensors import hash_uniform
+from swarmnav.controllers.shared.common import on_a_heard_drone
+from swarmnav.controllers.shared.orca_core import nearest_obstacle_edges, new_lines, new_velocity
+from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination
+from swarmnav.core.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaParams
+from swarmnav.sensors.range import hash_uniform
 
 # the hash stream of the symmetry-breaking perturbation
 SYMMETRY_STREAM = 9_000_011

@@ -45,8 +45,8 @@ class Builtin:
 
 
 BUILTINS: dict[str, Builtin] = {
-    "coaware": Builtin("swarmnav.controllers.coaware:Coaware", in_paper=True),
-    "coaware-literal": Builtin("swarmnav.controllers.coaware:CoawareLiteral", in_paper=True),
+    "coaware": Builtin("swarmnav.controllers.coaware.decision:Coaware", in_paper=True),
+    "coaware-literal": Builtin("swarmnav.controllers.coaware.decision:CoawareLiteral", in_paper=True),
     "forcefield": Builtin("swarmnav.controllers.forcefield:Forcefield", in_paper=True),
     "orca": Builtin("swarmnav.controllers.orca:Orca"),
     "cbf": Builtin("swarmnav.controllers.cbf:Cbf"),

@@ -43,8 +43,8 @@ from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.common import next_obstacle
-from swarmnav.controllers.slots import HeardSlotFollower, slot_or_destination
+from swarmnav.controllers.shared.common import next_obstacle
+from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination
 
 
 class VasarhelyiParams(ControllerParams):

@@ -9,8 +9,8 @@ import shapely
 from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import box
 
+from swarmnav.core.world import obstacle_shape
 from swarmnav.scenarios.model import Region, Scenario
-from swarmnav.world import obstacle_shape
 
 
 def check_scenario(scn: Scenario) -> list[str]:

@@ -1,0 +1,657 @@
+"""``coaware``: the paper's formation/collision co-awareness (ISCSIC 2019), Algorithms 1-4, with
+our documented extras, each a named helper behind a parameter whose "off" is the paper's rule.
+
+Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its own observation:
+
+- line 4, :func:`situation`: ``E_formation``, the distance error ``|d - spacing| - tolerance``
+  or the angular error of the leader's bearing from the leader's heading, whichever is larger;
+  and the slot ``spacing`` behind the leader that Algorithm 2 steers to;
+- line 5, :func:`obstacle_distance`: ``D_obstacle``, the nearest beam return (ignoring the
+  returns that fall on the leader's body: the follower knows where its leader is and must not
+  avoid the drone it follows), and ``E_collision = R_c - D_obstacle``;
+- lines 6-13: :func:`collision_avoidance` (Algorithm 4) when ``E_collision > 0``, else
+  :func:`collision_aware_formation` (Algorithm 3) when an obstacle is sensed, else
+  :func:`formation` (Algorithm 2) when ``E_formation > 0``; with ``E_formation <= 0`` the
+  algorithm "does not change the formation";
+- lines 14-17, the fail-safe: a drone that does not see its leader leads itself to the
+  destination (mode ``self_lead``) and follows again the step it sees it.
+
+Algorithm 4's course (:func:`~swarmnav.controllers.coaware.course.choose_course`) reads the scan as
+:mod:`~swarmnav.controllers.coaware.edges` does: it groups consecutive returns into obstacles and finds
+their visible edges (line 2), applies the gap rule between neighbours (lines 4-10: through the
+gap, or one obstacle bypassed by its outer edges θ11/θ22), and turns each obstacle into the cone
+of headings that would pass within ``f_s + d_u/2`` of one of its returns: the way ahead is
+blocked exactly when the heading to the goal lies in a cone, which is the paper's
+``a2 < d_u/2 + f_s`` test (exact with ``edge_margin_beams = 0``). One obstacle in the way is
+passed on the side deviating least from the goal (lines 11-13); one with no visible edge on the
+side of the tangent line to the destination (lines 14-16). The last rules of Algorithm 1 here,
+which turn and slow the command once it is chosen, are :mod:`~swarmnav.controllers.coaware.guards`; the
+parameters :mod:`~swarmnav.controllers.coaware.params`.
+
+The extras, and the parameter that switches each off (``coaware-literal`` has them all off):
+
+========================== ==================================================================
+``cruise``                 a follower within tolerance keeps its leader's velocity (mode
+                           ``cruise``); off: it keeps its own velocity (the paper's "does not
+                           change the formation"), mode ``formation``
+``lead_time``              the bearing of eq. 2 is taken to where the slot will be (0: the slot)
+``heading_smoothing``      the leader's heading that places the slot is low-pass filtered (0: raw)
+``leader_keepout``         a follower whose way to the slot passes near its leader goes round it
+``leader_gap``             a follower approaches its leader no faster than it could stop short of it
+``avoid_toward_slot``      collision avoidance keeps steering toward the slot at the formation's
+                           speed; off: it is oblivious of the formation, as the paper says, and
+                           heads for the destination
+``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
+``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
+                           return in its way
+``turn_one_way``           a turn on the spot goes on the way it began until the command is
+                           within 90° of the heading
+``turn_guard``             a turn whose arc passes too close to a return gives way to the
+                           nearest turn whose arc is clear
+``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes
+``heard_turn_side``        a turn back at speed goes round away from the nearest heard drone
+``heard_guard_after_turn_guard`` opt-in: the heard guard checks the turn the turn guard leaves
+``leave_alongside``        a drone the keep-off holds straight on beside another turns away from it
+``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
+``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
+``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
+                           goal beyond it counts as blocked, and it is passed on the other side
+``hold_hidden_goal``       a goal found blocked beyond the view's edge stays blocked while it
+                           stays beyond that edge, though the obstacle slips out of view
+``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
+``paper_gap_rule``         off (default): go through a gap when ``D_fs >= 2 f_s + d_u`` (the width
+                           a drone needs); on: Algorithm 4 line 6 as written, ``D_fs > R_c``
+``gap_edge_uncertainty``   ``D_fs`` is measured less this much arc at each inner edge (0: as seen)
+``edge_margin_beams``      a visible edge is cleared by this much more arc (0: ``f_s + d_u/2`` only)
+``merge_unseen_gaps``      a gap whose inner edges were not both seen to end is closed
+``track_movers``           drone-sized returns are tracked and avoided where they will be
+``mover_side_in_view``     opt-in: a mover's side is not taken where its cone runs out of view
+``keep_off_tracks``        the speed of approach to tracked drones is capped (``track_keepout``)
+========================== ==================================================================
+
+Choices the paper leaves open are parameters too (:class:`CoawareParams`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from swarmnav.controllers.base import (
+    AVOIDANCE,
+    COLLISION_AWARE,
+    CRUISE,
+    FORMATION,
+    SELF_LEAD,
+    CompiledController,
+)
+from swarmnav.controllers.coaware.course import (
+    MAX_GROUPS,
+    choose_course,
+    course_horizon,
+    first_extreme,
+    forget_side,
+    usable_returns,
+)
+from swarmnav.controllers.coaware.edges import (
+    free_way,
+    mask_leader,
+    new_cones,
+    new_groups,
+    unmark_near,
+)
+from swarmnav.controllers.coaware.guards import (
+    commanded_turn,
+    guard_turn,
+    guard_turn_from_heard,
+    leave_alongside,
+    limit_to_stopping_distance,
+    turn_one_way,
+)
+from swarmnav.controllers.coaware.params import LITERAL, CoawareLiteralParams, CoawareParams
+from swarmnav.controllers.coaware.tracking import MAX_BLOBS, TRACKS, keep_off_tracks, new_tracks, track_movers
+from swarmnav.controllers.shared.common import (
+    HEARD_PATH_FIELDS,
+    approach_speed,
+    beam_on_a_heard_drone,
+    keep_off_line,
+    obey_in_turn,
+    obey_together,
+    remember_heard,
+)
+from swarmnav.controllers.shared.orca_core import new_lines
+from swarmnav.controllers.shared.slots import head_for, no_leader_heading, slot_behind, track_slot
+from swarmnav.core.geometry import (
+    beam_directions,
+    borrowing,
+    borrowing_inline,
+    compiled_only,
+    inlined_copy,
+    norm,
+    wrap_angle,
+)
+from swarmnav.core.records import (
+    Aim,
+    CoawareMemory,
+    CoawareWorkspace,
+    Cones,
+    Groups,
+    Observations,
+    Situation,
+    Slot,
+)
+from swarmnav.scenarios.model import MAX_NEIGHBOURS
+
+# the keep-offs' half-planes: the leader, the tracks and every drone heard (sensors.neighbour)
+KEEP_OFF_LINES = 1 + TRACKS + MAX_NEIGHBOURS
+
+
+def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
+    """A :class:`~swarmnav.core.records.CoawareWorkspace` for a sensor with these beam angles, made in
+    Python for a run (:func:`new_workspace` makes the same in compiled code, for each thread of
+    the parallel kernel; this one spares a compilation)."""
+    beams = beam_angles.shape[0]
+
+    def groups():
+        return Groups(*(np.empty(MAX_GROUPS, dtype) for dtype in (np.int64, np.int64, np.bool_, np.bool_)))
+
+    def cones():
+        dtypes = (np.float64,) * 3 + (np.int64,) * 2 + (np.bool_,) * 2
+        return Cones(*(np.empty(MAX_GROUPS, dtype) for dtype in dtypes))
+
+    return CoawareWorkspace(
+        beam_angles,
+        beam_directions(beam_angles),  # the sensor's own, bit for bit (numpy's cos may round otherwise)
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty(beams),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty((2, beams)),
+        groups(),
+        groups(),
+        np.empty((3, MAX_GROUPS)),
+        np.empty(MAX_GROUPS, np.int64),
+        cones(),
+        np.empty((2, MAX_BLOBS)),
+        np.empty(MAX_BLOBS, np.bool_),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        new_lines(KEEP_OFF_LINES),
+        np.empty(2),
+        np.zeros(2, np.bool_),
+        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
+    )
+
+
+@njit(cache=True, inline="always")
+def new_workspace(beam_angles):
+    """A :class:`~swarmnav.core.records.CoawareWorkspace` for a sensor with these beam angles."""
+    beams = beam_angles.shape[0]
+    return CoawareWorkspace(
+        beam_angles,
+        beam_directions(beam_angles),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty(beams),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        np.empty((2, beams)),
+        new_groups(MAX_GROUPS),
+        new_groups(MAX_GROUPS),
+        np.empty((3, MAX_GROUPS)),
+        np.empty(MAX_GROUPS, np.int64),
+        new_cones(MAX_GROUPS),
+        np.empty((2, MAX_BLOBS)),
+        np.empty(MAX_BLOBS, np.bool_),
+        np.empty(beams),
+        np.empty(beams, np.bool_),
+        new_lines(KEEP_OFF_LINES),
+        np.empty(2),
+        np.zeros(2, np.bool_),
+        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
+    )
+
+
+# --- Algorithm 1 ---------------------------------------------------------------------------
+
+
+@compiled_only
+def formation_collision_coawareness(i, obs, params, memory, W, out):
+    """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity into
+    ``out.velocity``. ``W`` is the calling thread's :class:`~swarmnav.core.records.CoawareWorkspace`."""
+    config = obs.config
+    # line 4, and the fail-safe of lines 14-17: follow the leader while it is seen
+    s = situation(i, obs, params, memory)
+    # line 5
+    D_obstacle = obstacle_distance(s, obs, params, memory, W)
+    E_collision = config.collision_radius - D_obstacle
+    # lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
+    if critical(E_collision, i, s.t, params, memory):
+        collision_avoidance(s, W, config, params, memory, out.velocity)
+        mode = AVOIDANCE
+    elif obstacle_probable(D_obstacle, s, params, memory):
+        collision_aware_formation(s, W, config, params, memory, out.velocity)
+        mode = COLLISION_AWARE
+    else:
+        forget_side(s, params, memory)
+        if s.following:
+            mode = keep_formation(s, config, params, out.velocity)
+        else:
+            lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
+            mode = SELF_LEAD
+    wanted_turn = commanded_turn(s, out.velocity)[1] if params.leave_alongside else 0.0
+    keep_off(s, obs, params, memory, W, out.velocity)
+    # last: a keep-off turns the command away from a drone, maybe toward an obstacle (guards.py)
+    if mode == AVOIDANCE or mode == COLLISION_AWARE:
+        if params.leave_alongside:
+            leave_alongside(s, obs, params, wanted_turn, out.velocity)
+        turn_one_way(s, params, memory, out.velocity)
+        if not params.heard_guard_after_turn_guard:
+            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
+        guard_turn(s, obs, W, params, out.velocity)
+        # opt-in: the turn guard_turn leaves is the one flown, and guard_turn counts no heard drone
+        if params.heard_guard_after_turn_guard:
+            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
+        limit_to_stopping_distance(s, W, config, params, out.velocity)
+    if params.heard_turn_guard and params.predict_heard_turns:
+        remember_heard(i, obs, memory.heard_id[i], memory.heard_velocity[i])
+        memory.heard_time[i] = s.t
+    return mode, s.following
+
+
+@borrowing_inline
+def critical(E_collision, i, t, params, memory):
+    """Algorithm 1's ``0 < E_collision``, entered at once. A drone already avoiding stays in
+    avoidance while ``E_collision > -avoid_release`` or for ``avoid_dwell`` after E_collision was
+    last positive: the nearest return of a drone between two beams comes and goes from scan to
+    scan. Leaving is what waits, never entering."""
+    if E_collision > 0.0:
+        memory.last_critical[i] = t
+        avoiding = True
+    else:
+        avoiding = memory.avoiding[i] and (
+            E_collision > -params.avoid_release or t - memory.last_critical[i] < params.avoid_dwell
+        )
+    memory.avoiding[i] = avoiding
+    return avoiding
+
+
+@borrowing_inline
+def obstacle_probable(D_obstacle, s, params, memory):
+    """Algorithm 1's "obstacle probable": a return is sensed, or was within ``aware_dwell``
+    (:func:`obstacle_distance` notes when)."""
+    return D_obstacle < np.inf or s.t - memory.last_sensed[s.i] < params.aware_dwell
+
+
+@borrowing_inline
+def situation(i, obs, params, memory):
+    """Algorithm 1, line 4, for drone ``i``: ``E_formation`` and where the drone heads for, as a
+    :class:`~swarmnav.core.records.Situation`. Lines 14-17: without its leader in sight, the drone
+    leads itself to its destination."""
+    config = obs.config
+    px = obs.position[i, 0]
+    py = obs.position[i, 1]
+    h = obs.heading[i]
+    following = obs.leader_visible[i]
+    lx = obs.leader_position[i, 0]
+    ly = obs.leader_position[i, 1]
+    dest_x, dest_y = obs.destination[i, 0], obs.destination[i, 1]
+    if following:
+        slot = track_slot(i, obs, memory.leader_heading, params)
+        E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, config, params)
+    else:
+        memory.leader_heading[i] = np.nan
+        slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, dest_x, dest_y)  # no leader: the destination
+        E_formation, distance_error = 0.0, 0.0
+    goal = wrap_angle(math.atan2(slot.target_y - py, slot.target_x - px) - h)
+    # the tangent-line rule looks at the destination; a follower's destination is its slot, so
+    # that it passes a large obstacle on the side its leader took
+    toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
+    return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y)  # fmt: skip
+
+
+@borrowing_inline
+def obstacle_distance(s, obs, params, memory, W):
+    """Algorithm 1, line 5: ``D_obstacle``, the nearest of the drone's usable returns (inf: none),
+    which it leaves in ``W.returns`` for Algorithms 3 and 4. The leader's body is masked out
+    (``leader_mask``), and with ``track_movers`` moving drones are added where they will be."""
+    config = obs.config
+    i = s.i
+    r = obs.ranges[i]
+    mask_leader(r, W.directions, s.heading, s.following, s.leader_x, s.leader_y,
+                config.width / 2.0 + params.leader_mask, W.valid)  # fmt: skip
+    if params.mask_formation_mates:
+        mask_formation_mates(s, obs, params, W)
+    memory.mover_beam[i], memory.mover_side[i] = track_movers(s, r, W, memory.tracks[i], config, params)
+    usable_returns(W.scan, W.valid, np.inf, W.returns, W.valid)
+    rr = W.returns
+    D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
+    if D_obstacle < np.inf:
+        memory.last_sensed[i] = s.t
+    if params.hold_hidden_goal and params.out_of_view_rules:  # obstacle_in_the_way's only reader
+        last = r.shape[0] - 1
+        W.edge_on_heard[0] = math.isfinite(r[0]) and beam_on_a_heard_drone(i, obs, 0)
+        W.edge_on_heard[1] = math.isfinite(r[last]) and beam_on_a_heard_drone(i, obs, last)
+    return D_obstacle
+
+
+@borrowing_inline
+def mask_formation_mates(s, obs, params, W):
+    """Unmark (in ``W.valid``) the returns on the body of every heard drone that flies with drone
+    ``s.i``: relative speed below ``mate_speed``, closing no faster than ``mate_closing``, and
+    farther than R_c (nearer, every return is an obstacle again). They are squad-mates holding
+    formation, or drones keeping pace alongside: bending round them is what made the queue's
+    last drones switch modes every step in open air (issue 19)."""
+    i = s.i
+    config = obs.config
+    reach = config.width / 2.0 + params.leader_mask
+    for k in range(obs.neighbour_count[i]):
+        qx, qy = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
+        ux, uy = obs.neighbour_velocity[i, k, 0], obs.neighbour_velocity[i, k, 1]
+        d = norm(qx, qy)
+        if d <= config.collision_radius or norm(ux, uy) > params.mate_speed:
+            continue
+        if -(qx * ux + qy * uy) / d > params.mate_closing:
+            continue
+        unmark_near(obs.ranges[i], W.directions, s.heading, qx, qy, reach, W.valid)
+
+
+@borrowing_inline
+def keep_off(s, obs, params, memory, W, out_velocity):
+    """Cap drone ``s.i``'s speed of approach to its leader (``leader_gap``), to every confirmed
+    track (``keep_off_tracks``) and to every drone it hears on the neighbour channel
+    (``keep_off_heard``), each relative to that drone's velocity, so that it could brake to a stop
+    that far from it (``common.keep_off_line``). A 0.5 m body slips between 6° beams beyond about
+    5 m and the tracks lose it; the channel says where it is.
+
+    The caps go one after another unless ``keep_off_jointly``: then they are one linear program
+    (``common.obey_together``), since one after another the last cap can turn a drone in a crowd
+    straight at a drone it capped first (the 10,000-drone fleet, session 11). Jointly, a drone
+    nearly still whose every way forward the caps close (two drones closer together than twice
+    their keep-out on either side of its way) gets the program again with each keep-out cut to
+    ``squeeze_keepout``: else it stays there for good."""
+    i = s.i
+    n = keep_off_lines(s, obs, params, memory, W, np.inf)
+    if n == 0:
+        return
+    if not params.keep_off_jointly:
+        obey_in_turn(W.keep_off, n, i, out_velocity)
+        return
+    wanted_x, wanted_y = out_velocity[i, 0], out_velocity[i, 1]
+    wanted = norm(wanted_x, wanted_y)
+    # a command faster than max_speed is the drone's to clip, not the program's
+    radius = max(obs.config.max_speed, wanted)
+    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+    slow = params.min_speed
+    if wanted <= slow or norm(out_velocity[i, 0], out_velocity[i, 1]) >= slow or norm(s.vx, s.vy) >= slow:
+        return
+    out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
+    n = keep_off_lines(s, obs, params, memory, W, params.squeeze_keepout)
+    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+
+
+@borrowing_inline
+def keep_off_lines(s, obs, params, memory, W, keepout_cap):
+    """The keep-offs' half-planes for drone ``s.i`` in ``W.keep_off``, every keep-out at most
+    ``keepout_cap`` m; returns how many."""
+    i = s.i
+    config = obs.config
+    brake = params.brake_share * config.max_accel
+    lines = W.keep_off
+    n = 0
+    if s.following:
+        n = keep_off_line(lines, n, s.leader_x, s.leader_y, s.slot.leader_vx, s.slot.leader_vy,
+                          min(params.leader_gap, keepout_cap), brake)  # fmt: skip
+    n = keep_off_tracks(s, memory.tracks[i], params, min(params.track_keepout, keepout_cap), brake, lines, n)
+    if params.keep_off_heard:
+        vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+        gap = min(params.track_keepout, keepout_cap)
+        for k in range(obs.neighbour_count[i]):
+            n = keep_off_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                              vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1], gap,
+                              brake)  # fmt: skip
+    return n
+
+
+@borrowing_inline
+def calculate_formation_error(lx, ly, leader_heading, config, params):
+    """E_formation: distance error beyond tolerance, or the angular error beyond its
+    tolerance expressed along the arc at the spacing, whichever is larger (m)."""
+    d = norm(lx, ly)
+    distance_error = d - config.spacing
+    angular_error = abs(wrap_angle(math.atan2(ly, lx) - leader_heading)) if d > 1e-9 else 0.0
+    E_distance = abs(distance_error) - config.tolerance
+    E_angular = config.spacing * (angular_error - math.radians(params.angular_tolerance))
+    return max(E_distance, E_angular), distance_error
+
+
+# --- Algorithm 2 ---------------------------------------------------------------------------
+
+
+@borrowing
+def formation(s, target_x, target_y, config, params):
+    """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
+    the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
+    speed = s.slot.leader_speed + params.formation_gain * s.distance_error
+    speed = min(config.max_speed, max(0.0, speed))
+    x = target_x - s.x
+    y = target_y - s.y
+    angle = math.atan2(y, x)  # eq. 2
+    dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
+    # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
+    speed = min(speed, s.slot.leader_speed + params.formation_gain * norm(x, y))
+    return speed * dx, speed * dy
+
+
+@borrowing_inline
+def keep_formation(s, config, params, out_velocity):
+    """No obstacle sensed: Algorithm 2 while ``E_formation > 0``; else the formation is not
+    changed (with ``cruise``, the leader's velocity and a weak pull to the slot; without, the
+    drone's own velocity). Returns the mode."""
+    i = s.i
+    if s.E_formation > 0.0:
+        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.slot.target_x, s.slot.target_y, config, params)
+        return FORMATION
+    if not params.cruise:
+        out_velocity[i, 0] = s.vx
+        out_velocity[i, 1] = s.vy
+        return FORMATION
+    out_velocity[i, 0] = s.slot.leader_vx + params.cruise_gain * (s.slot.slot_x - s.x)
+    out_velocity[i, 1] = s.slot.leader_vy + params.cruise_gain * (s.slot.slot_y - s.y)
+    return CRUISE
+
+
+@borrowing_inline
+def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
+    """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
+    course turned by ``turn`` rad."""
+    dist = norm(dest_x - s.x, dest_y - s.y)
+    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    angle = math.atan2(dest_y - s.y, dest_x - s.x) + turn
+    out_velocity[s.i, 0] = speed * math.cos(angle)
+    out_velocity[s.i, 1] = speed * math.sin(angle)
+
+
+# --- Algorithm 3 ---------------------------------------------------------------------------
+
+
+# Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
+# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
+# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+@borrowing_inline
+def collision_aware_formation(s, W, config, params, memory, out_velocity):
+    """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
+    formation toward the side it will be passed on and slow down; the drone's followers follow
+    the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
+    aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+    # np.bool_, not a literal: numba would compile choose_course once per literal value
+    course = choose_course(s, aim, np.bool_(False), W, config, params, memory)
+    if course.side == 0.0:
+        shift, factor, weight = 0.0, 1.0, 0.0
+    else:
+        shift, factor, weight = determine_new_formation(course.distance, course.side, config, params)
+    if not s.following:
+        lead_to(s, s.slot.target_x, s.slot.target_y, factor, weight * (course.heading - s.goal), config, out_velocity)
+        return
+    # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
+    leader = (s.x + s.leader_x, s.y + s.leader_y)
+    slot = slot_behind(leader[0], leader[1], s.slot.leader_heading, config.spacing, shift)
+    target_x, target_y = head_for((s.x, s.y), leader, slot, (s.slot.leader_vx, s.slot.leader_vy), params)
+    out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
+
+
+@borrowing_inline
+def determine_new_formation(D_obstacle, side, config, params):
+    """Algorithm 3, line 2: the temporary formation is the slot shifted sideways toward the
+    side the obstacle will be passed on (away from it), more as it gets closer, and a speed
+    factor below one. Returns (shift, speed factor, weight)."""
+    span = max(1e-9, config.sensor_range - config.collision_radius)
+    weight = min(1.0, max(0.0, (config.sensor_range - D_obstacle) / span))
+    return side * params.max_shift * weight, 1.0 - params.aware_slowdown * weight, weight
+
+
+# --- Algorithm 4 ---------------------------------------------------------------------------
+
+
+# Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
+# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
+# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+@borrowing_inline
+def collision_avoidance(s, W, config, params, memory, out_velocity):
+    """Algorithm 4: the obstacle is critically close. Take the course of :func:`choose_course`
+    and brake to the free way along it. With ``avoid_toward_slot`` a follower keeps steering to
+    its slot at the formation's speed; without, the drone is oblivious of the formation and
+    heads for its destination, as the paper has it."""
+    toward_slot = s.following and params.avoid_toward_slot
+    if toward_slot or not s.following:
+        aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+    else:
+        to_destination = wrap_angle(math.atan2(s.dest_y - s.y, s.dest_x - s.x) - s.heading)
+        aim = Aim(to_destination, to_destination, np.inf)
+    # np.bool_, not a literal: numba would compile choose_course once per literal value
+    course = choose_course(s, aim, np.bool_(True), W, config, params, memory).heading
+    if toward_slot:
+        speed = s.slot.leader_speed + params.formation_gain * s.distance_error
+    elif s.following:
+        speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
+    else:
+        to_go = norm(s.slot.target_x - s.x, s.slot.target_y - s.y)
+        speed = approach_speed(to_go, config.cruise_speed, config.max_accel, 0.5)
+    speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
+    ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
+    margin = config.safe_distance + config.width / 2.0
+    brake = params.brake_share * config.max_accel
+    speed = min(speed, max(params.min_speed, math.sqrt(2.0 * brake * max(0.0, ahead - margin))))
+    out_velocity[s.i, 0] = speed * math.cos(s.heading + course)
+    out_velocity[s.i, 1] = speed * math.sin(s.heading + course)
+
+
+# --- the kernels -----------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always")
+def coaware_kernel(obs, params, memory, out):
+    coaware_kernel_in(new_workspace(obs.beam_angles), obs, params, memory, out)
+
+
+@borrowing
+def coaware_kernel_in(W, obs, params, memory, out):
+    """:func:`coaware_kernel` in the :class:`~swarmnav.core.records.CoawareWorkspace` ``W`` (made once
+    per run: making its arrays every step cost 5 % of `paper`'s run time). The compiled loop and
+    the engine's timing of a decision call this one compiled function."""
+    n = obs.position.shape[0]
+    # 0 * n: numba would compile _decide_chunk once more for a literal 0
+    _decide_chunk(W, 0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True)
+def coaware_kernel_parallel(chunks, obs, params, memory, out):
+    """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
+    _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
+                    obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
+                    obs.active, obs.config, obs.neighbour_count, obs.neighbour_id, obs.neighbour_position,
+                    obs.neighbour_velocity, params, memory, out)  # fmt: skip
+
+
+# Twenty-one parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# record that holds a record (the observations hold the drones' config), so the observations come
+# in field by field and are made into a record again inside the loop.
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
+# from stepping's borrowing loop, yet makes each thread's workspace
+@njit(cache=True, parallel=True, _nrt=True)
+def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
+                    leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
+                    neighbour_id, neighbour_position, neighbour_velocity, params, memory, out):  # fmt: skip
+    n = position.shape[0]
+    for c in prange(chunks):
+        obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
+                           leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
+                           neighbour_id, neighbour_position, neighbour_velocity)  # fmt: skip
+        decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
+
+
+@compiled_only
+def decide_chunk(W, first, last, obs, params, memory, out):
+    """Algorithm 1 for drones ``first`` .. ``last - 1`` in the workspace ``W`` (one per thread)."""
+    for i in range(first, last):
+        if not obs.active[i]:
+            continue
+        mode, following = formation_collision_coawareness(i, obs, params, memory, W, out)
+        out.mode[i] = mode
+        out.following[i] = following
+
+
+_decide_chunk = inlined_copy(decide_chunk)
+
+
+class Coaware(CompiledController):
+    """The paper's formation/collision co-awareness, with our documented extras."""
+
+    name = "coaware"
+    Params = CoawareParams
+    kernel = coaware_kernel
+    parallel_kernel = coaware_kernel_parallel
+    new_scratch = workspace
+    scratch_kernel = coaware_kernel_in
+
+    @property
+    def wanted_neighbours(self) -> int:
+        heard = self.params.mask_formation_mates or self.params.keep_off_heard
+        return int(self.params.neighbours) if heard else 0
+
+    def new_memory(self, n_drones: int) -> CoawareMemory:
+        # the messages predict_heard_turns remembers; a column only without it (100,000 drones
+        # would otherwise carry 19 MB that nothing reads)
+        heard = max(1, self.params.neighbours) if self.params.predict_heard_turns else 1
+        return CoawareMemory(
+            side=np.zeros(n_drones),
+            side_time=np.zeros(n_drones),
+            last_blocked=np.full(n_drones, -np.inf),
+            last_sensed=np.full(n_drones, -np.inf),
+            avoiding=np.zeros(n_drones, np.bool_),
+            last_critical=np.full(n_drones, -np.inf),
+            leader_heading=no_leader_heading(n_drones),
+            mover_beam=np.zeros(n_drones),
+            mover_side=np.zeros(n_drones),
+            tracks=new_tracks(n_drones),
+            turn_sign=np.zeros(n_drones),
+            hidden_goal=np.zeros(n_drones),
+            heard_id=np.zeros((n_drones, heard), np.int64),
+            heard_velocity=np.zeros((n_drones, heard, 2)),
+            heard_time=np.full(n_drones, -np.inf),
+        )
+
+
+class CoawareLiteral(Coaware):
+    """The paper's Algorithms 1-4 as written: coaware with every extra off (the same compiled
+    code; only the defaults of its parameters differ, and any can still be set)."""
+
+    name = "coaware-literal"
+    Params = CoawareLiteralParams
+
+
+__all__ = ["LITERAL", "Coaware", "CoawareLiteral", "CoawareLiteralParams", "CoawareParams"]

@@ -1,0 +1,184 @@
+"""Drones: the kinematic point mass with heading, and its energy (docs/energy.md).
+
+A drone flies along its heading. Each step the heading turns toward the commanded velocity's
+direction by at most ``max_turn_rate·dt``; the speed moves toward the commanded speed by at most
+``max_accel·dt`` and never exceeds ``max_speed``. Only the part of the command along the new
+heading is flown (the commanded speed times the cosine of the heading error still to turn,
+floored at zero), so a drone told to reverse stops and turns instead of flying on.
+
+Energy per step is ``P(V)·dt`` with the rotary-wing power model of Zeng, Xu and Zhang (2019),
+plus the work of acceleration ``max(0, ½·m·(V₁² − V₀²))`` (braking is not recovered).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+from numba.extending import overload
+
+from swarmnav.codes import ACTIVE, LANDED, LOST, STUCK
+from swarmnav.core.geometry import Parallel, borrowing, borrowing_inline, compiled_only, inlined_copy, wrap_angle
+from swarmnav.core.records import DroneParams, SwarmState
+
+
+@njit(cache=True)
+def propulsion_power(v, power):
+    """P(V) in watts for horizontal speed ``v`` (docs/energy.md), with the model's parameters in
+    ``power`` (a :class:`~swarmnav.core.records.DroneParams`)."""
+    P0, Pi, U_tip, v0, d0, rho, s, A = power.P0, power.Pi, power.U_tip, power.v0, power.d0, power.rho, power.s, power.A
+    v2 = v * v
+    blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
+    induced = Pi * math.sqrt(math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
+    parasite = 0.5 * d0 * rho * s * A * v2 * v
+    return blade + induced + parasite
+
+
+@borrowing
+def integrate(dt, command, active, swarm, p):
+    """Advance every active drone of ``swarm`` (:class:`~swarmnav.core.records.SwarmState`) by one
+    step toward its commanded velocity ``command`` (N, 2), with the limits of ``p``
+    (:class:`~swarmnav.core.records.DroneParams`)."""
+    _integrate_chunk_inline(0 * swarm.position.shape[0], swarm.position.shape[0], dt, command, active, swarm, p)
+
+
+# _nrt=True said outright: numba's callees inherit the caller's setting (stepping's phases borrow)
+@njit(cache=True, parallel=True, _nrt=True)
+def integrate_parallel(chunks, dt, command, active, swarm, p):
+    """:func:`integrate` on numba's threads, the drones split into ``chunks`` chunks: each drone
+    moves on its own, so the result is the same."""
+    n = swarm.position.shape[0]
+    for c in prange(chunks):
+        integrate_chunk(c * n // chunks, (c + 1) * n // chunks, dt, command, active, swarm, p)
+
+
+@compiled_only
+def integrate_chunk(first, last, dt, command, active, swarm, p):
+    """Drones ``first`` .. ``last - 1`` of :func:`integrate`."""
+    for i in range(first, last):
+        _integrate_one(i, dt, command, active, swarm, p)
+
+
+def move(split, dt, command, active, swarm, p):
+    """:func:`integrate`, or :func:`integrate_parallel` when ``split`` is
+    :class:`~swarmnav.core.records.Parallel` (on one thread it held the other one up: a
+    10,000-drone fleet runs 3 % faster on both)."""
+    if isinstance(split, Parallel):
+        integrate_parallel(split.chunks, dt, command, active, swarm, p)
+    else:
+        integrate(dt, command, active, swarm, p)
+
+
+@overload(move, inline="always")
+def _move_compiled(split, dt, command, active, swarm, p):
+    if split.instance_class is Parallel:
+
+        def impl(split, dt, command, active, swarm, p):
+            integrate_parallel(split.chunks, dt, command, active, swarm, p)
+
+    else:
+
+        def impl(split, dt, command, active, swarm, p):
+            integrate(dt, command, active, swarm, p)
+
+    return impl
+
+
+@borrowing_inline
+def turn_and_speed(error, wanted, speed, turn_limit, accel_limit, max_speed):
+    """One step of a drone's flight toward a command ``error`` rad off its heading, of speed
+    ``wanted``: the turn, at most ``turn_limit``, and the new speed, toward the command's part
+    along the turned heading and at most ``accel_limit`` from ``speed``. The simulator's step
+    (:func:`integrate`) and a controller's prediction of it (``controllers.common.heard_clearance``)
+    are this one function."""
+    turn = min(turn_limit, max(-turn_limit, error))
+    target = wanted * max(0.0, math.cos(error - turn))
+    return turn, min(max_speed, max(0.0, speed + min(accel_limit, max(-accel_limit, target - speed))))
+
+
+@borrowing_inline
+def _integrate_one(i, dt, command, active, swarm, p):
+    if not active[i]:
+        return
+    pos, vel, heading, speed = swarm.position, swarm.velocity, swarm.heading, swarm.speed
+    energy, path_length = swarm.energy, swarm.path_length
+    turn_limit = p.max_turn_rate * dt
+    accel_limit = p.max_accel * dt
+    cx = command[i, 0]
+    cy = command[i, 1]
+    wanted = min(math.sqrt(cx * cx + cy * cy), p.max_speed)
+    error = wrap_angle(math.atan2(cy, cx) - heading[i]) if wanted > 1e-9 else 0.0
+    v_old = speed[i]
+    turn, v_new = turn_and_speed(error, wanted, v_old, turn_limit, accel_limit, p.max_speed)
+    heading[i] = wrap_angle(heading[i] + turn)
+    speed[i] = v_new
+    vel[i, 0] = v_new * math.cos(heading[i])
+    vel[i, 1] = v_new * math.sin(heading[i])
+    pos[i, 0] += vel[i, 0] * dt
+    pos[i, 1] += vel[i, 1] * dt
+    path_length[i] += v_new * dt
+    energy[i] += propulsion_power(v_new, p) * dt
+    energy[i] += max(0.0, 0.5 * p.mass * (v_new * v_new - v_old * v_old))
+
+
+@borrowing_inline
+def stop_for_good(swarm, i, status):
+    """Drone ``i`` stops where it is, with ``status`` (STUCK, LANDED), and never flies again."""
+    swarm.status[i] = status
+    swarm.velocity[i, 0] = 0.0
+    swarm.velocity[i, 1] = 0.0
+    swarm.speed[i] = 0.0
+
+
+def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.ndarray,
+                    noise_std: np.ndarray) -> SwarmState:  # fmt: skip
+    """The swarm at rest on its spawn positions, facing its destinations, every drone active,
+    its range sensors' noise ``noise_std`` (N,)."""
+    n = spawn.shape[0]
+    return SwarmState(
+        position=np.array(spawn, dtype=np.float64),
+        velocity=np.zeros((n, 2)),
+        heading=initial_headings(spawn, destination),
+        speed=np.zeros(n),
+        status=np.full(n, ACTIVE, np.int64),
+        energy=np.zeros(n),
+        path_length=np.zeros(n),
+        arrived=np.zeros(n, np.bool_),
+        arrival_step=np.full(n, -1, np.int64),
+        mode=np.full(n, -1, np.int64),
+        following=np.zeros(n, np.bool_),
+        followed=np.array(designated, dtype=np.int64),
+        metric_leader=np.array(designated, dtype=np.int64),
+        link_up=np.ones(n, np.bool_),
+        sensor_up=np.ones(n, np.bool_),
+        noise_std=np.array(noise_std, dtype=np.float64),
+    )
+
+
+_integrate_chunk_inline = inlined_copy(integrate_chunk)
+
+
+def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:
+    """Drones start at rest, facing their destination.
+
+    ``math.atan2`` (the C library's), not ``np.arctan2``: numpy computes the latter with SVML on
+    CPUs with AVX-512 and with libm elsewhere, which differ in the last bit, so the same scenario and
+    seed flew differently on two machines of the same kind (the golden digests moved between an
+    AVX-512 host and an AVX2 one, session 22)."""
+    d = destination - spawn
+    return np.array([math.atan2(dy, dx) for dx, dy in d.tolist()], dtype=np.float64)
+
+
+__all__ = [
+    "ACTIVE",
+    "LANDED",
+    "LOST",
+    "STUCK",
+    "DroneParams",
+    "initial_headings",
+    "integrate",
+    "move",
+    "new_swarm_state",
+    "propulsion_power",
+]

@@ -1,0 +1,696 @@
+"""Every record the compiled kernels pass around, in one module.
+
+A record is a module-level ``typing.NamedTuple`` of numpy arrays and scalars: numba passes it
+into ``@njit`` functions as it passes a plain tuple (fields by name, no cost inside compiled
+code) and caches the functions that take it (``jitclass`` would never cache). The records are
+split by lifetime, as Brax splits its ``System`` from its ``State``:
+
+- **static** (built once per run): :class:`Grid`, :class:`Obstacles`, :class:`Fleet`,
+  :class:`FaultTable`, and the parameters :class:`DroneParams`, :class:`SensorParams`,
+  :class:`FormationParams`, :class:`Params`; :class:`System` holds them all, with the drones'
+  own constants :class:`DroneConfig` (what a controller knows of itself);
+- **dynamic** (changed in place by the kernels, step after step): :class:`SwarmState`,
+  :class:`Sensed`, :class:`ContactMemory`, :class:`Accumulators`; :class:`State` holds them;
+- **the controller's**: its gains (a tuple of floats made from its pydantic parameters, see
+  :class:`~swarmnav.controllers.base.CompiledController`), its per-drone memory
+  (:class:`CoawareMemory`, :class:`ForcefieldMemory`, or an ``(N, W)`` array) and its output
+  :class:`Commands`; :class:`Control` holds the three;
+- **what a run leaves behind**: :class:`EventBuffer`, :class:`Recording`; :class:`Output`;
+- **scratch** (made once per call of the compiled loop, so that a step allocates nothing):
+  :class:`StepScratch`, :class:`SensorScratch`.
+
+A controller sees :class:`Observations` only (one drone's view of it:
+:class:`DroneObservation`).
+
+Shapes use N drones, B beams, M obstacles, S polygon edges, F faults, E event slots, R recorded
+snapshots, C grid cells; lengths are in metres, times in seconds, angles in radians. The
+factories (``new_*``, ``from_*``) fix every dtype, so that a stray ``1`` where ``1.0`` is meant
+cannot make numba compile a second specialisation.
+
+numba's on-disk cache keys a compiled function on its own file only, so it would not notice a
+changed layout here; :mod:`swarmnav.core.jitcache` keys it on a digest of the whole package instead.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from swarmnav.scenarios.model import DroneSpec, Scenario
+
+# --- how the per-drone loops run (geometry.drone_split) ---------------------------------------
+
+
+class Serial(NamedTuple):
+    """The per-drone loops run on the calling thread."""
+
+    chunks: int = 1
+
+
+class Parallel(NamedTuple):
+    """The per-drone loops run in ``chunks`` chunks of drones on numba's threads (the compiled
+    loop is specialised on the class, so a small swarm never compiles the parallel kernels)."""
+
+    chunks: int
+
+
+# --- static: the world -------------------------------------------------------------------------
+
+
+class Grid(NamedTuple):
+    """A uniform grid in compressed rows: the items of cell ``c = iy * nx + ix`` are
+    ``items[start[c]:start[c + 1]]``, in increasing order (which keeps every query
+    deterministic). The obstacles' grid is filled once; the drones' grid every step."""
+
+    x0: float  # m, the grid's lower-left corner
+    y0: float  # m
+    cell: float  # m, the side of a square cell
+    nx: int  # cells along x
+    ny: int  # cells along y
+    start: np.ndarray  # (C + 1,) int64, C = nx * ny
+    items: np.ndarray  # (K,) int64, item ids (an obstacle sits in every cell its bounding box covers)
+
+
+class Obstacles(NamedTuple):
+    """Every obstacle of a world, a circle or a closed polygon (rectangles are polygons), with
+    the grid over their bounding boxes."""
+
+    kind: np.ndarray  # (M,) int64, geometry.CIRCLE or geometry.POLYGON
+    circle: np.ndarray  # (M, 3) float64, m: centre x, y and radius (zeros for a polygon)
+    segments: np.ndarray  # (S, 4) float64, m: x1, y1, x2, y2 of every polygon edge
+    seg_start: np.ndarray  # (M,) int64: obstacle k's edges are segments[seg_start[k]:seg_end[k]]
+    seg_end: np.ndarray  # (M,) int64
+    bound: np.ndarray  # (M, 3) float64, m: a circle (x, y, radius) enclosing the obstacle
+    grid: Grid
+
+    @property
+    def count(self) -> int:
+        return int(self.kind.shape[0])
+
+
+class Fleet(NamedTuple):
+    """What every drone is given before the start and keeps."""
+
+    destination: np.ndarray  # (N, 2) float64, m: its squad's destination
+    designated: np.ndarray  # (N,) int64: the drone ahead of it in its queue, -1 for a squad's head
+    squad: np.ndarray  # (N,) int64: its squad
+    base_noise: np.ndarray  # (N,) float64, m: its range sensor's noise when no fault changes it
+
+
+class FaultTable(NamedTuple):
+    """The scenario's faults, in the scenario's order."""
+
+    start: np.ndarray  # (F,) int64, step the fault begins
+    drone: np.ndarray  # (F,) int64, 0-based drone
+    kind: np.ndarray  # (F,) int64, faults.FAULT_KINDS code
+    end: np.ndarray  # (F,) int64, step it ends (exclusive); its start for a lasting fault
+    value: np.ndarray  # (F,) float64: a sensor_noise fault's noise_std, m
+
+
+# --- static: parameters ----------------------------------------------------------------------
+
+
+class DroneParams(NamedTuple):
+    """One drone type's limits and power model (docs/energy.md), as the dynamics take them."""
+
+    width: float  # m, the body's diameter
+    cruise_speed: float  # m/s
+    max_speed: float  # m/s
+    max_accel: float  # m/s²
+    max_turn_rate: float  # rad/s
+    P0: float  # W, blade profile power
+    Pi: float  # W, induced power in hover
+    U_tip: float  # m/s, rotor blade tip speed
+    v0: float  # m/s, mean rotor induced velocity in hover
+    d0: float  # fuselage drag ratio
+    rho: float  # kg/m³, air density
+    s: float  # rotor solidity
+    A: float  # m², rotor disc area
+    mass: float  # kg, for the work of acceleration
+    hold_when_blind: bool  # DroneSpec.sensor_failsafe == "hold": hover while the range sensor is down
+
+    @classmethod
+    def from_spec(cls, spec: DroneSpec) -> DroneParams:
+        p = spec.power
+        return cls(float(spec.width), float(spec.cruise_speed), float(spec.max_speed), float(spec.max_accel),
+                   math.radians(spec.max_turn_rate), float(p.P0), float(p.Pi), float(p.U_tip), float(p.v0),
+                   float(p.d0), float(p.rho), float(p.s), float(p.A), float(p.mass),
+                   spec.sensor_failsafe == "hold")  # fmt: skip
+
+
+class SensorParams(NamedTuple):
+    """The range sensor and the neighbour link, the same on every drone."""
+
+    beam_angles: np.ndarray  # (B,) float64, rad: beam directions relative to the heading, rightmost first
+    range: float  # m
+    dropout: float  # probability that a beam returns nothing
+    neighbour_range: float  # m: the followed drone is known within this distance
+    body_radius: float  # m: half a drone's width, what a beam hits of another drone
+    seed: int  # the run's seed, which keys the noise and dropout (sensors.hash_uniform)
+
+
+class NeighbourParams(NamedTuple):
+    """The neighbour channel (swarmnav.sensors.neighbours): what each drone hears of the others by radio."""
+
+    range: float  # m: messages come from drones this near (the leader link's range too)
+    max_neighbours: int  # K: the nearest this many are kept (0: the channel is off)
+    delay: int  # steps: a message tells where its sender was this many steps ago
+    loss: float  # probability that a message is lost, drawn per (step, receiver, sender)
+    search: float  # m: range plus the farthest a sender flies in delay steps (the grid holds where drones are now)
+
+
+class FormationParams(NamedTuple):
+    """The formation the metrics and arrivals measure against."""
+
+    spacing: float  # m
+    tolerance: float  # m
+    reattach: bool  # a drone whose leader is gone tracks the nearest active drone ahead instead
+
+
+class Params(NamedTuple):
+    """Everything constant during a run that the engine's phases read."""
+
+    dt: float  # s, one step
+    record_every: int  # steps between trajectory snapshots
+    arrival_radius: float  # m
+    land_on_arrival: bool  # Scenario.on_arrival == "land": a squad whose drones have all arrived lands
+    event_limit: int  # events in the buffer at which the compiled loop hands them to Python
+    drone: DroneParams
+    sensor: SensorParams
+    formation: FormationParams
+    neighbour: NeighbourParams
+    safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
+    barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
+
+
+class DroneConfig(NamedTuple):
+    """What every drone knows about itself and its mission, as controllers see it."""
+
+    dt: float  # s
+    spacing: float  # m
+    tolerance: float  # m
+    safe_distance: float  # m, f_s of the paper
+    collision_radius: float  # m, R_c of the paper
+    width: float  # m, d_u of the paper
+    cruise_speed: float  # m/s
+    max_speed: float  # m/s
+    max_accel: float  # m/s²
+    max_turn_rate: float  # rad/s
+    sensor_range: float  # m
+    fov: float  # rad
+    neighbour_range: float  # m
+    arrival_radius: float  # m
+
+    @classmethod
+    def from_scenario(cls, scn: Scenario) -> DroneConfig:
+        d = scn.swarm.drone
+        return cls(float(scn.dt), float(scn.formation.spacing), float(scn.formation.tolerance),
+                   float(scn.safety.safe_distance), float(scn.safety.collision_radius), float(d.width),
+                   float(d.cruise_speed), float(d.max_speed), float(d.max_accel), math.radians(d.max_turn_rate),
+                   float(scn.sensors.obstacle.range), math.radians(scn.sensors.obstacle.fov),
+                   float(scn.sensors.neighbour.range), float(scn.arrival_radius))  # fmt: skip
+
+
+class System(NamedTuple):
+    """The static half of a run: the world and every constant."""
+
+    obstacles: Obstacles
+    fleet: Fleet
+    faults: FaultTable
+    params: Params
+    config: DroneConfig
+
+
+# --- dynamic ---------------------------------------------------------------------------------
+
+
+class SwarmState(NamedTuple):
+    """Every drone's dynamic state; row ``i`` is drone ``i + 1``."""
+
+    position: np.ndarray  # (N, 2) float64, m
+    velocity: np.ndarray  # (N, 2) float64, m/s
+    heading: np.ndarray  # (N,) float64, rad, counter-clockwise from +x
+    speed: np.ndarray  # (N,) float64, m/s, along the heading
+    status: np.ndarray  # (N,) int64: codes.ACTIVE, LOST, STUCK or LANDED
+    energy: np.ndarray  # (N,) float64, J, so far
+    path_length: np.ndarray  # (N,) float64, m, so far
+    arrived: np.ndarray  # (N,) bool
+    arrival_step: np.ndarray  # (N,) int64, -1 until it arrives
+    mode: np.ndarray  # (N,) int64: its controller's last mode (controllers.base.MODES), -1 before the first
+    following: np.ndarray  # (N,) bool: it follows its leader (else it leads itself)
+    followed: np.ndarray  # (N,) int64: the drone it tracks, -1 for none
+    metric_leader: np.ndarray  # (N,) int64: the drone the metrics measure it against, -1 for none
+    link_up: np.ndarray  # (N,) bool: its neighbour link works this step (comm_loss cuts it)
+    sensor_up: np.ndarray  # (N,) bool: its range sensor works this step (sensor_dropout blanks it)
+    noise_std: np.ndarray  # (N,) float64, m: its range noise this step
+
+
+class Sensed(NamedTuple):
+    """What each drone's sensors returned this step: the controller's input besides GPS."""
+
+    ranges: np.ndarray  # (N, B) float64, m: beam returns, inf for nothing
+    leader_visible: np.ndarray  # (N,) bool: the followed drone is in neighbour range and the link is up
+    leader_position: np.ndarray  # (N, 2) float64, m: the followed drone relative to the observer (0 if not visible)
+    leader_velocity: np.ndarray  # (N, 2) float64, m/s: its velocity relative to the observer's
+    leader_heading: np.ndarray  # (N,) float64, rad: its absolute heading
+    neighbour_count: np.ndarray  # (N,) int64: neighbours heard this step, at most K
+    neighbour_id: np.ndarray  # (N, K) int64: their 1-based ids, nearest first
+    neighbour_position: np.ndarray  # (N, K, 2) float64, m: where they were (delay steps ago), relative to the observer
+    neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s: their velocity then, relative to the observer's now
+
+
+class NeighbourChannel(NamedTuple):
+    """The messages in flight: every drone's state over the last ``delay + 1`` steps."""
+
+    position: np.ndarray  # (D + 1, N, 2) float64, m; row step % (D + 1) is that step's
+    velocity: np.ndarray  # (D + 1, N, 2) float64, m/s
+    sent: np.ndarray  # (D + 1, N) bool: the drone was present and its link up
+    distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
+
+
+class Hearing(NamedTuple):
+    """One step of the neighbour channel, as its search reads it (swarmnav.sensors.neighbours)."""
+
+    step: int  # the step, which keys the message losses
+    heard: int  # the row of NeighbourChannel whose messages arrive this step
+    seed: int  # the run's seed
+    cells: int  # the search's reach in grid cells (range plus the delay's drift)
+    present: np.ndarray  # (N,) bool: drones in the world this step
+
+
+class ContactMemory(NamedTuple):
+    """Whom each drone touches, so that a contact counts once, when it begins; and this step's
+    clearances."""
+
+    obstacle_slots: np.ndarray  # (N, SLOTS) int64: obstacles it touches, -1 for a free slot
+    drone_slots: np.ndarray  # (N, SLOTS) int64: drones with a larger id it touches
+    clearance: np.ndarray  # (N,) float64, m: body edge to the nearest obstacle this step
+    separation: np.ndarray  # (N,) float64, m: body edge to the nearest drone's body edge this step
+    visited: np.ndarray  # (M,) int64: stamps of the one-thread nearest-obstacle search, -1 in a fresh one
+    new_contacts: np.ndarray  # (N, 2 SLOTS) int64: obstacles, then drones, it began touching this step
+
+
+class Accumulators(NamedTuple):
+    """The metrics, folded in every step (:mod:`swarmnav.metrics.fold`)."""
+
+    per_drone: np.ndarray  # (N, metrics.PER_DRONE_COLUMNS) float64
+    scalars: np.ndarray  # (metrics.SCALARS,) float64
+    squad: np.ndarray  # (N,) int64: each drone's squad, 0 .. S - 1
+    squads: np.ndarray  # (S, metrics.SQUAD_COLUMNS) float64: each squad's formation measures
+
+
+class State(NamedTuple):
+    """The dynamic half of a run."""
+
+    swarm: SwarmState
+    sensed: Sensed
+    contacts: ContactMemory
+    metrics: Accumulators
+    drone_grid: Grid  # the drones, binned afresh twice a step (world.drone_grid)
+    channel: NeighbourChannel
+
+
+class Pose(NamedTuple):
+    """Where one drone is and which way it faces, as the beam kernels take it."""
+
+    x: float  # m
+    y: float  # m
+    cos: float  # cosine of the heading
+    sin: float  # sine of the heading
+
+
+class Scene(NamedTuple):
+    """What a beam or a body can meet this step: the obstacles, and the drones that are present
+    (a stuck drone is an obstacle too), binned in their grid. A view of other records, made in
+    compiled code for the per-drone kernels."""
+
+    obstacles: Obstacles
+    drones: Grid  # the present drones, binned this step
+    position: np.ndarray  # (N, 2) float64, m
+    present: np.ndarray  # (N,) bool: not lost
+
+
+# --- the controller's --------------------------------------------------------------------------
+
+
+class Commands(NamedTuple):
+    """All drones' commands, written by the controller."""
+
+    velocity: np.ndarray  # (N, 2) float64, m/s: the desired velocity
+    mode: np.ndarray  # (N,) int64: a code into controllers.base.MODES
+    following: np.ndarray  # (N,) bool: it follows its leader (False: it leads itself)
+
+    @classmethod
+    def empty(cls, n: int) -> Commands:
+        return cls(np.zeros((n, 2)), np.zeros(n, np.int64), np.zeros(n, np.bool_))
+
+
+class Control(NamedTuple):
+    """The controller's half: its gains, its per-drone memory and its commands."""
+
+    params: tuple  # the controller's parameters as floats (CompiledController.ParamsTuple)
+    memory: object  # its per-drone memory: a record of (N, ...) arrays, or an (N, W) float64 array
+    commands: Commands
+
+
+class Observations(NamedTuple):
+    """All drones' observations at one step; row ``i`` belongs to drone ``i + 1`` and is all
+    that drone's controller may use.
+
+    ``position``, ``velocity`` and ``heading`` are the drones' own GPS readings; the ``leader_*``
+    fields describe the drone each one follows, while it is within neighbour range and the link
+    is up (``leader_visible``).
+    """
+
+    t: float  # s, simulated time
+    position: np.ndarray  # (N, 2) float64, m
+    velocity: np.ndarray  # (N, 2) float64, m/s
+    heading: np.ndarray  # (N,) float64, rad, counter-clockwise from +x
+    destination: np.ndarray  # (N, 2) float64, m: the drone's (squad's) destination
+    leader_visible: np.ndarray  # (N,) bool
+    leader_position: np.ndarray  # (N, 2) float64, m, relative to the observer
+    leader_velocity: np.ndarray  # (N, 2) float64, m/s, relative to the observer's velocity
+    leader_heading: np.ndarray  # (N,) float64, rad, absolute
+    ranges: np.ndarray  # (N, B) float64, m: beam returns, inf for nothing
+    beam_angles: np.ndarray  # (B,) float64, rad, relative to the heading, rightmost first
+    active: np.ndarray  # (N,) bool: drones that need a command this step
+    config: DroneConfig
+    neighbour_count: np.ndarray  # (N,) int64: the neighbour channel (Sensed's fields of that name)
+    neighbour_id: np.ndarray  # (N, K) int64
+    neighbour_position: np.ndarray  # (N, K, 2) float64, m, relative to the observer
+    neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s, relative to the observer's velocity
+
+    def drone(self, i: int) -> DroneObservation:
+        """Drone ``i``'s own observation (0-based row), as a per-drone controller sees it."""
+        return DroneObservation(
+            t=self.t,
+            position=self.position[i].copy(),
+            velocity=self.velocity[i].copy(),
+            heading=float(self.heading[i]),
+            destination=self.destination[i].copy(),
+            leader_visible=bool(self.leader_visible[i]),
+            leader_position=self.leader_position[i].copy(),
+            leader_velocity=self.leader_velocity[i].copy(),
+            leader_heading=float(self.leader_heading[i]),
+            ranges=self.ranges[i].copy(),
+            beam_angles=self.beam_angles,
+            config=self.config,
+            neighbour_id=self.neighbour_id[i, : self.neighbour_count[i]].copy(),
+            neighbour_position=self.neighbour_position[i, : self.neighbour_count[i]].copy(),
+            neighbour_velocity=self.neighbour_velocity[i, : self.neighbour_count[i]].copy(),
+        )
+
+
+class DroneObservation(NamedTuple):
+    """One drone's observation (the fields of :class:`Observations`, for one row)."""
+
+    t: float
+    position: np.ndarray  # (2,)
+    velocity: np.ndarray  # (2,)
+    heading: float
+    destination: np.ndarray  # (2,)
+    leader_visible: bool
+    leader_position: np.ndarray  # (2,)
+    leader_velocity: np.ndarray  # (2,)
+    leader_heading: float
+    ranges: np.ndarray  # (B,)
+    beam_angles: np.ndarray  # (B,)
+    config: DroneConfig
+    neighbour_id: np.ndarray  # (k,): the neighbours heard, nearest first
+    neighbour_position: np.ndarray  # (k, 2), relative
+    neighbour_velocity: np.ndarray  # (k, 2), relative
+
+
+# --- what a run leaves behind ------------------------------------------------------------------
+
+
+class EventBuffer(NamedTuple):
+    """Events raised in compiled code, drained into Python whenever it is half full
+    (:mod:`swarmnav.core.events` says what each kind's fields mean)."""
+
+    step: np.ndarray  # (E,) int64
+    kind: np.ndarray  # (E,) int64
+    drone: np.ndarray  # (E,) int64, 0-based
+    other: np.ndarray  # (E,) int64: the other party (an obstacle, a drone, a mode, a fault kind)
+    value: np.ndarray  # (E,) float64
+    count: np.ndarray  # (1,) int64: events raised since the last drain (beyond E: lost, and an error)
+
+
+class Recording(NamedTuple):
+    """Trajectory snapshots (:class:`~swarmnav.core.recording.Recorder` grows them when full)."""
+
+    t: np.ndarray  # (R,) float64, s
+    values: np.ndarray  # (R, 5, N) float64: x, y (m), vx, vy (m/s), heading (degrees)
+    mode: np.ndarray  # (R, N) int64
+    leader: np.ndarray  # (R, N) int64: the drone followed, 1-based; its own id when leading itself
+    present: np.ndarray  # (R, N) bool: not lost
+    count: np.ndarray  # (1,) int64: snapshots taken (beyond R: the caller grows the buffers)
+    beam_drones: np.ndarray  # (K,) int64: 0-based drones whose beam returns are recorded (scenario record_beams)
+    beams: np.ndarray  # (R, K, B) float32, m: their beam returns at each snapshot, inf for nothing
+
+
+class Output(NamedTuple):
+    events: EventBuffer
+    recording: Recording
+
+
+# --- scratch ---------------------------------------------------------------------------------
+
+
+class StepScratch(NamedTuple):
+    """One step's scratch, made once per call of the compiled loop (stepping.new_step_scratch)."""
+
+    present: np.ndarray  # (N,) bool: not lost and not landed (an obstacle to others if stuck)
+    active: np.ndarray  # (N,) bool: flying
+    cells: np.ndarray  # (N,) int64: binning scratch
+    fill: np.ndarray  # (C,) int64: binning scratch, C the drones' grid's cells
+    touching: np.ndarray  # (SLOTS,) int64: one drone's contacts being checked
+    error: np.ndarray  # (N,) float64, m: each follower's distance error this step
+    unarrived: np.ndarray  # (S,) int64: each squad's active drones not arrived yet (stepping.land_squads)
+
+
+class Scratch(NamedTuple):
+    """All the scratch of the compiled loop, made once per call of it (stepping.advance)."""
+
+    decision: object  # the controller's (its new_scratch), or None
+    sensor: SensorScratch
+    step: StepScratch
+
+
+class SensorScratch(NamedTuple):
+    """What casting one drone's beams works in (one per thread)."""
+
+    directions: np.ndarray  # (2, B) float64: cos and sin of every beam angle
+    ux: np.ndarray  # (B,) float64: the beams' directions in the world frame
+    uy: np.ndarray  # (B,) float64
+    seen: np.ndarray  # (M,) int64: stamps of obstacles already cast against
+
+
+# --- reading a scan (controllers.edges) ----------------------------------------------------------
+
+
+class Groups(NamedTuple):
+    """Obstacles read out of one scan, each a run of neighbouring beams (G of them at most)."""
+
+    first: np.ndarray  # (G,) int64: its rightmost beam
+    last: np.ndarray  # (G,) int64: its leftmost beam (angles grow counter-clockwise)
+    left_visible: np.ndarray  # (G,) bool: the sensor saw its left edge end
+    right_visible: np.ndarray  # (G,) bool: and its right edge
+
+
+class Cones(NamedTuple):
+    """Obstacles as cones of headings that would pass too close to them (G of them at most)."""
+
+    right: np.ndarray  # (G,) float64, rad: the heading that passes it on its right, relative to the drone's
+    left: np.ndarray  # (G,) float64, rad: and on its left
+    near: np.ndarray  # (G,) float64, m: its nearest return
+    first: np.ndarray  # (G,) int64: its rightmost beam
+    last: np.ndarray  # (G,) int64: its leftmost beam
+    left_visible: np.ndarray  # (G,) bool
+    right_visible: np.ndarray  # (G,) bool
+
+
+class Scan(NamedTuple):
+    """One drone's returns, as the edge kernels read them."""
+
+    r: np.ndarray  # (B,) float64, m: the returns used, inf elsewhere
+    beta: np.ndarray  # (B,) float64, rad: the beam angles, relative to the heading
+    points: np.ndarray  # (2, B) float64, m: each hit relative to the drone, heading along x
+    valid: np.ndarray  # (B,) bool: the returns used
+
+
+# --- controllers' working state --------------------------------------------------------------------
+
+
+class CoawareWorkspace(NamedTuple):
+    """Scratch for one ``coaware`` drone's decision, made once per kernel call (or once per
+    compiled loop) and reused for every drone: allocating it per drone and step cost more than
+    the decision itself."""
+
+    beam_angles: np.ndarray  # (B,) float64, rad
+    directions: np.ndarray  # (2, B) float64: cos and sin of the beam angles
+    scan: np.ndarray  # (B,) float64, m: the drone's returns, with where moving drones will be (tracking)
+    valid: np.ndarray  # (B,) bool: returns not masked as the leader
+    returns: np.ndarray  # (B,) float64, m: the valid returns, inf elsewhere
+    course_returns: np.ndarray  # (B,) float64, m: those nearer than the course horizon
+    course_valid: np.ndarray  # (B,) bool
+    points: np.ndarray  # (2, B) float64, m: the hits relative to the drone (edges.hit_points)
+    groups: Groups  # the returns grouped into obstacles
+    clusters: Groups  # the groups after the gap rule
+    cluster_cones: np.ndarray  # (3, G) float64: each cluster's right and left passing headings (rad), nearest (m)
+    order: np.ndarray  # (G,) int64: the clusters by their right passing heading
+    joined: Cones  # the clusters' cones, those that overlap joined
+    blobs: np.ndarray  # (2, MAX_BLOBS) float64, m: drone-sized returns (tracking.find_blobs)
+    blob_taken: np.ndarray  # (MAX_BLOBS,) bool
+    still_returns: np.ndarray  # (B,) float64, m: the returns on no drone the drone hears, inf elsewhere
+    still_valid: np.ndarray  # (B,) bool
+    keep_off: OrcaLines  # the keep-offs' half-planes of velocity (coaware.keep_off), KEEP_OFF_LINES at most
+    keep_off_result: np.ndarray  # (2,) float64, m/s: their linear program's answer
+    edge_on_heard: np.ndarray  # (2,) bool: the right and the left edge beam hit a drone it hears
+    heard_paths: np.ndarray  # (MAX_NEIGHBOURS, HEARD_PATH_FIELDS) float64: heard drones' flights (common.heard_motion)
+
+
+class Slot(NamedTuple):
+    """Where a follower's place in the queue is this step, and where it heads for
+    (controllers.slots); positions and velocities absolute."""
+
+    leader_x: float  # m, the leader
+    leader_y: float  # m
+    leader_vx: float  # m/s, the leader's velocity
+    leader_vy: float  # m/s
+    leader_speed: float  # m/s
+    leader_heading: float  # rad, the follower's smoothed estimate of it
+    slot_x: float  # m, the slot, spacing behind the leader along that heading
+    slot_y: float  # m
+    target_x: float  # m, where the follower heads for: the slot lead_time ahead, or a waypoint round the leader
+    target_y: float  # m
+
+
+class Situation(NamedTuple):
+    """What one ``coaware`` drone has worked out this step before it decides (Algorithm 1, line 4,
+    and the fail-safe); positions and velocities absolute, bearings relative to its heading."""
+
+    i: int  # the drone's row
+    t: float  # s
+    x: float  # m, its position
+    y: float  # m
+    heading: float  # rad
+    vx: float  # m/s, its velocity
+    vy: float  # m/s
+    following: bool  # it sees its leader (else the fail-safe: it leads itself)
+    leader_x: float  # m, the leader relative to the drone (0 when not following)
+    leader_y: float  # m
+    distance_error: float  # m, its distance to the leader less the spacing
+    E_formation: float  # m, the formation error beyond tolerance (line 4)
+    slot: Slot  # its slot; leading itself, its own position, and its target the destination
+    goal: float  # rad, the bearing of the slot's target point
+    toward_destination: float  # rad, the bearing the tangent-line rule looks at (the goal's, for a follower)
+    dest_x: float  # m, its destination
+    dest_y: float  # m
+
+
+class Aim(NamedTuple):
+    """What Algorithm 4 steers for (bearings relative to the heading)."""
+
+    goal: float  # rad, the way it would fly if nothing were in it
+    toward_destination: float  # rad, the bearing the tangent-line rule looks at
+    horizon: float  # m, only returns nearer than this can block the way
+
+
+class Course(NamedTuple):
+    """Algorithm 4's answer."""
+
+    heading: float  # rad, the course, relative to the drone's heading
+    distance: float  # m, the nearest return of the obstacle in the way (inf: none)
+    side: float  # +1 it is passed on its left, -1 on its right, 0 nothing is in the way
+    no_edge: bool  # the obstacle in the way shows no visible edge
+
+
+# --- controllers' per-drone memory ---------------------------------------------------------------
+
+
+class CoawareMemory(NamedTuple):
+    """What a ``coaware`` drone remembers from step to step."""
+
+    side: np.ndarray  # (N,) float64: the side it passes the blocking obstacle on, +1 left, -1 right, 0 none
+    side_time: np.ndarray  # (N,) float64, s: when it took that side
+    last_blocked: np.ndarray  # (N,) float64, s: when an obstacle last blocked its way (-inf: never)
+    last_sensed: np.ndarray  # (N,) float64, s: when it last sensed a usable return (-inf: never)
+    avoiding: np.ndarray  # (N,) bool: it was in collision avoidance at its last decision
+    last_critical: np.ndarray  # (N,) float64, s: when E_collision was last positive (-inf: never)
+    leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
+    mover_beam: np.ndarray  # (N,) float64: the beam of the most urgent mover's predicted return (-1: none)
+    mover_side: np.ndarray  # (N,) float64: the side to pass that mover on
+    tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
+    turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
+    hidden_goal: np.ndarray  # (N,) float64: the view's edge its goal is held blocked beyond, +1 left, -1 right, 0 none
+    heard_id: np.ndarray  # (N, K) int64: ids + 1 of the drones heard at its last decision (0: none; K 1 if unused)
+    heard_velocity: np.ndarray  # (N, K, 2) float64, m/s: their absolute velocities then
+    heard_time: np.ndarray  # (N,) float64, s: when that was (-inf: never)
+
+
+class ForcefieldMemory(NamedTuple):
+    """What a ``forcefield`` drone remembers from step to step."""
+
+    engaged_at: np.ndarray  # (N,) float64, s: when it last saw both edges of an obstacle (-inf: never)
+    side: np.ndarray  # (N,) float64: the tangential field's side, +1 or -1, 0 while nothing repels
+    leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
+
+
+# --- ORCA (controllers/orca.py) ----------------------------------------------------------------
+
+
+class OrcaAgent(NamedTuple):
+    """One agent as ORCA sees itself (RVO2's Agent): its state and what it wants."""
+
+    position: np.ndarray  # (2,) float64, m
+    velocity: np.ndarray  # (2,) float64, m/s
+    pref_velocity: np.ndarray  # (2,) float64, m/s
+
+
+class OrcaParams(NamedTuple):
+    """RVO2's per-agent parameters (no defaults there; ours in OrcaControllerParams)."""
+
+    time_horizon: float  # s, tau: how far ahead other agents are avoided
+    time_horizon_obst: float  # s, tau_obst: how far ahead obstacles are avoided
+    radius: float  # m, the agent's own radius
+    max_speed: float  # m/s, the circle the new velocity lies in
+    time_step: float  # s, the cut-off of agents that already overlap
+
+
+class ObstacleVertices(NamedTuple):
+    """Obstacles as RVO2 keeps them: each vertex starts the edge to ``next`` (polygons
+    counter-clockwise; a 2-vertex obstacle is a segment, both ends convex)."""
+
+    point: np.ndarray  # (V, 2) float64, m
+    direction: np.ndarray  # (V, 2) float64: the unit vector toward the next vertex
+    convex: np.ndarray  # (V,) bool
+    next: np.ndarray  # (V,) int64
+    previous: np.ndarray  # (V,) int64
+
+
+class AgentNeighbours(NamedTuple):
+    """The other agents an agent takes into account, nearest first."""
+
+    position: np.ndarray  # (K, 2) float64, m
+    velocity: np.ndarray  # (K, 2) float64, m/s
+    radius: np.ndarray  # (K,) float64, m
+
+
+class OrcaLines(NamedTuple):
+    """The half-planes of one decision and linearProgram3's projected lines, L at most."""
+
+    point: np.ndarray  # (L, 2) float64, m/s
+    direction: np.ndarray  # (L, 2) float64, unit
+    projected_point: np.ndarray  # (L, 2) float64
+    projected_direction: np.ndarray  # (L, 2) float64
+
+
+def copy_memory(memory):
+    """A copy of a controller's per-drone memory, whether an array or a record of arrays."""
+    if isinstance(memory, tuple):
+        return type(memory)(*(a.copy() for a in memory))
+    return memory.copy()

@@ -1,0 +1,1 @@
+"""Many runs: batches and compare, the paper's experiment, the leaderboard, sweeps, tuning, stress."""

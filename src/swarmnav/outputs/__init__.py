@@ -1,0 +1,1 @@
+"""What a person looks at: the figures, the replay page and the animations."""
