@@ -95,3 +95,77 @@ def test_jit_never_says_interpreted_and_nothing_about_compiling(tmp_path):
     assert done.returncode == 0, done.stderr
     line = next(line for line in done.stdout.splitlines() if "execution" in line)
     assert "interpreted" in line and "compiling" not in line, line
+
+
+def test_a_swept_key_that_changed_nothing_is_named():
+    from swarmnav.experiments.sweep import GridAxis, keys_that_changed_nothing
+
+    def row(controller, seed, value, kept):
+        return {"run_id": f"{controller}{seed}{value}", "controller": controller, "seed": seed, "k": value,
+                "formation_kept_fraction": kept, "wall_time_s": value * 0.1}  # fmt: skip
+
+    rows = [row("a", s, v, 0.5) for s in (0, 1) for v in (1, 2)]  # the same flight whatever k
+    rows += [row("b", s, v, 0.5 + (v == 2 and s == 1) * 0.1) for s in (0, 1) for v in (1, 2)]  # k moved one run
+    assert keys_that_changed_nothing(rows, [GridAxis("k", (1, 2))]) == [("k", "a")]
+    assert keys_that_changed_nothing(rows, [GridAxis("k", (1,))]) == []
+
+
+def test_sweep_warns_of_a_key_no_run_read(tmp_path):
+    done = run_cli("sweep", "open", "--grid", "controller.params.gain=0.4,0.8", "--grid",
+                   "sensors.obstacle.fov=90,120", "--controllers", "direct", "--seeds", "1", "--out",
+                   str(tmp_path / "s"))  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    # direct reads its gain, and senses nothing it reacts to in an open field
+    assert "warning: sensors.obstacle.fov: every value gave direct the same runs" in done.stderr, done.stderr
+    assert "controller.params.gain: every value" not in done.stderr
+
+
+def _drawn(monkeypatch):
+    """The figures a plotting function saves, kept open to be looked at."""
+    import matplotlib.figure
+
+    figures = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda fig, *a, **k: figures.append(fig))
+    return figures
+
+
+def test_fig5_never_gives_two_pairs_one_colour(monkeypatch, tmp_path):
+    from swarmnav.outputs.plots import figure5
+
+    t = np.arange(5.0)
+    for drones in (5, 6, 8):
+        figures = _drawn(monkeypatch)
+        per_drone = {d: {"t": t, "x": t * d, "y": t} for d in range(1, drones + 1)}
+        figure5(per_drone, tmp_path / "fig5.png")
+        lines = figures[0].axes[0].get_lines()
+        named = [line.get_label() for line in lines if not line.get_label().startswith("_")]
+        coloured = [line for line in lines if line.get_label() in named and "pair" not in line.get_label()]
+        colours = [matplotlib_colour(line) for line in coloured]
+        assert len(colours) == len(set(colours)), drones
+        assert len(coloured) == (drones * (drones - 1) // 2 if drones <= 6 else 0)
+        assert ("the closest pair" in named) == (drones > 6)
+
+
+def matplotlib_colour(line):
+    import matplotlib.colors
+
+    return matplotlib.colors.to_hex(line.get_color())
+
+
+def test_leaderboard_figure_keeps_intervals_where_the_measures_live_and_names_each_point(monkeypatch, tmp_path):
+    from types import SimpleNamespace
+
+    from swarmnav.experiments.leaderboard import leaderboard_figure
+
+    def cell(kept, kept_hw, hits, hits_hw):
+        return SimpleNamespace(kept=SimpleNamespace(mean=kept, half_width=kept_hw),
+                               collisions=SimpleNamespace(mean=hits, half_width=hits_hw))  # fmt: skip
+
+    cells = {("c", "gap"): cell(0.95, 0.2, 0.1, 0.5), ("c", "wall"): cell(0.05, 0.2, 3.0, 0.5)}
+    figures = _drawn(monkeypatch)
+    leaderboard_figure(cells, ["c"], ["gap", "wall"], tmp_path / "lb.png")
+    ax = figures[0].axes[0]
+    segments = np.concatenate([c.get_segments() for c in ax.collections])
+    xs, ys = segments[..., 0], segments[..., 1]
+    assert xs.min() >= 0.0 and xs.max() <= 1.0 and ys.min() >= 0.0
+    assert {t.get_text() for t in ax.texts} == {"gap", "wall"}

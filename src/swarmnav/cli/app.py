@@ -463,8 +463,19 @@ def _batch(scn, names: list[str], seeds: list[int], workers: int | None, label: 
     runs = len(names) * len(seeds)
     stage(f"{label}: {len(names)} controller{'s' * (len(names) > 1)} × {len(seeds)} seeds, {runs} runs"
           + _where(runs, workers, scheduler))  # fmt: skip
+    _say_compiling(names, scn.swarm.count)
     with Progress(label, runs, "runs", delay=0.0) as progress:
         return run_batch(scn, names, seeds, workers, progress=progress.update, scheduler=scheduler)
+
+
+def _say_compiling(names: list[str], drones: int) -> None:
+    """Say so when the first runs will compile, which on a new machine takes minutes."""
+    from swarmnav.core.jitcache import will_compile
+
+    first = [n for n in names if will_compile(n, drones)]
+    if first:
+        stage(f"compiling the kernels of {', '.join(first)} first (once per machine, about a minute each; the "
+              "workers compile side by side)")  # fmt: skip
 
 
 def _where(jobs: int, workers: int | None, scheduler: str | None) -> str:
@@ -536,6 +547,7 @@ def paper(
     runs = variants * seeds
     stage(f"paper: {len(names)} controllers" + (f" and {variants - len(names)} ablation variants" if ablation else "")
           + f" × {seeds} seeds, {runs} runs" + _where(runs, workers, scheduler))  # fmt: skip
+    _say_compiling(names, _load("paper", None).swarm.count)
     with Progress("paper", runs, "runs", delay=0.0) as progress:
         experiment = run_paper(range(seeds), workers, progress.update, ablation, scheduler)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -611,7 +623,7 @@ def sweep(
     figure per measure. Resumable: runs already in --out are skipped."""
     from swarmnav.controllers import portable_name
     from swarmnav.experiments.executor import Executor
-    from swarmnav.experiments.sweep import STRESS, parse_grid, plan, run_sweep
+    from swarmnav.experiments.sweep import STRESS, keys_that_changed_nothing, parse_grid, plan, run_sweep
 
     axes = _bad_input_from(lambda: parse_grid(grid or []))
     if scenario != STRESS:
@@ -632,6 +644,9 @@ def sweep(
         result = _scheduler_errors(lambda: run_sweep(runs, directory, axes, Executor(scheduler, workers),
                                                      progress.update))  # fmt: skip
     out.print(f"{result.ran} runs ran, {result.skipped} were already in {directory}, {result.failed} failed")
+    for key, controller in keys_that_changed_nothing(result.rows, axes):
+        err.print(f"[yellow]warning:[/yellow] {key}: every value gave {controller} the same runs (it does not "
+                  "read this key, or not in these worlds)", highlight=False, soft_wrap=True)  # fmt: skip
     for path in result.files:
         out.print(f"wrote {path}")
     if result.interrupted:

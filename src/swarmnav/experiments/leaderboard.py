@@ -162,19 +162,30 @@ def leaderboard_figure(cells, controllers: Sequence[str], scenarios: Sequence[st
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+    fig, ax = plt.subplots(figsize=(9, 6))
     markers = "osD^v<>phX*"
     for k, c in enumerate(controllers):
-        xs, ys, xe, ye = [], [], [], []
+        xs, ys, xe, ye, names = [], [], [[], []], [[], []], []
         for s in scenarios:
             st = cells[(c, s)]
             if st.kept.mean is None or st.collisions.mean is None:
                 continue
-            xs.append(st.kept.mean)
-            ys.append(st.collisions.mean)
-            xe.append(st.kept.half_width or 0.0)
-            ye.append(st.collisions.half_width or 0.0)
-        ax.errorbar(xs, ys, xerr=xe, yerr=ye, fmt=markers[k % len(markers)], capsize=3, label=c, alpha=0.8)
+            kept, hits = st.kept.mean, st.collisions.mean
+            kept_hw, hits_hw = st.kept.half_width or 0.0, st.collisions.half_width or 0.0
+            xs.append(kept)
+            ys.append(hits)
+            # a share lies in [0, 1] and a count is at least 0: the interval is cut where they end
+            xe[0].append(min(kept_hw, kept))
+            xe[1].append(min(kept_hw, 1.0 - kept))
+            ye[0].append(min(hits_hw, hits))
+            ye[1].append(hits_hw)
+            names.append(s)
+        bars = ax.errorbar(xs, ys, xerr=xe, yerr=ye, fmt=markers[k % len(markers)], capsize=3, label=c, alpha=0.8)
+        for x, y, s in zip(xs, ys, names, strict=True):
+            ax.annotate(s, (x, y), textcoords="offset points", xytext=(4, 3), fontsize=6,
+                        color=bars.lines[0].get_color())  # fmt: skip
+    ax.set_xlim(-0.03, 1.03)
+    ax.set_ylim(bottom=-0.03 * max(1.0, ax.get_ylim()[1]))
     ax.set_xlabel("formation kept (share of the run after forming)")
     ax.set_ylabel("collisions per run")
     ax.set_title("Each controller on each scenario: mean ± 95 % CI over seeds")

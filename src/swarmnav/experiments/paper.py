@@ -19,6 +19,7 @@ import numpy as np
 
 from swarmnav.controllers.registry import paper_names
 from swarmnav.experiments.batches import RunSummary, Variant, estimate, followers, markdown_cell, run_variants
+from swarmnav.metrics.windows import nanmean
 from swarmnav.scenarios.model import Scenario
 
 CONTROLLERS = paper_names()  # coaware, its literal reading and the baseline (swarmnav.controllers.registry)
@@ -308,11 +309,11 @@ def distance_figure(paper: PaperRuns, path: Path, which: str) -> Path:
         curves = []
         for r in runs:
             times, gaps = _leader_gaps(r)
-            value = gaps[:, 0] if which == "21" else np.nanmean(gaps, axis=1)
+            value = gaps[:, 0] if which == "21" else nanmean(gaps, axis=1)
             curve = np.interp(grid, times, value, right=np.nan)
             curves.append(curve)
             ax.plot(grid, curve, color=colour, lw=0.5, alpha=0.35)
-        ax.plot(grid, np.nanmean(np.array(curves), axis=0), color=colour, lw=2.0,
+        ax.plot(grid, nanmean(np.array(curves), axis=0), color=colour, lw=2.0,
                 label=f"{controller}: mean of {len(runs)} seeds")  # fmt: skip
     ax.axhline(spacing, color="k", ls="--", lw=0.8, label=f"spacing ({spacing:g} m)")
     ax.set_xlim(0, end)
@@ -593,7 +594,7 @@ def _where_they_stopped(paper: PaperRuns) -> list[str]:
                 continue
             f = dense_frames(r.result.trajectory)
             x, y = f.x, f.y
-            end = Point(float(np.nanmean(x[-1])), float(np.nanmean(y[-1])))
+            end = Point(float(nanmean(x[-1])), float(nanmean(y[-1])))
             nearest = min(range(len(shapes)), key=lambda k: shapes[k].distance(end)) if shapes else None
             place = "open air" if nearest is None or shapes[nearest].distance(end) > 40 else f"at {names[nearest]}"
             by_place.setdefault(place, []).append(f"{r.seed} ({end.x:.0f}, {end.y:.0f})")

@@ -261,6 +261,39 @@ def run_sweep(
     return SweepOutcome(rows, count, skipped, failed, interrupted, files)
 
 
+# what a run measured of itself, not of the flight: left out when runs are compared
+_TIMING = ("run_id", "wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
+
+
+def keys_that_changed_nothing(rows: list[dict], axes: Sequence[GridAxis]) -> list[tuple[str, str]]:
+    """The (key, controller) pairs where every value of the swept key gave the same runs: for each
+    seed and each point of the other axes, every measure equal. Such a key is one the controller
+    does not read (or reads only where these worlds never go), which a reader should be told."""
+    found = []
+    for axis in axes:
+        if len({json.dumps(v, sort_keys=True, default=str) for v in axis.values}) < 2:
+            continue
+        others = [a.key for a in axes if a.key != axis.key]
+        for controller in dict.fromkeys(row["controller"] for row in rows):
+            groups: dict[tuple, list[dict]] = {}
+            for row in rows:
+                if row["controller"] == controller and row.get("status") != "failed":
+                    where = (row["seed"], *(json.dumps(row.get(k), default=str) for k in others))
+                    groups.setdefault(where, []).append(row)
+            compared = [g for g in groups.values() if len(g) > 1]
+            if compared and all(_same_flight(g, axis.key) for g in compared):
+                found.append((axis.key, controller))
+    return found
+
+
+def _same_flight(rows: list[dict], key: str) -> bool:
+    def measures(row: dict) -> dict:
+        return {k: v for k, v in row.items() if k not in _TIMING and k != key}
+
+    first = measures(rows[0])
+    return all(measures(row) == first for row in rows[1:])
+
+
 def _json_default(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None

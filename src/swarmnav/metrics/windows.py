@@ -17,6 +17,7 @@ formed have no window; the reports leave them out of the window's means and say 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,14 @@ from swarmnav.core.records import DroneParams
 FLYING_SPEED = 1.0  # m/s
 STALL_TIME = 30.0  # s
 STALL_DISTANCE = 5.0  # m
+
+
+def nanmean(values, axis=None):
+    """``numpy.nanmean``, NaN where a slice holds no number at all, without numpy's warning: a
+    drone gone or a run ended leaves such slices, and they are no news to the reader."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmean(values, axis=axis)
 
 
 @dataclass(frozen=True)
@@ -62,7 +71,7 @@ def window_of(result) -> Window:
     size = scn.squad_size
     n = x.shape[1]
     followers = [i for i in range(n) if i % size != 0]
-    flying = np.nanmean(speed, axis=1) >= FLYING_SPEED
+    flying = nanmean(speed, axis=1) >= FLYING_SPEED
     inside = (times >= start - 1e-9) & flying
     if not inside.any() or not followers:
         return Window(start, end, 0.0, stalled, None, None, None)
@@ -75,7 +84,7 @@ def window_of(result) -> Window:
     live = np.isfinite(energy)
     per_drone = float(np.mean(energy[live])) if live.any() else None
     per_metre = float(energy[live].sum() / distance[live].sum()) if live.any() and distance[live].sum() > 0 else None
-    return Window(start, end, float(inside.sum() * dt), stalled, float(np.nanmean(error)), per_drone, per_metre)
+    return Window(start, end, float(inside.sum() * dt), stalled, float(nanmean(error)), per_drone, per_metre)
 
 
 def _stalled(metrics: dict, times: np.ndarray, x: np.ndarray, y: np.ndarray) -> bool:
@@ -84,7 +93,7 @@ def _stalled(metrics: dict, times: np.ndarray, x: np.ndarray, y: np.ndarray) -> 
     recent = times >= times[-1] - STALL_TIME
     first = int(np.argmax(recent))
     moved = np.hypot(x[-1] - x[first], y[-1] - y[first])
-    return bool(np.nanmean(moved) < STALL_DISTANCE)
+    return bool(nanmean(moved) < STALL_DISTANCE)
 
 
 def _energy_in(speed: np.ndarray, inside: np.ndarray, dt: float, drone: DroneParams):

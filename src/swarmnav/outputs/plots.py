@@ -70,16 +70,30 @@ def figure4(per_drone: dict, scenario: Scenario, path: Path, title: str = "") ->
 
 
 def figure5(per_drone: dict, path: Path, title: str = "") -> None:
+    """Every pair's distance over time. Up to 20 pairs each have a colour of their own (tab20); beyond,
+    every pair is a thin grey line and the closest pair at each moment is drawn over them, since
+    28 or more coloured lines cannot be told apart."""
     fig, ax = plt.subplots(figsize=(9, 5))
-    ids = sorted(per_drone)[:12]
-    for a_pos, a in enumerate(ids):
-        for b in ids[a_pos + 1 :]:
-            t, ia, ib = np.intersect1d(per_drone[a]["t"], per_drone[b]["t"], return_indices=True)
-            dist = np.hypot(
-                per_drone[a]["x"][ia] - per_drone[b]["x"][ib],
-                per_drone[a]["y"][ia] - per_drone[b]["y"][ib],
-            )
-            ax.plot(t, dist, lw=0.9, label=f"{a}-{b}")
+    ids = sorted(per_drone)[:MAX_LINES]
+    pairs = [(a, b) for k, a in enumerate(ids) for b in ids[k + 1 :]]
+    many = len(pairs) > 20
+    colours = plt.get_cmap("tab10" if len(pairs) <= 10 else "tab20").colors
+    closest: dict[float, float] = {}
+    for k, (a, b) in enumerate(pairs):
+        t, ia, ib = np.intersect1d(per_drone[a]["t"], per_drone[b]["t"], return_indices=True)
+        dist = np.hypot(
+            per_drone[a]["x"][ia] - per_drone[b]["x"][ib],
+            per_drone[a]["y"][ia] - per_drone[b]["y"][ib],
+        )
+        if many:
+            ax.plot(t, dist, lw=0.5, color="0.75", label="each pair" if k == 0 else None)
+            for when, d in zip(t.tolist(), dist.tolist(), strict=True):
+                closest[when] = min(d, closest.get(when, np.inf))
+        else:
+            ax.plot(t, dist, lw=0.9, color=colours[k % len(colours)], label=f"{a}-{b}")
+    if many:
+        times = np.array(sorted(closest))
+        ax.plot(times, [closest[w] for w in times], lw=1.4, color="k", label="the closest pair")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("distance (m)")
     ax.set_title(f"Distance of every drone from every other{title}")
