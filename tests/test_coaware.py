@@ -9,7 +9,7 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware.decision import Coaware, choose_course, new_workspace, situation
-from swarmnav.controllers.coaware.edges import a1_a2, detect_edges, hit_points, merge_close_obstacles, turn_clearance
+from swarmnav.controllers.coaware.records import Aim
 from swarmnav.controllers.shared.common import (
     ACCEL,
     HEARD_PATH_FIELDS,
@@ -21,9 +21,17 @@ from swarmnav.controllers.shared.common import (
     obey_together,
     remember_heard,
 )
+from swarmnav.controllers.shared.edges import (
+    Groups,
+    Scan,
+    a1_a2,
+    detect_edges,
+    hit_points,
+    merge_close_obstacles,
+    turn_clearance,
+)
 from swarmnav.controllers.shared.orca_core import new_lines
 from swarmnav.core.geometry import beam_directions
-from swarmnav.core.records import Aim, Groups, Scan
 from swarmnav.sensors.range import beam_angles
 from swarmnav.testing import decide, observation, obstacles_from, scan
 

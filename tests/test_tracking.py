@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from swarmnav.controllers.coaware.decision import Coaware, new_workspace
+from swarmnav.controllers.coaware.records import Situation
 from swarmnav.controllers.coaware.tracking import (
     LEFT,
     MAX_BLOBS,
@@ -19,8 +20,9 @@ from swarmnav.controllers.coaware.tracking import (
 )
 from swarmnav.controllers.shared.common import obey_in_turn
 from swarmnav.controllers.shared.orca_core import new_lines
+from swarmnav.controllers.shared.slots import Slot
 from swarmnav.core.geometry import beam_directions
-from swarmnav.core.records import Pose, Situation, Slot
+from swarmnav.core.records import Pose
 from swarmnav.sensors.range import beam_angles
 from swarmnav.testing import observation, obstacles_from, scan
 

@@ -35,13 +35,16 @@ seed arrives without a collision (with ``leader_gap``; without it, 3 drone colli
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
-from swarmnav.controllers.coaware.edges import (
+from swarmnav.controllers.shared.common import approach_speed
+from swarmnav.controllers.shared.edges import (
+    Scan,
     _point,
     detect_edges,
     hit_points,
@@ -49,10 +52,16 @@ from swarmnav.controllers.coaware.edges import (
     merge_close_obstacles,
     new_groups,
 )
-from swarmnav.controllers.shared.common import approach_speed
-from swarmnav.controllers.shared.slots import keep_off_leader, no_leader_heading, preferred_velocity, track_slot
+from swarmnav.controllers.shared.slots import Slot, keep_off_leader, no_leader_heading, preferred_velocity, track_slot
 from swarmnav.core.geometry import beam_directions, norm
-from swarmnav.core.records import ForcefieldMemory, Scan, Slot
+
+
+class ForcefieldMemory(NamedTuple):
+    """What a ``forcefield`` drone remembers from step to step."""
+
+    engaged_at: np.ndarray  # (N,) float64, s: when it last saw both edges of an obstacle (-inf: never)
+    side: np.ndarray  # (N,) float64: the tangential field's side, +1 or -1, 0 while nothing repels
+    leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
 
 MAX_GROUPS = 64
 

@@ -43,9 +43,16 @@ from pydantic import Field
 
 from swarmnav.controllers.base import AVOIDANCE, FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.shared.common import on_a_heard_drone
-from swarmnav.controllers.shared.orca_core import nearest_obstacle_edges, new_lines, new_velocity
+from swarmnav.controllers.shared.orca_core import (
+    AgentNeighbours,
+    ObstacleVertices,
+    OrcaAgent,
+    OrcaParams,
+    nearest_obstacle_edges,
+    new_lines,
+    new_velocity,
+)
 from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination
-from swarmnav.core.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaParams
 from swarmnav.sensors.range import hash_uniform
 
 # the hash stream of the symmetry-breaking perturbation

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
 import sys
 import tempfile
 import warnings
@@ -100,6 +101,32 @@ def will_compile(controller: str, drones: int) -> bool:
     return jit_enabled() and controller in BUILTINS and not is_compiled(controller, drones)
 
 
+# how cache files carry the package digest in their names
+_DIGEST_MARK = "src"
+DIGEST_CHARS = 12
+_pruned: set[str] = set()
+
+
+def _prune_once(folder: str) -> None:
+    """Remove from ``folder`` (one of swarmnav's own: only its functions are cached there) the cache
+    files of other versions of its sources, once a process: each edit or upgrade leaves a full set
+    behind, 30 MB of them."""
+    if folder in _pruned:
+        return
+    _pruned.add(folder)
+    current = f"-{_DIGEST_MARK}{package_digest()[:DIGEST_CHARS]}."
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return
+    for name in names:
+        if name.endswith((".nbi", ".nbc")) and current not in name:
+            try:
+                os.unlink(os.path.join(folder, name))
+            except OSError:
+                pass  # another process's, or read-only: it only costs disk
+
+
 def _in_package(py_file: str) -> bool:
     try:
         Path(py_file).resolve().relative_to(PACKAGE)
@@ -136,6 +163,7 @@ def install() -> None:
 
         def ensure_cache_path(self) -> None:
             self._inner.ensure_cache_path()
+            _prune_once(self._inner.get_cache_path())
 
         def get_cache_path(self) -> str:
             return self._inner.get_cache_path()
@@ -144,7 +172,10 @@ def install() -> None:
             return package_digest()
 
         def get_disambiguator(self) -> str:
-            return self._inner.get_disambiguator()
+            # the digest in the file's name too: numba unpickles an index before it compares the
+            # stamp, and an index of other sources can name a record that no longer exists there
+            # (a crash, not a miss, for whoever upgrades swarmnav over an in-tree cache)
+            return f"{self._inner.get_disambiguator()}-{_DIGEST_MARK}{package_digest()[:DIGEST_CHARS]}"
 
         @classmethod
         def from_function(cls, py_func, py_file):

@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from swarmnav.controllers.coaware.edges import detect_edges, hit_points, merge_close_obstacles, pass_headings
+from swarmnav.controllers.coaware.records import Course
 from swarmnav.controllers.coaware.tracking import LEFT, RIGHT
+from swarmnav.controllers.shared.edges import Scan, detect_edges, hit_points, merge_close_obstacles, pass_headings
 from swarmnav.core.geometry import borrowing, borrowing_inline, norm, wrap_angle
-from swarmnav.core.records import Course, Scan
 
 # at most this many obstacles in a scan (groups of returns, clusters, cones)
 MAX_GROUPS = 64
@@ -63,7 +63,7 @@ def sort_by(keys, m, order):
 @borrowing
 def choose_course(s, aim, commit, W, config, params, memory):
     """Algorithm 4's choice of course, relative to the heading, as a
-    :class:`~swarmnav.core.records.Course`: where to fly, the distance of the obstacle in the way,
+    :class:`~swarmnav.controllers.coaware.records.Course`: where to fly, the distance of the obstacle in the way,
     the side it is passed on (0: nothing is in the way) and whether it shows no visible edge.
 
     Obstacles (after the gap rule) become cones of headings that would pass within

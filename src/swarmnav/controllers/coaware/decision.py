@@ -17,7 +17,7 @@ Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its ow
   destination (mode ``self_lead``) and follows again the step it sees it.
 
 Algorithm 4's course (:func:`~swarmnav.controllers.coaware.course.choose_course`) reads the scan as
-:mod:`~swarmnav.controllers.coaware.edges` does: it groups consecutive returns into obstacles and finds
+:mod:`~swarmnav.controllers.shared.edges` does: it groups consecutive returns into obstacles and finds
 their visible edges (line 2), applies the gap rule between neighbours (lines 4-10: through the
 gap, or one obstacle bypassed by its outer edges θ11/θ22), and turns each obstacle into the cone
 of headings that would pass within ``f_s + d_u/2`` of one of its returns: the way ahead is
@@ -95,13 +95,6 @@ from swarmnav.controllers.coaware.course import (
     forget_side,
     usable_returns,
 )
-from swarmnav.controllers.coaware.edges import (
-    free_way,
-    mask_leader,
-    new_cones,
-    new_groups,
-    unmark_near,
-)
 from swarmnav.controllers.coaware.guards import (
     commanded_turn,
     guard_turn,
@@ -111,6 +104,7 @@ from swarmnav.controllers.coaware.guards import (
     turn_one_way,
 )
 from swarmnav.controllers.coaware.params import LITERAL, CoawareLiteralParams, CoawareParams
+from swarmnav.controllers.coaware.records import Aim, CoawareMemory, CoawareWorkspace, Situation
 from swarmnav.controllers.coaware.tracking import MAX_BLOBS, TRACKS, keep_off_tracks, new_tracks, track_movers
 from swarmnav.controllers.shared.common import (
     HEARD_PATH_FIELDS,
@@ -121,8 +115,17 @@ from swarmnav.controllers.shared.common import (
     obey_together,
     remember_heard,
 )
+from swarmnav.controllers.shared.edges import (
+    Cones,
+    Groups,
+    free_way,
+    mask_leader,
+    new_cones,
+    new_groups,
+    unmark_near,
+)
 from swarmnav.controllers.shared.orca_core import new_lines
-from swarmnav.controllers.shared.slots import head_for, no_leader_heading, slot_behind, track_slot
+from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, slot_behind, track_slot
 from swarmnav.core.geometry import (
     beam_directions,
     borrowing,
@@ -132,16 +135,7 @@ from swarmnav.core.geometry import (
     norm,
     wrap_angle,
 )
-from swarmnav.core.records import (
-    Aim,
-    CoawareMemory,
-    CoawareWorkspace,
-    Cones,
-    Groups,
-    Observations,
-    Situation,
-    Slot,
-)
+from swarmnav.core.records import Observations
 from swarmnav.scenarios.model import MAX_NEIGHBOURS
 
 # the keep-offs' half-planes: the leader, the tracks and every drone heard (sensors.neighbour)
@@ -149,7 +143,7 @@ KEEP_OFF_LINES = 1 + TRACKS + MAX_NEIGHBOURS
 
 
 def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
-    """A :class:`~swarmnav.core.records.CoawareWorkspace` for a sensor with these beam angles, made in
+    """A :class:`~swarmnav.controllers.coaware.records.CoawareWorkspace` for a sensor with these beam angles, made in
     Python for a run (:func:`new_workspace` makes the same in compiled code, for each thread of
     the parallel kernel; this one spares a compilation)."""
     beams = beam_angles.shape[0]
@@ -188,7 +182,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
 
 @njit(cache=True, inline="always")
 def new_workspace(beam_angles):
-    """A :class:`~swarmnav.core.records.CoawareWorkspace` for a sensor with these beam angles."""
+    """A :class:`~swarmnav.controllers.coaware.records.CoawareWorkspace` for a sensor with these beam angles."""
     beams = beam_angles.shape[0]
     return CoawareWorkspace(
         beam_angles,
@@ -221,7 +215,7 @@ def new_workspace(beam_angles):
 @compiled_only
 def formation_collision_coawareness(i, obs, params, memory, W, out):
     """Algorithm 1 for drone ``i``: returns (mode, following) and writes its velocity into
-    ``out.velocity``. ``W`` is the calling thread's :class:`~swarmnav.core.records.CoawareWorkspace`."""
+    ``out.velocity``. ``W`` is the calling thread's :class:`~swarmnav.controllers.coaware.records.CoawareWorkspace`."""
     config = obs.config
     # line 4, and the fail-safe of lines 14-17: follow the leader while it is seen
     s = situation(i, obs, params, memory)
@@ -289,7 +283,7 @@ def obstacle_probable(D_obstacle, s, params, memory):
 @borrowing_inline
 def situation(i, obs, params, memory):
     """Algorithm 1, line 4, for drone ``i``: ``E_formation`` and where the drone heads for, as a
-    :class:`~swarmnav.core.records.Situation`. Lines 14-17: without its leader in sight, the drone
+    :class:`~swarmnav.controllers.coaware.records.Situation`. Lines 14-17: without its leader in sight, the drone
     leads itself to its destination."""
     config = obs.config
     px = obs.position[i, 0]
@@ -560,7 +554,7 @@ def coaware_kernel(obs, params, memory, out):
 
 @borrowing
 def coaware_kernel_in(W, obs, params, memory, out):
-    """:func:`coaware_kernel` in the :class:`~swarmnav.core.records.CoawareWorkspace` ``W`` (made once
+    """:func:`coaware_kernel` in the :class:`~swarmnav.controllers.coaware.records.CoawareWorkspace` ``W`` (made once
     per run: making its arrays every step cost 5 % of `paper`'s run time). The compiled loop and
     the engine's timing of a decision call this one compiled function."""
     n = obs.position.shape[0]

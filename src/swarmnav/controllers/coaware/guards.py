@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from swarmnav.controllers.coaware.course import usable_returns
-from swarmnav.controllers.coaware.edges import free_way, turn_clearance, unmark_near
 from swarmnav.controllers.shared.common import heard_clearance, heard_motion
+from swarmnav.controllers.shared.edges import free_way, turn_clearance, unmark_near
 from swarmnav.core.geometry import borrowing_inline, norm, wrap_angle
 
 # guard_turn's fan of turns: every 15 degrees, to 165 either way

@@ -241,7 +241,7 @@ def track_movers(s, r, W, tracks, config, params):
     """Update drone ``s.i``'s ``tracks`` from this scan (``r``, ``W.valid``) and write ``W.scan``:
     a copy of ``r`` with the returns of moving tracks added (``W.valid`` marks them); see the
     module's docstring. ``s`` is the drone's :class:`~swarmnav.controllers.coaware.decision.Situation`,
-    ``W`` its :class:`~swarmnav.core.records.CoawareWorkspace`.
+    ``W`` its :class:`~swarmnav.controllers.coaware.records.CoawareWorkspace`.
 
     Returns:
         (beam, side): the beam of the most urgent mover's predicted return (-1: none) and the side
@@ -307,7 +307,7 @@ def keep_off_tracks(s, tracks, params, keepout, brake, lines, n):
     """The stopping-distance rule takes every return for standing still; a drone coming the
     other way closes faster than that. Write one half-plane into ``lines`` (from line ``n``) for
     every confirmed track of ``tracks``, for the drone of the
-    :class:`~swarmnav.core.records.Situation` ``s``: its speed of approach to the track, relative to
+    :class:`~swarmnav.controllers.coaware.records.Situation` ``s``: its speed of approach to the track, relative to
     the track's velocity, capped so that it could brake (at ``brake`` m/s²) to a stop
     ``keepout`` from it (``common.keep_off_line``), as a follower does toward its leader. Returns
     the number of lines (``keep_off_tracks`` off, or ``keepout`` 0: none added)."""

@@ -42,7 +42,7 @@ def cap_approach(i, rx, ry, other_vx, other_vy, gap, brake, out_velocity):
 @borrowing
 def keep_off_line(lines, n, rx, ry, other_vx, other_vy, gap, brake):
     """Write :func:`cap_approach`'s bound for a body at ``(rx, ry)`` moving at ``(other_vx,
-    other_vy)`` into ``lines`` (:class:`~swarmnav.core.records.OrcaLines`) as line ``n``: the velocities
+    other_vy)`` into ``lines`` (:class:`~swarmnav.controllers.shared.orca_core.OrcaLines`) as line ``n``: the velocities
     v with ``(v - other) . u <= sqrt(2 brake (d - gap))``, u the unit vector toward the body, as
     RVO2 writes a half-plane (a point on its edge and the edge's direction, the allowed side on
     its left). Returns the number of lines (``n`` when there is no bound: a body at the drone's

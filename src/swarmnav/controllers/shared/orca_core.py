@@ -19,11 +19,56 @@ the run with status ``error``, naming the drone and step.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from swarmnav.core.records import AgentNeighbours, ObstacleVertices, OrcaAgent, OrcaLines, OrcaParams
+
+class OrcaAgent(NamedTuple):
+    """One agent as ORCA sees itself (RVO2's Agent): its state and what it wants."""
+
+    position: np.ndarray  # (2,) float64, m
+    velocity: np.ndarray  # (2,) float64, m/s
+    pref_velocity: np.ndarray  # (2,) float64, m/s
+
+
+class OrcaParams(NamedTuple):
+    """RVO2's per-agent parameters (no defaults there; ours in OrcaControllerParams)."""
+
+    time_horizon: float  # s, tau: how far ahead other agents are avoided
+    time_horizon_obst: float  # s, tau_obst: how far ahead obstacles are avoided
+    radius: float  # m, the agent's own radius
+    max_speed: float  # m/s, the circle the new velocity lies in
+    time_step: float  # s, the cut-off of agents that already overlap
+
+
+class ObstacleVertices(NamedTuple):
+    """Obstacles as RVO2 keeps them: each vertex starts the edge to ``next`` (polygons
+    counter-clockwise; a 2-vertex obstacle is a segment, both ends convex)."""
+
+    point: np.ndarray  # (V, 2) float64, m
+    direction: np.ndarray  # (V, 2) float64: the unit vector toward the next vertex
+    convex: np.ndarray  # (V,) bool
+    next: np.ndarray  # (V,) int64
+    previous: np.ndarray  # (V,) int64
+
+
+class AgentNeighbours(NamedTuple):
+    """The other agents an agent takes into account, nearest first."""
+
+    position: np.ndarray  # (K, 2) float64, m
+    velocity: np.ndarray  # (K, 2) float64, m/s
+    radius: np.ndarray  # (K,) float64, m
+
+
+class OrcaLines(NamedTuple):
+    """The half-planes of one decision and linearProgram3's projected lines, L at most."""
+
+    point: np.ndarray  # (L, 2) float64, m/s
+    direction: np.ndarray  # (L, 2) float64, unit
+    projected_point: np.ndarray  # (L, 2) float64
+    projected_direction: np.ndarray  # (L, 2) float64
 
 RVO_EPSILON = 1e-5
 
@@ -137,7 +182,7 @@ def linear_program3(lines, n, n_obstacle_lines, begin_line, radius, result):
 
 @njit(cache=True, error_model="numpy")
 def new_lines(capacity):
-    """Room for ``capacity`` half-planes (:class:`~swarmnav.core.records.OrcaLines`), from Python or a
+    """Room for ``capacity`` half-planes (:class:`~swarmnav.controllers.shared.orca_core.OrcaLines`), from Python or a
     kernel."""
     return OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
                      np.zeros((capacity, 2)))  # fmt: skip

@@ -20,13 +20,29 @@ controller that follows a leader declares them.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from swarmnav.controllers.shared.common import approach_speed, cap_approach, unit
 from swarmnav.core.geometry import borrowing, borrowing_inline, norm, wrap_angle
-from swarmnav.core.records import Slot
+
+
+class Slot(NamedTuple):
+    """Where a follower's place in the queue is this step, and where it heads for
+    (controllers.slots); positions and velocities absolute."""
+
+    leader_x: float  # m, the leader
+    leader_y: float  # m
+    leader_vx: float  # m/s, the leader's velocity
+    leader_vy: float  # m/s
+    leader_speed: float  # m/s
+    leader_heading: float  # rad, the follower's smoothed estimate of it
+    slot_x: float  # m, the slot, spacing behind the leader along that heading
+    slot_y: float  # m
+    target_x: float  # m, where the follower heads for: the slot lead_time ahead, or a waypoint round the leader
+    target_y: float  # m
 
 
 @njit(cache=True)
@@ -90,7 +106,7 @@ def around_leader(position, leader, goal, keepout):
 
 @borrowing
 def track_slot(i, obs, estimate, params):
-    """Drone ``i``'s :class:`~swarmnav.core.records.Slot` while it sees its leader (``estimate``: the
+    """Drone ``i``'s :class:`~swarmnav.controllers.shared.slots.Slot` while it sees its leader (``estimate``: the
     drones' smoothed leader headings, (N,))."""
     config = obs.config
     px = obs.position[i, 0]

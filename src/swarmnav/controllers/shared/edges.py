@@ -4,18 +4,48 @@ narrow, and turn an obstacle into the cone of headings that would pass too close
 
 All functions work on one drone's returns ``r`` (inf = none) and beam angles ``beta``
 (relative to the heading, rightmost first), as numba kernels; the grouping ones on a
-:class:`~swarmnav.core.records.Scan` and :class:`~swarmnav.core.records.Groups`.
+:class:`~swarmnav.controllers.shared.edges.Scan` and :class:`~swarmnav.controllers.shared.edges.Groups`.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from swarmnav.core.geometry import borrowing, borrowing_inline, norm
-from swarmnav.core.records import Cones, Groups
+
+
+class Groups(NamedTuple):
+    """Obstacles read out of one scan, each a run of neighbouring beams (G of them at most)."""
+
+    first: np.ndarray  # (G,) int64: its rightmost beam
+    last: np.ndarray  # (G,) int64: its leftmost beam (angles grow counter-clockwise)
+    left_visible: np.ndarray  # (G,) bool: the sensor saw its left edge end
+    right_visible: np.ndarray  # (G,) bool: and its right edge
+
+
+class Cones(NamedTuple):
+    """Obstacles as cones of headings that would pass too close to them (G of them at most)."""
+
+    right: np.ndarray  # (G,) float64, rad: the heading that passes it on its right, relative to the drone's
+    left: np.ndarray  # (G,) float64, rad: and on its left
+    near: np.ndarray  # (G,) float64, m: its nearest return
+    first: np.ndarray  # (G,) int64: its rightmost beam
+    last: np.ndarray  # (G,) int64: its leftmost beam
+    left_visible: np.ndarray  # (G,) bool
+    right_visible: np.ndarray  # (G,) bool
+
+
+class Scan(NamedTuple):
+    """One drone's returns, as the edge kernels read them."""
+
+    r: np.ndarray  # (B,) float64, m: the returns used, inf elsewhere
+    beta: np.ndarray  # (B,) float64, rad: the beam angles, relative to the heading
+    points: np.ndarray  # (2, B) float64, m: each hit relative to the drone, heading along x
+    valid: np.ndarray  # (B,) bool: the returns used
 
 
 @borrowing
@@ -31,7 +61,7 @@ def detect_edges(scan, sensor_range, link, collinear_tolerance, groups):
     obstacle, is not visible.
 
     Args:
-        scan: the returns to use (:class:`~swarmnav.core.records.Scan`: ``valid`` False for masked ones).
+        scan: the returns to use (:class:`~swarmnav.controllers.shared.edges.Scan`: ``valid`` False for masked ones).
         groups: filled with each group's first and last beam and edge visibility (the left edge
             is the group's last beam, angles growing counter-clockwise).
 
@@ -313,13 +343,13 @@ def unmark_near(r, directions, heading, x, y, reach, valid):
 
 @njit(cache=True)
 def new_groups(size):
-    """Room for ``size`` obstacles read out of a scan (:class:`~swarmnav.core.records.Groups`)."""
+    """Room for ``size`` obstacles read out of a scan (:class:`~swarmnav.controllers.shared.edges.Groups`)."""
     return Groups(np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.bool_),
                   np.empty(size, np.bool_))  # fmt: skip
 
 
 @njit(cache=True)
 def new_cones(size):
-    """Room for ``size`` cones (:class:`~swarmnav.core.records.Cones`)."""
+    """Room for ``size`` cones (:class:`~swarmnav.controllers.shared.edges.Cones`)."""
     return Cones(np.empty(size), np.empty(size), np.empty(size), np.empty(size, np.int64), np.empty(size, np.int64),
                  np.empty(size, np.bool_), np.empty(size, np.bool_))  # fmt: skip
