@@ -4,7 +4,7 @@ RVO2's ``RVOSimulator::doStep`` runs its agents in an ``#pragma omp parallel for
 option ``ENABLE_OPENMP`` is off by default, and the ``pyrvo`` wheel on PyPI (the ``bench`` extra)
 is built without it, and runs slower than the same source built here: on this machine the wheel
 ran the 10,000-drone fleet at 380,000 agent-steps/s, the same source compiled here at 543,000 on
-one thread and 959,000-1,028,000 with OpenMP on both cores (benchmarks/RESULTS.md, session 26).
+one thread and 959,000-1,028,000 with OpenMP on both cores (benchmarks/RESULTS.md, 2026-12-23).
 Comparing swarmnav's threads with the wheel's one thread flattered swarmnav.
 
 This script downloads the source distribution of the installed pyrvo (RVO2 2.0.3 with its

@@ -103,14 +103,14 @@ def arrived_drones(result: swarmnav.Result) -> np.ndarray:
     return arrived
 
 
-CROWD_RADIUS = 20.0  # m: "the crowd" round a late drone, as session 19 counted squad 1844's
+CROWD_RADIUS = 20.0  # m: "the crowd" round a late drone, as 2026-12-22 counted squad 1844's
 
 
 def where_late(result: swarmnav.Result, ends: tuple[np.ndarray, np.ndarray], arrived: np.ndarray,
                drones: list[int]) -> str:  # fmt: skip
     """Where a squad's drones that did not arrive were at the last recorded step: how far from
     their destination, in which mode, and how many drones (how many of them arrived) stood within
-    CROWD_RADIUS of them: the parking lot of sessions 12-19 is a crowd of arrived drones at the
+    CROWD_RADIUS of them: the parking lot of 2026-12-21 to 2026-12-22 is a crowd of arrived drones at the
     destinations."""
     xy, modes = ends
     parts = []

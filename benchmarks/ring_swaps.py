@@ -13,7 +13,7 @@ the point opposite. Every other field is ``crossing``'s (500 m arena, 0.5 m dron
 12 m), ``duration`` is ``--duration``, and the run's seed is the world's. Each world is run once
 as it is (arm A) and, with ``--try``, once more with those overrides as well (arm B), so the two
 arms meet the same worlds. A world *fails* when a drone did not arrive or touched another; a drone
-not arrived that ends outside the arena *fled* (two drones flying off side by side, session 22).
+not arrived that ends outside the arena *fled* (two drones flying off side by side, 2026-12-22).
 A world takes 0.1-0.3 s once compiled.
 """
 

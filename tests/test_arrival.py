@@ -86,7 +86,7 @@ def test_a_squad_lands_all_at_once_and_stays_down():
 
 def test_a_squad_is_measured_until_it_arrives_whether_it_then_hovers_or_lands():
     # up to the first squad's arrival the two runs are the same; what it does after must not
-    # change its measures (a squad hovering in place counted as formation kept, session 14)
+    # change its measures (a squad hovering in place counted as formation kept, 2026-12-21)
     formed = 0
     for seed in (1, 2, 3):
         runs = {}

@@ -535,7 +535,7 @@ def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turn
     # small post at -89° (on the edge beam only) and a body ahead-right at -30°: the post runs
     # out of view, so the goal counts as blocked and the drone turns left, away from it. Turned
     # 4.5° left a step later the post has slipped out of view; stress worlds 1580 and 7839
-    # (session 12) turned back to the goal then, brought the post into view again, and
+    # (2026-12-21) turned back to the goal then, brought the post into view again, and
     # chattered one step each way for 550 s
     post = (100 + 12 * math.cos(math.radians(-89)), 100 + 12 * math.sin(math.radians(-89)), 0.6)
     body = (100 + 15 * math.cos(math.radians(-30)), 100 + 15 * math.sin(math.radians(-30)), 3.0)
@@ -563,7 +563,7 @@ def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turn
     assert -90.0 < first and second < -90.0  # not held: back toward the goal at once
 
 
-# stress world 14506's pocket (noise 0.3, session 15): a concave polygon and two circles round a
+# stress world 14506's pocket (noise 0.3, 2026-12-21): a concave polygon and two circles round a
 # self-leading drone whose destination lies behind it, to the east
 POCKET = dict(
     circles=[(254.47, 277.09, 4.34), (298.94, 246.01, 14.29)],

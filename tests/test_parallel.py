@@ -16,7 +16,8 @@ from swarmnav.core import engine
 from swarmnav.core.collisions import SLOTS, contacts
 from swarmnav.core.drones import move
 from swarmnav.core.events import new_event_buffer
-from swarmnav.core.geometry import bin_points, drone_split
+from swarmnav.core.geometry import bin_points
+from swarmnav.core.jit import drone_split
 from swarmnav.core.records import Commands, Parallel, Scene, Serial, copy_memory
 from swarmnav.sensors.range import new_sensed, new_sensor_scratch, sense_all
 

@@ -309,9 +309,9 @@ def test_stress_applies_overrides_to_every_world_and_writes_a_row_per_world(tmp_
 
 
 WORLDS = Path(__file__).parent / "worlds"
-# coaware's defaults before session 25, which the worlds below were found with: some of their
+# coaware's defaults before 2026-12-22, which the worlds below were found with: some of their
 # failures are gone with today's defaults, so the rule each test is about is shown against these
-BEFORE_SESSION_25 = [
+DEFAULTS_BEFORE_DEC_22 = [
     "controller.params.aware_dwell=5",
     "controller.params.heard_turn_side=false",
     "controller.params.leave_alongside=false",
@@ -329,25 +329,25 @@ def test_replayed_stress_world_no_longer_deadlocks():
 
 
 def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
-    # stress-44571 (clean, seeds 40,000 on, session 18): follower 4 of 7 in a pocket between two
+    # stress-44571 (clean, seeds 40,000 on, 2026-12-21): follower 4 of 7 in a pocket between two
     # polygons, stopped, its destination east. Turning left toward a course back west, it chose
     # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
     # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
     # three behind it waited. turn_one_way keeps a turn on the spot going the way it began;
-    # without it, with the defaults before session 25, the drone still turns back and forth here
+    # without it, with the defaults before 2026-12-22, the drone still turns back and forth here
     # (today's defaults alone no longer bring it there; the world stays as a regression test)
     world = WORLDS / "stress-44571.yaml"
-    for overrides in ([], BEFORE_SESSION_25):
+    for overrides in ([], DEFAULTS_BEFORE_DEC_22):
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
         assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
         assert m["longest_stall_s"] < 10.0
-    off = ["controller.params.turn_one_way=false", *BEFORE_SESSION_25]
+    off = ["controller.params.turn_one_way=false", *DEFAULTS_BEFORE_DEC_22]
     off = swarmnav.simulate(swarmnav.load_scenario(world, off)).metrics
     assert off["arrived"] < 7 and off["longest_stall_s"] > 500.0
 
 
 def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_asked():
-    # stress-68374 (noise 0.3, session 21): follower 7, 2.7 m from a circle of 16 m radius on its
+    # stress-68374 (noise 0.3, 2026-12-22): follower 7, 2.7 m from a circle of 16 m radius on its
     # right at 8 m/s, saw its leader 13.5 m ahead as a mover whose cone joined the circle's; the
     # mover's side, right, sent it back round through the circle's side while it braked, to
     # 0.62 m of it. With mover_side_in_view the joined cone runs out of view on that side, so the
@@ -361,14 +361,14 @@ def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_a
 
 
 def test_two_drones_held_side_by_side_turn_away_from_each_other():
-    # ring-swap-12 (session 22): twelve drones swap across a ring. Two pairs end up side by side,
+    # ring-swap-12 (2026-12-22): twelve drones swap across a ring. Two pairs end up side by side,
     # each drone's destination behind it on the other's side: each one's avoidance course turns
     # toward the other, the keep-off holds it straight on, and the pair flies off together for
-    # the rest of the run. With leave_alongside (on since session 25) each turns away from the
+    # the rest of the run. With leave_alongside (on since 2026-12-22) each turns away from the
     # other and both arrive; heard_turn_side alone, on today, also keeps these pairs from forming
     world = WORLDS / "ring-swap-12.yaml"
-    off = swarmnav.simulate(swarmnav.load_scenario(world, BEFORE_SESSION_25)).metrics
-    alongside = [*BEFORE_SESSION_25, "controller.params.leave_alongside=true"]
+    off = swarmnav.simulate(swarmnav.load_scenario(world, DEFAULTS_BEFORE_DEC_22)).metrics
+    alongside = [*DEFAULTS_BEFORE_DEC_22, "controller.params.leave_alongside=true"]
     on = swarmnav.simulate(swarmnav.load_scenario(world, alongside)).metrics
     assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["all_arrived"]
     for m in (off, on):
@@ -378,12 +378,12 @@ def test_two_drones_held_side_by_side_turn_away_from_each_other():
 
 
 def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
-    # ring-swap-20 (session 22): when the ring reaches the centre, drones 14 and 15, 3.7 m apart
+    # ring-swap-20 (2026-12-22): when the ring reaches the centre, drones 14 and 15, 3.7 m apart
     # at 4-5 m/s, are sent back within a step of each other (18.65 and 18.70 s), 14 turning right
     # and 15 left, each toward the other. Flying every heard drone straight on (the default),
     # neither's heard-turn guard sees the other's sweep, and they meet. With predict_heard_turns
     # the guard flies each heard drone on as its last two messages show, turning, and the drone
-    # brakes straight on first. heard_turn_side (on since session 25) removes this contact too, by
+    # brakes straight on first. heard_turn_side (on since 2026-12-22) removes this contact too, by
     # turning one of them the other way round, so it is off here
     world = WORLDS / "ring-swap-20.yaml"
     side_off = "controller.params.heard_turn_side=false"
@@ -397,14 +397,14 @@ def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
 
 
 def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
-    # stress-14660 (noise 0.3, session 23), with predict_heard_turns: follower 5, at 8.4 m/s and
+    # stress-14660 (noise 0.3, 2026-12-22), with predict_heard_turns: follower 5, at 8.4 m/s and
     # 2.3 m beside a polygon, is sent back the short way, through the polygon's side (a path
     # 0.34 m clear). No turn of turn_guard's fan is clear by f_s + d_u/2, so the command stands
     # and the drone meets the polygon. With turn_guard_fallback it takes the fan's widest path
     # (30 degrees the other way, 2.03 m clear) and passes. With aware_dwell 15 s (the default since
-    # session 25) the drone does not come to that corner, so the defaults before it are set
+    # 2026-12-22) the drone does not come to that corner, so the defaults before it are set
     world = WORLDS / "stress-14660-noise.yaml"
-    predict = ["controller.params.predict_heard_turns=true", *BEFORE_SESSION_25]
+    predict = ["controller.params.predict_heard_turns=true", *DEFAULTS_BEFORE_DEC_22]
     stands = swarmnav.simulate(swarmnav.load_scenario(world, predict)).metrics
     widest = swarmnav.simulate(swarmnav.load_scenario(world, [*predict, "controller.params.turn_guard_fallback=true"]))
     assert stands["obstacle_collisions"] >= 1

@@ -91,7 +91,7 @@ class CompiledController(Controller):
     ``(N, memory_width)`` array) or their own :meth:`new_memory` (a record of ``(N, ...)``
     arrays). They may set ``parallel_kernel(chunks, obs, params, memory, out)`` too: the same
     decisions with the drones split into ``chunks`` chunks on numba's threads, bit for bit; the
-    engine uses it for swarms that :func:`~swarmnav.core.geometry.drone_split` splits. And they may
+    engine uses it for swarms that :func:`~swarmnav.core.jit.drone_split` splits. And they may
     set ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, obs, params, memory, out)``:
     the kernel working in scratch arrays the engine makes once per run instead of once per call.
     """

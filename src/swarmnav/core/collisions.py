@@ -17,8 +17,9 @@ from numba.extending import overload
 
 from swarmnav.codes import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
 from swarmnav.core.events import raise_event
-from swarmnav.core.geometry import Parallel, borrowing, cell_of, compiled_only, inlined_copy, signed_distance
-from swarmnav.core.records import ContactMemory, Obstacles, Scene
+from swarmnav.core.geometry import cell_of, signed_distance
+from swarmnav.core.jit import borrowing, compiled_only, inlined_copy
+from swarmnav.core.records import ContactMemory, Obstacles, Parallel, Scene
 
 SLOTS = 4
 
@@ -196,7 +197,7 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
 
 
 # the same, inlined into the one-thread check_contacts (as one loop it was 3 % faster on `paper`);
-# the threads call it as a function (geometry.inlined_copy says why)
+# the threads call it as a function (jit.inlined_copy says why)
 _drone_contacts_inline = inlined_copy(drone_contacts)
 
 

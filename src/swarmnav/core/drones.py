@@ -19,8 +19,9 @@ from numba import njit, prange
 from numba.extending import overload
 
 from swarmnav.codes import ACTIVE, LANDED, LOST, STUCK
-from swarmnav.core.geometry import Parallel, borrowing, borrowing_inline, compiled_only, inlined_copy, wrap_angle
-from swarmnav.core.records import DroneParams, SwarmState
+from swarmnav.core.geometry import wrap_angle
+from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
+from swarmnav.core.records import DroneParams, Parallel, SwarmState
 
 
 @njit(cache=True)

@@ -23,8 +23,8 @@ from swarmnav.core.collisions import SLOTS, new_contact_memory
 from swarmnav.core.drones import new_swarm_state
 from swarmnav.core.events import EventLog, new_event_buffer
 from swarmnav.core.faults import fault_table
-from swarmnav.core.geometry import drone_split
 from swarmnav.core.interrupt import stoppable
+from swarmnav.core.jit import drone_split
 from swarmnav.core.jitcache import jit_enabled, note_compiled
 from swarmnav.core.recording import Recorder
 from swarmnav.core.records import (

@@ -27,7 +27,7 @@ from swarmnav.codes import (
 )
 from swarmnav.core.drones import stop_for_good
 from swarmnav.core.events import raise_event
-from swarmnav.core.geometry import compiled_only
+from swarmnav.core.jit import compiled_only
 from swarmnav.core.records import FaultTable
 from swarmnav.scenarios.model import Scenario
 

@@ -67,7 +67,7 @@ def stamp_path(controller: str, drones: int) -> Path:
     """The stamp that says the compiled code of ``controller`` for a swarm of ``drones`` (which
     decides between the one-thread and the all-threads loops) is in numba's cache."""
     from swarmnav.controllers.registry import BUILTINS, controller_class
-    from swarmnav.core.geometry import drone_split
+    from swarmnav.core.jit import drone_split
     from swarmnav.core.records import Parallel
 
     kind = "parallel" if isinstance(drone_split(drones), Parallel) else "serial"

@@ -42,7 +42,7 @@ import numpy as np
 if TYPE_CHECKING:
     from swarmnav.scenarios.model import DroneSpec, Scenario
 
-# --- how the per-drone loops run (geometry.drone_split) ---------------------------------------
+# --- how the per-drone loops run (jit.drone_split) ---------------------------------------
 
 
 class Serial(NamedTuple):

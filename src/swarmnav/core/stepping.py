@@ -39,16 +39,9 @@ from swarmnav.core.collisions import SLOTS, contacts
 from swarmnav.core.drones import move, stop_for_good
 from swarmnav.core.events import raise_event
 from swarmnav.core.faults import apply_faults, queue_links
-from swarmnav.core.geometry import (
-    Parallel,
-    bin_points,
-    borrowing,
-    borrowing_inline,
-    callable_copy,
-    compiled_only,
-    uncached_copy,
-)
-from swarmnav.core.records import Observations, Scene, Scratch, StepScratch
+from swarmnav.core.geometry import bin_points
+from swarmnav.core.jit import borrowing, borrowing_inline, callable_copy, compiled_only, uncached_copy
+from swarmnav.core.records import Observations, Parallel, Scene, Scratch, StepScratch
 from swarmnav.metrics.fold import accumulate, note_fault
 from swarmnav.sensors.neighbours import sense_neighbours
 from swarmnav.sensors.range import new_sensor_scratch, sense_all

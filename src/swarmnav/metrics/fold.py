@@ -45,7 +45,7 @@ import math
 import numpy as np
 from numba import njit
 
-from swarmnav.core.geometry import borrowing
+from swarmnav.core.jit import borrowing
 from swarmnav.core.records import Accumulators
 
 # columns of the per-drone accumulator

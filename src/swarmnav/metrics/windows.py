@@ -16,7 +16,6 @@ formed have no window; the reports leave them out of the window's means and say 
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 
@@ -122,7 +121,3 @@ def _energy(speed, inside, dt, drone):
         energy += propulsion_power(v1, drone) * dt + max(0.0, 0.5 * drone.mass * (v1 * v1 - v0 * v0))
         distance += v1 * dt
     return energy, distance
-
-
-def nan_to_none(value: float) -> float | None:
-    return None if value is None or not math.isfinite(value) else float(value)

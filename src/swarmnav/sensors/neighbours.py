@@ -22,7 +22,8 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.core.geometry import borrowing, borrowing_inline, cell_of, compiled_only, inlined_copy
+from swarmnav.core.geometry import cell_of
+from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
 from swarmnav.core.records import Hearing, NeighbourChannel, NeighbourParams, Parallel
 from swarmnav.sensors.range import hash_uniform
 
@@ -44,13 +45,6 @@ def new_channel(drones: int, params: NeighbourParams) -> NeighbourChannel:
     shape = (rows, drones)
     return NeighbourChannel(np.zeros((*shape, 2)), np.zeros((*shape, 2)), np.zeros(shape, np.bool_),
                             np.zeros(max(1, params.max_neighbours)))  # fmt: skip
-
-
-def new_neighbour_arrays(drones: int, params: NeighbourParams):
-    """Sensed's four neighbour arrays, empty."""
-    k = params.max_neighbours
-    return (np.zeros(drones, np.int64), np.zeros((drones, k), np.int64), np.zeros((drones, k, 2)),
-            np.zeros((drones, k, 2)))  # fmt: skip
 
 
 @borrowing_inline

@@ -23,20 +23,16 @@ from numba.extending import overload
 
 from swarmnav.core.geometry import (
     POLYGON,
-    Parallel,
     beam_directions,
-    borrowing,
-    borrowing_inline,
     cell_span,
-    compiled_only,
-    inlined_copy,
     inside_polygon,
     norm,
     point_segment_distance,
     ray_circle,
     ray_segment,
 )
-from swarmnav.core.records import Obstacles, Pose, Scene, Sensed, SensorParams, SensorScratch
+from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
+from swarmnav.core.records import Obstacles, Parallel, Pose, Scene, Sensed, SensorParams, SensorScratch
 
 _MASK32 = 0xFFFFFFFF
 
@@ -295,7 +291,7 @@ def sense_all(split, scratch, step, scene, swarm, active, sensor, sensed):
 
     Args:
         split: :class:`~swarmnav.core.records.Serial` or :class:`~swarmnav.core.records.Parallel`
-            (from :func:`~swarmnav.core.geometry.drone_split`); the results do not depend on it.
+            (from :func:`~swarmnav.core.jit.drone_split`); the results do not depend on it.
         scratch: from :func:`new_sensor_scratch`, for the serial split (each thread of the
             parallel one makes its own).
         step: the step, which keys the noise.

@@ -15,7 +15,8 @@ import numpy as np
 from swarmnav.controllers.coaware.records import Course
 from swarmnav.controllers.coaware.tracking import LEFT, RIGHT
 from swarmnav.controllers.shared.edges import Scan, detect_edges, hit_points, merge_close_obstacles, pass_headings
-from swarmnav.core.geometry import borrowing, borrowing_inline, norm, wrap_angle
+from swarmnav.core.geometry import norm, wrap_angle
+from swarmnav.core.jit import borrowing, borrowing_inline
 
 # at most this many obstacles in a scan (groups of returns, clusters, cones)
 MAX_GROUPS = 64

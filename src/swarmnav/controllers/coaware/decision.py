@@ -126,15 +126,8 @@ from swarmnav.controllers.shared.edges import (
 )
 from swarmnav.controllers.shared.orca_core import new_lines
 from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, slot_behind, track_slot
-from swarmnav.core.geometry import (
-    beam_directions,
-    borrowing,
-    borrowing_inline,
-    compiled_only,
-    inlined_copy,
-    norm,
-    wrap_angle,
-)
+from swarmnav.core.geometry import beam_directions, norm, wrap_angle
+from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
 from swarmnav.core.records import Observations
 from swarmnav.scenarios.model import MAX_NEIGHBOURS
 

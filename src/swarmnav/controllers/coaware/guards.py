@@ -17,7 +17,8 @@ import numpy as np
 from swarmnav.controllers.coaware.course import usable_returns
 from swarmnav.controllers.shared.common import heard_clearance, heard_motion
 from swarmnav.controllers.shared.edges import free_way, turn_clearance, unmark_near
-from swarmnav.core.geometry import borrowing_inline, norm, wrap_angle
+from swarmnav.core.geometry import norm, wrap_angle
+from swarmnav.core.jit import borrowing_inline
 
 # guard_turn's fan of turns: every 15 degrees, to 165 either way
 GUARD_STEP = math.radians(15.0)

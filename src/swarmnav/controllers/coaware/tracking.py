@@ -49,7 +49,8 @@ import math
 import numpy as np
 
 from swarmnav.controllers.shared.common import keep_off_line
-from swarmnav.core.geometry import borrowing, borrowing_inline, compiled_only, norm, wrap_angle
+from swarmnav.core.geometry import norm, wrap_angle
+from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only
 from swarmnav.core.records import Pose
 
 TRACKS = 4

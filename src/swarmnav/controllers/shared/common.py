@@ -8,7 +8,8 @@ from numba import njit
 
 from swarmnav.controllers.shared.orca_core import linear_program2, linear_program3
 from swarmnav.core.drones import turn_and_speed
-from swarmnav.core.geometry import borrowing, norm
+from swarmnav.core.geometry import norm
+from swarmnav.core.jit import borrowing
 
 
 @njit(cache=True)

@@ -15,7 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from swarmnav.core.geometry import borrowing, borrowing_inline, norm
+from swarmnav.core.geometry import norm
+from swarmnav.core.jit import borrowing, borrowing_inline
 
 
 class Groups(NamedTuple):

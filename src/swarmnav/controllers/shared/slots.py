@@ -26,7 +26,8 @@ import numpy as np
 from numba import njit
 
 from swarmnav.controllers.shared.common import approach_speed, cap_approach, unit
-from swarmnav.core.geometry import borrowing, borrowing_inline, norm, wrap_angle
+from swarmnav.core.geometry import norm, wrap_angle
+from swarmnav.core.jit import borrowing, borrowing_inline
 
 
 class Slot(NamedTuple):
