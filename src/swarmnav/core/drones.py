@@ -166,7 +166,7 @@ def initial_headings(spawn: np.ndarray, destination: np.ndarray) -> np.ndarray:
     ``math.atan2`` (the C library's), not ``np.arctan2``: numpy computes the latter with SVML on
     CPUs with AVX-512 and with libm elsewhere, which differ in the last bit, so the same scenario and
     seed flew differently on two machines of the same kind (the golden digests moved between an
-    AVX-512 host and an AVX2 one, session 22)."""
+    AVX-512 host and an AVX2 one)."""
     d = destination - spawn
     return np.array([math.atan2(dy, dx) for dx, dy in d.tolist()], dtype=np.float64)
 

@@ -4,7 +4,7 @@ compiled run, and those decisions made again from the capture.
 A drone's decision depends only on its own observations and memory (decentralized by
 construction), so the captured rows are enough to make it again, in compiled code or in Python
 (``NUMBA_DISABLE_JIT=1``), where each rule of a controller can be wrapped and printed. This is how
-the deadlocks and contacts of the 10,000-drone fleets were found (sessions 11 to 13): a run of
+the deadlocks and contacts of the 10,000-drone fleets were found: a run of
 minutes is captured once around the moment that matters, then each decision is replayed in
 seconds. docs/architecture.md shows the method.
 

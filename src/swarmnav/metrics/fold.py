@@ -35,7 +35,7 @@ Definitions (where the definition leaves room, the choice is written here):
   the whole swarm's) ends at that drone's arrival: the run ends with the last squad's, and a
   squad that arrived early hovers in formation for the rest of it, which counted as formation
   kept (the 1,000-drone fleet's mean kept fraction over squads fell from 0.42-0.44 to 0.35-0.40
-  when it no longer did, session 14).
+  when it no longer did).
 """
 
 from __future__ import annotations

@@ -212,7 +212,7 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     stays beyond that edge. A drone turning away from it brings the obstacle out of view at the
     edge within a step (4.5° at 90°/s); taken as free then, the goal turned the drone back, the
     obstacle came into view again, and the drone turned one step each way for 550 s (stress
-    worlds 1580 and 7839, session 12). The hold ends when the goal comes into view or nothing is
+    worlds 1580 and 7839). The hold ends when the goal comes into view or nothing is
     in view. A goal that goes from beyond one edge to beyond the other without coming into view
     has gone round behind the drone: it stays held, the same way round (a drone in a pocket whose
     goal lay behind it turned three steps each way for 560 s, stress world 14506). It does not

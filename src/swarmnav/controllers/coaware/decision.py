@@ -357,7 +357,7 @@ def keep_off(s, obs, params, memory, W, out_velocity):
 
     The caps go one after another unless ``keep_off_jointly``: then they are one linear program
     (``common.obey_together``), since one after another the last cap can turn a drone in a crowd
-    straight at a drone it capped first (the 10,000-drone fleet, session 11). Jointly, a drone
+    straight at a drone it capped first (the 10,000-drone fleet). Jointly, a drone
     nearly still whose every way forward the caps close (two drones closer together than twice
     their keep-out on either side of its way) gets the program again with each keep-out cut to
     ``squeeze_keepout``: else it stays there for good."""
@@ -467,8 +467,7 @@ def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
 
 
 # Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
-# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
-# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+# cost coaware 4-7 % of its speed; inlined, the cost is within 2 % and the cold compile no longer.
 @borrowing_inline
 def collision_aware_formation(s, W, config, params, memory, out_velocity):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
@@ -505,8 +504,7 @@ def determine_new_formation(D_obstacle, side, config, params):
 
 
 # Inlined into Algorithm 1 (its only caller): a call here, with the records passed field by field,
-# cost coaware 4-7 % of its speed against the flat code before the records (benchmarks/RESULTS.md,
-# session 9); inlined, the A/B is within 2 % and the cold compile no longer.
+# cost coaware 4-7 % of its speed; inlined, the cost is within 2 % and the cold compile no longer.
 @borrowing_inline
 def collision_avoidance(s, W, config, params, memory, out_velocity):
     """Algorithm 4: the obstacle is critically close. Take the course of :func:`choose_course`

@@ -53,10 +53,10 @@ def turn_one_way(s, params, memory, out_velocity):
     """A command more than 90° off the heading makes the drone stop and turn on the spot (a drone
     flies only the part of its command along its heading, drones.py). Such a turn goes on the way
     the last one went: a drone whose course flipped between the two sides of it at every step
-    turned back and forth by one step and stood still for 570 s (a stress world, issue 19). A
+    turned back and forth by one step and stood still for 570 s (a stress world). A
     command within 90° of the heading, or a speed above ``min_speed``, ends the turn: two drones
     side by side that each kept to the way they began a turn at 7 m/s turned into each other.
-    On by default since stress world 44571 (session 18): a follower stopped in a pocket between
+    On by default for stress world 44571: a follower stopped in a pocket between
     two polygons, turning left toward a course back west, chose one round the southern polygon
     once it faced 67-76°, and turning right toward that, chose west again once it faced 22-31°,
     for 550 s. Off without ``turn_one_way``."""
@@ -88,11 +88,11 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
     one, and braking straight on keeps the drone farther from them and clear of every return, it
     brakes straight on first: the slower it flies, the tighter the turn. Before that, with
-    ``heard_turn_side`` (on since session 25), a turn of more than 90° whose sweep passes the
+    ``heard_turn_side`` (on by default), a turn of more than 90° whose sweep passes the
     nearest heard drone's bearing goes the other way round when that way's path keeps
     ``track_keepout`` from every heard drone and is clear of every return: two drones sent back
     at the same step each turned the short way, toward the other, and met (the 10,000-drone
-    fleet, session 16); each drone's guard saw the other flying straight on, so neither waited.
+    fleet); each drone's guard saw the other flying straight on, so neither waited.
     It runs before :func:`guard_turn`, which counts no return on a heard drone, so a turn that
     guard_turn puts in place of the one checked is flown unchecked against the heard drones;
     with the opt-in ``heard_guard_after_turn_guard`` it runs after it and checks that turn. Off
@@ -133,12 +133,12 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
 
 @borrowing_inline
 def leave_alongside(s, obs, params, wanted_turn, out_velocity):
-    """``leave_alongside`` (on since session 25): a drone held straight on beside another turns away from it.
+    """``leave_alongside`` (on by default): a drone held straight on beside another turns away from it.
 
     Two drones side by side, each flying away from a destination behind it on the other's side,
     lock: each one's avoidance course turns toward the other (its destination's side), the
-    keep-off from the other holds it straight on, and they fly off together for good (ring swaps,
-    session 22: such pairs in 8 of 400 worlds, about 2 km outside the arena at 300 s). So when the
+    keep-off from the other holds it straight on, and they fly off together for good (ring swaps:
+    such pairs in 8 of 400 worlds, about 2 km outside the arena at 300 s). So when the
     keep-off cut more than half of a turn of ``wanted_turn`` rad (7.5° at least) toward the nearest
     heard drone, that drone is within R_c and keeps pace (relative speed below ``mate_speed``), the
     drone flies faster than ``min_speed`` and its destination is more than 90° off its heading, it

@@ -128,11 +128,10 @@ class CoawareParams(ControllerParams):
     aware_dwell: float = Field(
         15.0,
         ge=0,
-        description="Algorithm 1: a drone stays in collision-aware formation this long after it last sensed a "
-        "return, so that a far obstacle flickering at the sensor's range does not switch its mode every step "
-        "(entering is immediate; 0: it leaves the step nothing is sensed, the paper). 15 s (120 m at paper's 8 m/s, "
-        "three sensor ranges) flies paper's field as one field: 0.098 switches per drone-second on seeds 0-9 "
-        "against 0.135 with 5 s, the default before session 25 (benchmarks/RESULTS.md), s",
+        description="Algorithm 1: a drone stays in collision-aware formation this long after it last sensed a return, "
+        "so that an obstacle flickering at the sensor's range does not switch its mode every step (entering is "
+        "immediate; 0: the paper). 15 s is three sensor ranges at paper's 8 m/s: 0.098 switches per drone-second on "
+        "paper's seeds 0-9, against 0.135 at 5 s, s",
     )
     avoid_dwell: float = Field(
         0.5,
@@ -184,14 +183,9 @@ class CoawareParams(ControllerParams):
     turn_guard_fallback: bool = Field(
         False,
         description="opt-in: when turn_guard finds no turn of its fan clear and the drone cannot stop within f_s + "
-        "d_u/2, the command takes the turn whose path keeps the most clearance from the returns, if that is more "
-        "than the command's own; false (default): the command stands. Stress world 14,660 with noise 0.3 and "
-        "predict_heard_turns (session 23): a drone at 8.4 m/s, 2.3 m beside a polygon, was sent back the short "
-        "way, through the polygon's side (a path 0.34 m clear), where a turn of 30 degrees the other way kept 2.03 "
-        "m, and met it. Without the stopping condition it sent drones turning on the spot near obstacles straight "
-        "on (stress world 13,823: 2 mm from one). With leave_alongside and predict_heard_turns: one failure (world "
-        "14,506) in 20,000 noisy stress worlds, but 9 drones not arrived on the 10,000-drone fleet's seeds 1-3 (the "
-        "two alone: 2), so it is off",
+        "d_u/2, the command takes the turn that keeps the most clearance from the returns, if that is more than its "
+        "own (off: the command stands). Off: with it, 9 drones did not arrive on the 10,000-drone fleet's seeds 1-3, "
+        "against 2 without",
     )
     heard_turn_guard: bool = Field(
         True,
@@ -201,52 +195,30 @@ class CoawareParams(ControllerParams):
     )
     heard_turn_side: bool = Field(
         True,
-        description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest "
-        "drone heard (within the heard_turn_guard's look ahead) goes the other way round, if that way's path stays "
-        "track_keepout clear of every heard drone and clear of every return: two drones sent back at once then each "
-        "turn away from the other. Only with heard_turn_guard. Measured (benchmarks/RESULTS.md, session 17): the "
-        "10,000-drone fleet's drone contacts on seeds 1 and 3 are gone with it, most likely a reshuffle (it changes "
-        "no decision of the contact captured), and on a stress world a drone that went the long way round stood "
-        "facing back for 583 s, so it is off. Session 20, on today's code: the default's contacts on seeds 5 and 7 are "
-        "this crossing, both seeds are 0 / 0 with it, and stress seeds 0-9,999 (that world among them) are clean "
-        "with it. Session 22: stress seeds 10,000-19,999 clean and with noise 0.3 are clean with it too, but the "
-        "built-in crossing scenario is not: 14 of its 16 drones arrive (16 without it), two of them flying off side "
-        "by side 3 m apart, each one's avoidance course turned toward the other and held straight on by the "
-        "keep-off, for the last 165 s of the run; so it stayed off. On since session 25, with leave_alongside (which "
-        "unlocks that pair: crossing 16 of 16) and aware_dwell 15 s: the rule written before their runs held",
+        description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest drone "
+        "heard goes the other way round, if that way's path stays track_keepout clear of every heard drone and of "
+        "every return: two drones sent back at once then each turn away from the other, the contact the 10,000-drone "
+        "fleet met about once a seed. Only with heard_turn_guard",
     )
     leave_alongside: bool = Field(
         True,
-        description="in avoidance and collision-aware formation, when the keep-off cut more than half of a "
-        "turn toward the nearest heard drone, that drone is within R_c and keeps pace (relative speed below "
-        "mate_speed), the drone flies faster than min_speed and its destination is more than 90 degrees off its "
-        "heading, it turns the other way round, away from that drone. Two drones side by side, each with its "
-        "destination behind it on the other's side, otherwise fly off together for good: each one's course turns "
-        "toward the other and the keep-off holds it straight on (ring swaps: 8 of 400 worlds lose such a pair without "
-        "it, none with it). Off: on the 10,000-drone fleet's seeds 1-3 it has 2 drone contacts where the default has "
-        "none, though every drone arrives (benchmarks/RESULTS.md, session 22). Session 23: with predict_heard_turns "
-        "as well, ring swaps have no failure in 600 worlds and those fleet seeds no contact, but 2 of 10,000 noisy "
-        "stress worlds fail with predict_heard_turns, so both stay off. On since session 25, with heard_turn_side and "
-        "aware_dwell 15 s: the rule written before their runs held",
+        description="in avoidance and collision-aware formation, when the keep-off cut more than half of a turn toward "
+        "the nearest heard drone, that drone keeps pace within R_c, the drone flies faster than min_speed and its "
+        "destination is more than 90 degrees off its heading, it turns away from that drone. Two drones side by side, "
+        "each with its destination behind it on the other's side, otherwise fly off together for good: 8 of 400 "
+        "ring-swap worlds lose such a pair without it, none with it",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
-        description="opt-in: heard_turn_guard checks the turn that turn_guard leaves, the one flown; false "
-        "(default): the command before turn_guard, so that a turn turn_guard puts in its place is flown unchecked "
-        "against the drones heard (turn_guard counts no return on a heard drone). Measured (benchmarks/RESULTS.md, "
-        "session 19): on the 10,000-drone fleet's seeds 1-4 no drone contact with it against the default's one, but "
-        "10 drones not arrived against 8, so it is off. Over seeds 1-7 (session 20): 2 contacts against 3, and 25 "
-        "drones not arrived against 9",
+        description="opt-in: heard_turn_guard checks the turn that turn_guard leaves, the one flown (off: the command "
+        "before turn_guard, so that a turn turn_guard puts in its place is flown unchecked against the drones heard). "
+        "Off: on the 10,000-drone fleet's seeds 1-7 it left 25 drones short of their destination, against 9",
     )
     predict_heard_turns: bool = Field(
         False,
         description="opt-in: heard_turn_guard predicts each heard drone turning and accelerating on as its last two "
-        "messages show (at most max_turn_rate and max_accel); false (default): every heard drone flies straight on "
-        "at its velocity. Measured on the 10,000-drone fleet (benchmarks/RESULTS.md, session 16): more drones "
-        "arrive, but 2 drone contacts on seeds 1-4 against the default's 1, so it is off. Session 23: it removes the "
-        "contacts of ring swaps' centre crowd (tests/worlds/ring-swap-20.yaml: two drones sent back within a step of "
-        "each other, each toward the other); with leave_alongside, no fleet contact on seeds 1-3, but stress worlds "
-        "14,506 and 14,660 with noise 0.3 fail with it (an obstacle contact 1.09 m deep), so it stays off",
+        "messages show (at most max_turn_rate and max_accel); off: every heard drone flies straight on at its "
+        "velocity. Off: noisy stress worlds 14,506 and 14,660 meet an obstacle with it (1.09 m deep)",
     )
     keep_off_jointly: bool = Field(
         True,
@@ -339,13 +311,10 @@ class CoawareParams(ControllerParams):
     )
     mover_side_in_view: bool = Field(
         False,
-        description="opt-in: the side that widens a moving drone's miss is not taken when the cone in the way runs "
-        "out of the view on that side (the mover's cone joined an obstacle's that reaches the view's edge): the "
-        "cone is then passed by the obstacle's rules. Without it, a follower 2.7 m from a 16 m circle on its right "
-        "took its leader's side, right, and turned back through the circle's side at 8 m/s, to 0.6 m of it "
-        "(stress world 68374, noise 0.3; benchmarks/RESULTS.md, session 21). Session 22: four blocks of 10,000 stress "
-        "worlds are clean with it, and on seeds 60,000-69,999 with noise 0.3 the least clearance goes from 0.62 m to "
-        "1.65 m; off until a fleet has been run with it",
+        description="opt-in: the side that widens a moving drone's miss is not taken when the cone in the way runs out "
+        "of the view on that side (the mover's cone joined an obstacle's that reaches the view's edge); the cone is "
+        "then passed by the obstacle's rules. On noisy stress seeds 60,000-69,999 it raises the least clearance from "
+        "0.62 m to 1.65 m; off until a fleet has been flown with it",
     )
     mover_size: float = Field(
         1.5, gt=0, description="only a return no wider than this (m) is tracked as a possible moving drone"

@@ -186,7 +186,7 @@ def heard_clearance(i, obs, turn, command, steps, paths):
         t = step * dt
         for k in range(n):
             if paths[k, RATE] == 0.0 and paths[k, ACCEL] == 0.0:
-                # straight on, as it is written since session 11 (bit for bit)
+                # straight on: the plain product, as the golden digests were recorded with (bit for bit)
                 ox = obs.neighbour_position[i, k, 0] + (vx + obs.neighbour_velocity[i, k, 0]) * t - x
                 oy = obs.neighbour_position[i, k, 1] + (vy + obs.neighbour_velocity[i, k, 1]) * t - y
             else:
