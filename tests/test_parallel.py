@@ -99,7 +99,7 @@ def test_sensing_scratch_can_be_kept_from_step_to_step(fleet_state):
 
 def test_decisions_do_not_depend_on_the_split(fleet_state):
     system, state, control = fleet_state
-    obs = engine.observations(15.0, system, state, state.swarm.status == ACTIVE)
+    obs = engine.observations(int(round(15.0 / system.params.dt)), system, state, state.swarm.status == ACTIVE)
     results = []
     for decide in ("split", "whole"):
         memory = copy_memory(control.memory)

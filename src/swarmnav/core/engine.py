@@ -54,6 +54,7 @@ from swarmnav.core.stepping import (
     begin_step_from_python,
     finish_step_from_python,
     new_scratch,
+    observations_of,
     record,
 )
 from swarmnav.core.world import World, WorldError, build_world, drone_grid
@@ -125,15 +126,9 @@ def new_state(world: World, system: System) -> State:
     )
 
 
-def observations(t: float, system: System, state: State, active: np.ndarray) -> Observations:
-    """The step's :class:`~swarmnav.core.records.Observations`, as :func:`swarmnav.core.stepping.observe`
-    makes them in compiled code."""
-    swarm, sensed = state.swarm, state.sensed
-    return Observations(t, swarm.position, swarm.velocity, swarm.heading, system.fleet.destination,
-                        sensed.leader_visible, sensed.leader_position, sensed.leader_velocity, sensed.leader_heading,
-                        sensed.ranges, system.params.sensor.beam_angles, active, system.config,
-                        sensed.neighbour_count, sensed.neighbour_id, sensed.neighbour_position,
-                        sensed.neighbour_velocity)  # fmt: skip
+def observations(step: int, system: System, state: State, active: np.ndarray) -> Observations:
+    """The step's :class:`~swarmnav.core.records.Observations`, as the compiled loop makes them."""
+    return observations_of(step, system, state, active)
 
 
 # bytes a drone's state, sensing and scratch take (a 1,000-drone fleet: 1.09 kB measured), and
@@ -279,7 +274,7 @@ class Simulation:
                     region.enter_context(stoppable())
                 self._steps_so_far = step
                 begin_step_from_python(split, sense_scratch, step, system, state, events, scratch)
-                obs = observations(step * scn.dt, system, state, scratch.active)
+                obs = observations(step, system, state, scratch.active)
                 tick = time.perf_counter_ns()
                 try:
                     commands = self.controller.act(obs)
@@ -379,7 +374,7 @@ class Simulation:
         memory = copy_memory(control.memory)
         out = Commands.empty(active.shape[0])
         cls = type(self.controller)
-        obs = observations(0.0, system, state, active)
+        obs = observations(0, system, state, active)
         tick = time.perf_counter_ns()
         if cls.scratch_kernel is not None and scratch.decision is not None:
             cls.scratch_kernel(scratch.decision, obs, control.params, memory, out)

@@ -123,16 +123,19 @@ def _masks(status, scratch):
     return present, active
 
 
-@njit(cache=True, inline="always")
-def observe(step, system, state, active):
+def observations_of(step, system, state, active):
     """The :class:`~swarmnav.core.records.Observations` of this step: the drones' GPS, their
-    destinations and what their sensors returned (views of the state, no copies)."""
+    destinations and what their sensors returned (views of the state, no copies). The one place
+    the record is made from the state: compiled as :func:`observe`, called as it is from Python."""
     swarm, sensed = state.swarm, state.sensed
     return Observations(step * system.params.dt, swarm.position, swarm.velocity, swarm.heading,
                         system.fleet.destination, sensed.leader_visible, sensed.leader_position,
                         sensed.leader_velocity, sensed.leader_heading, sensed.ranges,
                         system.params.sensor.beam_angles, active, system.config, sensed.neighbour_count,
                         sensed.neighbour_id, sensed.neighbour_position, sensed.neighbour_velocity)  # fmt: skip
+
+
+observe = njit(cache=True, inline="always")(observations_of)
 
 
 # begin_step and finish_step borrow (no reference counting): unpacking the records in them then

@@ -23,7 +23,7 @@ import numpy as np
 from swarmnav.controllers import make_controller
 from swarmnav.controllers.base import CompiledController
 from swarmnav.core.engine import Simulation
-from swarmnav.core.records import Commands, DroneConfig, Observations
+from swarmnav.core.records import Commands, DroneConfig, Observations, Sensed
 from swarmnav.scenarios.model import Scenario
 
 # the fields of a step's swarm state an observation is made of
@@ -171,11 +171,10 @@ def observations_at(captured: DecisionCapture, k: int) -> Observations:
     ``j``: drone ``captured.drones[j]``)."""
     step = captured.steps[k]
     swarm, sensed = step.swarm, step.sensed
-    return Observations(step.step * captured.dt, swarm["position"], swarm["velocity"], swarm["heading"],
-                        captured.destination, sensed["leader_visible"], sensed["leader_position"],
-                        sensed["leader_velocity"], sensed["leader_heading"], sensed["ranges"], captured.beam_angles,
-                        swarm["active"], DroneConfig(**captured.config), sensed["neighbour_count"],
-                        sensed["neighbour_id"], sensed["neighbour_position"], sensed["neighbour_velocity"])  # fmt: skip
+    return Observations(t=step.step * captured.dt, position=swarm["position"], velocity=swarm["velocity"],
+                        heading=swarm["heading"], destination=captured.destination, active=swarm["active"],
+                        beam_angles=captured.beam_angles, config=DroneConfig(**captured.config),
+                        **{name: sensed[name] for name in Sensed._fields})  # fmt: skip
 
 
 def replay(captured: DecisionCapture, **params: Any) -> tuple[list[Commands], int]:
