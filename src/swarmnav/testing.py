@@ -19,11 +19,11 @@ from swarmnav.controllers.base import MODES, Commands, Controller, DroneConfig, 
 from swarmnav.core.collisions import SLOTS, check_contacts, new_contact_memory
 from swarmnav.core.events import new_event_buffer
 from swarmnav.core.geometry import bin_points
-from swarmnav.core.records import FormationParams, Obstacles, Scene, SensorParams, SwarmState
+from swarmnav.core.records import FormationParams, Obstacles, Scene, SwarmState
 from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
 from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
 from swarmnav.scenarios.model import Scenario
-from swarmnav.sensors.range import beam_angles, cast_beams, new_sensor_scratch
+from swarmnav.sensors.range import SensorParams, beam_angles, cast_beams, new_sensor_scratch
 
 if TYPE_CHECKING:
     from swarmnav.core.result import Result

@@ -142,27 +142,6 @@ class DroneParams(NamedTuple):
                    spec.sensor_failsafe == "hold")  # fmt: skip
 
 
-class SensorParams(NamedTuple):
-    """The range sensor and the neighbour link, the same on every drone."""
-
-    beam_angles: np.ndarray  # (B,) float64, rad: beam directions relative to the heading, rightmost first
-    range: float  # m
-    dropout: float  # probability that a beam returns nothing
-    neighbour_range: float  # m: the followed drone is known within this distance
-    body_radius: float  # m: half a drone's width, what a beam hits of another drone
-    seed: int  # the run's seed, which keys the noise and dropout (sensors.hash_uniform)
-
-
-class NeighbourParams(NamedTuple):
-    """The neighbour channel (swarmnav.sensors.neighbours): what each drone hears of the others by radio."""
-
-    range: float  # m: messages come from drones this near (the leader link's range too)
-    max_neighbours: int  # K: the nearest this many are kept (0: the channel is off)
-    delay: int  # steps: a message tells where its sender was this many steps ago
-    loss: float  # probability that a message is lost, drawn per (step, receiver, sender)
-    search: float  # m: range plus the farthest a sender flies in delay steps (the grid holds where drones are now)
-
-
 class FormationParams(NamedTuple):
     """The formation the metrics and arrivals measure against."""
 
@@ -180,9 +159,9 @@ class Params(NamedTuple):
     land_on_arrival: bool  # Scenario.on_arrival == "land": a squad whose drones have all arrived lands
     event_limit: int  # events in the buffer at which the compiled loop hands them to Python
     drone: DroneParams
-    sensor: SensorParams
+    sensor: tuple  # the range sensor's SensorParams (sensors/range.py)
     formation: FormationParams
-    neighbour: NeighbourParams
+    neighbour: tuple  # the neighbour channel's NeighbourParams (sensors/neighbours.py)
     safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
     barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
 
@@ -263,25 +242,6 @@ class Sensed(NamedTuple):
     neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s: their velocity then, relative to the observer's now
 
 
-class NeighbourChannel(NamedTuple):
-    """The messages in flight: every drone's state over the last ``delay + 1`` steps."""
-
-    position: np.ndarray  # (D + 1, N, 2) float64, m; row step % (D + 1) is that step's
-    velocity: np.ndarray  # (D + 1, N, 2) float64, m/s
-    sent: np.ndarray  # (D + 1, N) bool: the drone was present and its link up
-    distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
-
-
-class Hearing(NamedTuple):
-    """One step of the neighbour channel, as its search reads it (swarmnav.sensors.neighbours)."""
-
-    step: int  # the step, which keys the message losses
-    heard: int  # the row of NeighbourChannel whose messages arrive this step
-    seed: int  # the run's seed
-    cells: int  # the search's reach in grid cells (range plus the delay's drift)
-    present: np.ndarray  # (N,) bool: drones in the world this step
-
-
 class ContactMemory(NamedTuple):
     """Whom each drone touches, so that a contact counts once, when it begins; and this step's
     clearances."""
@@ -311,7 +271,7 @@ class State(NamedTuple):
     contacts: ContactMemory
     metrics: Accumulators
     drone_grid: Grid  # the drones, binned afresh twice a step (world.drone_grid)
-    channel: NeighbourChannel
+    channel: tuple  # the messages in flight, NeighbourChannel (sensors/neighbours.py)
 
 
 class Pose(NamedTuple):
@@ -477,17 +437,8 @@ class Scratch(NamedTuple):
     """All the scratch of the compiled loop, made once per call of it (stepping.advance)."""
 
     decision: object  # the controller's (its new_scratch), or None
-    sensor: SensorScratch
+    sensor: tuple  # the range sensor's SensorScratch (sensors/range.py)
     step: StepScratch
-
-
-class SensorScratch(NamedTuple):
-    """What casting one drone's beams works in (one per thread)."""
-
-    directions: np.ndarray  # (2, B) float64: cos and sin of every beam angle
-    ux: np.ndarray  # (B,) float64: the beams' directions in the world frame
-    uy: np.ndarray  # (B,) float64
-    seen: np.ndarray  # (M,) int64: stamps of obstacles already cast against
 
 
 def copy_memory(memory):

@@ -43,8 +43,8 @@ from swarmnav.core.geometry import bin_points
 from swarmnav.core.jit import borrowing, borrowing_inline, callable_copy, compiled_only, uncached_copy
 from swarmnav.core.records import Observations, Parallel, Scene, Scratch, StepScratch
 from swarmnav.metrics.fold import accumulate, note_fault
-from swarmnav.sensors.neighbours import sense_neighbours
-from swarmnav.sensors.range import new_sensor_scratch, sense_all
+from swarmnav.sensors import sense
+from swarmnav.sensors.range import new_sensor_scratch
 
 # Commands beyond this speed (m/s) are taken as a broken controller, not a fast drone.
 ABSURD_SPEED = 1e6
@@ -151,9 +151,7 @@ def begin_step(split, sense_scratch, step, system, state, events, scratch):
     present, active = _masks(swarm.status, scratch)
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
-    sense_all(split, sense_scratch, step, scene, swarm, active, system.params.sensor, state.sensed)
-    sense_neighbours(split, step, swarm, present, system.params.neighbour, system.params.sensor.seed,
-                     state.drone_grid, state.channel, state.sensed)  # fmt: skip
+    sense(split, sense_scratch, step, scene, swarm, present, active, system, state)
 
 
 @njit(cache=True, inline="always")

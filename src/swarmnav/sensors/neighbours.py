@@ -17,6 +17,7 @@ it: ``sensors.neighbour.max_neighbours``, or, unset, the controller's ``wanted_n
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -24,8 +25,37 @@ from numba.extending import overload
 
 from swarmnav.core.geometry import cell_of
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
-from swarmnav.core.records import Hearing, NeighbourChannel, NeighbourParams, Parallel
+from swarmnav.core.records import Parallel
 from swarmnav.sensors.range import hash_uniform
+
+
+class NeighbourParams(NamedTuple):
+    """The neighbour channel (swarmnav.sensors.neighbours): what each drone hears of the others by radio."""
+
+    range: float  # m: messages come from drones this near (the leader link's range too)
+    max_neighbours: int  # K: the nearest this many are kept (0: the channel is off)
+    delay: int  # steps: a message tells where its sender was this many steps ago
+    loss: float  # probability that a message is lost, drawn per (step, receiver, sender)
+    search: float  # m: range plus the farthest a sender flies in delay steps (the grid holds where drones are now)
+
+
+class NeighbourChannel(NamedTuple):
+    """The messages in flight: every drone's state over the last ``delay + 1`` steps."""
+
+    position: np.ndarray  # (D + 1, N, 2) float64, m; row step % (D + 1) is that step's
+    velocity: np.ndarray  # (D + 1, N, 2) float64, m/s
+    sent: np.ndarray  # (D + 1, N) bool: the drone was present and its link up
+    distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
+
+
+class Hearing(NamedTuple):
+    """One step of the neighbour channel, as its search reads it (swarmnav.sensors.neighbours)."""
+
+    step: int  # the step, which keys the message losses
+    heard: int  # the row of NeighbourChannel whose messages arrive this step
+    seed: int  # the run's seed
+    cells: int  # the search's reach in grid cells (range plus the delay's drift)
+    present: np.ndarray  # (N,) bool: drones in the world this step
 
 # the hash stream of message losses, apart from the beams' noise and dropout streams
 LOSS_STREAM = 7_000_003
@@ -165,7 +195,7 @@ def sense_neighbours(split, step, swarm, present, params, seed, grid, channel, s
             results do not depend on it.
         step: the step; ``seed`` the run's seed (both key the losses).
         swarm: the :class:`~swarmnav.core.records.SwarmState`; ``present`` its present mask.
-        params: the channel's :class:`~swarmnav.core.records.NeighbourParams`.
+        params: the channel's :class:`~swarmnav.sensors.neighbours.NeighbourParams`.
         grid: the drones' grid, binned this step; ``channel`` the messages in flight.
         sensed: the observations written.
     """
@@ -198,7 +228,7 @@ def _sense_neighbours_compiled(split, step, swarm, present, params, seed, grid, 
 
 @borrowing
 def send(step, swarm, present, params, seed, grid, channel):
-    """Post this step's messages into ``channel`` and return the :class:`~swarmnav.core.records.Hearing`
+    """Post this step's messages into ``channel`` and return the :class:`~swarmnav.sensors.neighbours.Hearing`
     of the step: which row of messages arrives now."""
     n = swarm.position.shape[0]
     rows = params.delay + 1

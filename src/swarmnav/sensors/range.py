@@ -16,6 +16,7 @@ state, so results do not depend on thread scheduling or on whether numba compile
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -32,7 +33,27 @@ from swarmnav.core.geometry import (
     ray_segment,
 )
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
-from swarmnav.core.records import Obstacles, Parallel, Pose, Scene, Sensed, SensorParams, SensorScratch
+from swarmnav.core.records import Obstacles, Parallel, Pose, Scene, Sensed
+
+
+class SensorParams(NamedTuple):
+    """The range sensor and the neighbour link, the same on every drone."""
+
+    beam_angles: np.ndarray  # (B,) float64, rad: beam directions relative to the heading, rightmost first
+    range: float  # m
+    dropout: float  # probability that a beam returns nothing
+    neighbour_range: float  # m: the followed drone is known within this distance
+    body_radius: float  # m: half a drone's width, what a beam hits of another drone
+    seed: int  # the run's seed, which keys the noise and dropout (sensors.hash_uniform)
+
+
+class SensorScratch(NamedTuple):
+    """What casting one drone's beams works in (one per thread)."""
+
+    directions: np.ndarray  # (2, B) float64: cos and sin of every beam angle
+    ux: np.ndarray  # (B,) float64: the beams' directions in the world frame
+    uy: np.ndarray  # (B,) float64
+    seen: np.ndarray  # (M,) int64: stamps of obstacles already cast against
 
 _MASK32 = 0xFFFFFFFF
 
@@ -161,7 +182,7 @@ def cast_beams(i, stamp, heading, scene, sensor, scratch, out):
     is hit): the obstacles and the other present drones of ``scene``
     (:class:`~swarmnav.core.records.Scene`), with the beams of ``sensor``.
 
-    ``scratch`` (:class:`~swarmnav.core.records.SensorScratch`) holds the cos and sin of every beam
+    ``scratch`` (:class:`~swarmnav.sensors.range.SensorScratch`) holds the cos and sin of every beam
     angle; its ``seen[k] == stamp`` marks an obstacle already cast against (it may sit in several
     cells), so ``seen`` must not hold ``stamp`` for any obstacle when the call starts (fresh: -1;
     :func:`sense_one` stamps with ``step * drones + i``).
@@ -297,7 +318,7 @@ def sense_all(split, scratch, step, scene, swarm, active, sensor, sensed):
         step: the step, which keys the noise.
         scene: what the beams can meet (:class:`~swarmnav.core.records.Scene`).
         swarm: the :class:`~swarmnav.core.records.SwarmState`; ``active`` the drones flying.
-        sensor: the :class:`~swarmnav.core.records.SensorParams`.
+        sensor: the :class:`~swarmnav.sensors.range.SensorParams`.
     """
     if isinstance(split, Parallel):
         _sense_parallel(split.chunks, step, scene, swarm, active, sensor, sensed)
@@ -323,7 +344,7 @@ def _sense_all_compiled(split, scratch, step, scene, swarm, active, sensor, sens
 
 @njit(cache=True)
 def new_sensor_scratch(beam_angles, obstacles):
-    """:func:`cast_beams`' scratch (:class:`~swarmnav.core.records.SensorScratch`) for ``obstacles`` obstacles."""
+    """:func:`cast_beams`' scratch (:class:`~swarmnav.sensors.range.SensorScratch`) for ``obstacles`` obstacles."""
     beams = beam_angles.shape[0]
     return SensorScratch(beam_directions(beam_angles), np.empty(beams), np.empty(beams),
                          np.full(obstacles, -1, np.int64))  # fmt: skip
@@ -436,7 +457,7 @@ def new_sensed(drones: int, beams: int, neighbours: int = 0) -> Sensed:
 
 
 def sensor_params(scn, seed: int) -> SensorParams:
-    """The :class:`~swarmnav.core.records.SensorParams` of a scenario's drones, for a run of ``seed``."""
+    """The :class:`~swarmnav.sensors.range.SensorParams` of a scenario's drones, for a run of ``seed``."""
     sensor = scn.sensors.obstacle
     return SensorParams(beam_angles(sensor.beams, sensor.fov), float(sensor.range), float(sensor.dropout),
                         float(scn.sensors.neighbour.range), scn.swarm.drone.width / 2.0, int(seed))  # fmt: skip
