@@ -11,7 +11,7 @@ split by lifetime, as Brax splits its ``System`` from its ``State``:
   :class:`FormationParams`, :class:`Params`; :class:`System` holds them all, with the drones'
   own constants :class:`DroneConfig` (what a controller knows of itself);
 - **dynamic** (changed in place by the kernels, step after step): :class:`SwarmState`,
-  :class:`Sensed`, :class:`ContactMemory`, :class:`Accumulators`; :class:`State` holds them;
+  :class:`Sensed`, :class:`ContactMemory` and the metrics' accumulators; :class:`State` holds them;
 - **the controller's**: its gains (a tuple of floats made from its pydantic parameters, see
   :class:`~swarmnav.controllers.base.CompiledController`), its per-drone memory
   (a record of its own, or an ``(N, W)`` array) and its output
@@ -254,14 +254,6 @@ class ContactMemory(NamedTuple):
     new_contacts: np.ndarray  # (N, 2 SLOTS) int64: obstacles, then drones, it began touching this step
 
 
-class Accumulators(NamedTuple):
-    """The metrics, folded in every step (:mod:`swarmnav.metrics.fold`)."""
-
-    per_drone: np.ndarray  # (N, metrics.PER_DRONE_COLUMNS) float64
-    scalars: np.ndarray  # (metrics.SCALARS,) float64
-    squad: np.ndarray  # (N,) int64: each drone's squad, 0 .. S - 1
-    squads: np.ndarray  # (S, metrics.SQUAD_COLUMNS) float64: each squad's formation measures
-
 
 class State(NamedTuple):
     """The dynamic half of a run."""
@@ -269,7 +261,7 @@ class State(NamedTuple):
     swarm: SwarmState
     sensed: Sensed
     contacts: ContactMemory
-    metrics: Accumulators
+    metrics: tuple  # every metric family's accumulator, Accumulators (metrics/fold.py)
     drone_grid: Grid  # the drones, binned afresh twice a step (world.drone_grid)
     channel: tuple  # the messages in flight, NeighbourChannel (sensors/neighbours.py)
 

@@ -192,7 +192,7 @@ def finish_step(split, step, system, state, commands, output, scratch):
     starts = system.faults.start
     for q in range(starts.shape[0]):
         if starts[q] == step:
-            note_fault(step, state.metrics.scalars)
+            note_fault(step, state.metrics.recovery)
     accumulate(step + 1, params.dt, swarm, active, params.formation, state.metrics, summary, scratch.error)
     return everyone_arrived
 

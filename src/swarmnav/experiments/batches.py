@@ -17,6 +17,7 @@ import numpy as np
 
 from swarmnav.core.result import Result
 from swarmnav.experiments.executor import Executor
+from swarmnav.metrics.table import PER_DRONE, measure
 from swarmnav.metrics.windows import Window, window_of
 from swarmnav.scenarios.model import Scenario
 
@@ -139,25 +140,31 @@ def _mean_or_none(values: list[float | None]) -> float | None:
     return float(np.mean(vals)) if vals else None
 
 
-# what compare reports: (column, unit, value of one run)
-MEASURES: list[tuple[str, str, callable]] = [
-    ("collisions", "", lambda m: m["obstacle_collisions"] + m["drone_collisions"]),
-    ("arrived", "share", lambda m: m["arrived"] / max(1, m["drones"])),
-    ("min clearance", "m", lambda m: m["min_obstacle_clearance_m"]),
-    ("min separation", "m", lambda m: m["min_separation_m"]),
+# what compare reports: (column, unit, value of one run); labels and units from the one table
+def _run(key: str, scale: float = 1.0, unit: str | None = None) -> tuple[str, str, Callable]:
+    m = measure(key)
+    return m.label, m.unit if unit is None else unit, lambda r: None if r[key] is None else r[key] * scale
+
+
+def _followers(key: str) -> tuple[str, str, Callable]:
+    m = next(m for m in PER_DRONE if m.key == key)
+    return m.label, m.unit, lambda r: _mean_or_none([f[key] for f in followers(r)])
+
+
+MEASURES: list[tuple[str, str, Callable]] = [
+    (measure("collisions").label, "", lambda m: m["obstacle_collisions"] + m["drone_collisions"]),
+    (measure("arrived").label, "share", lambda m: m["arrived"] / max(1, m["drones"])),
+    _run("min_obstacle_clearance_m"),
+    _run("min_separation_m"),
     ("arrival time", "s", lambda m: m["time_to_destination_s"]),
-    ("formation time", "s", lambda m: m["formation_time_s"]),
-    ("formation kept", "share", lambda m: m["formation_kept_fraction"]),
-    ("sigma1", "m", lambda m: _mean_or_none([f["sigma_before"] for f in followers(m)])),
-    ("sigma2", "m", lambda m: _mean_or_none([f["sigma_after"] for f in followers(m)])),
-    ("mean |d - spacing|", "m", lambda m: _mean_or_none([f["mean_spacing_error_m"] for f in followers(m)])),
-    (
-        "mean |d - spacing| after formation",
-        "m",
-        lambda m: _mean_or_none([f["mean_spacing_error_after_m"] for f in followers(m)]),
-    ),
+    _run("formation_time_s"),
+    _run("formation_kept_fraction"),
+    _followers("sigma_before"),
+    _followers("sigma_after"),
+    _followers("mean_spacing_error_m"),
+    _followers("mean_spacing_error_after_m"),
     ("path length", "m", lambda m: float(np.mean([v["path_length_m"] for v in m["per_drone"].values()]))),
-    ("energy", "kJ", lambda m: m["energy_J"] / 1000.0),
+    _run("energy_J", 1 / 1000.0, "kJ"),
     ("decision time", "us", lambda m: m["decision_us_mean"]),
 ]
 

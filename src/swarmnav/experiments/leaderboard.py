@@ -34,6 +34,7 @@ import numpy as np
 
 from swarmnav.experiments.batches import Estimate, estimate, markdown_cell
 from swarmnav.experiments.sweep import STRESS, plan
+from swarmnav.metrics.table import measure
 
 DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader-loss", "crossing", STRESS)
 
@@ -122,9 +123,15 @@ def write_leaderboard(rows: list[dict], controllers: Sequence[str], scenarios: S
 
 
 def leaderboard_markdown(overall: list[Standing], cells, scenarios: Sequence[str], seeds: int) -> str:
+    def head(key: str, per: str = "", unit: str | None = None) -> str:
+        m = measure(key)
+        unit = m.unit if unit is None else unit
+        return m.label + per + (f" ({unit})" if unit and unit != "share" else "")
+
+    columns = [head("collisions", " per run"), head("all_arrived"), head("formation_kept_fraction"),
+               head("time_to_destination_s"), head("energy_J", " per drone", "kJ"), head("stalled_time_s")]
     lines = [
-        "| rank | controller | collisions per run | all arrived | formation kept | time to destination (s) "
-        "| energy per drone (kJ) | stalled (drone-s) | runs (failed) |",
+        "| rank | controller | " + " | ".join(columns) + " | runs (failed) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for rank, st in enumerate(overall, start=1):

@@ -23,21 +23,14 @@ import yaml
 
 from swarmnav.core.interrupt import CtrlC
 from swarmnav.experiments.batches import estimate, markdown_cell
+from swarmnav.metrics.table import SWEEP_SUMMARY, measure
 from swarmnav.scenarios.load import ScenarioError
 
 # measures that differ between two runs of the same job (the machine's speed), left out when
 # runs are compared
 TIMING_COLUMNS = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
-# the measures summary.md and the figures show: (metrics key, label, unit)
-SUMMARY_MEASURES = (
-    ("collisions", "collisions", ""),
-    ("all_arrived", "all arrived", "share"),
-    ("formation_kept_fraction", "formation kept", "share"),
-    ("time_to_destination_s", "time to destination", "s"),
-    ("energy_J", "energy", "J"),
-    ("min_obstacle_clearance_m", "min obstacle clearance", "m"),
-    ("stalled_time_s", "stalled", "drone-s"),
-)
+# the measures summary.md and the figures show: (metrics key, label, unit), from the one table
+SUMMARY_MEASURES = tuple((key, measure(key).label, measure(key).unit) for key in SWEEP_SUMMARY)
 STRESS = "stress"  # as the scenario: the random stress worlds, one per seed (swarmnav.experiments.stress)
 
 

@@ -1,0 +1,133 @@
+"""Every measure a run reports, once: its key in ``metrics.json``, its label and unit, and what it
+means. docs/outputs.md's tables are made from it (``python -m swarmnav.metrics.table``, checked by
+``tests/test_metrics_table.py``), and compare, sweeps and the leaderboard take their labels and units
+from it, so that a measure is named the same everywhere.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import NamedTuple
+
+
+class Measure(NamedTuple):
+    key: str
+    label: str
+    unit: str  # "" for a count, a flag or a name; "share" for a fraction in [0, 1]
+    meaning: str
+
+
+RUN = (
+    Measure("scenario", "scenario", "", "the scenario's name"),
+    Measure("controller", "controller", "", "the controller's name"),
+    Measure("seed", "seed", "", "the run's seed"),
+    Measure("status", "status", "", "`completed`, `error` (a controller error; `error` says what) or `interrupted` "
+            "(Ctrl-C)"),
+    Measure("steps", "steps", "", "steps taken"),
+    Measure("sim_time_s", "simulated time", "s", "simulated time"),
+    Measure("wall_time_s", "wall time", "s", "real time spent simulating (start-up, compilation and writing files "
+            "not counted)"),
+    Measure("execution", "execution", "", "`compiled` or `interpreted` (a first run while the kernels compile; "
+            "same results, slower)"),
+    Measure("drones", "drones", "", "how many drones"),
+    Measure("obstacles", "obstacles", "", "how many obstacles (the obstacle field included)"),
+    Measure("arrived", "arrived", "", "live drones that arrived (a landed drone is live and arrived)"),
+    Measure("all_arrived", "all arrived", "share", "whether every live drone did (as a share over runs: of the "
+            "runs in which every live drone did). A drone leading itself arrives within `arrival_radius` of its "
+            "destination; a follower arrives when its leader has arrived and it holds its place within "
+            "`spacing + tolerance` of that leader"),
+    Measure("time_to_destination_s", "time to destination", "s", "when the last live drone arrived"),
+    Measure("decision_us_mean", "decision time", "µs", "wall time of one drone's decision, sampled between "
+            "chunks of steps: the mean"),
+    Measure("decision_us_p99", "decision time, 99th percentile", "µs", "the same, its 99th percentile"),
+    Measure("formation_time_s", "formation time", "s", "the start of the first stretch of at least one second in "
+            "which every follower is within `spacing ± tolerance` of its leader"),
+    Measure("formation_kept_fraction", "formation kept", "share", "the share of steps from `formation_time_s` to "
+            "the end in which every follower is within `spacing ± tolerance`"),
+    Measure("obstacle_collisions", "obstacle collisions", "", "contacts of a drone's body (a disc of diameter "
+            "`width`) with an obstacle, counted once per entry"),
+    Measure("drone_collisions", "drone collisions", "", "pairs of drones whose bodies touched, counted once per "
+            "contact"),
+    Measure("min_obstacle_clearance_m", "min obstacle clearance", "m", "the smallest gap ever seen, body edge to "
+            "obstacle (negative: inside); searched up to twice the sensor range"),
+    Measure("min_separation_m", "min separation", "m", "the smallest gap ever seen, body edge to body edge"),
+    Measure("formation_recovery_s", "formation recovery", "s", "after each fault, the time until every follower "
+            "is back within tolerance for a second; the worst over the faults"),
+    Measure("formation_recovered", "formation recovered", "", "whether the formation recovered after the last "
+            "fault (null without faults)"),
+    Measure("stalled_time_s", "stalled", "drone-s", "the time live drones that had not arrived spent slower than "
+            "0.5 m/s: where a controller's known failure leaves drones stuck short of their goal (ORCA's "
+            "symmetric deadlock, a barrier filter with no way out, a drone that stops before a wall)"),
+    Measure("longest_stall_s", "longest stall", "s", "the longest such stretch of one drone"),
+    Measure("stalled_drones", "stalled drones", "", "drones with a stall of at least 5 s"),
+    Measure("energy_J", "energy", "J", "the total over all drones ([energy.md](energy.md))"),
+    Measure("per_drone", "per drone", "", "an object keyed by drone id (`\"1\"` …), below"),
+    Measure("squads", "squads", "", "runs of more than one squad only: an object keyed by squad (`\"1\"` …), below"),
+    Measure("squad_summary", "squad summary", "", "runs of more than one squad only, below"),
+    Measure("error", "error", "", "present when `status` is `error`"),
+)
+
+PER_DRONE = (
+    Measure("sigma_before", "sigma1", "m", "σ1: the population standard deviation of the follower's distance to "
+            "its leader over the whole run"),
+    Measure("sigma_after", "sigma2", "m", "σ2: the same from `formation_time_s` to the end (with squads: from its "
+            "own squad's `formation_time_s`)"),
+    Measure("mean_leader_distance", "mean leader distance", "m", "the mean distance to the leader"),
+    Measure("mean_spacing_error_m", "mean |d - spacing|", "m", "the mean of `|d − spacing|` over the run"),
+    Measure("mean_spacing_error_after_m", "mean |d - spacing| after formation", "m", "the same from "
+            "`formation_time_s` on"),
+    Measure("path_length_m", "path length", "m", "the distance flown"),
+    Measure("energy_J", "energy", "J", "its energy"),
+    Measure("stalled_s", "stalled", "s", "its time stalled short of its goal (slower than 0.5 m/s before "
+            "arriving)"),
+    Measure("longest_stall_s", "longest stall", "s", "its longest stretch stalled"),
+)
+
+SQUAD = (
+    Measure("drones", "drones", "", "the squad's drones, head first"),
+    Measure("formation_time_s", "formation time", "s", "as above, over the squad's followers (null: never "
+            "formed, or no followers)"),
+    Measure("formation_kept_fraction", "formation kept", "share", "as above, over the squad's followers"),
+    Measure("sigma_before", "sigma1", "m", "the mean of its followers' σ1"),
+    Measure("sigma_after", "sigma2", "m", "the mean of its followers' σ2"),
+    Measure("arrived", "arrived", "", "its live drones that arrived"),
+    Measure("all_arrived", "all arrived", "", "whether all of them did"),
+    Measure("time_to_destination_s", "time to destination", "s", "when its last live drone arrived (null unless "
+            "all did)"),
+)
+
+# what a sweep's or leaderboard's row adds to a run's measures
+DERIVED = (Measure("collisions", "collisions", "", "`obstacle_collisions` + `drone_collisions`"),)
+
+# the measures a sweep's summary.md and its figures show, in order
+SWEEP_SUMMARY = ("collisions", "all_arrived", "formation_kept_fraction", "time_to_destination_s", "energy_J",
+                 "min_obstacle_clearance_m", "stalled_time_s")  # fmt: skip
+
+_BY_KEY = {m.key: m for m in (*DERIVED, *RUN)}
+
+
+def measure(key: str) -> Measure:
+    """The run-level (or derived) measure ``key``."""
+    return _BY_KEY[key]
+
+
+def markdown(table: tuple[Measure, ...], head: str = "key") -> str:
+    """``table`` as docs/outputs.md shows it."""
+    lines = [f"| {head} | unit | meaning |", "| --- | --- | --- |"]
+    lines += [f"| `{m.key}` | {m.unit if m.unit != 'share' else ''} | {m.meaning} |" for m in table]
+    return "\n".join(lines) + "\n"
+
+
+TABLES = {"run": (RUN, "key"), "per_drone": (PER_DRONE, "`per_drone` key"), "squad": (SQUAD, '`squads["K"]` key')}
+
+
+def main() -> None:
+    """Print docs/outputs.md's tables: ``python -m swarmnav.metrics.table [run|per_drone|squad]``."""
+    names = sys.argv[1:] or list(TABLES)
+    for name in names:
+        table, head = TABLES[name]
+        print(markdown(table, head))
+
+
+if __name__ == "__main__":
+    main()
