@@ -130,6 +130,8 @@ def test_ctrl_c_during_an_interpreted_run_keeps_what_ran(tmp_path):
     os.killpg(run.pid, signal.SIGINT)
     out, err = run.communicate(timeout=120)
     assert run.returncode == 130, err
+    # the progress says the run was interrupted, and never that it finished
+    assert "finished" not in err and "interrupted" in err, err
     metrics = json.loads((tmp_path / "x" / "metrics.json").read_text())
     assert metrics["status"] == "interrupted" and 0 < metrics["steps"] < 12000
     assert pq.read_table(tmp_path / "x" / "trajectory.parquet").num_rows > 0

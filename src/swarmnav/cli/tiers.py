@@ -182,10 +182,13 @@ def _interpret(spec_path: Path) -> int:
     try:
         result = Simulation(scn, controller, spec["seed"], spec["record_every"]).run(progress.update)
     except WorldError as exc:
+        progress.finish()
         print_errors([str(exc)])
         return 2
-    finally:
-        progress.finish()
+    except BaseException as exc:
+        progress.finish(interrupted=isinstance(exc, KeyboardInterrupt))
+        raise
+    progress.finish(interrupted=result.metrics["status"] == "interrupted")
     result.save(spec_path.parent)
     return 0
 
