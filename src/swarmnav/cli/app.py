@@ -739,7 +739,7 @@ def tune(
     ranges = _bad_input_from(lambda: parse_params(param or [], controller))
     name = "stress" if scenario == STRESS else _load(scenario, None).name
     _scheduler_errors(lambda: check_scheduler(scheduler))
-    directory = _check_out(out_dir or Path("runs") / f"tune-{name}-{controller}")
+    directory = _check_out(out_dir or Path("runs") / f"tune-{name}-{_folder_name(controller)}")
     setup = TuneSetup(scenario, controller, ranges, list(range(seeds)), objective, storage, study_name)
     stage(f"tune {controller} on {name}: {trials} trials × {seeds} seeds" + _where(seeds, workers, scheduler))
     with Progress(f"tune {name}", trials, "trials", delay=0.0) as progress:
