@@ -30,6 +30,8 @@ PAPER_SIGMA_AFTER = {2: 7.0531634715, 3: 3.1362290768, 4: 3.128475562, 5: 3.5387
 
 # what each extra of coaware is, for the report (docs/method.md says more)
 EXTRAS = {
+    "slot_steering": "slot steering: a follower steers to a slot behind its leader along the leader's heading "
+    "(paper: it pursues the leader along the bearing to it, eqs. 1-3)",
     "cruise": "cruise mode: inside the tolerance a follower keeps its leader's velocity (paper: keeps its own)",
     "lead_time": "slot prediction: the bearing is taken to where the slot will be in 1 s",
     "heading_smoothing": "the leader's heading that places the slot is smoothed (0.5 s)",
@@ -70,14 +72,28 @@ class PaperRuns:
 
     @property
     def ablation(self) -> dict[str, list[RunSummary]]:
+        """coaware with one extra off, by ``no <extra>``."""
         return {label: runs for label, runs in self.runs.items() if label.startswith("no ")}
+
+    @property
+    def additions(self) -> dict[str, list[RunSummary]]:
+        """coaware-literal with one extra on, by ``literal + <extra>``."""
+        return {label: runs for label, runs in self.runs.items() if label.startswith(ADDED)}
+
+
+ADDED = "literal + "
 
 
 def ablation_variants() -> list[Variant]:
-    """coaware with each of its extras off (its paper value), one at a time."""
-    from swarmnav.controllers.coaware.decision import LITERAL
+    """Both ways: coaware with each of its extras off (its paper value), one at a time, and
+    coaware-literal with each on (coaware's value), one at a time, so that an extra another one
+    makes redundant in coaware still shows what it does alone."""
+    from swarmnav.controllers.coaware.decision import LITERAL, CoawareParams
 
-    return [Variant(f"no {name}", "coaware", ((name, value),)) for name, value in LITERAL.items()]
+    minus = [Variant(f"no {name}", "coaware", ((name, value),)) for name, value in LITERAL.items()]
+    plus = [Variant(f"{ADDED}{name}", "coaware-literal", ((name, CoawareParams.model_fields[name].default),))
+            for name in LITERAL]  # fmt: skip
+    return minus + plus
 
 
 def _keeps_result(variant: Variant) -> bool:
@@ -226,6 +242,11 @@ def ablation_rows(paper: PaperRuns) -> list[dict[str, object]]:
     for label, runs in paper.ablation.items():
         name = label[3:]
         rows.append({"label": label, "extra": name, "outcome": outcome(runs)})
+    if paper.additions and "coaware-literal" in paper.runs:
+        rows.append({"label": "coaware-literal (every extra off)", "extra": "", "outcome":
+                     outcome(paper.runs["coaware-literal"])})  # fmt: skip
+        for label, runs in paper.additions.items():
+            rows.append({"label": label, "extra": label[len(ADDED):], "outcome": outcome(runs)})
     return rows
 
 
@@ -264,7 +285,8 @@ def ablation_markdown(rows: list[dict[str, object]], seeds: int) -> str:
         )
     return (
         "\n".join(lines)
-        + f"\n\nEach row is coaware on `paper`, seeds 0–{seeds - 1}, with one extra switched to the paper's rule. "
+        + f"\n\nEach row is `paper`, seeds 0–{seeds - 1}: coaware with one extra switched to the paper's rule, then "
+        "coaware-literal with one extra switched on (the extra alone). "
         "σ2 and formation kept: means over the seeds in which the queue formed; the last column: mean ± 95 % "
         "confidence half-width over the runs that formed and did not stall (Student's t).\n"
     )
@@ -480,7 +502,7 @@ def paper_report(
         lines += [f"Watch seed {seeds[0]} of each in the browser: {links} (`#t=SECONDS` opens a page at that moment).",
                   ""]  # fmt: skip
     lines += [
-        "## Ablation: each extra of coaware off, one at a time",
+        "## Ablation, both ways: coaware with each extra off, coaware-literal with each on",
         "",
         ablation_markdown(ablation, k).rstrip(),
         "",
@@ -614,7 +636,13 @@ def _deviations(ablation: list[dict[str, object]]) -> list[str]:
         "rule does to coaware on these seeds (the ablation above: that row against the first).",
         "",
     ]
-    for row in ablation[1:]:
+    literal = next((k for k, row in enumerate(ablation) if row["label"].startswith("coaware-literal")), len(ablation))
+    for k, row in enumerate(ablation[1:], start=1):
+        if k == literal:
+            base = row["outcome"]
+            out += ["", "What each extra does alone: coaware-literal with that one extra on, against coaware-literal "
+                    "(the second part of the ablation).", ""]  # fmt: skip
+            continue
         o = row["outcome"]
         changes = []
         if o.arrived != base.arrived:
@@ -629,7 +657,8 @@ def _deviations(ablation: list[dict[str, object]]) -> list[str]:
         if o.kept is not None and base.kept is not None and abs(o.kept - base.kept) >= 0.005:
             changes.append(f"formation kept {base.kept:.3f} → {o.kept:.3f}")
         effect = "; ".join(changes) if changes else "no measurable change on these seeds"
-        out.append(f"- **{EXTRAS.get(row['extra'], row['extra'])}** (`{row['extra']}`): without it, {effect}.")
+        how = "with it alone" if k > literal else "without it"
+        out.append(f"- **{EXTRAS.get(row['extra'], row['extra'])}** (`{row['extra']}`): {how}, {effect}.")
     out += [
         "- **The gains and limits the paper leaves open** (`formation_gain`, `angular_tolerance`, `max_shift`, "
         "`aware_slowdown`, `avoid_speed`, `brake_share`, `min_speed`) are ours, and so are the drone dynamics "

@@ -28,9 +28,12 @@ side of the tangent line to the destination (lines 14-16). The last rules of Alg
 which turn and slow the command once it is chosen, are :mod:`~swarmnav.controllers.coaware.guards`; the
 parameters :mod:`~swarmnav.controllers.coaware.params`.
 
-The extras, and the parameter that switches each off (``coaware-literal`` has them all off):
+The extras, and the parameter that switches each off (``coaware-literal`` has them all off, and
+reads the paper where it is silent as :mod:`~swarmnav.controllers.coaware.params` says):
 
 ========================== ==================================================================
+``slot_steering``          Algorithm 2 steers to a slot behind the leader along its heading;
+                           off: eqs. 1-3 as written, a pursuit of the leader itself
 ``cruise``                 a follower within tolerance keeps its leader's velocity (mode
                            ``cruise``); off: it keeps its own velocity (the paper's "does not
                            change the formation"), mode ``formation``
@@ -54,7 +57,8 @@ The extras, and the parameter that switches each off (``coaware-literal`` has th
 ``leave_alongside``        a drone the keep-off holds straight on beside another turns away from it
 ``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
 ``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
-``out_of_view_rules``      an obstacle running out of the view hides how far it reaches: the
+``out_of_view_rules``      (on in both: only a visible edge is bypassed, the paper's lines 12-13)
+                           an obstacle running out of the view hides how far it reaches: the
                            goal beyond it counts as blocked, and it is passed on the other side
 ``hold_hidden_goal``       a goal found blocked beyond the view's edge stays blocked while it
                            stays beyond that edge, though the obstacle slips out of view
@@ -114,6 +118,7 @@ from swarmnav.controllers.shared.common import (
     obey_in_turn,
     obey_together,
     remember_heard,
+    unit,
 )
 from swarmnav.controllers.shared.edges import (
     Cones,
@@ -289,6 +294,9 @@ def situation(i, obs, params, memory):
     if following:
         slot = track_slot(i, obs, memory.leader_heading, params)
         E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, config, params)
+        if not params.slot_steering:  # eqs. 1-3 as written: the bearing is the leader's own
+            slot = Slot(slot.leader_x, slot.leader_y, slot.leader_vx, slot.leader_vy, slot.leader_speed,
+                        slot.leader_heading, slot.slot_x, slot.slot_y, slot.leader_x, slot.leader_y)  # fmt: skip
     else:
         memory.leader_heading[i] = np.nan
         slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, dest_x, dest_y)  # no leader: the destination
@@ -485,8 +493,12 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     leader = (s.x + s.leader_x, s.y + s.leader_y)
-    slot = slot_behind(leader[0], leader[1], s.slot.leader_heading, config.spacing, shift)
-    target_x, target_y = head_for((s.x, s.y), leader, slot, (s.slot.leader_vx, s.slot.leader_vy), params)
+    if params.slot_steering:
+        slot = slot_behind(leader[0], leader[1], s.slot.leader_heading, config.spacing, shift)
+        target_x, target_y = head_for((s.x, s.y), leader, slot, (s.slot.leader_vx, s.slot.leader_vy), params)
+    else:  # the pursuit's bearing turned: the leader moved `shift` to the left of the line to it
+        ux, uy = unit(s.leader_x, s.leader_y)
+        target_x, target_y = leader[0] - shift * uy, leader[1] + shift * ux
     out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
 
 
@@ -514,9 +526,12 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
     toward_slot = s.following and params.avoid_toward_slot
     if toward_slot or not s.following:
         aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
-    else:
+    elif params.avoid_aim_destination:
         to_destination = wrap_angle(math.atan2(s.dest_y - s.y, s.dest_x - s.x) - s.heading)
         aim = Aim(to_destination, to_destination, np.inf)
+    else:  # a follower's destination is its leader: "the followers ... following the leader"
+        to_leader = wrap_angle(math.atan2(s.leader_y, s.leader_x) - s.heading)
+        aim = Aim(to_leader, to_leader, np.inf)
     # np.bool_, not a literal: numba would compile choose_course once per literal value
     course = choose_course(s, aim, np.bool_(True), W, config, params, memory).heading
     if toward_slot:

@@ -1,6 +1,7 @@
-"""``coaware``'s parameters (:class:`CoawareParams`): the choices the paper leaves open and the
-switches of our extras, each "off" the paper's rule; and :data:`LITERAL`, those switches all
-off, the defaults of ``coaware-literal`` (:class:`CoawareLiteralParams`). The extras are listed
+"""``coaware``'s parameters (:class:`CoawareParams`): the choices the paper leaves open, the
+readings of what it leaves unsaid, and the switches of our extras, each "off" the paper's rule; and
+:data:`LITERAL`, those switches all off, the defaults of ``coaware-literal``
+(:class:`CoawareLiteralParams`), which reads the paper as its text supports (docs/method.md). The extras are listed
 in :mod:`~swarmnav.controllers.coaware.decision`'s docstring and described in docs/method.md."""
 
 from __future__ import annotations
@@ -62,7 +63,20 @@ class CoawareParams(ControllerParams):
         description="Algorithm 4: a free gap of headings narrower than this between two "
         "obstacles is flown through its middle, deg",
     )
+    # --- readings of the paper: coaware-literal takes the one its text supports -------------
+    avoid_aim_destination: bool = Field(
+        False,
+        description="Algorithm 4 without avoid_toward_slot: a follower aims its course at the swarm's "
+        "destination; off (both controllers): at its leader, which the paper names as what a follower goes "
+        "by ('the followers try to maintain the formation while following the leader')",
+    )
     # --- our extras: formation keeping ------------------------------------------------------
+    slot_steering: bool = Field(
+        True,
+        description="Algorithm 2 steers a follower to a slot spacing behind its leader along the leader's heading; "
+        "off (coaware-literal): eqs. 1-3 as written, a pursuit of the leader along the bearing to it at "
+        "v_L + k (d - spacing). Lead_time, heading_smoothing and leader_keepout act on the slot only",
+    )
     cruise: bool = Field(
         True,
         description="a follower within tolerance with nothing sensed keeps its leader's velocity and drifts back "
@@ -262,7 +276,9 @@ class CoawareParams(ControllerParams):
     out_of_view_rules: bool = Field(
         True,
         description="an obstacle that runs out of the field of view hides how far it reaches: a goal beyond the "
-        "view's edge past it counts as blocked, and it is passed on its other side",
+        "view's edge past it counts as blocked, and it is passed on its other side, so only a visible edge is "
+        "bypassed (Algorithm 4, lines 12-13; both controllers). Off, the old literal reading, no seed of paper "
+        "arrives",
     )
     hold_hidden_goal: bool = Field(
         True,
@@ -369,6 +385,7 @@ def _constraints(name: str) -> dict:
 
 # The paper's rules: every extra of coaware off (docs/method.md lists them)
 LITERAL = {
+    "slot_steering": False,
     "cruise": False,
     "lead_time": 0.0,
     "heading_smoothing": 0.0,
@@ -383,7 +400,6 @@ LITERAL = {
     "heard_turn_guard": False,
     "keep_off_jointly": False,
     "remember_side": False,
-    "out_of_view_rules": False,
     "hold_hidden_goal": False,
     "back_away_when_surrounded": False,
     "paper_gap_rule": True,
