@@ -3,8 +3,10 @@
 the same commit (``python tests/test_golden.py --update``) and says why in its message.
 
 The runs: every built-in scenario × coaware, forcefield, direct, orca, cbf, vasarhelyi, olfati × seeds
-0 and 1; a 300-drone fleet (the all-threads kernels); and 12 random stress worlds with faults (half
-with range noise).
+0 and 1, but those that would repeat another; the paths no such run takes (coaware-literal, a Python
+controller, the safety filter, landing squads, a lossy and delayed neighbour channel); a 300-drone
+fleet (the all-threads kernels); and 12 random stress worlds with faults (half with range noise).
+Every measure of metrics.json is hashed but the machine's timings (swarmnav.testing.run_digests).
 """
 
 from __future__ import annotations
@@ -27,13 +29,36 @@ FLEET_CONTROLLERS = ("coaware", "direct", "orca")
 STRESS_SEEDS = (3, 5, 8, 11, 13, 21, 34, 55, 89, 144, 233, 377)
 
 
+# runs that would repeat another bit for bit: crossing's spawn is a fixed circle and it has no
+# noise, so its seed changes nothing; direct ignores obstacles, so forest flies as paper does
+REPEATS = {("crossing", 1), ("forest", "direct")}
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "my_controllers.py"
+
+
+def _paths_no_builtin_runs() -> list[tuple[str, object, str, int]]:
+    """The paths of the engine that no built-in with a built-in controller takes."""
+    load = swarmnav.load_scenario
+    return [
+        ("paper/coaware-literal/0", "paper", "coaware-literal", 0),
+        ("crossing/coaware-literal/0", "crossing", "coaware-literal", 0),
+        # a Python controller, stepped from Python every step
+        ("paper/python-pursuit/2", "paper", f"{EXAMPLE}:Pursuit", 2),
+        ("gap/direct-with-cbf-filter/0", load("gap", ["controller.safety_filter=cbf"]), "direct", 0),
+        ("fleet-land/coaware/1", load("fleet", ["swarm.count=20", "duration=120", "on_arrival=land"]), "coaware", 1),
+        ("paper-lossy-channel/coaware/3",
+         load("paper", ["sensors.neighbour.loss=0.3", "sensors.neighbour.delay=4"]), "coaware", 3),
+    ]  # fmt: skip
+
+
 def cases() -> list[tuple[str, object, str, int]]:
     """(case name, scenario, controller, seed) of every golden run."""
     out = []
     for name in swarmnav.builtin_names():
         for controller in CONTROLLERS:
             for seed in SEEDS:
-                out.append((f"{name}/{controller}/{seed}", name, controller, seed))
+                if (name, seed) not in REPEATS and (name, controller) not in REPEATS:
+                    out.append((f"{name}/{controller}/{seed}", name, controller, seed))
+    out += _paths_no_builtin_runs()
     fleet = swarmnav.load_scenario("fleet", FLEET)
     for controller in FLEET_CONTROLLERS:
         out.append((f"fleet300/{controller}/2", fleet, controller, 2))

@@ -5,7 +5,6 @@ import os
 import subprocess
 import sys
 import threading
-import time
 
 import pyarrow.parquet as pq
 import pytest
@@ -64,11 +63,11 @@ def test_auto_interprets_only_small_runs_not_compiled_yet(stamps):
 
 
 def test_race_stops_the_interpreted_run_when_the_compiled_code_arrives(stamps):
-    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(600)"])
     threading.Timer(0.5, tiers.note_compiled, ("direct", 3)).start()
-    start = time.perf_counter()
     assert tiers.race(child, "direct", 3, poll_s=0.05) is None
-    assert child.returncode is not None and time.perf_counter() - start < 30
+    # stopped by a signal, not finished: a child left to itself would sleep on and exit 0
+    assert child.returncode is not None and child.returncode < 0
 
 
 def test_race_returns_the_interpreted_runs_exit_status(stamps):
@@ -126,9 +125,15 @@ def test_ctrl_c_during_an_interpreted_run_keeps_what_ran(tmp_path):
                "--out", str(tmp_path / "x")]  # fmt: skip
     run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
-    time.sleep(6)  # imports, the world, and some steps (at 0.6 m/s nobody arrives: 12,000 steps, ~40 s)
+    # the first progress line says steps are being taken (at 0.6 m/s nobody arrives: 12,000 steps)
+    seen = []
+    for line in run.stderr:
+        seen.append(line)
+        if "steps (" in line:
+            break
     os.killpg(run.pid, signal.SIGINT)
-    out, err = run.communicate(timeout=120)
+    out, rest = run.communicate(timeout=120)
+    err = "".join(seen) + rest
     assert run.returncode == 130, err
     # the progress says the run was interrupted, and never that it finished
     assert "finished" not in err and "interrupted" in err, err

@@ -22,6 +22,7 @@ from swarmnav.core.geometry import bin_points
 from swarmnav.core.records import FormationParams, Obstacles, Scene, SwarmState
 from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
 from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
+from swarmnav.metrics.table import PER_DRONE, RUN
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors.range import SensorParams, beam_angles, cast_beams, new_sensor_scratch
 
@@ -171,16 +172,10 @@ def score_trajectory(
 # digests were first recorded (tests/test_golden.py). Keys added later do not enter the digests, so
 # adding a metric or a column never invalidates them; changing one of these values does.
 DIGEST_COLUMNS = ("t", "drone", "x", "y", "vx", "vy", "heading", "mode", "leader", "speed")
-DIGEST_METRICS = (
-    "all_arrived", "arrived", "controller", "drone_collisions", "drones", "energy_J", "formation_kept_fraction",
-    "formation_recovered", "formation_recovery_s", "formation_time_s", "min_obstacle_clearance_m",
-    "min_separation_m", "obstacle_collisions", "obstacles", "scenario", "seed", "sim_time_s", "status", "steps",
-    "time_to_destination_s",
-)  # fmt: skip
-DIGEST_PER_DRONE = (
-    "energy_J", "mean_leader_distance", "mean_spacing_error_after_m", "mean_spacing_error_m", "path_length_m",
-    "sigma_after", "sigma_before",
-)  # fmt: skip
+# every measure of metrics.json (swarmnav.metrics.table) but those of the machine's speed
+_TIMING = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution", "per_drone")
+DIGEST_METRICS = tuple(m.key for m in RUN if m.key not in _TIMING)
+DIGEST_PER_DRONE = tuple(m.key for m in PER_DRONE)
 
 
 def run_digests(result: Result) -> dict[str, str]:

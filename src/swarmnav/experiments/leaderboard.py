@@ -36,7 +36,8 @@ from swarmnav.experiments.batches import Estimate, estimate, markdown_cell
 from swarmnav.experiments.sweep import STRESS, plan
 from swarmnav.metrics.table import measure
 
-DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader-loss", "queue-10", "queue-20", "crossing", STRESS)
+DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader-loss", "queue-10", "queue-20",
+                     "crossing", STRESS)  # fmt: skip
 
 
 def leaderboard_plan(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int]):
