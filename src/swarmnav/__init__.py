@@ -5,45 +5,50 @@ and measured.
 >>> result = swarmnav.simulate(swarmnav.load_scenario("open"), controller="direct", seed=1)
 >>> result.metrics["all_arrived"]
 True
+
+The names below are imported on first use, so that ``swarmnav --version`` and a command's help
+start without numba; numba's cache is set up by the subpackages that hold kernels
+(:mod:`swarmnav.core.jitcache`).
 """
 
-from swarmnav.core import jitcache
+from __future__ import annotations
 
-jitcache.install()  # before any kernel is defined: numba's cache keyed on the whole package's source
-
-from swarmnav.controllers import (  # noqa: E402
-    Command,
-    CompiledController,
-    Controller,
-    DroneObservation,
-    Observations,
-    PerDroneController,
-    controller_names,
-    make_controller,
-    register,
-)
-from swarmnav.core.engine import Simulation, simulate  # noqa: E402
-from swarmnav.core.result import Result, read_run  # noqa: E402
-from swarmnav.scenarios import Scenario, ScenarioError, builtin_names, load_scenario  # noqa: E402
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "Command",
-    "CompiledController",
-    "Controller",
-    "DroneObservation",
-    "Observations",
-    "PerDroneController",
-    "Result",
-    "Scenario",
-    "ScenarioError",
-    "Simulation",
-    "builtin_names",
-    "controller_names",
-    "load_scenario",
-    "make_controller",
-    "read_run",
-    "register",
-    "simulate",
-]
+# public name -> the module it lives in
+_PUBLIC = {
+    "Command": "swarmnav.controllers",
+    "CompiledController": "swarmnav.controllers",
+    "Controller": "swarmnav.controllers",
+    "DroneObservation": "swarmnav.controllers",
+    "Observations": "swarmnav.controllers",
+    "PerDroneController": "swarmnav.controllers",
+    "controller_names": "swarmnav.controllers",
+    "make_controller": "swarmnav.controllers",
+    "register": "swarmnav.controllers",
+    "Simulation": "swarmnav.core.engine",
+    "simulate": "swarmnav.core.engine",
+    "Result": "swarmnav.core.result",
+    "read_run": "swarmnav.core.result",
+    "Scenario": "swarmnav.scenarios",
+    "ScenarioError": "swarmnav.scenarios",
+    "builtin_names": "swarmnav.scenarios",
+    "load_scenario": "swarmnav.scenarios",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'swarmnav' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_PUBLIC[name]), name)
+    globals()[name] = value  # looked up once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_PUBLIC])
