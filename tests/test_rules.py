@@ -1,0 +1,74 @@
+"""The rules of coaware that the paper states or that docs/method.md documents, each on a constructed
+scan with coaware's default parameters, so that a rule changed by mistake fails here and not only
+in the golden digests."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmnav.controllers.coaware.course import LEFT, RIGHT, least_deviation_side
+from swarmnav.controllers.coaware.decision import Coaware, CoawareParams
+from swarmnav.controllers.shared.edges import Groups, Scan, detect_edges, hit_points, merge_close_obstacles
+from swarmnav.core.geometry import beam_directions
+from swarmnav.sensors.range import beam_angles
+
+DEFAULTS = CoawareParams()
+PARAMS = Coaware.ParamsTuple(**{k: float(v) for k, v in DEFAULTS.model_dump().items()})
+BEAMS, FOV = 31, 180.0
+BEAM_STEP = math.radians(FOV / (BEAMS - 1))
+GAP_NEEDED = 2 * 2.0 + 0.5  # 2 f_s + d_u of the built-ins
+
+
+def two_posts(seen_gap: float) -> tuple[Scan, Groups, int]:
+    """Two one-beam obstacles on beams 14 and 16, ``seen_gap`` apart where the sensor saw them end."""
+    beta = beam_angles(BEAMS, FOV)
+    r = np.full(BEAMS, np.inf)
+    r[[14, 16]] = seen_gap / (2 * math.sin(BEAM_STEP))
+    points = np.empty((2, BEAMS))
+    hit_points(r, beam_directions(beta), points)
+    scan = Scan(r, beta, points, np.isfinite(r))
+    groups = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
+    return scan, groups, detect_edges(scan, 40.0, GAP_NEEDED, 0.5, groups)
+
+
+def clusters(seen_gap: float, uncertainty_beams: float) -> int:
+    scan, groups, n = two_posts(seen_gap)
+    out = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
+    return merge_close_obstacles(scan, groups, n, GAP_NEEDED, uncertainty_beams * BEAM_STEP, True, out)
+
+
+def test_the_gap_rule_measures_the_gap_narrower_by_the_edge_uncertainty():
+    # Algorithm 4, lines 6-10, as docs/method.md reads them: fly through when D_fs >= 2 f_s + d_u,
+    # D_fs measured less gap_edge_uncertainty beam spacings of arc at each inner edge (a true edge
+    # lies between the last return and the first miss)
+    u = DEFAULTS.gap_edge_uncertainty
+    assert u > 0
+    assert clusters(5.0, 0.0) == 2  # seen as it is, 5 m passes
+    assert clusters(5.0, u) == 1  # measured conservatively, it is too narrow: one obstacle
+    # two beams apart the posts are W / (2 sin s) away, and the rule takes u s / sin s of W off
+    kept = 1.0 - u * BEAM_STEP / math.sin(BEAM_STEP)
+    assert clusters(1.02 * GAP_NEEDED / kept, u) == 2
+    assert clusters(0.98 * GAP_NEEDED / kept, u) == 1
+
+
+def test_a_side_taken_is_kept_until_the_other_deviates_the_hysteresis_less():
+    # docs/method.md, remember_side: keep the side chosen before unless the other deviates
+    # side_hysteresis less
+    h = math.radians(DEFAULTS.side_hysteresis)
+    goal, left = 0.0, 1.5  # rad: the left side deviates 1.5 rad from the goal
+    # the right side deviates less, but by less than the hysteresis: the left side stays
+    assert least_deviation_side(goal, left, -(left - 0.5 * h), LEFT, False, PARAMS) == LEFT
+    # by more: the drone switches
+    assert least_deviation_side(goal, left, -(left - 1.5 * h), LEFT, False, PARAMS) == RIGHT
+    # the same, from the right
+    assert least_deviation_side(goal, left - 0.5 * h, -left, RIGHT, False, PARAMS) == RIGHT
+    assert least_deviation_side(goal, left - 1.5 * h, -left, RIGHT, False, PARAMS) == LEFT
+    # committed (close to an obstacle not wholly in view), it does not switch at all
+    assert least_deviation_side(goal, left, -(left - 1.5 * h), LEFT, True, PARAMS) == LEFT
+
+
+@pytest.mark.parametrize(("left", "right", "side"), [(0.3, -0.6, LEFT), (0.6, -0.3, RIGHT)])
+def test_with_no_side_yet_the_least_deviation_wins(left, right, side):
+    # Algorithm 4, lines 11-13: "bypass the obstacle with minimal deviation from its original path"
+    assert least_deviation_side(0.0, left, right, 0.0, False, PARAMS) == side
