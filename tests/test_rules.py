@@ -72,3 +72,15 @@ def test_a_side_taken_is_kept_until_the_other_deviates_the_hysteresis_less():
 def test_with_no_side_yet_the_least_deviation_wins(left, right, side):
     # Algorithm 4, lines 11-13: "bypass the obstacle with minimal deviation from its original path"
     assert least_deviation_side(0.0, left, right, 0.0, False, PARAMS) == side
+
+
+@pytest.mark.parametrize("distance", [14.0, 16.0, 17.0])
+def test_formation_speed_is_the_leaders_plus_the_gain_times_the_distance_error(distance):
+    # eq. 1: the speed follows the distance error to the leader, v_L + k (d - spacing)
+    from swarmnav.testing import decide, observation
+
+    obs = observation((100, 100), 0, (600, 100), leader=(100 + distance, 100), leader_velocity=(8, 0),
+                      velocity=(8, 0))  # fmt: skip
+    v, mode, _ = decide(Coaware(), obs)
+    assert mode == "formation"
+    assert float(np.hypot(*v)) == pytest.approx(8.0 + DEFAULTS.formation_gain * (distance - 12.0))
