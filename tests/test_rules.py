@@ -12,6 +12,7 @@ from swarmnav.controllers.coaware.decision import Coaware, CoawareParams
 from swarmnav.controllers.shared.edges import Groups, Scan, detect_edges, hit_points, merge_close_obstacles
 from swarmnav.core.geometry import beam_directions
 from swarmnav.sensors.range import beam_angles
+from swarmnav.testing import decide, observation, obstacles_from, scan
 
 DEFAULTS = CoawareParams()
 PARAMS = Coaware.ParamsTuple(**{k: float(v) for k, v in DEFAULTS.model_dump().items()})
@@ -77,10 +78,23 @@ def test_with_no_side_yet_the_least_deviation_wins(left, right, side):
 @pytest.mark.parametrize("distance", [14.0, 16.0, 17.0])
 def test_formation_speed_is_the_leaders_plus_the_gain_times_the_distance_error(distance):
     # eq. 1: the speed follows the distance error to the leader, v_L + k (d - spacing)
-    from swarmnav.testing import decide, observation
-
     obs = observation((100, 100), 0, (600, 100), leader=(100 + distance, 100), leader_velocity=(8, 0),
                       velocity=(8, 0))  # fmt: skip
     v, mode, _ = decide(Coaware(), obs)
     assert mode == "formation"
     assert float(np.hypot(*v)) == pytest.approx(8.0 + DEFAULTS.formation_gain * (distance - 12.0))
+
+
+def test_the_stopping_limit_keeps_the_speed_a_stop_short_of_the_first_return_ahead():
+    # docs/method.md, stopping_limit: in the avoiding modes v <= sqrt(2 b (D - f_s - d_u/2)), b the
+    # braking share of max_accel and D the free way ahead
+    wall = obstacles_from(rectangles=[((110, 100), (4, 400), 0)])  # its face 8 m ahead, wider than the view
+    obs = observation((100, 100), 0, (300, 300), scan((100, 100), 0, wall), velocity=(8, 0))
+    v, mode, _ = decide(Coaware(), obs)
+    assert mode == "avoidance"
+    b = DEFAULTS.brake_share * obs.config.max_accel
+    bound = math.sqrt(2 * b * (8.0 - obs.config.safe_distance - obs.config.width / 2))
+    assert float(np.hypot(*v)) <= bound + 1e-6
+    # the bound is what holds the drone here: without the rule it is commanded faster
+    unlimited, _, _ = decide(Coaware(stopping_limit=False), obs)
+    assert float(np.hypot(*unlimited)) > bound
