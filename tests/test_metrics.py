@@ -169,3 +169,18 @@ def test_stalls_are_counted_as_time_short_of_the_goal():
     assert m["stalled_drones"] == 1
     moving = score_trajectory(np.stack([line(np.arange(30) * 1.0)], axis=1), 0.5, 12.0, 1.5, [-1])
     assert moving["stalled_time_s"] == 0.0 and moving["stalled_drones"] == 0
+
+
+def test_a_follower_hovering_with_nothing_near_is_jammed_and_one_by_an_obstacle_is_not():
+    # metrics.jam: a follower short of its goal, slower than 0.5 m/s, with no obstacle within R_c
+    steps, dt = 200, 0.05  # 10 s
+    still = np.zeros((steps, 2, 2))
+    still[:, 0] = [0.0, 0.0]  # the leader
+    still[:, 1] = [-12.0, 0.0]  # its follower, hovering in its place
+    m = score_trajectory(still, dt, 12.0, 1.5, leaders=[-1, 0])
+    # every step after the first sample is folded
+    assert m["per_drone"]["2"]["longest_jam_s"] == pytest.approx((steps - 1) * dt)
+    assert m["jammed_drones"] == 1 and m["per_drone"]["1"]["longest_jam_s"] == 0.0  # a leader is no follower
+    near = score_trajectory(still, dt, 12.0, 1.5, leaders=[-1, 0],
+                            obstacles=obstacles_from(circles=[(-12.0, 8.0, 2.0)]))  # 5.75 m from its body
+    assert near["jammed_drones"] == 0

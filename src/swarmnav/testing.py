@@ -153,7 +153,7 @@ def score_trajectory(
     memory = new_contact_memory(n, obstacles.count)
     events = new_event_buffer(4096)
     path = np.zeros(n)
-    formation = FormationParams(float(spacing), float(tolerance), False)
+    formation = FormationParams(float(spacing), float(tolerance), False, 12.0)
     cells, fill, error = np.empty(n, np.int64), np.empty(grid.nx * grid.ny, np.int64), np.empty(n)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
@@ -162,7 +162,7 @@ def score_trajectory(
         summary = check_contacts(k, Scene(obstacles, grid, pos, present), present, float(width), memory, events,
                                  np.empty(SLOTS, np.int64))  # fmt: skip
         swarm = _positions_only(pos, leader, (pos - positions[k - 1]) / dt)  # the velocity over the step
-        accumulate(k, dt, swarm, present, formation, acc, summary, error)
+        accumulate(k, dt, swarm, present, formation, acc, summary, memory.clearance, error)
     metrics = finalize(acc, dt, spacing, path, np.zeros(n))
     metrics.update(squad_metrics(acc, dt, metrics["per_drone"], present, np.zeros(n, np.int64), ~present))
     return metrics

@@ -92,9 +92,8 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         event_limit=event_capacity(n) // 2,
         drone=DroneParams.from_spec(scn.swarm.drone),
         sensor=sensor_params(scn, seed),
-        formation=FormationParams(
-            float(scn.formation.spacing), float(scn.formation.tolerance), bool(scn.formation.reattach)
-        ),  # fmt: skip
+        formation=FormationParams(float(scn.formation.spacing), float(scn.formation.tolerance),
+                                  bool(scn.formation.reattach), float(scn.safety.collision_radius)),  # fmt: skip
         neighbour=neighbour_params(scn, max(neighbours_wanted, _filter_neighbours(scn))),
         safety_filter=scn.controller.safety_filter == "cbf",
         barrier=barrier_params(scn.controller.safety_params),

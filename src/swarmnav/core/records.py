@@ -148,6 +148,7 @@ class FormationParams(NamedTuple):
     spacing: float  # m
     tolerance: float  # m
     reattach: bool  # a drone whose leader is gone tracks the nearest active drone ahead instead
+    jam_clearance: float  # m, R_c: a slow follower with no obstacle this near is jammed (metrics.jam)
 
 
 class Params(NamedTuple):

@@ -3,7 +3,7 @@ recording interval, then finalised into the ``metrics.json`` mapping.
 
 A family of measures is a module of this package, holding its definitions, its accumulator, its
 fold and its finalize: :mod:`.clearance`, :mod:`.stall`, :mod:`.formation`, :mod:`.recovery` and
-:mod:`.squads` (energy is :mod:`swarmnav.core.drones`'). :func:`accumulate` and :func:`finalize`
+:mod:`.squads` and :mod:`.jam` (energy is :mod:`swarmnav.core.drones`'). :func:`accumulate` and :func:`finalize`
 compose them; a new family adds its module, its array to :class:`Accumulators`, a line in each of
 the two, and its keys to :mod:`.table`, which the docs, compare, sweeps and the leaderboard read.
 """
@@ -24,6 +24,7 @@ from swarmnav.metrics.formation import (
     fold_window,
     new_formation,
 )
+from swarmnav.metrics.jam import drone_jam, finalize_jam, fold_jam, new_jam
 from swarmnav.metrics.recovery import finalize_recovery, fold_recovery, new_recovery, note_fault
 from swarmnav.metrics.squads import finalize_squads, fold_squads, new_squads, squad_formed
 from swarmnav.metrics.stall import drone_stall, finalize_stall, fold_stall, new_stall
@@ -39,6 +40,7 @@ class Accumulators(NamedTuple):
     recovery: np.ndarray  # (recovery.CELLS,) float64
     squad: np.ndarray  # (N,) int64: each drone's squad, 0 .. S - 1
     squads: np.ndarray  # (S, squads.COLUMNS) float64: each squad's window
+    jam: np.ndarray  # (N, jam.COLUMNS) float64
 
 
 def new_accumulators(n: int, squad: np.ndarray | None = None) -> Accumulators:
@@ -46,19 +48,23 @@ def new_accumulators(n: int, squad: np.ndarray | None = None) -> Accumulators:
     (None: one squad)."""
     squad = np.zeros(n, np.int64) if squad is None else np.ascontiguousarray(squad, dtype=np.int64)
     drone, cells = new_formation(n)
-    return Accumulators(new_clearance(), new_stall(n), drone, cells, new_recovery(), squad, new_squads(squad))
+    return Accumulators(new_clearance(), new_stall(n), drone, cells, new_recovery(), squad, new_squads(squad),
+                        new_jam(n))  # fmt: skip
 
 
+# nine parameters: the step, the swarm and what this step measured of it, and the accumulators
 @njit(cache=True, inline="always")
-def accumulate(k, dt, swarm, active, formation, acc, contacts, error):
+def accumulate(k, dt, swarm, active, formation, acc, contacts, clearance, error):
     """Fold the state after step ``k`` (time ``k·dt``) of ``swarm`` into ``acc``, with the
-    formation's ``spacing`` and ``tolerance`` and the step's ``contacts`` (least clearance, least
-    separation, new obstacle and drone contacts); ``error`` (drones) is scratch for each follower's
-    distance error this step."""
+    formation's parameters, the step's ``contacts`` (least clearance, least separation, new
+    obstacle and drone contacts) and each drone's ``clearance`` to the nearest obstacle; ``error``
+    (drones) is scratch for each follower's distance error this step."""
     fold_clearance(acc.clearance, contacts)
     arrived = swarm.arrived
     for i in range(arrived.shape[0]):
         fold_stall(i, active[i] and not arrived[i], swarm.velocity, acc.stall)
+        follower = active[i] and not arrived[i] and swarm.metric_leader[i] >= 0
+        fold_jam(i, follower, swarm.velocity, clearance, formation.jam_clearance, acc.jam)
     with_squads = acc.squads.shape[0] > 1
     all_in, any_follower = fold_spacing(swarm, active, formation, with_squads, acc.formation_drone, error)
     fold_recovery(k, dt, all_in, any_follower, acc.recovery)
@@ -80,12 +86,14 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
             "path_length_m": float(path_length[i]),
             "energy_J": float(energy[i]),
             **drone_stall(acc.stall, i, dt),
+            **drone_jam(acc.jam, i, dt),
         }
     return {
         **finalize_formation(acc.formation, dt),
         **finalize_clearance(acc.clearance),
         **finalize_recovery(acc.recovery),
         **finalize_stall(acc.stall, dt),
+        **finalize_jam(acc.jam, dt),
         "per_drone": drones,
         "energy_J": float(energy.sum()),
     }

@@ -60,6 +60,9 @@ RUN = (
             "symmetric deadlock, a barrier filter with no way out, a drone that stops before a wall)"),
     Measure("longest_stall_s", "longest stall", "s", "the longest such stretch of one drone"),
     Measure("stalled_drones", "stalled drones", "", "drones with a stall of at least 5 s"),
+    Measure("longest_jam_s", "longest jam", "s", "the longest stretch a follower short of its goal hovered "
+            "(slower than 0.5 m/s) with no obstacle within `R_c` of it: held up by the swarm itself"),
+    Measure("jammed_drones", "jammed drones", "", "followers with such a jam of more than 3 s"),
     Measure("energy_J", "energy", "J", "the total over all drones ([energy.md](energy.md))"),
     Measure("per_drone", "per drone", "", "an object keyed by drone id (`\"1\"` …), below"),
     Measure("squads", "squads", "", "runs of more than one squad only: an object keyed by squad (`\"1\"` …), below"),
@@ -81,6 +84,8 @@ PER_DRONE = (
     Measure("stalled_s", "stalled", "s", "its time stalled short of its goal (slower than 0.5 m/s before "
             "arriving)"),
     Measure("longest_stall_s", "longest stall", "s", "its longest stretch stalled"),
+    Measure("longest_jam_s", "longest jam", "s", "its longest jam (a follower hovering with no obstacle within "
+            "`R_c`)"),
 )
 
 SQUAD = (
