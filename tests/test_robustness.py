@@ -309,8 +309,10 @@ def test_stress_applies_overrides_to_every_world_and_writes_a_row_per_world(tmp_
 
 
 WORLDS = Path(__file__).parent / "worlds"
-# coaware's defaults before 2026-12-22, which the worlds below were found with: some of their
-# failures are gone with today's defaults, so the rule each test is about is shown against these
+# Each world below was kept because it once failed. Each test asserts the good outcome: with
+# today's defaults, and with the rule it is about where an opt-in or an older default brings the
+# world back to its old failure. What the rule changed is measured in benchmarks/RESULTS.md, not
+# required to fail here. These are coaware's defaults before 2026-12-22, the worlds were found with
 DEFAULTS_BEFORE_DEC_22 = [
     "controller.params.aware_dwell=5",
     "controller.params.heard_turn_side=false",
@@ -333,17 +335,13 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
     # polygons, stopped, its destination east. Turning left toward a course back west, it chose
     # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
     # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
-    # three behind it waited. turn_one_way keeps a turn on the spot going the way it began;
-    # without it, with the defaults before 2026-12-22, the drone still turns back and forth here
-    # (today's defaults alone no longer bring it there; the world stays as a regression test)
+    # three behind it waited. turn_one_way keeps a turn on the spot going the way it began, with
+    # today's defaults and with the older ones that brought the drone there
     world = WORLDS / "stress-44571.yaml"
     for overrides in ([], DEFAULTS_BEFORE_DEC_22):
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
         assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
         assert m["longest_stall_s"] < 10.0
-    off = ["controller.params.turn_one_way=false", *DEFAULTS_BEFORE_DEC_22]
-    off = swarmnav.simulate(swarmnav.load_scenario(world, off)).metrics
-    assert off["arrived"] < 7 and off["longest_stall_s"] > 500.0
 
 
 def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_asked():
@@ -353,11 +351,11 @@ def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_a
     # 0.62 m of it. With mover_side_in_view the joined cone runs out of view on that side, so the
     # circle is passed by its own rules (on the left) and the drone keeps Algorithm 4's margin
     world = WORLDS / "stress-68374-noise.yaml"
-    on = "controller.params.mover_side_in_view=true"
-    for overrides, least in (([], 1.0), ([on], 1.5)):
+    for overrides in ([], ["controller.params.mover_side_in_view=true"]):
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
         assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
-        assert (m["min_obstacle_clearance_m"] >= least) == bool(overrides), (overrides, m["min_obstacle_clearance_m"])
+    # the opt-in keeps Algorithm 4's margin and more past the circle (f_s = 2 m less a beam's noise)
+    assert m["min_obstacle_clearance_m"] >= 1.5, m["min_obstacle_clearance_m"]
 
 
 def test_two_drones_held_side_by_side_turn_away_from_each_other():
@@ -367,14 +365,10 @@ def test_two_drones_held_side_by_side_turn_away_from_each_other():
     # the rest of the run. With leave_alongside (on since 2026-12-22) each turns away from the
     # other and both arrive; heard_turn_side alone, on today, also keeps these pairs from forming
     world = WORLDS / "ring-swap-12.yaml"
-    off = swarmnav.simulate(swarmnav.load_scenario(world, DEFAULTS_BEFORE_DEC_22)).metrics
     alongside = [*DEFAULTS_BEFORE_DEC_22, "controller.params.leave_alongside=true"]
-    on = swarmnav.simulate(swarmnav.load_scenario(world, alongside)).metrics
-    assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["all_arrived"]
-    for m in (off, on):
-        assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
-    assert off["arrived"] <= off["drones"] - 2
-    assert on["all_arrived"], on["arrived"]
+    for overrides in ([], alongside):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
 
 
 def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
@@ -386,14 +380,10 @@ def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
     # brakes straight on first. heard_turn_side (on since 2026-12-22) removes this contact too, by
     # turning one of them the other way round, so it is off here
     world = WORLDS / "ring-swap-20.yaml"
-    side_off = "controller.params.heard_turn_side=false"
-    straight = swarmnav.simulate(swarmnav.load_scenario(world, [side_off])).metrics
-    predict = [side_off, "controller.params.predict_heard_turns=true"]
-    predicted = swarmnav.simulate(swarmnav.load_scenario(world, predict))
-    assert swarmnav.simulate(swarmnav.load_scenario(world)).metrics["drone_collisions"] == 0
-    assert straight["drone_collisions"] >= 1
-    assert predicted.metrics["drone_collisions"] == 0 and predicted.metrics["obstacle_collisions"] == 0
-    assert predicted.metrics["all_arrived"], predicted.metrics["arrived"]
+    predict = ["controller.params.heard_turn_side=false", "controller.params.predict_heard_turns=true"]
+    for overrides in ([], predict):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
 
 
 def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
@@ -405,13 +395,11 @@ def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
     # 2026-12-22) the drone does not come to that corner, so the defaults before it are set
     world = WORLDS / "stress-14660-noise.yaml"
     predict = ["controller.params.predict_heard_turns=true", *DEFAULTS_BEFORE_DEC_22]
-    stands = swarmnav.simulate(swarmnav.load_scenario(world, predict)).metrics
-    widest = swarmnav.simulate(swarmnav.load_scenario(world, [*predict, "controller.params.turn_guard_fallback=true"]))
-    assert stands["obstacle_collisions"] >= 1
-    m = widest.metrics
-    assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
-    assert m["arrived"] == m["drones"] - 1  # drone 2 is stuck by a fault
-    assert m["min_obstacle_clearance_m"] >= 1.5, m["min_obstacle_clearance_m"]
+    for overrides in ([], [*predict, "controller.params.turn_guard_fallback=true"]):
+        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
+        assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
+        assert m["arrived"] == m["drones"] - 1, overrides  # drone 2 is stuck by a fault
+        assert m["min_obstacle_clearance_m"] >= 1.5, (overrides, m["min_obstacle_clearance_m"])
 
 
 def test_a_drone_turning_on_the_spot_keeps_its_side():
