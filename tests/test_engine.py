@@ -78,12 +78,26 @@ def test_same_seed_same_trajectory_other_seed_other_spawn(tmp_path):
 
 
 @pytest.mark.parametrize("name", [n for n in swarmnav.builtin_names()])
-def test_every_builtin_runs_to_the_end_with_direct(name):
-    result = swarmnav.simulate(name, controller="direct")
-    m = result.metrics
-    assert m["status"] == "completed"
-    assert m["steps"] > 0 and result.trajectory.num_rows > 0
-    assert all(np.isfinite(result.trajectory.column(c).to_numpy()).all() for c in ("x", "y", "vx", "vy"))
+def test_every_builtin_flies_within_the_drones_limits(name):
+    # core/drones.py: the speed never exceeds max_speed and changes by at most max_accel per second,
+    # and a drone moves no faster than max_speed between two frames
+    scn = swarmnav.load_scenario(name)
+    result = swarmnav.simulate(scn, controller="direct")
+    assert result.metrics["status"] == "completed" and result.metrics["steps"] > 0
+    t = result.trajectory
+    cols = {c: t.column(c).to_numpy() for c in ("t", "drone", "x", "y", "vx", "vy", "speed")}
+    assert all(np.isfinite(v).all() for v in cols.values())
+    drone = scn.swarm.drone
+    assert cols["speed"].max() <= drone.max_speed + 1e-9
+    assert np.allclose(np.hypot(cols["vx"], cols["vy"]), cols["speed"])
+    ids, counts = np.unique(cols["drone"], return_counts=True)
+    first = cols["drone"] == ids[np.argmax(counts)]  # the drone recorded longest (a lost one stops)
+    x, y, v, times = cols["x"][first], cols["y"][first], cols["speed"][first], cols["t"][first]
+    order = np.argsort(times)
+    x, y, v, times = x[order], y[order], v[order], times[order]
+    gaps = np.diff(times)
+    assert (np.abs(np.diff(v)) <= drone.max_accel * gaps + 1e-6).all()
+    assert (np.hypot(np.diff(x), np.diff(y)) <= drone.max_speed * gaps + 1e-6).all()
 
 
 def test_recording_interval_thins_the_trajectory():

@@ -159,8 +159,13 @@ def test_overrides_are_yaml_and_dotted():
 
 
 @pytest.mark.parametrize("name", swarmnav.builtin_names())
-def test_builtins_validate(name):
-    assert swarmnav.load_scenario(name).name == name
+def test_builtins_validate_and_load_back_from_the_file_a_run_writes(name, tmp_path):
+    from swarmnav.core.result import scenario_text
+
+    scn = swarmnav.load_scenario(name)
+    assert scn.name == name and scn.description
+    (tmp_path / "scenario.yaml").write_text(scenario_text(scn))
+    assert swarmnav.load_scenario(tmp_path / "scenario.yaml") == scn
 
 
 def test_resolved_scenario_round_trips(open_result):
