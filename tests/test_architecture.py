@@ -11,7 +11,10 @@ import swarmnav
 
 PACKAGE = Path(swarmnav.__file__).parent
 MOST_PARAMETERS = 8
-WHY = re.compile(r"\b(\w+|\d+) parameters\b", re.IGNORECASE)
+_UNITS = "one|two|three|four|five|six|seven|eight|nine"
+_TEENS = "ten|eleven|twelve|thirteen|fourteen|fifteen|sixteen|seventeen|eighteen|nineteen"
+# a count of the parameters, in figures or words ("nine parameters:", "Twenty-one parameters:")
+WHY = re.compile(rf"\b(\d+|(?:twenty|thirty)(?:-(?:{_UNITS}))?|{_TEENS}|{_UNITS}) parameters\b", re.IGNORECASE)
 
 
 def module_name(path: Path) -> str:

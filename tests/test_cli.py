@@ -11,6 +11,7 @@ import yaml
 
 import swarmnav
 from swarmnav.cli import console
+from swarmnav.controllers import BUILTINS
 from swarmnav.scenarios.load import ScenarioError, validate
 from swarmnav.testing import console_script
 
@@ -52,7 +53,7 @@ def test_help_lists_the_controllers_and_says_set_repeats():
     done = swarmnav_cli("run", "--help")
     text = " ".join(done.stdout.split())
     assert done.returncode == 0
-    for name in ("coaware", "coaware-literal", "forcefield", "direct"):
+    for name in BUILTINS:
         assert name in text
     assert "KEY=VALUE" in text and "repeat" in text
 

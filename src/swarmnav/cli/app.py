@@ -706,6 +706,7 @@ def leaderboard(
         sys.exit(130)
 
 
+# eleven parameters: one for each of tune's command-line options (typer reads them off the signature)
 @app.command()
 def tune(
     scenario: Annotated[str, typer.Argument(help="a scenario YAML file, a built-in name, or 'stress' (random worlds)")],
