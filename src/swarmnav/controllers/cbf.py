@@ -17,7 +17,7 @@ that keeps every barrier ``h`` from falling faster than ``-gamma · h³``:
 
 The quadratic program, ``min |a − a_nom|²`` over those half-planes and the disk ``|a| ≤ max_accel``,
 is two-dimensional, and the closest point of a convex region to ``a_nom`` is what RVO2's
-``linearProgram2`` computes: it is solved by that code (``controllers/orca_core``), compiled, per
+``linearProgram2`` computes: it is solved by that code (``controllers/shared/orca_core``), compiled, per
 drone, with no solver call. When it is infeasible (the barriers conflict: a known failure mode of
 the method) ``linearProgram3`` takes the acceleration that violates the drone-drone barriers least,
 the obstacle ones kept; the mode is then ``avoidance`` as whenever the filter changes the command.

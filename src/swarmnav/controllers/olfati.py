@@ -21,7 +21,7 @@ Each drone, from its own observation only, sums three accelerations (eq. 59 of t
   ``b_ik = ρ_h(‖q̂ − q_i‖σ / d_β)``, ``d_β = ‖d'‖σ``; returns on the body of a heard drone are left
   out (that drone is an α-agent);
 - **the γ-agent**, ``−c1γ σ1(q_i − q_r) − c2γ (p_i − p_r)`` with the vector ``σ1(z) = z/√(1 + ‖z‖²)``:
-  following, ``q_r`` is the slot ``spacing`` behind the leader (controllers/slots.py) and ``p_r``
+  following, ``q_r`` is the slot ``spacing`` behind the leader (controllers/shared/slots.py) and ``p_r``
   the leader's velocity; leading itself, ``q_r`` is the destination and ``p_r`` the shared tracker's
   velocity to it (``cruise_speed``, slowing to stop there).
 

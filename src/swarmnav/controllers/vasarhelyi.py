@@ -7,7 +7,7 @@ self-propulsion pointed at the formation's slot.
 Each drone, from its own observation only, sums four velocities:
 
 - **self-propulsion**: robotsim's SPP term flies at ``V_Flock`` along the drone's own velocity;
-  here it is the slot tracker's ``v_pref`` (controllers/slots.py: ``v_leader + slot_gain ·
+  here it is the slot tracker's ``v_pref`` (controllers/shared/slots.py: ``v_leader + slot_gain ·
   (slot − p)``; leading itself, to the destination at ``cruise_speed``), which carries the
   formation's speed;
 - **repulsion** (``RepulsionLin``) from every drone it hears closer than ``r0_rep``:
