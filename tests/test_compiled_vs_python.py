@@ -26,12 +26,12 @@ WORLD = [
 
 RUN = """
 import json, sys, swarmnav
+from swarmnav.metrics.table import MACHINE
 scn = swarmnav.load_scenario("paper", json.loads(sys.argv[2]))
 r = swarmnav.simulate(scn, controller=sys.argv[1], seed=5)
 t = r.trajectory
-timing = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
 print(json.dumps({c: t.column(c).to_pylist() for c in t.column_names}
-                 | {"events": r.events, "metrics": {k: v for k, v in r.metrics.items() if k not in timing}}))
+                 | {"events": r.events, "metrics": {k: v for k, v in r.metrics.items() if k not in MACHINE}}))
 """
 
 

@@ -22,7 +22,7 @@ from swarmnav.core.geometry import bin_points
 from swarmnav.core.records import FormationParams, Obstacles, Scene, SwarmState
 from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
 from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
-from swarmnav.metrics.table import PER_DRONE, RUN
+from swarmnav.metrics.table import MACHINE, PER_DRONE, RUN
 from swarmnav.scenarios.model import Scenario
 from swarmnav.sensors.range import SensorParams, beam_angles, cast_beams, new_sensor_scratch
 
@@ -172,9 +172,8 @@ def score_trajectory(
 # digests were first recorded (tests/test_golden.py). Keys added later do not enter the digests, so
 # adding a metric or a column never invalidates them; changing one of these values does.
 DIGEST_COLUMNS = ("t", "drone", "x", "y", "vx", "vy", "heading", "mode", "leader", "speed")
-# every measure of metrics.json (swarmnav.metrics.table) but those of the machine's speed
-_TIMING = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution", "per_drone")
-DIGEST_METRICS = tuple(m.key for m in RUN if m.key not in _TIMING)
+# every measure of metrics.json (swarmnav.metrics.table) but the machine's; per_drone apart
+DIGEST_METRICS = tuple(m.key for m in RUN if m.key not in (*MACHINE, "per_drone"))
 DIGEST_PER_DRONE = tuple(m.key for m in PER_DRONE)
 
 

@@ -238,17 +238,14 @@ def run(
 
         if will_compile(name, scn.swarm.count):
             stage(f"compiling the {name} kernels first (once per machine, about a minute)")
-        progress = Progress(f"{scn.name} · {name}", scn.steps, "steps")
         try:
-            result = Simulation(scn, ctrl, run_seed, record_every).run(progress.update)
+            # the progress ends as the run did: interrupted (Ctrl-C caught by the run, or not), or finished
+            with Progress(f"{scn.name} · {name}", scn.steps, "steps") as progress:
+                result = Simulation(scn, ctrl, run_seed, record_every).run(progress.update)
+                stopped = result.metrics["status"] == "interrupted"
+                progress.finish("" if stopped else _ended_early(progress, scn), interrupted=stopped)
         except WorldError as exc:
-            progress.finish()
             raise BadInput([str(exc)]) from None
-        except BaseException as exc:
-            progress.finish(interrupted=isinstance(exc, KeyboardInterrupt))
-            raise
-        stopped = result.metrics["status"] == "interrupted"
-        progress.finish("" if stopped else _ended_early(progress, scn), interrupted=stopped)
         result.save(directory)
         metrics = result.metrics
     out.print(_summary(metrics, jit))

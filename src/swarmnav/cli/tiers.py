@@ -178,17 +178,13 @@ def _interpret(spec_path: Path) -> int:
     spec = json.loads(spec_path.read_text())
     scn = _scenario_of(spec)
     controller = make_controller(spec["controller"], spec["params"])
-    progress = Progress(f"{scn.name} · {spec['controller']} (interpreted)", scn.steps, "steps")
     try:
-        result = Simulation(scn, controller, spec["seed"], spec["record_every"]).run(progress.update)
+        with Progress(f"{scn.name} · {spec['controller']} (interpreted)", scn.steps, "steps") as progress:
+            result = Simulation(scn, controller, spec["seed"], spec["record_every"]).run(progress.update)
+            progress.finish(interrupted=result.metrics["status"] == "interrupted")
     except WorldError as exc:
-        progress.finish()
         print_errors([str(exc)])
         return 2
-    except BaseException as exc:
-        progress.finish(interrupted=isinstance(exc, KeyboardInterrupt))
-        raise
-    progress.finish(interrupted=result.metrics["status"] == "interrupted")
     result.save(spec_path.parent)
     return 0
 

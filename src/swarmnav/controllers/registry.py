@@ -137,31 +137,31 @@ def controller_class(name: str) -> type[Controller]:
 
 def name_of(controller: Controller | type[Controller]) -> str:
     """A name that resolves to the class of ``controller`` in any process, for a run's scenario.yaml:
-    the name it was resolved or registered under (a file made absolute), else ``module:Class``."""
+    the name it was resolved or registered under (a file made absolute), else where it lives."""
     cls = controller if isinstance(controller, type) else type(controller)
     name = _NAME_OF.get(cls) or next((n for n, b in BUILTINS.items() if _is(cls, b.target)), None)
-    if name is None:
-        name = f"{cls.__module__}:{cls.__qualname__}"
-        if cls.__module__ == "__main__" and getattr(sys.modules["__main__"], "__file__", None):
-            name = f"{Path(sys.modules['__main__'].__file__).resolve()}:{cls.__qualname__}"
-    return portable_name(name)
+    return portable_name(name or _where_it_lives(cls) or f"{cls.__module__}:{cls.__qualname__}")
 
 
 def portable_name(name: str) -> str:
     """``name`` as another process resolves it: a class registered only in this process becomes
     ``module:Class`` (or ``/absolute/file.py:Class`` for a script), a file becomes absolute."""
     if name in _REGISTERED and name not in BUILTINS:
-        cls = _REGISTERED[name]
-        module = sys.modules.get(cls.__module__)
-        file = getattr(module, "__file__", None)
-        if cls.__module__ == "__main__" or cls.__module__.startswith(_FILE_MODULE_PREFIX):
-            return f"{Path(file).resolve()}:{cls.__qualname__}" if file else name
-        return f"{cls.__module__}:{cls.__qualname__}"
+        return _where_it_lives(_REGISTERED[name]) or name
     if ":" in name and name not in BUILTINS:
         where, _, class_name = name.rpartition(":")
         if where.endswith(".py"):
             return f"{Path(where).resolve()}:{class_name}"
     return name
+
+
+def _where_it_lives(cls: type) -> str | None:
+    """``module:Class``, or ``/absolute/file.py:Class`` for a class of a script or of a file loaded by
+    path (None: a script with no file, as in an interactive session)."""
+    if cls.__module__ == "__main__" or cls.__module__.startswith(_FILE_MODULE_PREFIX):
+        file = getattr(sys.modules.get(cls.__module__), "__file__", None)
+        return f"{Path(file).resolve()}:{cls.__qualname__}" if file else None
+    return f"{cls.__module__}:{cls.__qualname__}"
 
 
 def runs_in_compiled_loop(controller: Controller) -> bool:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +91,6 @@ def run_variants(
     # seed by seed, the variants taking turns: the first jobs, one per worker, then compile
     # different controllers side by side (a worker later loads the others' from numba's cache),
     # not the same one on every core at once
-    from dataclasses import replace
-
     from swarmnav.controllers import portable_name
 
     # a worker resolves the controller by a name that any process resolves (swarmnav.controllers.registry)

@@ -23,12 +23,12 @@ import yaml
 
 from swarmnav.core.interrupt import CtrlC
 from swarmnav.experiments.batches import estimate, markdown_cell
-from swarmnav.metrics.table import SWEEP_SUMMARY, measure
+from swarmnav.metrics.table import MACHINE, SWEEP_SUMMARY, measure
 from swarmnav.scenarios.load import ScenarioError
 
 # measures that differ between two runs of the same job (the machine's speed), left out when
 # runs are compared
-TIMING_COLUMNS = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
+TIMING_COLUMNS = MACHINE
 # the measures summary.md and the figures show: (metrics key, label, unit), from the one table
 SUMMARY_MEASURES = tuple((key, measure(key).label, measure(key).unit) for key in SWEEP_SUMMARY)
 STRESS = "stress"  # as the scenario: the random stress worlds, one per seed (swarmnav.experiments.stress)
@@ -254,10 +254,6 @@ def run_sweep(
     return SweepOutcome(rows, count, skipped, failed, interrupted, files)
 
 
-# what a run measured of itself, not of the flight: left out when runs are compared
-_TIMING = ("run_id", "wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
-
-
 def keys_that_changed_nothing(rows: list[dict], axes: Sequence[GridAxis]) -> list[tuple[str, str]]:
     """The (key, controller) pairs where every value of the swept key gave the same runs: for each
     seed and each point of the other axes, every measure equal. Such a key is one the controller
@@ -281,7 +277,7 @@ def keys_that_changed_nothing(rows: list[dict], axes: Sequence[GridAxis]) -> lis
 
 def _same_flight(rows: list[dict], key: str) -> bool:
     def measures(row: dict) -> dict:
-        return {k: v for k, v in row.items() if k not in _TIMING and k != key}
+        return {k: v for k, v in row.items() if k not in TIMING_COLUMNS and k not in (key, "run_id")}
 
     first = measures(rows[0])
     return all(measures(row) == first for row in rows[1:])

@@ -101,6 +101,9 @@ SQUAD = (
             "all did)"),
 )
 
+# what a run measures of the machine, not of the flight: they differ between two runs of the same job
+MACHINE = ("wall_time_s", "decision_us_mean", "decision_us_p99", "execution")
+
 # what a sweep's or leaderboard's row adds to a run's measures
 DERIVED = (Measure("collisions", "collisions", "", "`obstacle_collisions` + `drone_collisions`"),)
 
