@@ -19,6 +19,7 @@ from swarmnav.core.events import new_event_buffer
 from swarmnav.core.geometry import bin_points
 from swarmnav.core.jit import drone_split
 from swarmnav.core.records import Commands, Parallel, Scene, Serial, copy_memory
+from swarmnav.core.stepping import observations_of
 from swarmnav.sensors.range import new_sensed, new_sensor_scratch, sense_all
 
 N = 400
@@ -99,7 +100,7 @@ def test_sensing_scratch_can_be_kept_from_step_to_step(fleet_state):
 
 def test_decisions_do_not_depend_on_the_split(fleet_state):
     system, state, control = fleet_state
-    obs = engine.observations(int(round(15.0 / system.params.dt)), system, state, state.swarm.status == ACTIVE)
+    obs = observations_of(int(round(15.0 / system.params.dt)), system, state, state.swarm.status == ACTIVE)
     results = []
     for decide in ("split", "whole"):
         memory = copy_memory(control.memory)

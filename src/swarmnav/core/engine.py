@@ -35,7 +35,6 @@ from swarmnav.core.records import (
     EventBuffer,
     Fleet,
     FormationParams,
-    Observations,
     Output,
     Params,
     Scratch,
@@ -123,11 +122,6 @@ def new_state(world: World, system: System) -> State:
         drone_grid=drone_grid(world.obstacles, n),
         channel=new_channel(n, system.params.neighbour),
     )
-
-
-def observations(step: int, system: System, state: State, active: np.ndarray) -> Observations:
-    """The step's :class:`~swarmnav.core.records.Observations`, as the compiled loop makes them."""
-    return observations_of(step, system, state, active)
 
 
 # bytes a drone's state, sensing and scratch take (a 1,000-drone fleet: 1.09 kB measured), and
@@ -273,7 +267,7 @@ class Simulation:
                     region.enter_context(stoppable())
                 self._steps_so_far = step
                 begin_step_from_python(split, sense_scratch, step, system, state, events, scratch)
-                obs = observations(step, system, state, scratch.active)
+                obs = observations_of(step, system, state, scratch.active)
                 tick = time.perf_counter_ns()
                 try:
                     commands = self.controller.act(obs)
@@ -373,7 +367,7 @@ class Simulation:
         memory = copy_memory(control.memory)
         out = Commands.empty(active.shape[0])
         cls = type(self.controller)
-        obs = observations(0, system, state, active)
+        obs = observations_of(0, system, state, active)
         tick = time.perf_counter_ns()
         if cls.scratch_kernel is not None and scratch.decision is not None:
             cls.scratch_kernel(scratch.decision, obs, control.params, memory, out)
