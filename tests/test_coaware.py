@@ -245,6 +245,10 @@ def test_decision_is_per_drone():
         leader_heading=np.append(obs.leader_heading, 0.0),
         ranges=np.vstack([obs.ranges, np.full((1, 31), 3.0)]),
         active=np.array([True, True]),
+        neighbour_count=np.append(obs.neighbour_count, 0),
+        neighbour_id=np.vstack([obs.neighbour_id, obs.neighbour_id]),
+        neighbour_position=np.concatenate([obs.neighbour_position, obs.neighbour_position]),
+        neighbour_velocity=np.concatenate([obs.neighbour_velocity, obs.neighbour_velocity]),
     )
     controller = Coaware()
     controller.reset(2, obs.config)

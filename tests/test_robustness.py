@@ -2,7 +2,6 @@
 
 import csv
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -125,10 +124,48 @@ def test_fuzzed_invalid_scenarios_name_the_field(case):
     assert any(p.startswith(field) for p in info.value.problems), info.value.problems
 
 
-def test_cli_fuzzed_bad_files_exit_2(tmp_path):
-    for k, text in enumerate(
-        ["name: x\ndt: -1\ndestination: [1, 1]\n", "name: x\narena: {width: .nan}\n", "{{{", "[]"]
-    ):
+OPEN_YAML = (Path(swarmnav.__file__).parent / "scenarios" / "builtin" / "open.yaml").read_text()
+
+
+@st.composite
+def damaged_files(draw):
+    """A built-in scenario file with characters deleted, replaced or inserted, or any text at all."""
+    if draw(st.booleans()):
+        return draw(st.text(max_size=200))
+    text = list(OPEN_YAML)
+    for _ in range(draw(st.integers(1, 6))):
+        at = draw(st.integers(0, len(text) - 1))
+        edit = draw(st.sampled_from(["delete", "replace", "insert"]))
+        char = draw(st.sampled_from(list(":{}[],-#'\"\n .0123456789abcxyz") + ["nan", "-1e9", "\t", "&a", "*a"]))
+        if edit == "delete":
+            del text[at]
+        elif edit == "replace":
+            text[at] = char
+        else:
+            text.insert(at, char)
+    return "".join(text)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(damaged_files())
+def test_cli_validates_any_damaged_file_with_exit_0_or_2_and_no_traceback(tmp_path, monkeypatch, capsys, text):
+    from swarmnav.cli.app import main
+
+    f = tmp_path / "damaged.yaml"
+    f.write_text(text)
+    monkeypatch.setattr(sys, "argv", ["swarmnav", "validate", str(f)])
+    monkeypatch.setattr("faulthandler.enable", lambda: None)  # the captured stderr has no file descriptor
+    with pytest.raises(SystemExit) as done:
+        main()
+    out = capsys.readouterr()
+    assert done.value.code in (0, 2), out
+    assert "Traceback" not in out.err + out.out
+    if done.value.code == 2:
+        assert "error" in out.err
+
+
+def test_cli_bad_files_exit_2_from_a_new_process(tmp_path):
+    for k, text in enumerate(["name: x\ndt: -1\ndestination: [1, 1]\n", "{{{", "[]"]):
         f = tmp_path / f"b{k}.yaml"
         f.write_text(text)
         done = subprocess.run([sys.executable, "-m", "swarmnav", "validate", str(f)], capture_output=True, text=True)
@@ -273,10 +310,29 @@ def test_ctrl_c_during_a_compiled_run_writes_what_it_has(tmp_path):
     assert result.trajectory.column("t").to_numpy().max() == pytest.approx(result.metrics["steps"] * scn.dt)
 
 
-def test_random_worlds_are_valid_and_keep_a_corridor():
-    for seed in range(5):
-        scn = random_world(seed)
-        assert scn.obstacles and math.isfinite(scn.destination[0])
+@pytest.mark.parametrize("seed", range(20))
+def test_random_worlds_keep_a_corridor_from_spawn_to_destination(seed):
+    # experiments/stress.py: no obstacle within CORRIDOR of the straight line from the spawn box's
+    # centre to the destination, so that a way always exists; every obstacle inside the arena
+    from shapely.geometry import LineString, Point, Polygon, box
+
+    from swarmnav.core.world import rectangle_corners
+    from swarmnav.experiments.stress import CORRIDOR
+
+    scn = random_world(seed)
+    (x0, y0), (x1, y1) = scn.swarm.spawn.region
+    line = LineString([((x0 + x1) / 2, (y0 + y1) / 2), tuple(scn.destination)])
+    arena = box(0, 0, scn.arena.width, scn.arena.height)
+    assert scn.obstacles
+    for o in scn.obstacles:
+        if o.circle is not None:
+            shape = Point(*o.circle.center).buffer(o.circle.radius)
+        elif o.rectangle is not None:
+            shape = Polygon(rectangle_corners(o.rectangle.center, o.rectangle.size, o.rectangle.angle))
+        else:
+            shape = Polygon(o.polygon)
+        assert shape.distance(line) >= CORRIDOR - 1e-6
+        assert arena.contains(shape)
 
 
 def test_stress_summary_and_failing_worlds(tmp_path):
