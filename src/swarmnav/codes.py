@@ -40,3 +40,8 @@ F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT
 
 # event kinds (events.encode writes each)
 EV_MODE, EV_FAULT, EV_OBSTACLE_COLLISION, EV_DRONE_COLLISION, EV_ARRIVAL, EV_LEADER, EV_FAULT_END = range(7)
+EV_RESHAPE = 7  # a squad's head takes a temporary formation or restores its shape (core/reshape.py)
+
+# what a reshape event says the head took
+RESHAPE_TAKEN: tuple[str, ...] = ("column", "scaled", "restored")
+RESHAPE_COLUMN, RESHAPE_SCALED, RESHAPE_RESTORED = range(len(RESHAPE_TAKEN))

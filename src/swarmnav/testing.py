@@ -20,6 +20,7 @@ from swarmnav.core.collisions import SLOTS, check_contacts, new_contact_memory
 from swarmnav.core.events import new_event_buffer
 from swarmnav.core.geometry import bin_points
 from swarmnav.core.records import FormationParams, Obstacles, Scene, SwarmState
+from swarmnav.core.reshape import new_formation_state
 from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
 from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
 from swarmnav.metrics.table import MACHINE, PER_DRONE, RUN
@@ -85,10 +86,12 @@ def observation(
     fov: float = 180.0,
     t: float = 0.0,
     neighbours: Sequence[tuple[tuple[float, float], tuple[float, float]]] = (),
+    slot_offset: tuple[float, float] | None = None,
 ) -> Observations:
     """A one-drone :class:`Observations`; ``leader`` is the followed drone's absolute position
     (None: not visible) and ``leader_velocity`` its absolute velocity; ``neighbours`` the
-    (absolute position, absolute velocity) of each drone it hears, nearest first (ids 2, 3, ...)."""
+    (absolute position, absolute velocity) of each drone it hears, nearest first (ids 2, 3, ...);
+    ``slot_offset`` its slot (forward, left) from its leader (None: a queue's, ``spacing`` behind)."""
     config = config or DroneConfig.from_scenario(Scenario(name="test", destination=destination))
     if ranges is None:
         ranges = np.full(31, np.inf)
@@ -116,6 +119,7 @@ def observation(
         neighbour_id=np.arange(2, len(neighbours) + 2, dtype=np.int64).reshape(1, -1),
         neighbour_position=np.array([[np.subtract(p, position) for p, _ in neighbours]], np.float64).reshape(1, -1, 2),
         neighbour_velocity=np.array([[np.subtract(v, vel[0]) for _, v in neighbours]], np.float64).reshape(1, -1, 2),
+        slot_offset=np.array([slot_offset if slot_offset is not None else (-config.spacing, 0.0)], np.float64),
     )
 
 
@@ -146,14 +150,18 @@ def score_trajectory(
     more than one, the result has ``squads`` and ``squad_summary``, no drone arriving)."""
     steps, n, _ = positions.shape
     obstacles = obstacles or obstacles_from()
-    acc = new_accumulators(n, None if squads is None else np.asarray(squads, dtype=np.int64))
+    squad = np.zeros(n, np.int64) if squads is None else np.asarray(squads, dtype=np.int64)
+    places = np.stack([-spacing * (np.arange(n) - np.searchsorted(squad, squad)), np.zeros(n)], axis=1)
+    acc = new_accumulators(n, squad, places, places, tolerance)
     leader = np.asarray(leaders, dtype=np.int64)
+    shape = new_formation_state(n)
+    shape.metric_offset[:, 0] = np.where(leader >= 0, -float(spacing), 0.0)  # a queue: spacing behind
     present = np.ones(n, np.bool_)
     grid = drone_grid(obstacles, n)
     memory = new_contact_memory(n, obstacles.count)
     events = new_event_buffer(4096)
     path = np.zeros(n)
-    formation = FormationParams(float(spacing), float(tolerance), False, 12.0)
+    formation = FormationParams(float(spacing), float(tolerance), False, 12.0, True, np.nan)
     cells, fill, error = np.empty(n, np.int64), np.empty(grid.nx * grid.ny, np.int64), np.empty(n)
     for k in range(1, steps):
         pos = np.ascontiguousarray(positions[k], dtype=np.float64)
@@ -162,7 +170,7 @@ def score_trajectory(
         summary = check_contacts(k, Scene(obstacles, grid, pos, present), present, float(width), memory, events,
                                  np.empty(SLOTS, np.int64))  # fmt: skip
         swarm = _positions_only(pos, leader, (pos - positions[k - 1]) / dt)  # the velocity over the step
-        accumulate(k, dt, swarm, present, formation, acc, summary, memory.clearance, error)
+        accumulate(k, dt, swarm, present, formation, shape, acc, summary, memory.clearance, error)
     metrics = finalize(acc, dt, spacing, path, np.zeros(n))
     metrics.update(squad_metrics(acc, dt, metrics["per_drone"], present, np.zeros(n, np.int64), ~present))
     return metrics

@@ -1,8 +1,8 @@
 """``direct``: the reference controller without any avoidance.
 
 The head of a queue (or a drone whose leader is out of sight) flies straight at its
-destination and stops there; a follower steers at its slot ``spacing`` behind its leader at the
-leader's speed plus ``gain`` times the distance error. For tests and benchmarks.
+destination and stops there; a follower steers at its slot in the shape (in a queue ``spacing``
+behind its leader) at the leader's speed plus ``gain`` times the distance error. For tests and benchmarks.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
 from swarmnav.controllers.shared.common import approach_speed, unit
-from swarmnav.controllers.shared.slots import slot_behind
+from swarmnav.controllers.shared.slots import slot_of
 from swarmnav.core.geometry import norm
 
 
@@ -41,12 +41,13 @@ def direct_kernel(obs, params, memory, out):
         if leader_visible[i]:
             lx = position[i, 0] + leader_position[i, 0]
             ly = position[i, 1] + leader_position[i, 1]
-            sx, sy = slot_behind(lx, ly, leader_heading[i], config.spacing, 0.0)
+            offset = obs.slot_offset[i]
+            sx, sy = slot_of(lx, ly, leader_heading[i], offset)
             dx = sx - position[i, 0]
             dy = sy - position[i, 1]
             lvx = velocity[i, 0] + leader_velocity[i, 0]
             lvy = velocity[i, 1] + leader_velocity[i, 1]
-            error = norm(leader_position[i, 0], leader_position[i, 1]) - config.spacing
+            error = norm(leader_position[i, 0], leader_position[i, 1]) - norm(offset[0], offset[1])
             speed = max(0.0, min(config.max_speed, math.sqrt(lvx * lvx + lvy * lvy) + params.gain * error))
             speed = min(speed, params.gain * math.sqrt(dx * dx + dy * dy) + math.sqrt(lvx * lvx + lvy * lvy))
             ux, uy = unit(dx, dy)

@@ -22,7 +22,7 @@ from swarmnav.controllers.registry import is_builtin, make_controller, name_of, 
 from swarmnav.core.collisions import SLOTS, new_contact_memory
 from swarmnav.core.drones import new_swarm_state
 from swarmnav.core.events import EventLog, new_event_buffer
-from swarmnav.core.faults import fault_table
+from swarmnav.core.faults import fault_table, shape_offsets
 from swarmnav.core.interrupt import stoppable
 from swarmnav.core.jit import drone_split
 from swarmnav.core.jitcache import jit_enabled, note_compiled
@@ -37,13 +37,16 @@ from swarmnav.core.records import (
     FormationParams,
     Output,
     Params,
+    ReshapeParams,
     Scratch,
     State,
     SwarmState,
     System,
     copy_memory,
 )
+from swarmnav.core.reshape import new_formation_state
 from swarmnav.core.result import Result
+from swarmnav.core.shapes import nearest_pair
 from swarmnav.core.stepping import (
     ALL_ARRIVED,
     BAD_COMMAND,
@@ -59,7 +62,7 @@ from swarmnav.core.stepping import (
 from swarmnav.core.world import World, WorldError, build_world, drone_grid
 from swarmnav.metrics.fold import finalize, new_accumulators, squad_metrics
 from swarmnav.scenarios.load import load_scenario
-from swarmnav.scenarios.model import ControllerSpec, Scenario
+from swarmnav.scenarios.model import MAX_NEIGHBOURS, ControllerSpec, Scenario
 from swarmnav.sensors.neighbours import neighbour_params, new_channel
 from swarmnav.sensors.range import new_sensed, sensor_params
 
@@ -92,14 +95,41 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         drone=DroneParams.from_spec(scn.swarm.drone),
         sensor=sensor_params(scn, seed),
         formation=FormationParams(float(scn.formation.spacing), float(scn.formation.tolerance),
-                                  bool(scn.formation.reattach), float(scn.safety.collision_radius)),  # fmt: skip
-        neighbour=neighbour_params(scn, max(neighbours_wanted, _filter_neighbours(scn))),
+                                  bool(scn.formation.reattach), float(scn.safety.collision_radius),
+                                  scn.formation.shape == "queue",
+                                  float(scn.formation.shape_tolerance or np.nan)),  # fmt: skip
+        reshape=reshape_params(scn, world),
+        neighbour=neighbour_params(scn, max(neighbours_wanted, _filter_neighbours(scn), _reshape_neighbours(scn))),
         safety_filter=scn.controller.safety_filter == "cbf",
         barrier=barrier_params(scn.controller.safety_params),
     )
     fleet = Fleet(np.array(world.destination, dtype=np.float64), np.array(world.designated_leader, dtype=np.int64),
-                  np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)))  # fmt: skip
+                  np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)),
+                  np.array(world.places, dtype=np.float64), np.array(world.column, dtype=np.float64))  # fmt: skip
     return System(world.obstacles, fleet, fault_table(scn), params, DroneConfig.from_scenario(scn))
+
+
+def reshape_params(scn: Scenario, world: World) -> ReshapeParams:
+    """The reshaping of docs/method.md for ``scn``'s shape (that of a full squad): off for a queue
+    and for a shape with nothing to either side of its leader."""
+    f, r = scn.formation, scn.formation.reshape
+    size = scn.squad_size
+    p = world.places[:size]
+    left, right = float(max(p[:, 1].max(), 0.0)), float(max(-p[:, 1].min(), 0.0))
+    nearest = nearest_pair(p) if size > 1 else float(f.spacing)
+    hold = r.hold if r.hold is not None else (size - 1) * f.spacing / scn.swarm.drone.cruise_speed
+    return ReshapeParams(bool(r.enabled and f.shape != "queue" and left + right > 0.0),
+                         float(r.lookahead if r.lookahead is not None else scn.sensors.obstacle.range),
+                         float(r.min_spacing), float(hold), float(r.rate), float(scn.dt), left, right, nearest,
+                         float(scn.safety.safe_distance + scn.swarm.drone.width / 2.0),
+                         float(scn.swarm.drone.width / 2.0))  # fmt: skip
+
+
+def _reshape_neighbours(scn: Scenario) -> int:
+    """The neighbours a squad's head hears to tell its squad-mates from an opening (core/reshape.py)."""
+    if scn.formation.shape == "queue" or not scn.formation.reshape.enabled:
+        return 0
+    return min(scn.squad_size - 1, MAX_NEIGHBOURS)
 
 
 def _filter_neighbours(scn: Scenario) -> int:
@@ -112,22 +142,28 @@ def _filter_neighbours(scn: Scenario) -> int:
 def new_state(world: World, system: System) -> State:
     """The dynamic half of a run before its first step."""
     n = world.spawn.shape[0]
-    fleet = system.fleet
+    fleet, formation, reshape = system.fleet, system.params.formation, system.params.reshape
     swarm = new_swarm_state(world.spawn, fleet.destination, fleet.designated, fleet.base_noise)
+    shape = new_formation_state(n)
+    shape_offsets(swarm, fleet, system.params.formation, shape)
     return State(
         swarm=swarm,
+        formation=shape,
         sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0], system.params.neighbour.max_neighbours),
         contacts=new_contact_memory(n, world.obstacles.count),
-        metrics=new_accumulators(n, fleet.squad),
+        metrics=new_accumulators(n, fleet.squad, fleet.places, fleet.column, formation.tolerance,
+                                 None if np.isnan(formation.shape_band) else formation.shape_band,
+                                 reshape.hold + 1.0 / reshape.rate),
         drone_grid=drone_grid(world.obstacles, n),
         channel=new_channel(n, system.params.neighbour),
     )
 
 
 # bytes a drone's state, sensing and scratch take (a 1,000-drone fleet: 1.09 kB measured), and
-# what one recorded frame takes of a drone (x, y, vx, vy, heading and the mode, 8 bytes each)
+# what one recorded frame takes of a drone (x, y, vx, vy, heading, slot and shape errors and the
+# mode, 8 bytes each)
 STATE_BYTES_PER_DRONE = 1_100
-FRAME_BYTES_PER_DRONE = 48
+FRAME_BYTES_PER_DRONE = 64
 
 
 def memory_needed(scenario: Scenario, record_every: int | None = None) -> int:
@@ -237,7 +273,7 @@ class Simulation:
         wall = time.perf_counter() - t_start
         if recorder.full:
             recorder.grow()
-        record(steps_done * scn.dt, state.swarm, state.sensed.ranges, recorder.buffers())
+        record(steps_done * scn.dt, state.swarm, state.sensed.ranges, state.metrics.shape.drones, recorder.buffers())
         _drain(events, log)
         if progress is not None and status == "completed":
             progress(steps_done, total)

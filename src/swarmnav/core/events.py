@@ -10,7 +10,8 @@ The kinds (:mod:`swarmnav.codes`) and what ``other`` and ``value`` hold for each
 - ``EV_OBSTACLE_COLLISION``: the obstacle and the clearance (m, negative: inside);
 - ``EV_DRONE_COLLISION``: the other drone and the separation (m);
 - ``EV_ARRIVAL``: the leader measured against (-1: none);
-- ``EV_LEADER``: the drone followed (its own index when it leads itself), 1.0 following or 0.0.
+- ``EV_LEADER``: the drone followed (its own index when it leads itself), 1.0 following or 0.0;
+- ``EV_RESHAPE``: what a squad's head took (``codes.RESHAPE_TAKEN``) and the scale.
 """
 
 from __future__ import annotations
@@ -30,8 +31,10 @@ from swarmnav.codes import (
     EV_LEADER,
     EV_MODE,
     EV_OBSTACLE_COLLISION,
+    EV_RESHAPE,
     FAULT_KINDS,
     MODES,
+    RESHAPE_TAKEN,
 )
 from swarmnav.core.records import EventBuffer
 
@@ -96,6 +99,7 @@ def _number(value: float) -> str:
 
 _MODE_NAMES = tuple(json.dumps(m) for m in MODES)
 _FAULT_NAMES = tuple(json.dumps(k) for k in FAULT_KINDS)
+_RESHAPE_NAMES = tuple(json.dumps(k) for k in RESHAPE_TAKEN)
 
 
 def encode(chunk: tuple[np.ndarray, ...], dt: float) -> str:
@@ -136,6 +140,11 @@ def encode(chunk: tuple[np.ndarray, ...], dt: float) -> str:
             lines.append(
                 f'{{"t": {t}, "event": "leader", "drone": {i + 1}, "leader": {other + 1}, "following": {following}}}'
             )
+        elif kind == EV_RESHAPE:
+            lines.append(
+                f'{{"t": {t}, "event": "reshape", "drone": {i + 1}, "shape": {_RESHAPE_NAMES[other]}, '
+                f'"scale": {_number(value)}}}'
+            )
     return "".join(line + "\n" for line in lines)
 
 
@@ -170,3 +179,5 @@ def decode(chunk: tuple[np.ndarray, ...], dt: float) -> Iterator[dict]:
             yield {"t": t, "event": "arrival", "drone": i + 1}
         elif kind == EV_LEADER:
             yield {"t": t, "event": "leader", "drone": i + 1, "leader": other + 1, "following": bool(value)}
+        elif kind == EV_RESHAPE:
+            yield {"t": t, "event": "reshape", "drone": i + 1, "shape": RESHAPE_TAKEN[other], "scale": float(value)}

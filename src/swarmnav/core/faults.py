@@ -27,7 +27,7 @@ from swarmnav.codes import (
 )
 from swarmnav.core.drones import stop_for_good
 from swarmnav.core.events import raise_event
-from swarmnav.core.jit import compiled_only
+from swarmnav.core.jit import borrowing, compiled_only
 from swarmnav.core.records import FaultTable
 from swarmnav.scenarios.model import Scenario
 
@@ -82,14 +82,40 @@ def apply_faults(step, faults, swarm, base_noise, events):
 
 
 @compiled_only
-def queue_links(swarm, designated, reattach):
+def queue_links(swarm, fleet, formation, shape):
     """Recompute, after a status change, whom each drone tracks and whom the metrics measure
-    it against: the nearest active drone ahead in its queue. Without ``reattach`` (the paper's
-    fail-safe) a drone keeps tracking its original leader, which it will simply not see."""
+    it against: the nearest active drone ahead of it in its squad's shape. Without ``reattach``
+    (the paper's fail-safe) a drone keeps tracking its original leader, which it will simply not
+    see. Then the offsets of ``shape`` (a :class:`~swarmnav.core.records.FormationState`) from
+    them: in a queue (``closes_up``) ``spacing`` behind whichever drone, else the difference of
+    the two drones' places, so that a shape keeps the hole of a drone lost."""
     status = swarm.status
+    designated = fleet.designated
     for i in range(status.shape[0]):
         j = designated[i]
         while j >= 0 and status[j] != ACTIVE:
             j = designated[j]
         swarm.metric_leader[i] = j
-        swarm.followed[i] = j if reattach else designated[i]
+        swarm.followed[i] = j if formation.reattach else designated[i]
+    shape_offsets(swarm, fleet, formation, shape)
+
+
+@borrowing
+def shape_offsets(swarm, fleet, formation, shape):
+    """Each drone's offsets (:class:`~swarmnav.core.records.FormationState`) from the drone it
+    follows and from its metric leader."""
+    places, column = fleet.places, fleet.column
+    for i in range(swarm.followed.shape[0]):
+        j = swarm.followed[i]
+        m = swarm.metric_leader[i]
+        for c in range(2):
+            if formation.closes_up:
+                queue = -formation.spacing if c == 0 else 0.0
+                shape.place_offset[i, c] = queue
+                shape.column_offset[i, c] = queue
+                shape.metric_offset[i, c] = queue
+            else:
+                shape.place_offset[i, c] = places[i, c] - places[j, c] if j >= 0 else 0.0
+                shape.column_offset[i, c] = column[i, c] - column[j, c] if j >= 0 else 0.0
+                shape.metric_offset[i, c] = places[i, c] - places[m, c] if m >= 0 else 0.0
+            shape.slot_offset[i, c] = shape.place_offset[i, c]

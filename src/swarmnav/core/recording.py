@@ -13,7 +13,8 @@ import pyarrow as pa
 from swarmnav.codes import MODES
 from swarmnav.core.records import Recording
 
-FIELDS = ("x", "y", "vx", "vy", "heading")
+FIELDS = ("x", "y", "vx", "vy", "heading", "slot_error", "shape_error")
+MEASURED = ("slot_error", "shape_error")  # null for a drone they do not apply to
 
 
 class Recorder:
@@ -63,13 +64,16 @@ class Recorder:
         t = np.repeat(self.t[:k], self.n)[mask]
         columns = {"t": t, "drone": drone}
         for f, name in enumerate(FIELDS):
-            columns[name] = self.values[:k, f, :].ravel()[mask]
+            values = self.values[:k, f, :].ravel()[mask]
+            # nan where a measure does not apply: null in the table, so that two runs compare equal
+            columns[name] = pa.array(values, mask=np.isnan(values)) if name in MEASURED else values
         codes = self.mode[:k].ravel()[mask]
         columns["mode"] = pa.DictionaryArray.from_arrays(
             pa.array(codes.astype(np.int8), pa.int8()), pa.array(list(MODES), pa.string())
         )
         columns["leader"] = self.leader[:k].ravel()[mask].astype(np.int32)
         columns["speed"] = np.hypot(columns["vx"], columns["vy"])
+        columns = {**{c: columns[c] for c in columns if c not in MEASURED}, **{c: columns[c] for c in MEASURED}}
         return pa.table(columns)
 
     def beam_table(self) -> pa.Table | None:

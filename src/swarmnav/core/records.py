@@ -96,9 +96,11 @@ class Fleet(NamedTuple):
     """What every drone is given before the start and keeps."""
 
     destination: np.ndarray  # (N, 2) float64, m: its squad's destination
-    designated: np.ndarray  # (N,) int64: the drone ahead of it in its queue, -1 for a squad's head
+    designated: np.ndarray  # (N,) int64: the drone it follows in its squad's shape, -1 for a squad's head
     squad: np.ndarray  # (N,) int64: its squad
     base_noise: np.ndarray  # (N,) float64, m: its range sensor's noise when no fault changes it
+    places: np.ndarray  # (N, 2) float64, m: its place (forward, left) in its squad's shape (core/shapes.py)
+    column: np.ndarray  # (N, 2) float64, m: its place in the column the shape folds into
 
 
 class FaultTable(NamedTuple):
@@ -149,6 +151,24 @@ class FormationParams(NamedTuple):
     tolerance: float  # m
     reattach: bool  # a drone whose leader is gone tracks the nearest active drone ahead instead
     jam_clearance: float  # m, R_c: a slow follower with no obstacle this near is jammed (metrics.jam)
+    closes_up: bool  # a queue: a follower keeps `spacing` behind whichever drone it follows
+    shape_band: float  # the kept band of the shape error (metrics/shape.py); nan: from the tolerance
+
+
+class ReshapeParams(NamedTuple):
+    """Algorithm 3's temporary formation (core/reshape.py), the same for every squad."""
+
+    enabled: bool  # off for a queue, whose width is nil
+    lookahead: float  # m: returns this far ahead bound the opening
+    min_spacing: float  # m: a scaled shape whose nearest places come closer folds into the column instead
+    hold: float  # s: no opening seen for this long, the designed shape comes back
+    rate: float  # 1/s: how fast the scale and the fold move
+    dt: float  # s, one step
+    reach_left: float  # m: how far the shape's places reach to its leader's left
+    reach_right: float  # m: and to its right
+    nearest_pair: float  # m: the distance between the shape's nearest two places
+    margin: float  # m, f_s + d_u/2: the room a drone needs to an obstacle
+    body: float  # m, d_u/2: a return this near a drone heard is on that drone
 
 
 class Params(NamedTuple):
@@ -162,6 +182,7 @@ class Params(NamedTuple):
     drone: DroneParams
     sensor: tuple  # the range sensor's SensorParams (sensors/range.py)
     formation: FormationParams
+    reshape: ReshapeParams
     neighbour: tuple  # the neighbour channel's NeighbourParams (sensors/neighbours.py)
     safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
     barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
@@ -184,15 +205,25 @@ class DroneConfig(NamedTuple):
     fov: float  # rad
     neighbour_range: float  # m
     arrival_radius: float  # m
+    # m: beyond this, a squad-mate's returns are not obstacles. In a queue nothing flies beside a
+    # drone (R_c); in a shape mates pass one another on their way to their places, and nearer
+    # than f_s + d_u the keep-offs alone would be the margin
+    mates_beside: float
+    # the drones of a squad when it flies a shape, 0 in a queue: squad-mates (ids
+    # (i // shape_squad) shape_squad + 1 ...) converge on their places from every side
+    shape_squad: int
 
     @classmethod
     def from_scenario(cls, scn: Scenario) -> DroneConfig:
-        d = scn.swarm.drone
-        return cls(float(scn.dt), float(scn.formation.spacing), float(scn.formation.tolerance),
+        d, f = scn.swarm.drone, scn.formation
+        beside = scn.safety.collision_radius if f.shape == "queue" else scn.safety.safe_distance + d.width
+        return cls(float(scn.dt), float(f.spacing), float(f.tolerance),
                    float(scn.safety.safe_distance), float(scn.safety.collision_radius), float(d.width),
                    float(d.cruise_speed), float(d.max_speed), float(d.max_accel), math.radians(d.max_turn_rate),
                    float(scn.sensors.obstacle.range), math.radians(scn.sensors.obstacle.fov),
-                   float(scn.sensors.neighbour.range), float(scn.arrival_radius))  # fmt: skip
+                   float(scn.sensors.neighbour.range), float(scn.arrival_radius),
+                   float(min(scn.safety.collision_radius, beside)),
+                   0 if f.shape == "queue" else int(scn.squad_size))  # fmt: skip
 
 
 class System(NamedTuple):
@@ -256,10 +287,26 @@ class ContactMemory(NamedTuple):
 
 
 
+class FormationState(NamedTuple):
+    """Where each drone's slot is: offsets ``(forward, left)`` in m from the drone it follows, in
+    that drone's heading frame; and its reshaping (core/reshape.py)."""
+
+    place_offset: np.ndarray  # (N, 2) float64: its slot in the designed shape
+    column_offset: np.ndarray  # (N, 2) float64: its slot in the column
+    slot_offset: np.ndarray  # (N, 2) float64: the slot it flies this step, what its controller sees
+    metric_offset: np.ndarray  # (N, 2) float64: its designed place from its metric leader, what the metrics expect
+    fold: np.ndarray  # (N,) float64: 0 the shape, 1 the column
+    scale: np.ndarray  # (N,) float64: the shape's scale
+    want_fold: np.ndarray  # (N,) float64: what a squad's head wants of the fold
+    want_scale: np.ndarray  # (N,) float64: and of the scale
+    narrow_since: np.ndarray  # (N,) float64, s: a head last saw an opening then
+
+
 class State(NamedTuple):
     """The dynamic half of a run."""
 
     swarm: SwarmState
+    formation: FormationState
     sensed: Sensed
     contacts: ContactMemory
     metrics: tuple  # every metric family's accumulator, Accumulators (metrics/fold.py)
@@ -336,6 +383,7 @@ class Observations(NamedTuple):
     neighbour_id: np.ndarray  # (N, K) int64
     neighbour_position: np.ndarray  # (N, K, 2) float64, m, relative to the observer
     neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s, relative to the observer's velocity
+    slot_offset: np.ndarray  # (N, 2) float64, m: its slot (forward, left) from its leader, in the leader's frame
 
     def drone(self, i: int) -> DroneObservation:
         """Drone ``i``'s own observation (0-based row), as a per-drone controller sees it."""
@@ -355,6 +403,7 @@ class Observations(NamedTuple):
             neighbour_id=self.neighbour_id[i, : self.neighbour_count[i]].copy(),
             neighbour_position=self.neighbour_position[i, : self.neighbour_count[i]].copy(),
             neighbour_velocity=self.neighbour_velocity[i, : self.neighbour_count[i]].copy(),
+            slot_offset=self.slot_offset[i].copy(),
         )
 
 
@@ -376,6 +425,7 @@ class DroneObservation(NamedTuple):
     neighbour_id: np.ndarray  # (k,): the neighbours heard, nearest first
     neighbour_position: np.ndarray  # (k, 2), relative
     neighbour_velocity: np.ndarray  # (k, 2), relative
+    slot_offset: np.ndarray  # (2,): its slot (forward, left) from its leader, in the leader's frame
 
 
 # --- what a run leaves behind ------------------------------------------------------------------
@@ -397,7 +447,7 @@ class Recording(NamedTuple):
     """Trajectory snapshots (:class:`~swarmnav.core.recording.Recorder` grows them when full)."""
 
     t: np.ndarray  # (R,) float64, s
-    values: np.ndarray  # (R, 5, N) float64: x, y (m), vx, vy (m/s), heading (degrees)
+    values: np.ndarray  # (R, 7, N) float64: x, y (m), vx, vy (m/s), heading (degrees), slot and shape errors
     mode: np.ndarray  # (R, N) int64
     leader: np.ndarray  # (R, N) int64: the drone followed, 1-based; its own id when leading itself
     present: np.ndarray  # (R, N) bool: not lost

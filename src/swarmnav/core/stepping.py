@@ -39,10 +39,12 @@ from swarmnav.core.collisions import SLOTS, contacts
 from swarmnav.core.drones import move, stop_for_good
 from swarmnav.core.events import raise_event
 from swarmnav.core.faults import apply_faults, queue_links
-from swarmnav.core.geometry import bin_points
+from swarmnav.core.geometry import bin_points, norm
 from swarmnav.core.jit import borrowing, borrowing_inline, callable_copy, compiled_only, uncached_copy
 from swarmnav.core.records import Observations, Parallel, Scene, Scratch, StepScratch
+from swarmnav.core.reshape import reshape_formation
 from swarmnav.metrics.fold import accumulate, note_fault
+from swarmnav.metrics.shape import SHAPE_NOW, SLOT_NOW
 from swarmnav.sensors import sense
 from swarmnav.sensors.range import new_sensor_scratch
 
@@ -132,7 +134,8 @@ def observations_of(step, system, state, active):
                         system.fleet.destination, sensed.leader_visible, sensed.leader_position,
                         sensed.leader_velocity, sensed.leader_heading, sensed.ranges,
                         system.params.sensor.beam_angles, active, system.config, sensed.neighbour_count,
-                        sensed.neighbour_id, sensed.neighbour_position, sensed.neighbour_velocity)  # fmt: skip
+                        sensed.neighbour_id, sensed.neighbour_position, sensed.neighbour_velocity,
+                        state.formation.slot_offset)  # fmt: skip
 
 
 observe = njit(cache=True, inline="always")(observations_of)
@@ -147,11 +150,14 @@ def begin_step(split, sense_scratch, step, system, state, events, scratch):
     from :func:`~swarmnav.sensors.range.new_sensor_scratch`)."""
     swarm = state.swarm
     if apply_faults(step, system.faults, swarm, system.fleet.base_noise, events):
-        queue_links(swarm, system.fleet.designated, system.params.formation.reattach)
+        queue_links(swarm, system.fleet, system.params.formation, state.formation)
     present, active = _masks(swarm.status, scratch)
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     sense(split, sense_scratch, step, scene, swarm, present, active, system, state)
+    if system.params.reshape.enabled:
+        reshape_formation(step, swarm, state.sensed, system.params.sensor.beam_angles, system.params.reshape,
+                          state.formation, events)  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -179,7 +185,7 @@ def finish_step(split, step, system, state, commands, output, scratch):
     params, swarm, events = system.params, state.swarm, output.events
     adopt_modes(step, swarm, commands, params.drone.hold_when_blind, events)
     if step % params.record_every == 0:
-        record(step * params.dt, swarm, state.sensed.ranges, output.recording)
+        record(step * params.dt, swarm, state.sensed.ranges, state.metrics.shape.drones, output.recording)
     present, active = (
         scratch.present,
         scratch.active,
@@ -188,13 +194,13 @@ def finish_step(split, step, system, state, commands, output, scratch):
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     summary = contacts(split, step + 1, scene, active, params.drone.width, state.contacts, events, scratch.touching)
-    everyone_arrived = arrivals(step + 1, swarm, system.fleet, params, scratch.unarrived, events)
+    everyone_arrived = arrivals(step + 1, swarm, system.fleet, params, state.formation, scratch.unarrived, events)
     starts = system.faults.start
     for q in range(starts.shape[0]):
         if starts[q] == step:
             note_fault(step, state.metrics.recovery)
-    accumulate(step + 1, params.dt, swarm, active, params.formation, state.metrics, summary, state.contacts.clearance,
-               scratch.error)  # fmt: skip
+    accumulate(step + 1, params.dt, swarm, active, params.formation, state.formation, state.metrics, summary,
+               state.contacts.clearance, scratch.error)  # fmt: skip
     return everyone_arrived
 
 
@@ -225,17 +231,18 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
 
 
 @compiled_only
-def arrivals(step, swarm, fleet, params, unarrived, events):
+def arrivals(step, swarm, fleet, params, shape, unarrived, events):
     """Mark the drones that arrive at ``step`` (docs/outputs.md): a drone leading itself within
     ``arrival_radius`` of its destination, a follower once its leader has arrived and it holds
-    its place within ``spacing + tolerance`` of it. In queue order, so that a whole queue can
+    its place within its distance in the shape (``shape.metric_offset``; a queue's ``spacing``)
+    plus ``tolerance`` of it. In queue order, so that a whole queue can
     arrive in one step. With ``params.land_on_arrival``, a squad whose every active drone has
     arrived then lands (:func:`land_squads`; ``unarrived``, one per squad, then counts each
     squad's active drones yet to arrive). Returns whether every active drone has arrived (or none is
     left)."""
     status, arrived, pos, destination = swarm.status, swarm.arrived, swarm.position, fleet.destination
     arrival_radius = params.arrival_radius
-    hold = params.formation.spacing + params.formation.tolerance
+    tolerance = params.formation.tolerance
     everyone = True
     any_active = False
     landing = params.land_on_arrival
@@ -254,6 +261,7 @@ def arrivals(step, swarm, fleet, params, unarrived, events):
             else:
                 lx = pos[j, 0] - pos[i, 0]
                 ly = pos[j, 1] - pos[i, 1]
+                hold = norm(shape.metric_offset[i, 0], shape.metric_offset[i, 1]) + tolerance
                 reached = arrived[j] and lx * lx + ly * ly <= hold * hold
             if reached:
                 arrived[i] = True
@@ -284,9 +292,10 @@ finish_step_from_python = callable_copy(finish_step)
 
 
 @borrowing
-def record(t, swarm, ranges, recording):
-    """Snapshot every drone, and the beam returns (``ranges``, this step's scan) of the drones
-    that record them, into the recording buffers (grown by the caller when full)."""
+def record(t, swarm, ranges, shape_now, recording):
+    """Snapshot every drone, with its slot and shape errors (``shape_now``, the shape family's
+    per-drone accumulator, metrics/shape.py), and the beam returns (``ranges``, this step's scan) of
+    the drones that record them, into the recording buffers (grown by the caller when full)."""
     k = recording.count[0]
     if k >= recording.t.shape[0]:
         recording.count[0] = k + 1  # overflow: the caller sees count > capacity
@@ -300,6 +309,8 @@ def record(t, swarm, ranges, recording):
         values[k, 2, i] = vel[i, 0]
         values[k, 3, i] = vel[i, 1]
         values[k, 4, i] = math.degrees(swarm.heading[i])
+        values[k, 5, i] = shape_now[i, SLOT_NOW]
+        values[k, 6, i] = shape_now[i, SHAPE_NOW]
         recording.mode[k, i] = max(swarm.mode[i], 0)
         recording.leader[k, i] = swarm.followed[i] + 1 if swarm.following[i] else i + 1
         recording.present[k, i] = swarm.status[i] != LOST

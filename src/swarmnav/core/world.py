@@ -19,6 +19,7 @@ from shapely.geometry.base import BaseGeometry
 
 from swarmnav.core.geometry import CIRCLE, POLYGON, bin_boxes, signed_distance
 from swarmnav.core.records import Grid, Obstacles
+from swarmnav.core.shapes import column_places, followed_in, places
 from swarmnav.scenarios.model import Obstacle, Scenario
 
 
@@ -136,7 +137,9 @@ class World:
     spawn: np.ndarray  # (N, 2)
     destination: np.ndarray  # (N, 2): each drone's squad destination
     squad: np.ndarray  # (N,) int64
-    designated_leader: np.ndarray  # (N,) int64 index of the drone ahead in the queue, -1 for a squad head
+    designated_leader: np.ndarray  # (N,) int64 index of the drone it follows in its squad, -1 for a squad head
+    places: np.ndarray  # (N, 2) its place in its squad's shape, (forward, left) from the squad's head, m
+    column: np.ndarray  # (N, 2) its place in the column the shape folds into
 
 
 def grid_bounds(scn: Scenario, margin: float) -> tuple[float, float, float, float]:
@@ -176,8 +179,7 @@ def build_world(scn: Scenario, seed: int) -> World:
             spawn = spawn[np.argsort(_z_order(spawn), kind="stable")]
 
     squad = np.arange(n, dtype=np.int64) // scn.squad_size
-    designated = np.arange(n, dtype=np.int64) - 1
-    designated[np.arange(n) % scn.squad_size == 0] = -1
+    designated, shape_places, column = squad_shapes(scn)
     if scn.destination is not None:
         destination = np.tile(np.array(scn.destination, dtype=np.float64), (n, 1))
     elif scn.destinations.points is not None:
@@ -190,7 +192,28 @@ def build_world(scn: Scenario, seed: int) -> World:
     if scn.obstacle_field is not None and scn.obstacle_field.count > 0:
         field = _draw_field(scn, seed, spawn, np.unique(destination, axis=0), body_clearance)
     obstacles = build_obstacles(explicit_circles + field, polygons, bounds, cell) if field else explicit
-    return World(scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated)
+    return World(scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated,
+                 shape_places, column)  # fmt: skip
+
+
+def squad_shapes(scn: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every drone's designated leader (its index, -1 for a squad's head), its place in its
+    squad's shape and its place in the column (core/shapes.py); a last squad that is not full
+    takes the shape of its own size."""
+    f = scn.formation
+    n, size = scn.swarm.count, scn.squad_size
+    designated = np.full(n, -1, np.int64)
+    shape_places = np.zeros((n, 2))
+    column = np.zeros((n, 2))
+    for first in range(0, n, size):
+        m = min(size, n - first)
+        p = places(f.shape, m, f.spacing, angle=f.angle, side=f.side, columns=f.columns, rows=f.rows,
+                   offsets=f.offsets)  # fmt: skip
+        ahead = followed_in(p, f.topology_used)
+        designated[first : first + m] = np.where(ahead >= 0, ahead + first, -1)
+        shape_places[first : first + m] = p
+        column[first : first + m] = column_places(m, f.spacing)
+    return designated, shape_places, column
 
 
 def _z_order(points: np.ndarray) -> np.ndarray:

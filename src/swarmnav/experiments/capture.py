@@ -118,10 +118,10 @@ class _CapturingRun(Simulation):
             swarm_rows["active"] = scratch.step.active[drones]
             if self.capture is None:
                 self.capture = self._new_capture(system, state)
+            sensed_rows = _rows(state.sensed, drones)
+            sensed_rows["slot_offset"] = state.formation.slot_offset[drones].copy()  # the slot it was given
             self.capture.steps.append(
-                CapturedStep(
-                    first, swarm_rows, _rows(state.sensed, drones), memory_rows, _rows(control.commands, drones)
-                )
+                CapturedStep(first, swarm_rows, sensed_rows, memory_rows, _rows(control.commands, drones))
             )
         return done, why
 
@@ -174,6 +174,7 @@ def observations_at(captured: DecisionCapture, k: int) -> Observations:
     return Observations(t=step.step * captured.dt, position=swarm["position"], velocity=swarm["velocity"],
                         heading=swarm["heading"], destination=captured.destination, active=swarm["active"],
                         beam_angles=captured.beam_angles, config=DroneConfig(**captured.config),
+                        slot_offset=sensed["slot_offset"],
                         **{name: sensed[name] for name in Sensed._fields})  # fmt: skip
 
 

@@ -2,10 +2,11 @@
 recording interval, then finalised into the ``metrics.json`` mapping.
 
 A family of measures is a module of this package, holding its definitions, its accumulator, its
-fold and its finalize: :mod:`.clearance`, :mod:`.stall`, :mod:`.formation`, :mod:`.recovery` and
-:mod:`.squads` and :mod:`.jam` (energy is :mod:`swarmnav.core.drones`'). :func:`accumulate` and :func:`finalize`
-compose them; a new family adds its module, its array to :class:`Accumulators`, a line in each of
-the two, and its keys to :mod:`.table`, which the docs, compare, sweeps and the leaderboard read.
+fold and its finalize: :mod:`.clearance`, :mod:`.stall`, :mod:`.formation`, :mod:`.recovery`,
+:mod:`.squads`, :mod:`.jam` and :mod:`.shape` (energy is :mod:`swarmnav.core.drones`').
+:func:`accumulate` and :func:`finalize` compose them; a new family adds its module, its array to
+:class:`Accumulators`, a line in each of the two, and its keys to :mod:`.table`, which the docs,
+compare, sweeps and the leaderboard read.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from swarmnav.metrics.formation import (
 )
 from swarmnav.metrics.jam import drone_jam, finalize_jam, fold_jam, new_jam
 from swarmnav.metrics.recovery import finalize_recovery, fold_recovery, new_recovery, note_fault
+from swarmnav.metrics.shape import ShapeAccumulator, drone_shape, finalize_shape, fold_shape, new_shape
 from swarmnav.metrics.squads import finalize_squads, fold_squads, new_squads, squad_formed
 from swarmnav.metrics.stall import drone_stall, finalize_stall, fold_stall, new_stall
 
@@ -41,22 +43,31 @@ class Accumulators(NamedTuple):
     squad: np.ndarray  # (N,) int64: each drone's squad, 0 .. S - 1
     squads: np.ndarray  # (S, squads.COLUMNS) float64: each squad's window
     jam: np.ndarray  # (N, jam.COLUMNS) float64
+    shape: ShapeAccumulator  # each squad's shape error and each follower's slot error
 
 
-def new_accumulators(n: int, squad: np.ndarray | None = None) -> Accumulators:
+def new_accumulators(n: int, squad: np.ndarray | None = None, places: np.ndarray | None = None,
+                     column: np.ndarray | None = None, tolerance: float = 1.5,
+                     shape_band: float | None = None, settle: float = 0.0) -> Accumulators:  # fmt: skip
     """Accumulators for ``n`` drones before the first step; ``squad`` (N,): each drone's squad
-    (None: one squad)."""
+    (None: one squad); ``places`` and ``column`` (N, 2): its place in its squad's shape and in its
+    column (None: a queue at 12 m), ``tolerance`` and ``shape_band`` the shape's kept band
+    and ``settle`` the time a reshape may take (:func:`.shape.new_shape`)."""
     squad = np.zeros(n, np.int64) if squad is None else np.ascontiguousarray(squad, dtype=np.int64)
+    if places is None:
+        places = np.stack([-12.0 * (np.arange(n) - np.searchsorted(squad, squad)), np.zeros(n)], axis=1)
+    column = places if column is None else column
     drone, cells = new_formation(n)
     return Accumulators(new_clearance(), new_stall(n), drone, cells, new_recovery(), squad, new_squads(squad),
-                        new_jam(n))  # fmt: skip
+                        new_jam(n), new_shape(squad, places, column, tolerance, shape_band, settle))  # fmt: skip
 
 
-# nine parameters: the step, the swarm and what this step measured of it, and the accumulators
+# ten parameters: the step, the swarm and what this step measured of it, and the accumulators
 @njit(cache=True, inline="always")
-def accumulate(k, dt, swarm, active, formation, acc, contacts, clearance, error):
+def accumulate(k, dt, swarm, active, formation, shape, acc, contacts, clearance, error):
     """Fold the state after step ``k`` (time ``k·dt``) of ``swarm`` into ``acc``, with the
-    formation's parameters, the step's ``contacts`` (least clearance, least separation, new
+    formation's parameters and state (``shape``, a :class:`~swarmnav.core.records.FormationState`),
+    the step's ``contacts`` (least clearance, least separation, new
     obstacle and drone contacts) and each drone's ``clearance`` to the nearest obstacle; ``error``
     (drones) is scratch for each follower's distance error this step."""
     fold_clearance(acc.clearance, contacts)
@@ -66,7 +77,9 @@ def accumulate(k, dt, swarm, active, formation, acc, contacts, clearance, error)
         follower = active[i] and not arrived[i] and swarm.metric_leader[i] >= 0
         fold_jam(i, follower, swarm.velocity, clearance, formation.jam_clearance, acc.jam)
     with_squads = acc.squads.shape[0] > 1
-    all_in, any_follower = fold_spacing(swarm, active, formation, with_squads, acc.formation_drone, error)
+    all_in, any_follower = fold_spacing(swarm, active, formation, with_squads, acc.formation_drone, error,
+                                        shape.metric_offset)  # fmt: skip
+    fold_shape(k, dt, swarm, active, with_squads, shape, acc.shape)
     fold_recovery(k, dt, all_in, any_follower, acc.recovery)
     if with_squads:
         fold_squads(k, dt, formation.tolerance, acc.squad, acc.squads, acc.formation_drone, error)
@@ -87,6 +100,7 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
             "energy_J": float(energy[i]),
             **drone_stall(acc.stall, i, dt),
             **drone_jam(acc.jam, i, dt),
+            **drone_shape(acc.shape, i),
         }
     return {
         **finalize_formation(acc.formation, dt),
@@ -94,6 +108,7 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
         **finalize_recovery(acc.recovery),
         **finalize_stall(acc.stall, dt),
         **finalize_jam(acc.jam, dt),
+        **finalize_shape(acc.shape, dt),
         "per_drone": drones,
         "energy_J": float(energy.sum()),
     }

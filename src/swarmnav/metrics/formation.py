@@ -44,11 +44,13 @@ def new_formation(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, inline="always")
-def fold_spacing(swarm, active, formation, with_squads, drone, error):
+def fold_spacing(swarm, active, formation, with_squads, drone, error, metric_offset):
     """Each follower's distance error to its leader this step into ``error`` (nan: not a follower)
-    and its run's sums; returns (every follower within tolerance, any follower at all)."""
+    and its run's sums; returns (every follower within tolerance, any follower at all). The
+    distance it should keep is its place's from its leader's in the shape, ``metric_offset``
+    (N, 2): in a queue ``spacing``."""
     pos, metric_leader, arrived = swarm.position, swarm.metric_leader, swarm.arrived
-    spacing, tolerance = formation.spacing, formation.tolerance
+    tolerance = formation.tolerance
     all_in = True
     any_follower = False
     for i in range(pos.shape[0]):
@@ -61,7 +63,7 @@ def fold_spacing(swarm, active, formation, with_squads, drone, error):
         any_follower = True
         ddx = pos[j, 0] - pos[i, 0]
         ddy = pos[j, 1] - pos[i, 1]
-        e = math.sqrt(ddx * ddx + ddy * ddy) - spacing
+        e = math.sqrt(ddx * ddx + ddy * ddy) - math.sqrt(metric_offset[i, 0] ** 2 + metric_offset[i, 1] ** 2)
         error[i] = e
         drone[i, D_SUM] += e
         drone[i, D_SQ] += e * e

@@ -35,15 +35,35 @@ RUN = (
     Measure("all_arrived", "all arrived", "share", "whether every live drone did (as a share over runs: of the "
             "runs in which every live drone did). A drone leading itself arrives within `arrival_radius` of its "
             "destination; a follower arrives when its leader has arrived and it holds its place within "
-            "`spacing + tolerance` of that leader"),
+            "its distance in the shape (a queue's `spacing`) `+ tolerance` of that leader"),
     Measure("time_to_destination_s", "time to destination", "s", "when the last live drone arrived"),
     Measure("decision_us_mean", "decision time", "µs", "wall time of one drone's decision, sampled between "
             "chunks of steps: the mean"),
     Measure("decision_us_p99", "decision time, 99th percentile", "µs", "the same, its 99th percentile"),
     Measure("formation_time_s", "formation time", "s", "the start of the first stretch of at least one second in "
-            "which every follower is within `spacing ± tolerance` of its leader"),
+            "which every follower is within `tolerance` of its distance to its leader in the shape (a queue's "
+            "`spacing`)"),
     Measure("formation_kept_fraction", "formation kept", "share", "the share of steps from `formation_time_s` to "
-            "the end in which every follower is within `spacing ± tolerance`"),
+            "the end in which every follower is within that `tolerance`"),
+    Measure("shape_formation_time_s", "shape formation time", "s", "the start of the first second in which the "
+            "similarity error of the swarm's shape stays within `shape_band` (over squads: the last squad's)"),
+    Measure("shape_kept_fraction", "shape kept", "share", "the share of steps from `shape_formation_time_s` on "
+            "in which the similarity error is within the band, reshapes aside for as long as they may take "
+            "(`hold` + 1 / `rate` of `formation.reshape`; over squads: their mean)"),
+    Measure("shape_error_mean", "shape error", "", "the mean similarity error from `shape_formation_time_s` on, "
+            "reshapes aside: "
+            "the squared Frobenius distance of the normalized Laplacians of the drones and of the places they are "
+            "to fly (metrics/shape.py), 0 for the shape itself, whatever its place, turn and size"),
+    Measure("shape_band", "shape band", "", "the kept band of the similarity error: the most error of the shape "
+            "with every drone `tolerance` off its place (`formation.shape_tolerance` sets it)"),
+    Measure("reshapes", "reshapes", "", "the times a squad's head narrowed its shape to pass an opening "
+            "(core/reshape.py)"),
+    Measure("shape_reshaping_s", "reshaping", "s", "the time spent reshaping: from each change of what a head "
+            "wants (narrower, or restored) until the squad flies it within the band (over squads: their mean)"),
+    Measure("shape_restores", "shape restores", "", "the times a shape came back within its band after a head "
+            "restored it"),
+    Measure("shape_restore_max_s", "shape restore time", "s", "the longest time from a head's restore to its "
+            "designed shape back within the band"),
     Measure("obstacle_collisions", "obstacle collisions", "", "contacts of a drone's body (a disc of diameter "
             "`width`) with an obstacle, counted once per entry"),
     Measure("drone_collisions", "drone collisions", "", "pairs of drones whose bodies touched, counted once per "
@@ -76,7 +96,8 @@ PER_DRONE = (
     Measure("sigma_after", "sigma2", "m", "σ2: the same from `formation_time_s` to the end (with squads: from its "
             "own squad's `formation_time_s`)"),
     Measure("mean_leader_distance", "mean leader distance", "m", "the mean distance to the leader"),
-    Measure("mean_spacing_error_m", "mean |d - spacing|", "m", "the mean of `|d − spacing|` over the run"),
+    Measure("mean_spacing_error_m", "mean |d - spacing|", "m", "the mean of `|d − spacing|` over the run (`spacing`: "
+            "its distance to its leader in the shape)"),
     Measure("mean_spacing_error_after_m", "mean |d - spacing| after formation", "m", "the same from "
             "`formation_time_s` on"),
     Measure("path_length_m", "path length", "m", "the distance flown"),
@@ -86,6 +107,8 @@ PER_DRONE = (
     Measure("longest_stall_s", "longest stall", "s", "its longest stretch stalled"),
     Measure("longest_jam_s", "longest jam", "s", "its longest jam (a follower hovering with no obstacle within "
             "`R_c`)"),
+    Measure("mean_slot_error_m", "mean slot error", "m", "a follower's mean distance from its place in the shape, "
+            "placed from its leader's position and heading"),
 )
 
 SQUAD = (

@@ -2,7 +2,10 @@
 
 - ``fig4.png``: each follower's distance to its leader (a) and each drone's speed (b) over time.
 - ``fig5.png``: the distance of every drone to every other over time.
-- ``map.png``: the paths over the obstacles, coloured by the controller's mode.
+- ``map.png``: the paths over the obstacles, coloured by the controller's mode, with the drones'
+  places in their shape drawn at a few moments.
+- ``shape.png``: each squad's shape error over time against its band, with its reshapes, and each
+  follower's slot error (docs/method.md, Shapes).
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ MAX_LINES = 60  # pairwise and per-drone plots beyond this many drones show a sa
 
 
 def series(trajectory) -> dict[int, dict[str, np.ndarray]]:
-    """Per drone: arrays of t, x, y, speed, mode and leader from a trajectory table."""
-    cols = {name: trajectory.column(name).to_numpy() for name in ("t", "drone", "x", "y", "speed", "leader")}
+    """Per drone: arrays of t, x, y, speed, leader, heading and mode from a trajectory table."""
+    cols = {name: trajectory.column(name).to_numpy() for name in ("t", "drone", "x", "y", "speed", "leader", "heading")}
     modes = np.asarray(trajectory.column("mode").combine_chunks().indices.to_numpy(zero_copy_only=False))
     out = {}
     for d in np.unique(cols["drone"]):
@@ -119,6 +122,37 @@ def draw_obstacles(ax, scenario: Scenario) -> None:
         ax.add_patch(CirclePatch(dest, scenario.arrival_radius, fill=False, ls="--", color="g"))
 
 
+SNAPSHOTS = 6  # moments at which the map draws the drones and their places in the shape
+
+
+def draw_slots(ax, per_drone: dict, scenario: Scenario) -> None:
+    """At a few moments, each squad's drones (dots joined in the order of the shape) and each
+    follower's place in the designed shape from its leader's position and heading (crosses)."""
+    from swarmnav.core.world import squad_shapes
+
+    designated, shape_places, _ = squad_shapes(scenario)
+    times = np.unique(np.concatenate([s["t"] for s in per_drone.values()]))
+    if times.size < 2 or len(per_drone) > MAX_LINES:
+        return
+    for t in times[np.linspace(0, times.size - 1, SNAPSHOTS + 2).astype(int)[1:-1]]:
+        where = {}
+        for d, s in per_drone.items():
+            k = np.flatnonzero(np.isclose(s["t"], t))
+            if k.size:
+                where[d] = (s["x"][k[0]], s["y"][k[0]], np.radians(s["heading"][k[0]]))
+        for d, (x, y, _) in where.items():
+            j = designated[d - 1] + 1
+            if j <= 0 or j not in where:
+                continue
+            lx, ly, h = where[j]
+            f, left = shape_places[d - 1] - shape_places[j - 1]
+            sx, sy = lx + f * np.cos(h) - left * np.sin(h), ly + f * np.sin(h) + left * np.cos(h)
+            ax.plot([sx], [sy], "x", ms=4, color="0.35", mew=0.8)
+            ax.plot([x, lx], [y, ly], "-", color="0.6", lw=0.5)
+        ax.plot([p[0] for p in where.values()], [p[1] for p in where.values()], ".", ms=3, color="k")
+    ax.plot([], [], "x", color="0.35", label="place in the shape")
+
+
 def path_map(per_drone: dict, scenario: Scenario, path: Path, title: str = "") -> None:
     fig, ax = plt.subplots(figsize=(10, 10 * scenario.arena.height / scenario.arena.width + 0.5))
     draw_obstacles(ax, scenario)
@@ -138,6 +172,8 @@ def path_map(per_drone: dict, scenario: Scenario, path: Path, title: str = "") -
     for code, name in enumerate(MODES):
         if code in seen:  # only the modes that occur in this run
             ax.plot([], [], color=MODE_COLOURS[name], label=name)
+    if scenario.formation.shape != "queue":
+        draw_slots(ax, per_drone, scenario)
     ax.set_xlim(0, scenario.arena.width)
     ax.set_ylim(0, scenario.arena.height)
     ax.set_aspect("equal")
@@ -150,8 +186,50 @@ def path_map(per_drone: dict, scenario: Scenario, path: Path, title: str = "") -
     plt.close(fig)
 
 
+def shape_figure(trajectory, metrics: dict, events: list[dict], path: Path, title: str = "") -> None:
+    """``shape.png``: (a) each squad's shape error and its band, reshapes shaded; (b) each
+    follower's slot error."""
+    t, drone, shape_error, slot_error = (trajectory.column(c).to_numpy() for c in ("t", "drone", "shape_error",
+                                                                                   "slot_error"))  # fmt: skip
+    fig, (ax_s, ax_e) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    size = metrics.get("squad_size") or len(np.unique(drone))
+    heads = sorted({int(d) for d in np.unique(drone) if (d - 1) % size == 0})[:12]
+    for h in heads:
+        sel = drone == h
+        ax_s.plot(t[sel], shape_error[sel], lw=1, label=f"squad of drone {h}" if len(heads) > 1 else "shape error")
+    ax_s.axhline(metrics["shape_band"], color="k", ls="--", lw=0.8, label="kept band")
+    narrowed = [e for e in events if e["event"] == "reshape"]
+    start = None
+    for e in narrowed:
+        if e["shape"] != "restored" and start is None:
+            start = e["t"]
+        elif e["shape"] == "restored" and start is not None:
+            ax_s.axvspan(start, e["t"], color="0.9", lw=0)
+            start = None
+    if narrowed:
+        ax_s.axvspan(0, 0, color="0.9", label="reshaped")
+    ax_s.set_yscale("symlog", linthresh=max(metrics["shape_band"], 1e-4))
+    ax_s.set_ylabel("shape (similarity) error")
+    ax_s.set_title(f"(a) Shape error of each squad{title}")
+    ax_s.legend(fontsize=8)
+    for d in [int(d) for d in np.unique(drone)][:MAX_LINES]:
+        sel = drone == d
+        if np.isfinite(slot_error[sel]).any():
+            ax_e.plot(t[sel], slot_error[sel], lw=0.8, label=f"UAV {d}")
+    ax_e.set_ylabel("slot error (m)")
+    ax_e.set_xlabel("t (s)")
+    ax_e.set_title("(b) Distance of each follower from its place in the shape")
+    ax_e.set_ylim(bottom=0)
+    if len(np.unique(drone)) <= 12:
+        ax_e.legend(fontsize=8, ncol=4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_run(directory: str | Path) -> list[Path]:
-    """Draw ``fig4.png``, ``fig5.png`` and ``map.png`` of the run in ``directory``."""
+    """Draw ``fig4.png``, ``fig5.png``, ``map.png`` and (for a run that measured its shape)
+    ``shape.png`` of the run in ``directory``."""
     from swarmnav.core.result import read_run
 
     d = Path(directory)
@@ -163,4 +241,7 @@ def plot_run(directory: str | Path) -> list[Path]:
     figure4(per_drone, scenario, outputs[0], title)
     figure5(per_drone, outputs[1], title)
     path_map(per_drone, scenario, outputs[2], title)
+    if "shape_error" in trajectory.column_names and metrics.get("shape_band") is not None:
+        outputs.append(d / "shape.png")
+        shape_figure(trajectory, metrics | {"squad_size": scenario.squad_size}, run.events, outputs[3], title)
     return outputs

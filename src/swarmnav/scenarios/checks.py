@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import shapely
 from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import box
 
+from swarmnav.core.shapes import nearest_pair, places
 from swarmnav.core.world import obstacle_shape
 from swarmnav.scenarios.model import Region, Scenario
 
@@ -49,6 +51,7 @@ def check_scenario(scn: Scenario) -> list[str]:
     if scn.obstacle_field is not None and scn.obstacle_field.region is not None:
         problems += _check_region("obstacle_field.region", scn.obstacle_field.region, arena, inside)
 
+    problems += _check_shape(scn)
     swarm = scn.swarm
     if swarm.positions is not None:
         if len(swarm.positions) != swarm.count:
@@ -127,7 +130,6 @@ def _check_point(field: str, p, arena, blocked, inside: str) -> list[str]:
 def _touching_at_start(positions, width: float) -> list[str]:
     """Two drones placed closer than a drone's width would be a contact at the first step (a sweep
     along x: the positions are checked once, at load)."""
-    import numpy as np
 
     points = np.asarray(positions, float)
     order = np.argsort(points[:, 0], kind="stable")
@@ -145,3 +147,18 @@ def _touching_at_start(positions, width: float) -> list[str]:
                 if len(problems) == 5:
                     return problems
     return problems
+
+
+def _check_shape(scn: Scenario) -> list[str]:
+    """The formation's shape has a place for every drone of a squad, and no two places coincide."""
+    f = scn.formation
+    n = scn.squad_size
+    if f.offsets is not None and len(f.offsets) < n:
+        return [f"formation.offsets: {len(f.offsets)} offsets for squads of {n} (one a drone, the leader's first)"]
+    if f.shape == "grid" and f.rows is not None and f.columns is not None and f.rows * f.columns < n:
+        return [f"formation.rows: {f.rows} rows of {f.columns} columns hold fewer than the {n} drones of a squad"]
+    p = places(f.shape, n, f.spacing, angle=f.angle, side=f.side, columns=f.columns, rows=f.rows, offsets=f.offsets)
+    if nearest_pair(p) < scn.swarm.drone.width:
+        return [f"formation.{'offsets' if f.offsets is not None else 'spacing'}: two places are "
+                f"{nearest_pair(p):.2f} m apart, closer than a drone's width"]  # fmt: skip
+    return []

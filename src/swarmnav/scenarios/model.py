@@ -74,14 +74,48 @@ class Swarm(Strict):
     drone: DroneSpec = DroneSpec()
 
 
-class Formation(Strict):
-    """``reattach``: when a drone's leader is lost or stuck, track the nearest active drone
-    ahead in the queue instead (default off: the paper's fail-safe, lead yourself)."""
+class Reshape(Strict):
+    """Algorithm 3's temporary formation (core/reshape.py): a shape wider than the opening ahead of
+    its leader scales down, or folds into a column, and comes back once past."""
 
-    shape: Literal["queue"] = "queue"
+    enabled: bool = True
+    lookahead: PositiveFloat | None = None  # m; None: the range sensor's range
+    min_spacing: PositiveFloat = 6.0  # m: a scaled shape whose nearest two places come closer folds instead
+    hold: PositiveFloat | None = None  # s; None: the time the column takes to pass at cruise speed
+    rate: PositiveFloat = 0.5  # per second: how fast the scale and the fold move
+
+
+class Formation(Strict):
+    """The shape each squad flies (core/shapes.py) and who follows whom. ``reattach``: when a
+    drone's leader is lost or stuck, track the nearest active drone ahead instead (default off:
+    the paper's fail-safe, lead yourself)."""
+
+    shape: Literal["queue", "line", "wedge", "echelon", "diamond", "grid", "ring", "hexagon", "offsets"] = "queue"
     spacing: PositiveFloat = 12.0
     tolerance: PositiveFloat = 1.5
     reattach: bool = False
+    topology: Literal["chain", "leader", "tree"] | None = None  # None: chain for a queue, else leader
+    angle: Annotated[float, Field(gt=0, lt=180)] | None = None  # deg: a wedge's opening, an echelon's slant
+    side: Literal["left", "right"] = "left"  # an echelon's
+    rows: Annotated[int, Field(ge=1)] | None = None  # a grid's
+    columns: Annotated[int, Field(ge=1)] | None = None  # a grid's
+    offsets: list[Point] | None = None  # shape offsets: [forward, left] per drone, m, the first the leader's
+    shape_tolerance: PositiveFloat | None = None  # the kept band of the shape error; None: from tolerance
+    reshape: Reshape = Reshape()
+
+    @model_validator(mode="after")
+    def _shape_fields(self) -> Formation:
+        if (self.shape == "offsets") != (self.offsets is not None):
+            raise ValueError("offsets: give them exactly when the shape is offsets")
+        if self.shape not in ("wedge", "echelon") and self.angle is not None:
+            raise ValueError(f"angle: only a wedge or an echelon has one, not a {self.shape}")
+        if self.shape != "grid" and (self.rows is not None or self.columns is not None):
+            raise ValueError(f"rows, columns: only a grid has them, not a {self.shape}")
+        return self
+
+    @property
+    def topology_used(self) -> str:
+        return self.topology or ("chain" if self.shape == "queue" else "leader")
 
 
 class ObstacleSensor(Strict):

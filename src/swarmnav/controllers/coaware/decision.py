@@ -3,9 +3,10 @@ our documented extras, each a named helper behind a parameter whose "off" is the
 
 Every drone runs :func:`formation_collision_coawareness` (Algorithm 1) on its own observation:
 
-- line 4, :func:`situation`: ``E_formation``, the distance error ``|d - spacing| - tolerance``
-  or the angular error of the leader's bearing from the leader's heading, whichever is larger;
-  and the slot ``spacing`` behind the leader that Algorithm 2 steers to;
+- line 4, :func:`situation`: ``E_formation``, the distance error ``|d - R_distance| - tolerance``
+  or the angular error of the leader's bearing from ``R_angular``, whichever is larger; and the
+  slot Algorithm 2 steers to, the drone's place in its shape from its leader (in a queue
+  ``spacing`` behind it, along its heading);
 - line 5, :func:`obstacle_distance`: ``D_obstacle``, the nearest beam return (ignoring the
   returns that fall on the leader's body: the follower knows where its leader is and must not
   avoid the drone it follows), and ``E_collision = R_c - D_obstacle``;
@@ -130,7 +131,7 @@ from swarmnav.controllers.shared.edges import (
     unmark_near,
 )
 from swarmnav.controllers.shared.orca_core import new_lines
-from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, slot_behind, track_slot
+from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, track_slot
 from swarmnav.core.geometry import beam_directions, norm, wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
 from swarmnav.core.records import Observations
@@ -293,7 +294,8 @@ def situation(i, obs, params, memory):
     dest_x, dest_y = obs.destination[i, 0], obs.destination[i, 1]
     if following:
         slot = track_slot(i, obs, memory.leader_heading, params)
-        E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, config, params)
+        E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, obs.slot_offset[i],
+                                                                config, params)  # fmt: skip
         if not params.slot_steering:  # eqs. 1-3 as written: the bearing is the leader's own
             slot = Slot(slot.leader_x, slot.leader_y, slot.leader_vx, slot.leader_vy, slot.leader_speed,
                         slot.leader_heading, slot.slot_x, slot.slot_y, slot.leader_x, slot.leader_y)  # fmt: skip
@@ -337,20 +339,26 @@ def obstacle_distance(s, obs, params, memory, W):
 @borrowing_inline
 def mask_formation_mates(s, obs, params, W):
     """Unmark (in ``W.valid``) the returns on the body of every heard drone that flies with drone
-    ``s.i``: relative speed below ``mate_speed``, closing no faster than ``mate_closing``, and
-    farther than R_c (nearer, every return is an obstacle again). They are squad-mates holding
-    formation, or drones keeping pace alongside: bending round them is what made the queue's
-    last drones switch modes every step in open air (issue 19)."""
+    ``s.i``, farther than ``config.mates_beside`` (R_c in a queue; in a shape, as near as mates
+    fly beside it by design; nearer, every return is an obstacle again): a squad-mate of a shape
+    (``config.shape_squad``), which converges on its place from any side, or a drone that keeps
+    pace, relative speed below ``mate_speed`` and closing no faster than ``mate_closing``. Bending
+    round them made the queue's last drones switch modes every step in open air, put every drone of
+    a line abreast, 12 m from its neighbours, in collision avoidance, and held a hexagon's centre
+    drone 15 m short of its place behind the mates it had to pass (the keep-offs still cap the
+    approach to every drone heard)."""
     i = s.i
     config = obs.config
     reach = config.width / 2.0 + params.leader_mask
+    squad = config.shape_squad
     for k in range(obs.neighbour_count[i]):
         qx, qy = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
         ux, uy = obs.neighbour_velocity[i, k, 0], obs.neighbour_velocity[i, k, 1]
         d = norm(qx, qy)
-        if d <= config.collision_radius or norm(ux, uy) > params.mate_speed:
+        if d <= config.mates_beside:
             continue
-        if -(qx * ux + qy * uy) / d > params.mate_closing:
+        squad_mate = squad > 0 and (obs.neighbour_id[i, k] - 1) // squad == i // squad
+        if not squad_mate and (norm(ux, uy) > params.mate_speed or -(qx * ux + qy * uy) / d > params.mate_closing):
             continue
         unmark_near(obs.ranges[i], W.directions, s.heading, qx, qy, reach, W.valid)
 
@@ -413,14 +421,18 @@ def keep_off_lines(s, obs, params, memory, W, keepout_cap):
 
 
 @borrowing_inline
-def calculate_formation_error(lx, ly, leader_heading, config, params):
-    """E_formation: distance error beyond tolerance, or the angular error beyond its
-    tolerance expressed along the arc at the spacing, whichever is larger (m)."""
+def calculate_formation_error(lx, ly, leader_heading, offset, config, params):
+    """E_formation: the distance error to the leader beyond tolerance, or the angular error of
+    its bearing beyond its tolerance expressed along the arc at the distance, whichever is larger
+    (m). The distance ``R_distance`` and bearing ``R_angular`` are the slot ``offset``'s (forward,
+    left) from the leader, in its frame: in a queue ``spacing`` and 0."""
     d = norm(lx, ly)
-    distance_error = d - config.spacing
-    angular_error = abs(wrap_angle(math.atan2(ly, lx) - leader_heading)) if d > 1e-9 else 0.0
+    want = norm(offset[0], offset[1])
+    distance_error = d - want
+    bearing = math.atan2(-offset[1], -offset[0])  # the leader seen from the slot, from its heading
+    angular_error = abs(wrap_angle(math.atan2(ly, lx) - (leader_heading + bearing))) if d > 1e-9 else 0.0
     E_distance = abs(distance_error) - config.tolerance
-    E_angular = config.spacing * (angular_error - math.radians(params.angular_tolerance))
+    E_angular = want * (angular_error - math.radians(params.angular_tolerance))
     return max(E_distance, E_angular), distance_error
 
 
@@ -494,7 +506,9 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     leader = (s.x + s.leader_x, s.y + s.leader_y)
     if params.slot_steering:
-        slot = slot_behind(leader[0], leader[1], s.slot.leader_heading, config.spacing, shift)
+        # the slot of the shape moved `shift` to the leader's left (slot_behind's sum, term by term)
+        h = s.slot.leader_heading
+        slot = (s.slot.slot_x - shift * math.sin(h), s.slot.slot_y + shift * math.cos(h))
         target_x, target_y = head_for((s.x, s.y), leader, slot, (s.slot.leader_vx, s.slot.leader_vy), params)
     else:  # the pursuit's bearing turned: the leader moved `shift` to the left of the line to it
         ux, uy = unit(s.leader_x, s.leader_y)
@@ -574,10 +588,10 @@ def coaware_kernel_parallel(chunks, obs, params, memory, out):
     _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
                     obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
                     obs.active, obs.config, obs.neighbour_count, obs.neighbour_id, obs.neighbour_position,
-                    obs.neighbour_velocity, params, memory, out)  # fmt: skip
+                    obs.neighbour_velocity, obs.slot_offset, params, memory, out)  # fmt: skip
 
 
-# Twenty-one parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# Twenty-two parameters: numba's parallel loops take arrays, scalars and records of those, but not a
 # record that holds a record (the observations hold the drones' config), so the observations come
 # in field by field and are made into a record again inside the loop.
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
@@ -585,12 +599,13 @@ def coaware_kernel_parallel(chunks, obs, params, memory, out):
 @njit(cache=True, parallel=True, _nrt=True)
 def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
                     leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                    neighbour_id, neighbour_position, neighbour_velocity, params, memory, out):  # fmt: skip
+                    neighbour_id, neighbour_position, neighbour_velocity, slot_offset, params, memory,
+                    out):  # fmt: skip
     n = position.shape[0]
     for c in prange(chunks):
         obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
                            leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                           neighbour_id, neighbour_position, neighbour_velocity)  # fmt: skip
+                           neighbour_id, neighbour_position, neighbour_velocity, slot_offset)  # fmt: skip
         decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
 
 

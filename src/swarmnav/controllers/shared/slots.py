@@ -2,9 +2,10 @@
 tracker for every controller that keeps the formation (coaware's Algorithm 2 steers by its own
 law; forcefield and the other baselines fly the preferred velocity of :func:`preferred_velocity`).
 
-- The slot is ``spacing`` behind the leader along the leader's heading (:func:`slot_behind`),
-  the heading low-pass filtered by the follower (:func:`smoothed_leader_heading`,
-  ``heading_smoothing``) so that the slot does not jump when the leader turns.
+- The slot is at the drone's offset in its shape from the leader, in the leader's frame
+  (:func:`slot_of`; in a queue ``spacing`` behind along the leader's heading), the heading
+  low-pass filtered by the follower (:func:`smoothed_leader_heading`, ``heading_smoothing``)
+  so that the slot does not jump when the leader turns.
 - The follower heads for where the slot will be ``lead_time`` from now at the leader's velocity,
   or, when the straight way to it passes closer than ``leader_keepout`` to the leader, for a
   waypoint beside the leader (:func:`head_for`).
@@ -53,6 +54,13 @@ def slot_behind(leader_x, leader_y, leader_heading, spacing, shift):
     c = math.cos(leader_heading)
     s = math.sin(leader_heading)
     return leader_x - spacing * c - shift * s, leader_y - spacing * s + shift * c
+
+
+@borrowing_inline
+def slot_of(leader_x, leader_y, leader_heading, offset):
+    """The slot at ``offset`` (forward, left; a queue's is ``(-spacing, 0)``) from the leader,
+    in the leader's frame (``Observations.slot_offset``)."""
+    return slot_behind(leader_x, leader_y, leader_heading, -offset[0], offset[1])
 
 
 @borrowing_inline
@@ -117,7 +125,7 @@ def track_slot(i, obs, estimate, params):
     leader_vx = obs.velocity[i, 0] + obs.leader_velocity[i, 0]
     leader_vy = obs.velocity[i, 1] + obs.leader_velocity[i, 1]
     heading = smoothed_leader_heading(estimate, i, obs.leader_heading[i], config.dt, params.heading_smoothing)
-    slot_x, slot_y = slot_behind(leader_x, leader_y, heading, config.spacing, 0.0)
+    slot_x, slot_y = slot_of(leader_x, leader_y, heading, obs.slot_offset[i])
     target_x, target_y = head_for((px, py), (leader_x, leader_y), (slot_x, slot_y), (leader_vx, leader_vy), params)
     return Slot(leader_x, leader_y, leader_vx, leader_vy, norm(leader_vx, leader_vy), heading, slot_x, slot_y,
                 target_x, target_y)  # fmt: skip
