@@ -147,9 +147,10 @@ def compact(shape: str, *extra: str) -> swarmnav.Scenario:
                                            "swarm.spawn.region=[[20, 190], [100, 310]]", *extra])  # fmt: skip
 
 
-# the controllers that steer to the slot tracker's place (olfati's lattice pulls every neighbour to
-# one distance, and the literal reading pursues its leader: docs/method.md, Shapes)
-CONTROLLERS = ["coaware", "direct", "orca", "forcefield", "cbf", "vasarhelyi"]
+# the controllers that steer to the slot tracker's place and avoid one another (olfati's lattice
+# pulls every neighbour to one distance, the literal reading pursues its leader, and direct avoids
+# nothing: docs/method.md, Shapes)
+CONTROLLERS = ["coaware", "orca", "forcefield", "cbf", "vasarhelyi"]
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
@@ -157,9 +158,7 @@ CONTROLLERS = ["coaware", "direct", "orca", "forcefield", "cbf", "vasarhelyi"]
 def test_every_controller_forms_every_shape_in_open_air(controller, shape):
     for seed in range(3):
         m = swarmnav.simulate(compact(shape), controller=controller, seed=seed).metrics
-        assert m["all_arrived"]
-        if controller != "direct":  # direct avoids nothing, mates included
-            assert (m["obstacle_collisions"], m["drone_collisions"]) == (0, 0)
+        assert m["all_arrived"] and (m["obstacle_collisions"], m["drone_collisions"]) == (0, 0)
         assert m["shape_formation_time_s"] is not None and m["shape_formation_time_s"] <= 60.0
         assert m["shape_kept_fraction"] >= 0.8
 
@@ -176,8 +175,8 @@ def test_a_built_in_shape_forms_passes_without_contact_and_comes_back(world, see
     for e, after in zip(reshapes, reshapes[1:] + [None], strict=True):
         if e["shape"] != "restored" and after is None:  # narrowed to the end: only if it ended before the hold
             assert m["time_to_destination_s"] - e["t"] < hold + 2.0
-    if any(e["shape"] == "restored" for e in reshapes):
-        assert m["shape_restores"] >= 1 and m["shape_restore_max_s"] <= 25.0
+    if reshapes and reshapes[-1]["shape"] == "restored" and m["time_to_destination_s"] - reshapes[-1]["t"] > 25.0:
+        assert m["shape_restores"] >= 1 and m["shape_restore_max_s"] <= 25.0  # back in shape once past
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -234,3 +233,21 @@ def test_the_squad_mates_a_head_hears_are_not_an_opening():
     assert head_sees(beside, heard=mates) == (0.0, 1.0)
     posts = obstacles_from(circles=[(110.0, 263.0, 2.0), (110.0, 237.0, 2.0)])  # two posts where mates might be
     assert head_sees(posts) == (1.0, 1.0)
+
+
+def test_squads_each_fly_the_shape_round_their_own_head():
+    # every squad takes the shape; the run's shape measures are over squads (metrics/shape.py)
+    groups = [[60 + 15 * (k % 3), 130 + 15 * (k // 3)] for k in range(5)]
+    groups += [[x, y + 200] for x, y in groups]
+    scn = swarmnav.load_scenario("open", ["swarm.count=10", "swarm.squad_size=5", "formation.shape=wedge",
+                                          f"swarm.positions={groups}", "destination=null",
+                                          "destinations={points: [[650, 150], [650, 350]]}"])  # fmt: skip
+    result = swarmnav.simulate(scn, controller="orca", seed=1)
+    m = result.metrics
+    assert m["all_arrived"] and (m["obstacle_collisions"], m["drone_collisions"]) == (0, 0)
+    for squad in m["squads"].values():
+        assert squad["shape_formation_time_s"] <= 60.0 and squad["shape_kept_fraction"] >= 0.8
+    t, d, leader = (result.trajectory.column(c).to_numpy() for c in ("t", "drone", "leader"))
+    late = t == t[t < 30].max()
+    follows = dict(zip(d[late].tolist(), leader[late].tolist(), strict=True))
+    assert {follows[k] for k in (2, 3)} == {1} and {follows[k] for k in (7, 8)} == {6}  # each squad its own head

@@ -14,9 +14,9 @@ The topology says who follows whom (:func:`followed_in`):
 - ``leader``: every follower the squad's leader, so that no error runs down a chain;
 - ``tree``: the nearest drone before it in the list, which is ahead of it in the shape.
 
-Every shape but ``queue`` defaults to ``leader``: its followers are all within a few spacings of
-the leader (7 drones, at most 36 m at 12 m spacing; the neighbour channel hears 150 m), and a
-follower's slot error is then its own, not the sum of those ahead of it.
+A queue defaults to ``chain``, a line, a wedge and an echelon to ``tree`` (each drone follows the
+next one in on its arm), and the closed shapes to ``leader``, as measured
+(:data:`swarmnav.scenarios.model.DEFAULT_TOPOLOGY` says why).
 
 When a shape does not fit an opening, it folds into a *column* (:func:`column_places`): the
 same drones in a queue, in the order of the list (core/reshape.py).
@@ -30,7 +30,6 @@ import numpy as np
 
 SHAPES = ("queue", "line", "wedge", "echelon", "diamond", "grid", "ring", "hexagon", "offsets")
 TOPOLOGIES = ("chain", "leader", "tree")
-DEFAULT_TOPOLOGY = {shape: "chain" if shape == "queue" else "leader" for shape in SHAPES}
 
 
 def front_to_back(points: np.ndarray, leader: int) -> np.ndarray:

@@ -13,10 +13,12 @@ The runs go through the sweep's machinery (:mod:`swarmnav.experiments.sweep`: th
 4. then the shortest time to destination over the runs that arrived;
 5. then the least energy per drone.
 
-The table also shows the time drones stalled short of their goal (``stalled_time_s``: drone-seconds
-slower than 0.5 m/s before arriving, per run), where a controller's known failures show up
-(ORCA's symmetric deadlock, a barrier filter with no way out); it does not enter the ranking,
-since collisions and arrival already do.
+The table also shows the shape error (``shape_error_mean``: the similarity error of each squad's
+shape after it formed, docs/method.md, Shapes; over the runs whose shape formed), which does not
+enter the ranking, since the formation kept does. And the time drones stalled short of their goal
+(``stalled_time_s``: drone-seconds slower than 0.5 m/s before arriving, per run), where a
+controller's known failures show up (ORCA's symmetric deadlock, a barrier filter with no way out);
+it does not enter the ranking either, since collisions and arrival already do.
 
 Each measure is compared at the precision the table prints (collisions and shares to 0.01,
 formation kept to 0.001, time to 0.1 s, energy to 0.01 kJ), so that noise below it does not
@@ -37,7 +39,7 @@ from swarmnav.experiments.sweep import STRESS, plan
 from swarmnav.metrics.table import measure
 
 DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader-loss", "queue-10", "queue-20",
-                     "crossing", STRESS)  # fmt: skip
+                     "line-gap", "ring-corridor", "wedge-forest", "hexagon-forest", "crossing", STRESS)  # fmt: skip
 
 
 def leaderboard_plan(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int]):
@@ -61,6 +63,7 @@ class Standing:
     time: Estimate  # s, over the runs that arrived
     energy: Estimate  # kJ per drone
     stalled: Estimate  # drone-seconds stalled short of the goal, per run
+    shape: Estimate = Estimate(None, None, 0)  # the similarity error after forming, over the runs whose shape formed
 
     def key(self) -> tuple:
         """The ranking rule's sort key (see the module's docstring)."""
@@ -84,6 +87,7 @@ def standing(controller: str, rows: Sequence[dict]) -> Standing:
         time=estimate([r["time_to_destination_s"] for r in ok if r["all_arrived"]]),
         energy=estimate([r["energy_J"] / max(1, r["drones"]) / 1000.0 for r in ok]),
         stalled=estimate([r["stalled_time_s"] for r in ok if r.get("stalled_time_s") is not None]),
+        shape=estimate([r["shape_error_mean"] for r in ok if r.get("shape_error_mean") is not None]),
     )
 
 
@@ -114,12 +118,12 @@ def write_leaderboard(rows: list[dict], controllers: Sequence[str], scenarios: S
         w = csv.writer(f)
         w.writerow(["rank", "controller", "scenario", "runs", "failed", "collisions_mean", "collisions_ci95",
                     "all_arrived_share", "formation_kept_mean", "formation_kept_ci95", "time_to_destination_s",
-                    "energy_kJ_per_drone", "stalled_drone_s"])  # fmt: skip
+                    "energy_kJ_per_drone", "stalled_drone_s", "shape_error_mean"])  # fmt: skip
         for rank, st in enumerate(overall, start=1):
             for scenario, one in [("all", st)] + [(s, cells[(st.controller, s)]) for s in scenarios]:
                 w.writerow([rank, st.controller, scenario, one.runs, one.failed, one.collisions.mean,
                             one.collisions.half_width, one.arrived.mean, one.kept.mean, one.kept.half_width,
-                            one.time.mean, one.energy.mean, one.stalled.mean])  # fmt: skip
+                            one.time.mean, one.energy.mean, one.stalled.mean, one.shape.mean])  # fmt: skip
     return [md, csv_path, leaderboard_figure(cells, controllers, scenarios, directory / "leaderboard.png")]
 
 
@@ -130,14 +134,15 @@ def leaderboard_markdown(overall: list[Standing], cells, scenarios: Sequence[str
         return m.label + per + (f" ({unit})" if unit and unit != "share" else "")
 
     columns = [head("collisions", " per run"), head("all_arrived"), head("formation_kept_fraction"),
-               head("time_to_destination_s"), head("energy_J", " per drone", "kJ"), head("stalled_time_s")]
+               head("time_to_destination_s"), head("energy_J", " per drone", "kJ"), head("stalled_time_s"),
+               head("shape_error_mean")]
     lines = [
         "| rank | controller | " + " | ".join(columns) + " | runs (failed) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for rank, st in enumerate(overall, start=1):
         lines.append(f"| {rank} | {st.controller} | {st.collisions.text()} | {st.arrived.text()} | {st.kept.text()} | "
-                     f"{st.time.text()} | {st.energy.text()} | {st.stalled.text()} | "
+                     f"{st.time.text()} | {st.energy.text()} | {st.stalled.text()} | {st.shape.text()} | "
                      f"{st.runs} ({st.failed}) |")  # fmt: skip
     per = ["", "Per scenario (collisions per run / all arrived / formation kept):", "",
            "| controller | " + " | ".join(markdown_cell(s) for s in scenarios) + " |",

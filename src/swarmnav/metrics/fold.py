@@ -27,7 +27,14 @@ from swarmnav.metrics.formation import (
 )
 from swarmnav.metrics.jam import drone_jam, finalize_jam, fold_jam, new_jam
 from swarmnav.metrics.recovery import finalize_recovery, fold_recovery, new_recovery, note_fault
-from swarmnav.metrics.shape import ShapeAccumulator, drone_shape, finalize_shape, fold_shape, new_shape
+from swarmnav.metrics.shape import (
+    ShapeAccumulator,
+    drone_shape,
+    finalize_shape,
+    fold_shape,
+    new_shape,
+    squad_shape,
+)
 from swarmnav.metrics.squads import finalize_squads, fold_squads, new_squads, squad_formed
 from swarmnav.metrics.stall import drone_stall, finalize_stall, fold_stall, new_stall
 
@@ -116,8 +123,13 @@ def finalize(acc: Accumulators, dt: float, spacing: float, path_length: np.ndarr
 
 def squad_metrics(acc: Accumulators, dt: float, per_drone: dict, live: np.ndarray, arrival_step: np.ndarray,
                   arrived: np.ndarray) -> dict:  # fmt: skip
-    """``squads`` and ``squad_summary`` of ``metrics.json`` (:func:`.squads.finalize_squads`)."""
-    return finalize_squads(acc.squad, acc.squads, dt, per_drone, live, arrival_step, arrived)
+    """``squads`` and ``squad_summary`` of ``metrics.json`` (:func:`.squads.finalize_squads`), each
+    squad with its shape's formation time and kept fraction (:func:`.shape.squad_shape`)."""
+    out = finalize_squads(acc.squad, acc.squads, dt, per_drone, live, arrival_step, arrived)
+    for key, entry in out.get("squads", {}).items():
+        shape = squad_shape(acc.shape.squads, int(key) - 1, dt)
+        entry.update({k: shape[k] for k in ("shape_formation_time_s", "shape_kept_fraction")})
+    return out
 
 
 __all__ = ["Accumulators", "accumulate", "finalize", "new_accumulators", "note_fault", "squad_metrics"]

@@ -122,6 +122,9 @@ SQUAD = (
     Measure("all_arrived", "all arrived", "", "whether all of them did"),
     Measure("time_to_destination_s", "time to destination", "s", "when its last live drone arrived (null unless "
             "all did)"),
+    Measure("shape_formation_time_s", "shape formation time", "s", "as above, of the squad's shape (null: never "
+            "formed)"),
+    Measure("shape_kept_fraction", "shape kept", "share", "as above, of the squad's shape"),
 )
 
 # what a run measures of the machine, not of the flight: they differ between two runs of the same job

@@ -196,7 +196,8 @@ def shape_figure(trajectory, metrics: dict, events: list[dict], path: Path, titl
     heads = sorted({int(d) for d in np.unique(drone) if (d - 1) % size == 0})[:12]
     for h in heads:
         sel = drone == h
-        ax_s.plot(t[sel], shape_error[sel], lw=1, label=f"squad of drone {h}" if len(heads) > 1 else "shape error")
+        label = f"squad of drone {h}" if len(heads) > 1 else "shape error"
+        ax_s.plot(t[sel], np.maximum(shape_error[sel], 1e-12), lw=1, label=label)
     ax_s.axhline(metrics["shape_band"], color="k", ls="--", lw=0.8, label="kept band")
     narrowed = [e for e in events if e["event"] == "reshape"]
     start = None
@@ -208,7 +209,8 @@ def shape_figure(trajectory, metrics: dict, events: list[dict], path: Path, titl
             start = None
     if narrowed:
         ax_s.axvspan(0, 0, color="0.9", label="reshaped")
-    ax_s.set_yscale("symlog", linthresh=max(metrics["shape_band"], 1e-4))
+    ax_s.set_yscale("log")
+    ax_s.set_ylim(bottom=max(metrics["shape_band"], 1e-6) / 100.0)
     ax_s.set_ylabel("shape (similarity) error")
     ax_s.set_title(f"(a) Shape error of each squad{title}")
     ax_s.legend(fontsize=8)

@@ -109,10 +109,20 @@ def replay_data(directory: str | Path, max_drone_frames: int = MAX_DRONE_FRAMES)
         "drone_width": scenario.swarm.drone.width,
         "arrival_radius": scenario.arrival_radius,
         "world": _world_shapes(scenario),
+        "places": _places(scenario, f.drones),
         "events": marks,
         "beams": beams,
         "metrics": {k: v for k, v in metrics.items() if not isinstance(v, dict)},
     }
+
+
+def _places(scenario: Scenario, drones: np.ndarray) -> list[list[float]]:
+    """Each drone's place ``[forward, left]`` in its squad's shape (m, from the squad's head): the
+    player draws a follower's slot from the drone it follows and the difference of their places."""
+    from swarmnav.core.world import squad_shapes
+
+    _, places, _ = squad_shapes(scenario)
+    return [[round(float(x), 3) for x in places[d - 1]] for d in drones]
 
 
 def _packed_beams(table, times: np.ndarray, scenario: Scenario) -> dict | None:

@@ -74,6 +74,16 @@ class Swarm(Strict):
     drone: DroneSpec = DroneSpec()
 
 
+# Who follows whom when the scenario does not say (docs/method.md, Shapes). A queue is a chain. A
+# line, a wedge and an echelon run out from the leader in arms, and each drone following the next
+# one in on its arm (tree) kept them best; the closed shapes follow their leader, since a tree's
+# links run round them and their errors add up (coaware, seeds 0-9, kept fraction min / median:
+# wedge-forest tree 0.81 / 0.91, leader 0.57 / 0.88; line-gap 1.00 / 1.00 and 0.79 / 0.89;
+# ring-corridor leader 0.97 / 1.00, tree 0.27 / 1.00)
+DEFAULT_TOPOLOGY = {"queue": "chain", "line": "tree", "wedge": "tree", "echelon": "tree", "diamond": "leader",
+                    "grid": "leader", "ring": "leader", "hexagon": "leader", "offsets": "leader"}  # fmt: skip
+
+
 class Reshape(Strict):
     """Algorithm 3's temporary formation (core/reshape.py): a shape wider than the opening ahead of
     its leader scales down, or folds into a column, and comes back once past."""
@@ -94,7 +104,7 @@ class Formation(Strict):
     spacing: PositiveFloat = 12.0
     tolerance: PositiveFloat = 1.5
     reattach: bool = False
-    topology: Literal["chain", "leader", "tree"] | None = None  # None: chain for a queue, else leader
+    topology: Literal["chain", "leader", "tree"] | None = None  # None: DEFAULT_TOPOLOGY of the shape
     angle: Annotated[float, Field(gt=0, lt=180)] | None = None  # deg: a wedge's opening, an echelon's slant
     side: Literal["left", "right"] = "left"  # an echelon's
     rows: Annotated[int, Field(ge=1)] | None = None  # a grid's
@@ -115,7 +125,7 @@ class Formation(Strict):
 
     @property
     def topology_used(self) -> str:
-        return self.topology or ("chain" if self.shape == "queue" else "leader")
+        return self.topology or DEFAULT_TOPOLOGY[self.shape]
 
 
 class ObstacleSensor(Strict):

@@ -249,6 +249,26 @@
       ctx.lineTo(state.drawnX[j], state.drawnY[j]);
     }
     ctx.stroke();
+    if (data.places) drawSlots(k);
+  }
+
+  // each follower's place in the shape, from the drone it follows: a small cross
+  function drawSlots(k) {
+    const s = state.view.scale, size = 3;
+    ctx.strokeStyle = "rgba(38, 50, 56, 0.7)";
+    ctx.beginPath();
+    for (let i = 0; i < N; i++) {
+      const lead = leaders[k * N + i];
+      if (lead === data.drones[i] || !column.has(lead)) continue;
+      const j = column.get(lead);
+      if (Number.isNaN(state.drawnX[j])) continue;
+      const f = data.places[i][0] - data.places[j][0], l = data.places[i][1] - data.places[j][1];
+      const th = headingRad(k, j), c = Math.cos(th), sn = Math.sin(th);
+      const px = state.drawnX[j] + (f * c - l * sn) * s, py = state.drawnY[j] - (f * sn + l * c) * s;
+      ctx.moveTo(px - size, py - size); ctx.lineTo(px + size, py + size);
+      ctx.moveTo(px - size, py + size); ctx.lineTo(px + size, py - size);
+    }
+    ctx.stroke();
   }
 
   function drawDrones(k) {
