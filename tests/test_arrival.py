@@ -12,7 +12,7 @@ FORMATION_KEYS = ("sigma_before", "sigma_after", "mean_leader_distance", "mean_s
 
 def _through_a_parked_drone(on_arrival: str) -> swarmnav.Result:
     # drone 1 (a squad of its own) starts at its destination; drone 2 flies straight (`direct`)
-    # through that spot to its own destination beyond it
+    # through that spot to its own destination beyond it (a contact that does not stop it: `pass`)
     scn = swarmnav.load_scenario(
         "open",
         [
@@ -24,6 +24,7 @@ def _through_a_parked_drone(on_arrival: str) -> swarmnav.Result:
             f"on_arrival={on_arrival}",
             "record_beams=[2]",
             "duration=40",
+            "collisions.drone=pass",
         ],
     )
     return swarmnav.simulate(scn, controller="direct", seed=0)

@@ -16,7 +16,7 @@ from swarmnav.controllers import BUILTINS
 WORLD = [
     "swarm.spawn.region=[[196, 225], [226, 275]]", "destination=[335, 240]", "duration=25",
     "sensors.obstacle.noise_std=0.3", "sensors.neighbour.loss=0.2", "sensors.neighbour.delay=2",
-    "on_arrival=land",
+    "on_arrival=land", "wind={velocity: [0.8, -0.5], gusts: {intensity: 0.6, length_scale: 40}}",
     "obstacles.5={polygon: [[300, 150], [315, 150], [315, 200], [300, 200], [300, 185], [292, 175], [300, 165]]}",
     "faults=[{time: 2, drone: 3, kind: sensor_dropout, duration: 1}, "
     "{time: 3, drone: 4, kind: sensor_noise, duration: 2, noise_std: 0.8}, "
@@ -59,9 +59,10 @@ def test_same_results_with_and_without_jit(controller, extra):
 
 def test_the_world_takes_the_branches_it_is_there_for():
     events = run("direct", True)["events"]
-    assert {"fault", "obstacle_collision", "arrival"} <= {e["event"] for e in events}
+    assert {"fault", "obstacle_collision", "crash"} <= {e["event"] for e in events}
+    events = run("direct", True, ("collisions.obstacle=pass", "collisions.drone=pass"))["events"]  # every fault
     assert {e["kind"] for e in events if e["event"] == "fault"} == {"lost", "stuck", "comm_loss", "sensor_dropout",
                                                                     "sensor_noise"}  # fmt: skip
     coaware = run("coaware", True)
     assert {"collision_aware", "avoidance", "hold", "stuck"} <= set(coaware["mode"])
-    assert coaware["metrics"]["arrived"] > 0
+    assert coaware["metrics"]["arrived"] > 0 and "arrival" in {e["event"] for e in coaware["events"]}

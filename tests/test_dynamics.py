@@ -17,7 +17,7 @@ def step(command, heading=0.0, speed=0.0, steps=1, dt=0.05, **spec):
                        np.array([heading]), np.array([speed]), codes, np.zeros(1), np.zeros(1), flags, codes, codes,
                        flags, codes, codes, flags, flags, zeros)  # fmt: skip
     for _ in range(steps):
-        integrate(dt, np.array([command], dtype=float), np.array([True]), swarm, p)
+        integrate(dt, np.array([command], dtype=float), np.array([True]), swarm, p, np.zeros(2))
     return swarm.position[0], swarm.velocity[0], swarm.heading[0], swarm.speed[0], swarm.energy[0], swarm.path_length[0]
 
 

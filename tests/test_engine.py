@@ -80,8 +80,9 @@ def test_same_seed_same_trajectory_other_seed_other_spawn(tmp_path):
 @pytest.mark.parametrize("name", [n for n in swarmnav.builtin_names()])
 def test_every_builtin_flies_within_the_drones_limits(name):
     # core/drones.py: the speed never exceeds max_speed and changes by at most max_accel per second,
-    # and a drone moves no faster than max_speed between two frames
-    scn = swarmnav.load_scenario(name)
+    # and a drone moves no faster than max_speed between two frames (direct flies through
+    # obstacles and drones, and a crash stops a drone at once: the contacts pass here)
+    scn = swarmnav.load_scenario(name, ["collisions.obstacle=pass", "collisions.drone=pass"])
     result = swarmnav.simulate(scn, controller="direct")
     assert result.metrics["status"] == "completed" and result.metrics["steps"] > 0
     t = result.trajectory

@@ -122,7 +122,7 @@ def test_motion_does_not_depend_on_the_split(fleet_state):
     results = []
     for split in (Parallel(numba.get_num_threads()), Serial()):
         swarm = copy_memory(state.swarm)
-        move(split, system.params.dt, command, active, swarm, system.params.drone)
+        move(split, system.params.dt, command, active, swarm, system.params.drone, np.array([1.5, -0.5, 0.0, 0.0]))
         results.append(swarm)
     assert not np.array_equal(results[1].position, state.swarm.position)
     for a, b in zip(*results, strict=True):

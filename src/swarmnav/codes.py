@@ -14,10 +14,10 @@ MODES: tuple[str, ...] = (
     "stuck",  # set by the engine: the drone stopped and became an obstacle
     "hold",  # set by the engine: the range sensor is down, the drone hovers (DroneSpec.sensor_failsafe)
     "landed",  # set by the engine: its squad arrived and landed (Scenario.on_arrival "land")
+    "crashed",  # set by the engine: it hit an obstacle or a drone and stays where it hit (Scenario.collisions)
 )
-CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE, LANDED_MODE = range(
-    len(MODES)
-)
+(CRUISE, FORMATION, COLLISION_AWARE, AVOIDANCE, SELF_LEAD, LOST_MODE, STUCK_MODE, HOLD_MODE, LANDED_MODE,
+ CRASHED_MODE) = range(len(MODES))  # fmt: skip
 # each mode's colour in the figures, the replay and the animations
 MODE_COLOURS = {
     "cruise": "#2ca02c",
@@ -29,11 +29,13 @@ MODE_COLOURS = {
     "stuck": "#000000",
     "hold": "#bcbd22",
     "landed": "#17becf",
+    "crashed": "#8c564b",
 }
 
 # a drone's status: LANDED is on the ground at its destination, out of the airspace (no beam
-# returns, no messages, no contacts), and counts as live and arrived
-ACTIVE, LOST, STUCK, LANDED = range(4)
+# returns, no messages, no contacts), and counts as live and arrived; CRASHED hit something and
+# stays where it hit, a body the others sense and touch, live and never arrived
+ACTIVE, LOST, STUCK, LANDED, CRASHED = range(5)
 
 FAULT_KINDS: tuple[str, ...] = ("lost", "sensor_dropout", "sensor_noise", "comm_loss", "stuck")
 F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT_KINDS))
@@ -41,6 +43,7 @@ F_LOST, F_SENSOR_DROPOUT, F_SENSOR_NOISE, F_COMM_LOSS, F_STUCK = range(len(FAULT
 # event kinds (events.encode writes each)
 EV_MODE, EV_FAULT, EV_OBSTACLE_COLLISION, EV_DRONE_COLLISION, EV_ARRIVAL, EV_LEADER, EV_FAULT_END = range(7)
 EV_RESHAPE = 7  # a squad's head takes a temporary formation or restores its shape (core/reshape.py)
+EV_CRASH = 8  # a drone crashed: into an obstacle (other: its index) or a drone (other: -2 - its index)
 
 # what a reshape event says the head took
 RESHAPE_TAKEN: tuple[str, ...] = ("column", "scaled", "restored")

@@ -15,7 +15,8 @@ import numpy as np
 from numba import njit, prange
 from numba.extending import overload
 
-from swarmnav.codes import EV_DRONE_COLLISION, EV_OBSTACLE_COLLISION
+from swarmnav.codes import ACTIVE, CRASHED, CRASHED_MODE, EV_CRASH, EV_DRONE_COLLISION, EV_MODE, EV_OBSTACLE_COLLISION
+from swarmnav.core.drones import stop_for_good
 from swarmnav.core.events import raise_event
 from swarmnav.core.geometry import cell_of, signed_distance
 from swarmnav.core.jit import borrowing, compiled_only, inlined_copy
@@ -227,6 +228,40 @@ def count_contacts(step, present, active, memory, events):
                 raise_event(events, step, EV_DRONE_COLLISION, i, other, memory.separation[i])
                 new_drone += 1
     return min_clear, min_sep, new_obstacle, new_drone
+
+
+@borrowing
+def crash_on_contact(step, swarm, memory, on_obstacle, on_drone, events):
+    """The consequences of this step's new contacts (``memory.new_contacts``): with ``on_obstacle``
+    a flying drone that touched an obstacle stops where it hit, with ``on_drone`` both drones of a
+    pair that touched do; each has status ``CRASHED`` and an ``EV_CRASH`` event. Returns whether
+    any crashed (the queue links then change)."""
+    crashed = False
+    status = swarm.status
+    for i in range(status.shape[0]):
+        for s in range(2 * SLOTS):
+            other = memory.new_contacts[i, s]
+            if other < 0:
+                continue
+            if s < SLOTS and on_obstacle and status[i] == ACTIVE:
+                crash(step, swarm, i, other, memory.clearance[i], events)
+                crashed = True
+            elif s >= SLOTS and on_drone:
+                for a, b in ((i, other), (other, i)):
+                    if status[a] == ACTIVE:
+                        crash(step, swarm, a, -2 - b, memory.separation[i], events)
+                        crashed = True
+    return crashed
+
+
+@borrowing
+def crash(step, swarm, i, into, gap, events):
+    """Drone ``i`` stops for good where it hit ``into`` (an obstacle's index, or ``-2 -`` a drone's),
+    its mode ``crashed`` at once: a run may end on this step, with no drone left flying."""
+    stop_for_good(swarm, i, CRASHED)
+    raise_event(events, step, EV_CRASH, i, into, gap)
+    raise_event(events, step, EV_MODE, i, swarm.mode[i], CRASHED_MODE)
+    swarm.mode[i] = CRASHED_MODE
 
 
 @borrowing

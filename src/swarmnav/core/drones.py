@@ -1,6 +1,7 @@
 """Drones: the kinematic point mass with heading, and its energy (docs/energy.md).
 
-A drone flies along its heading. Each step the heading turns toward the commanded velocity's
+A drone flies along its heading, through the air: a wind carries it along (its GPS velocity is the
+sum), and its speed, its turns and its energy are the air's. Each step the heading turns toward the commanded velocity's
 direction by at most ``max_turn_rate·dt``; the speed moves toward the commanded speed by at most
 ``max_accel·dt`` and never exceeds ``max_speed``. Only the part of the command along the new
 heading is flown (the commanded speed times the cosine of the heading error still to turn,
@@ -37,51 +38,53 @@ def propulsion_power(v, power):
 
 
 @borrowing
-def integrate(dt, command, active, swarm, p):
+def integrate(dt, command, active, swarm, p, wind):
     """Advance every active drone of ``swarm`` (:class:`~swarmnav.core.records.SwarmState`) by one
     step toward its commanded velocity ``command`` (N, 2), with the limits of ``p``
-    (:class:`~swarmnav.core.records.DroneParams`)."""
-    _integrate_chunk_inline(0 * swarm.position.shape[0], swarm.position.shape[0], dt, command, active, swarm, p)
+    (:class:`~swarmnav.core.records.DroneParams`), drifting with the ``wind`` (2,) m/s."""
+    _integrate_chunk_inline(0 * swarm.position.shape[0], swarm.position.shape[0], dt, command, active, swarm, p,
+                            wind)  # fmt: skip
 
 
 # _nrt=True said outright: numba's callees inherit the caller's setting (stepping's phases borrow)
 @njit(cache=True, parallel=True, _nrt=True)
-def integrate_parallel(chunks, dt, command, active, swarm, p):
+def integrate_parallel(chunks, dt, command, active, swarm, p, wind):
     """:func:`integrate` on numba's threads, the drones split into ``chunks`` chunks: each drone
     moves on its own, so the result is the same."""
     n = swarm.position.shape[0]
     for c in prange(chunks):
-        integrate_chunk(c * n // chunks, (c + 1) * n // chunks, dt, command, active, swarm, p)
+        integrate_chunk(c * n // chunks, (c + 1) * n // chunks, dt, command, active, swarm, p, wind)
 
 
+# eight parameters: integrate's and the chunk's bounds
 @compiled_only
-def integrate_chunk(first, last, dt, command, active, swarm, p):
+def integrate_chunk(first, last, dt, command, active, swarm, p, wind):
     """Drones ``first`` .. ``last - 1`` of :func:`integrate`."""
     for i in range(first, last):
-        _integrate_one(i, dt, command, active, swarm, p)
+        _integrate_one(i, dt, command, active, swarm, p, wind)
 
 
-def move(split, dt, command, active, swarm, p):
+def move(split, dt, command, active, swarm, p, wind):
     """:func:`integrate`, or :func:`integrate_parallel` when ``split`` is
     :class:`~swarmnav.core.records.Parallel` (on one thread it held the other one up: a
     10,000-drone fleet runs 3 % faster on both)."""
     if isinstance(split, Parallel):
-        integrate_parallel(split.chunks, dt, command, active, swarm, p)
+        integrate_parallel(split.chunks, dt, command, active, swarm, p, wind)
     else:
-        integrate(dt, command, active, swarm, p)
+        integrate(dt, command, active, swarm, p, wind)
 
 
 @overload(move, inline="always")
-def _move_compiled(split, dt, command, active, swarm, p):
+def _move_compiled(split, dt, command, active, swarm, p, wind):
     if split.instance_class is Parallel:
 
-        def impl(split, dt, command, active, swarm, p):
-            integrate_parallel(split.chunks, dt, command, active, swarm, p)
+        def impl(split, dt, command, active, swarm, p, wind):
+            integrate_parallel(split.chunks, dt, command, active, swarm, p, wind)
 
     else:
 
-        def impl(split, dt, command, active, swarm, p):
-            integrate(dt, command, active, swarm, p)
+        def impl(split, dt, command, active, swarm, p, wind):
+            integrate(dt, command, active, swarm, p, wind)
 
     return impl
 
@@ -99,7 +102,7 @@ def turn_and_speed(error, wanted, speed, turn_limit, accel_limit, max_speed):
 
 
 @borrowing_inline
-def _integrate_one(i, dt, command, active, swarm, p):
+def _integrate_one(i, dt, command, active, swarm, p, wind):
     if not active[i]:
         return
     pos, vel, heading, speed = swarm.position, swarm.velocity, swarm.heading, swarm.speed
@@ -116,9 +119,14 @@ def _integrate_one(i, dt, command, active, swarm, p):
     speed[i] = v_new
     vel[i, 0] = v_new * math.cos(heading[i])
     vel[i, 1] = v_new * math.sin(heading[i])
+    if wind[0] != 0.0 or wind[1] != 0.0:  # the kinematic drone drifts with the air: its GPS sees both
+        vel[i, 0] += wind[0]
+        vel[i, 1] += wind[1]
+        path_length[i] += math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]) * dt
+    else:
+        path_length[i] += v_new * dt
     pos[i, 0] += vel[i, 0] * dt
     pos[i, 1] += vel[i, 1] * dt
-    path_length[i] += v_new * dt
     energy[i] += propulsion_power(v_new, p) * dt
     energy[i] += max(0.0, 0.5 * p.mass * (v_new * v_new - v_old * v_old))
 

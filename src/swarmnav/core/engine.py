@@ -15,7 +15,7 @@ from contextlib import ExitStack
 
 import numpy as np
 
-from swarmnav.codes import ACTIVE, LANDED
+from swarmnav.codes import ACTIVE, CRASHED, EV_CRASH, LANDED
 from swarmnav.controllers.base import Controller
 from swarmnav.controllers.cbf import barrier_params, filter_commands
 from swarmnav.controllers.registry import is_builtin, make_controller, name_of, runs_in_compiled_loop
@@ -59,6 +59,7 @@ from swarmnav.core.stepping import (
     observations_of,
     record,
 )
+from swarmnav.core.wind import new_wind, wind_params
 from swarmnav.core.world import World, WorldError, build_world, drone_grid
 from swarmnav.metrics.fold import finalize, new_accumulators, squad_metrics
 from swarmnav.scenarios.load import load_scenario
@@ -91,6 +92,8 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         record_every=int(record_every),
         arrival_radius=float(scn.arrival_radius),
         land_on_arrival=scn.on_arrival == "land",
+        crash_on_obstacle=scn.collisions.obstacle == "crash",
+        crash_on_drone=scn.collisions.drone == "crash",
         event_limit=event_capacity(n) // 2,
         drone=DroneParams.from_spec(scn.swarm.drone),
         sensor=sensor_params(scn, seed),
@@ -102,6 +105,7 @@ def build_system(scn: Scenario, world: World, seed: int, record_every: int, neig
         neighbour=neighbour_params(scn, max(neighbours_wanted, _filter_neighbours(scn), _reshape_neighbours(scn))),
         safety_filter=scn.controller.safety_filter == "cbf",
         barrier=barrier_params(scn.controller.safety_params),
+        wind=wind_params(scn, seed),
     )
     fleet = Fleet(np.array(world.destination, dtype=np.float64), np.array(world.designated_leader, dtype=np.int64),
                   np.array(world.squad, dtype=np.int64), np.full(n, float(scn.sensors.obstacle.noise_std)),
@@ -156,6 +160,7 @@ def new_state(world: World, system: System) -> State:
                                  reshape.hold + 1.0 / reshape.rate),
         drone_grid=drone_grid(world.obstacles, n),
         channel=new_channel(n, system.params.neighbour),
+        wind=new_wind(system.params.wind),
     )
 
 
@@ -278,6 +283,7 @@ class Simulation:
         if progress is not None and status == "completed":
             progress(steps_done, total)
         metrics = self._metrics(world, state, steps_done, wall, decision_ns, status, error)
+        metrics.update(crash_metrics(log, state.swarm, scn.dt))
         ran = scn.model_copy(update={"seed": self.seed}, deep=True)
         # the scenario.yaml of the run names what flew, by a name another process resolves
         ran.controller = ControllerSpec(name=name_of(self.controller), params=self.controller.params.model_dump(),
@@ -415,7 +421,7 @@ class Simulation:
         """The ``metrics.json`` mapping (seven parameters: what the run measured and how it ended)."""
         scn = self.scenario
         swarm = state.swarm
-        live = (swarm.status == ACTIVE) | (swarm.status == LANDED)
+        live = (swarm.status == ACTIVE) | (swarm.status == LANDED) | (swarm.status == CRASHED)
         all_arrived = bool(live.any() and swarm.arrived[live].all())
         last = swarm.arrival_step[live].max() if all_arrived else -1
         decisions = np.array([d for d in decision_ns if np.isfinite(d)]) / 1000.0
@@ -442,6 +448,18 @@ class Simulation:
         if error is not None:
             metrics["error"] = error
         return metrics
+
+
+def crash_metrics(log: EventLog, swarm: SwarmState, dt: float) -> dict:
+    """``crashed_drones`` and ``crashes`` of ``metrics.json``: each crash's time, drone, where it
+    stays and what it hit."""
+    steps, drones, others, _ = log.of_kind(EV_CRASH)
+    crashes = []
+    for step, i, other in zip(steps.tolist(), drones.tolist(), others.tolist(), strict=True):
+        into = {"obstacle": other} if other >= 0 else {"other": -1 - other}
+        crashes.append({"t": round(step * dt, 9), "drone": i + 1, "x": float(swarm.position[i, 0]),
+                        "y": float(swarm.position[i, 1]), **into})  # fmt: skip
+    return {"crashed_drones": len(crashes), "crashes": crashes}
 
 
 def _drain(events: EventBuffer, log: EventLog) -> None:

@@ -11,7 +11,9 @@ The kinds (:mod:`swarmnav.codes`) and what ``other`` and ``value`` hold for each
 - ``EV_DRONE_COLLISION``: the other drone and the separation (m);
 - ``EV_ARRIVAL``: the leader measured against (-1: none);
 - ``EV_LEADER``: the drone followed (its own index when it leads itself), 1.0 following or 0.0;
-- ``EV_RESHAPE``: what a squad's head took (``codes.RESHAPE_TAKEN``) and the scale.
+- ``EV_RESHAPE``: what a squad's head took (``codes.RESHAPE_TAKEN``) and the scale;
+- ``EV_CRASH``: the obstacle it hit (its index) or the drone (``-2 - index``), and the clearance
+  or separation (m).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from numba import njit
 
 from swarmnav.codes import (
     EV_ARRIVAL,
+    EV_CRASH,
     EV_DRONE_COLLISION,
     EV_FAULT,
     EV_FAULT_END,
@@ -81,6 +84,14 @@ class EventLog:
     def __iter__(self) -> Iterator[dict]:
         for chunk in self._chunks:
             yield from decode(chunk, self.dt)
+
+    def of_kind(self, kind: int) -> tuple[np.ndarray, ...]:
+        """The (step, drone, other, value) arrays of the events of one ``kind``, in order: a
+        numpy pass over the chunks, not a dictionary an event."""
+        picked = [tuple(a[c[1] == kind] for a in (c[0], c[2], c[3], c[4])) for c in self._chunks]
+        if not picked:
+            return tuple(np.zeros(0, dtype) for dtype in (np.int64, np.int64, np.int64, np.float64))
+        return tuple(np.concatenate([p[f] for p in picked]) for f in range(4))
 
     def as_list(self) -> list[dict]:
         if self._list is None:
@@ -140,6 +151,9 @@ def encode(chunk: tuple[np.ndarray, ...], dt: float) -> str:
             lines.append(
                 f'{{"t": {t}, "event": "leader", "drone": {i + 1}, "leader": {other + 1}, "following": {following}}}'
             )
+        elif kind == EV_CRASH:
+            into = f'"obstacle": {other}' if other >= 0 else f'"other": {-1 - other}'
+            lines.append(f'{{"t": {t}, "event": "crash", "drone": {i + 1}, {into}}}')
         elif kind == EV_RESHAPE:
             lines.append(
                 f'{{"t": {t}, "event": "reshape", "drone": {i + 1}, "shape": {_RESHAPE_NAMES[other]}, '
@@ -179,5 +193,8 @@ def decode(chunk: tuple[np.ndarray, ...], dt: float) -> Iterator[dict]:
             yield {"t": t, "event": "arrival", "drone": i + 1}
         elif kind == EV_LEADER:
             yield {"t": t, "event": "leader", "drone": i + 1, "leader": other + 1, "following": bool(value)}
+        elif kind == EV_CRASH:
+            into = {"obstacle": other} if other >= 0 else {"other": -1 - other}
+            yield {"t": t, "event": "crash", "drone": i + 1, **into}
         elif kind == EV_RESHAPE:
             yield {"t": t, "event": "reshape", "drone": i + 1, "shape": RESHAPE_TAKEN[other], "scale": float(value)}

@@ -178,6 +178,8 @@ class Params(NamedTuple):
     record_every: int  # steps between trajectory snapshots
     arrival_radius: float  # m
     land_on_arrival: bool  # Scenario.on_arrival == "land": a squad whose drones have all arrived lands
+    crash_on_obstacle: bool  # Scenario.collisions.obstacle == "crash": a drone that touches an obstacle stops there
+    crash_on_drone: bool  # Scenario.collisions.drone == "crash": two drones that touch both stop there
     event_limit: int  # events in the buffer at which the compiled loop hands them to Python
     drone: DroneParams
     sensor: tuple  # the range sensor's SensorParams (sensors/range.py)
@@ -186,6 +188,7 @@ class Params(NamedTuple):
     neighbour: tuple  # the neighbour channel's NeighbourParams (sensors/neighbours.py)
     safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
     barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
+    wind: tuple  # the wind's WindParams (core/wind.py)
 
 
 class DroneConfig(NamedTuple):
@@ -312,6 +315,7 @@ class State(NamedTuple):
     metrics: tuple  # every metric family's accumulator, Accumulators (metrics/fold.py)
     drone_grid: Grid  # the drones, binned afresh twice a step (world.drone_grid)
     channel: tuple  # the messages in flight, NeighbourChannel (sensors/neighbours.py)
+    wind: np.ndarray  # (4,) float64, m/s: this step's wind (x, y) and its gusts (u, v) (core/wind.py)
 
 
 class Pose(NamedTuple):

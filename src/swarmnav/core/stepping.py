@@ -23,6 +23,8 @@ from numba.extending import overload
 
 from swarmnav.codes import (
     ACTIVE,
+    CRASHED,
+    CRASHED_MODE,
     EV_ARRIVAL,
     EV_LEADER,
     EV_MODE,
@@ -35,7 +37,7 @@ from swarmnav.codes import (
     STUCK_MODE,
 )
 from swarmnav.controllers.cbf import filter_commands
-from swarmnav.core.collisions import SLOTS, contacts
+from swarmnav.core.collisions import SLOTS, contacts, crash_on_contact
 from swarmnav.core.drones import move, stop_for_good
 from swarmnav.core.events import raise_event
 from swarmnav.core.faults import apply_faults, queue_links
@@ -43,6 +45,7 @@ from swarmnav.core.geometry import bin_points, norm
 from swarmnav.core.jit import borrowing, borrowing_inline, callable_copy, compiled_only, uncached_copy
 from swarmnav.core.records import Observations, Parallel, Scene, Scratch, StepScratch
 from swarmnav.core.reshape import reshape_formation
+from swarmnav.core.wind import blow
 from swarmnav.metrics.fold import accumulate, note_fault
 from swarmnav.metrics.shape import SHAPE_NOW, SLOT_NOW
 from swarmnav.sensors import sense
@@ -190,10 +193,14 @@ def finish_step(split, step, system, state, commands, output, scratch):
         scratch.present,
         scratch.active,
     )  # begin_step's: only faults change a status, and they came before it
-    move(split, params.dt, commands.velocity, active, swarm, params.drone)
+    blow(step, params.dt, params.wind, state.wind)
+    move(split, params.dt, commands.velocity, active, swarm, params.drone, state.wind)
     bin_points(swarm.position, present, state.drone_grid, scratch.cells, scratch.fill)
     scene = Scene(system.obstacles, state.drone_grid, swarm.position, present)
     summary = contacts(split, step + 1, scene, active, params.drone.width, state.contacts, events, scratch.touching)
+    if (params.crash_on_obstacle or params.crash_on_drone) and (summary[2] > 0 or summary[3] > 0):
+        if crash_on_contact(step + 1, swarm, state.contacts, params.crash_on_obstacle, params.crash_on_drone, events):
+            queue_links(swarm, system.fleet, params.formation, state.formation)
     everyone_arrived = arrivals(step + 1, swarm, system.fleet, params, state.formation, scratch.unarrived, events)
     starts = system.faults.start
     for q in range(starts.shape[0]):
@@ -219,7 +226,8 @@ def adopt_modes(step, swarm, commands, hold_when_blind, events):
                 commands.velocity[i, 1] = 0.0
                 new_mode = HOLD_MODE
         else:
-            new_mode = LOST_MODE if status[i] == LOST else LANDED_MODE if status[i] == LANDED else STUCK_MODE
+            new_mode = (LOST_MODE if status[i] == LOST else LANDED_MODE if status[i] == LANDED
+                        else CRASHED_MODE if status[i] == CRASHED else STUCK_MODE)  # fmt: skip
             new_following = False
         if new_mode != mode[i]:
             raise_event(events, step, EV_MODE, i, mode[i], new_mode)

@@ -31,7 +31,8 @@ RUN = (
             "same results, slower)"),
     Measure("drones", "drones", "", "how many drones"),
     Measure("obstacles", "obstacles", "", "how many obstacles (the obstacle field included)"),
-    Measure("arrived", "arrived", "", "live drones that arrived (a landed drone is live and arrived)"),
+    Measure("arrived", "arrived", "", "live drones that arrived (a landed drone is live and arrived; a crashed "
+            "drone is live and never arrives)"),
     Measure("all_arrived", "all arrived", "share", "whether every live drone did (as a share over runs: of the "
             "runs in which every live drone did). A drone leading itself arrives within `arrival_radius` of its "
             "destination; a follower arrives when its leader has arrived and it holds its place within "
@@ -68,6 +69,10 @@ RUN = (
             "`width`) with an obstacle, counted once per entry"),
     Measure("drone_collisions", "drone collisions", "", "pairs of drones whose bodies touched, counted once per "
             "contact"),
+    Measure("crashed_drones", "crashed", "", "drones that crashed (`collisions: crash`, the default): each stops "
+            "where it hit, a body the others sense, and never arrives"),
+    Measure("crashes", "crashes", "", "a list: each crash's `t`, `drone`, where it stays (`x`, `y`) and what it "
+            "hit (`obstacle`, its index, or `other`, the drone)"),
     Measure("min_obstacle_clearance_m", "min obstacle clearance", "m", "the smallest gap ever seen, body edge to "
             "obstacle (negative: inside); searched up to twice the sensor range"),
     Measure("min_separation_m", "min separation", "m", "the smallest gap ever seen, body edge to body edge"),

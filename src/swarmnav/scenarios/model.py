@@ -161,6 +161,31 @@ class Safety(Strict):
     collision_radius: PositiveFloat = 12.0
 
 
+class Collisions(Strict):
+    """What a contact does (docs/scenario-format.md): ``crash``, the drone stops where it hit and
+    never arrives (both drones, for a drone-drone contact), or ``pass``, it flies on and the
+    contact is only counted."""
+
+    obstacle: Literal["crash", "pass"] = "crash"
+    drone: Literal["crash", "pass"] = "crash"
+
+
+class Gusts(Strict):
+    """Dryden turbulence (core/wind.py): ``intensity`` σ (m/s, 0: none) and ``length_scale`` L (m).
+    At 10 m above ground MIL-F-8785C gives L = 62 m and σ = 1.5, 2.9 and 5.8 m/s for light,
+    moderate and severe turbulence."""
+
+    intensity: NonNegativeFloat = 0.0
+    length_scale: PositiveFloat = 62.0
+
+
+class Wind(Strict):
+    """A steady ``velocity`` [x, y] (m/s) and its ``gusts``, the same over the whole arena."""
+
+    velocity: Point = (0.0, 0.0)
+    gusts: Gusts = Gusts()
+
+
 class Circle(Strict):
     center: Point
     radius: PositiveFloat
@@ -273,6 +298,8 @@ class Scenario(Strict):
     formation: Formation = Formation()
     sensors: Sensors = Sensors()
     safety: Safety = Safety()
+    collisions: Collisions = Collisions()
+    wind: Wind = Wind()
     obstacles: list[Obstacle] = Field(default_factory=list)
     obstacle_field: ObstacleField | None = None
     controller: ControllerSpec = ControllerSpec()
