@@ -15,7 +15,7 @@ def step(command, heading=0.0, speed=0.0, steps=1, dt=0.05, **spec):
     zeros, flags, codes = np.zeros(1), np.zeros(1, np.bool_), np.zeros(1, np.int64)
     swarm = SwarmState(np.zeros((1, 2)), np.array([[speed * math.cos(heading), speed * math.sin(heading)]]),
                        np.array([heading]), np.array([speed]), codes, np.zeros(1), np.zeros(1), flags, codes, codes,
-                       flags, codes, codes, flags, flags, zeros)  # fmt: skip
+                       flags, codes, codes, flags, flags, zeros, np.zeros((1, 2)))  # fmt: skip
     for _ in range(steps):
         integrate(dt, np.array([command], dtype=float), np.array([True]), swarm, p, np.zeros(2))
     return swarm.position[0], swarm.velocity[0], swarm.heading[0], swarm.speed[0], swarm.energy[0], swarm.path_length[0]
@@ -64,3 +64,66 @@ def test_initial_headings_are_the_c_librarys_atan2_bit_for_bit():
     want = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(spawn, destination, strict=True)]
     assert got.dtype == np.float64 and got.tolist() == want
     assert initial_headings(np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
+
+
+# --- the multirotor (DroneSpec.dynamics == "multirotor", core/drones.py) --------------------------
+
+
+def fly(command, steps, wind=(0.0, 0.0), dt=0.05, **multirotor):
+    """A multirotor at rest given ``command`` for ``steps``: its tilt acceleration and velocity each step."""
+    from swarmnav.scenarios.model import Multirotor
+
+    p = DroneParams.from_spec(DroneSpec(dynamics="multirotor", multirotor=Multirotor(**multirotor)))
+    zeros, flags, codes = np.zeros(1), np.zeros(1, np.bool_), np.zeros(1, np.int64)
+    swarm = SwarmState(np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1), np.zeros(1), codes, np.zeros(1), np.zeros(1),
+                       flags, codes, codes, flags, codes, codes, flags, flags, zeros, np.zeros((1, 2)))  # fmt: skip
+    tilt, velocity = [], []
+    for _ in range(steps):
+        integrate(dt, np.array([command], dtype=float), np.array([True]), swarm, p, np.array([*wind, 0.0, 0.0]))
+        tilt.append(swarm.tilt[0].copy())
+        velocity.append(swarm.velocity[0].copy())
+    return np.array(tilt), np.array(velocity), swarm
+
+
+def test_the_tilt_answers_in_first_order_with_its_time_constant_and_gain():
+    # a command far away saturates the velocity loop at g tan(max_tilt): the tilt then rises as
+    # gain * a_max * (1 - exp(-t / tau)), and tau is recovered from the trace
+    dt = 0.01
+    tilt, _, _ = fly((14.0, 0.0), 100, dt=dt)
+    a_max = 9.81 * math.tan(math.radians(25.0))
+    t = dt * np.arange(1, 101)
+    assert tilt[:, 0] == pytest.approx(0.75 * a_max * (1.0 - np.exp(-t / 0.257)), rel=1e-9)
+    k = np.argmax(tilt[:, 0] >= 0.75 * a_max * (1.0 - math.exp(-1.0)))
+    assert t[k] == pytest.approx(0.257, abs=dt)
+    assert np.abs(tilt[:, 1]).max() == 0.0
+
+
+def test_the_velocity_settles_on_the_command_and_stays_within_the_tilt():
+    # a proportional loop against drag settles at k_v k / (k_v k + k_D) of the command (0.993)
+    tilt, velocity, swarm = fly((6.0, -3.0), 600)
+    held = 2.0 * 0.75 / (2.0 * 0.75 + 0.01)
+    assert velocity[-1] == pytest.approx((6.0 * held, -3.0 * held), rel=1e-6)
+    assert np.hypot(*tilt.T).max() <= 0.75 * 9.81 * math.tan(math.radians(25.0)) + 1e-12
+    assert swarm.speed[0] == pytest.approx(math.hypot(6.0, -3.0) * held, rel=1e-6)
+    assert swarm.heading[0] == pytest.approx(math.atan2(-3.0, 6.0), abs=1e-3)  # it faces where it flies
+
+
+def test_the_wind_acts_through_drag_and_the_velocity_loop_holds_against_it():
+    # hovering in a steady wind w, drag k_D and loop gain k_v k leave a drift of k_D w / (k_v k + k_D)
+    for drag in (0.01, 0.3):
+        _, velocity, _ = fly((0.0, 0.0), 2000, wind=(5.0, 0.0), drag=drag)
+        assert velocity[-1, 0] == pytest.approx(drag * 5.0 / (2.0 * 0.75 + drag), rel=1e-6)
+
+
+def test_a_multirotor_pays_for_its_airspeed_and_the_thrust_it_tilts():
+    power = DroneParams.from_spec(DroneSpec())
+    _, _, hovering = fly((0.0, 0.0), 100)
+    assert hovering.energy[0] == pytest.approx(propulsion_power(0.0, power) * 5.0)
+    # holding still in a 6 m/s wind is flying at 6 m/s of airspeed
+    _, velocity, windy = fly((0.0, 0.0), 100, wind=(6.0, 0.0))
+    air = np.hypot(velocity[:, 0] - 6.0, velocity[:, 1])
+    assert windy.energy[0] == pytest.approx(sum(propulsion_power(v, power) for v in air) * 0.05, rel=1e-3)
+    # accelerating, the tilt's extra thrust costs more than the airspeed alone would
+    _, velocity, accelerating = fly((8.0, 0.0), 100)
+    at_airspeed = sum(propulsion_power(v, power) for v in np.hypot(*velocity.T)) * 0.05
+    assert accelerating.energy[0] > 1.01 * at_airspeed

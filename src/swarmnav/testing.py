@@ -215,7 +215,7 @@ def _positions_only(pos: np.ndarray, leader: np.ndarray, velocity: np.ndarray) -
     n = pos.shape[0]
     zeros, flags, codes = np.zeros(n), np.zeros(n, np.bool_), np.zeros(n, np.int64)
     return SwarmState(pos, velocity, zeros, zeros, codes, zeros, zeros, flags, codes, codes, flags, leader,
-                      leader, flags, flags, zeros)  # fmt: skip
+                      leader, flags, flags, zeros, np.zeros((n, 2)))  # fmt: skip
 
 
 def console_script() -> str:

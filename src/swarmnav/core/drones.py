@@ -22,7 +22,7 @@ from numba.extending import overload
 from swarmnav.codes import ACTIVE, LANDED, LOST, STUCK
 from swarmnav.core.geometry import wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
-from swarmnav.core.records import DroneParams, Parallel, SwarmState
+from swarmnav.core.records import GRAVITY, DroneParams, Parallel, SwarmState
 
 
 @njit(cache=True)
@@ -105,6 +105,9 @@ def turn_and_speed(error, wanted, speed, turn_limit, accel_limit, max_speed):
 def _integrate_one(i, dt, command, active, swarm, p, wind):
     if not active[i]:
         return
+    if p.multirotor:
+        _fly_multirotor(i, dt, command, swarm, p, wind)
+        return
     pos, vel, heading, speed = swarm.position, swarm.velocity, swarm.heading, swarm.speed
     energy, path_length = swarm.energy, swarm.path_length
     turn_limit = p.max_turn_rate * dt
@@ -132,12 +135,67 @@ def _integrate_one(i, dt, command, active, swarm, p, wind):
 
 
 @borrowing_inline
+def _fly_multirotor(i, dt, command, swarm, p, wind):
+    """One step of drone ``i`` as a translational multirotor (docs/method.md, Dynamics): its
+    velocity loop asks for the tilt acceleration ``velocity_gain (v_cmd - v)``, at most
+    ``g tan(max_tilt)``; the tilt answers in first order (``tilt_time_constant``, ``tilt_gain``),
+    exactly over the step; drag acts on the airspeed. The heading turns toward the ground velocity
+    (toward the command when nearly still) at ``max_turn_rate``, and the energy is the power at the
+    airspeed with the induced part scaled by the thrust, ``(T / mg)^(3/2)``."""
+    pos, vel, tilt = swarm.position, swarm.velocity, swarm.tilt
+    cx, cy = command[i, 0], command[i, 1]
+    wanted = math.sqrt(cx * cx + cy * cy)
+    if wanted > p.max_speed:
+        cx, cy = cx * p.max_speed / wanted, cy * p.max_speed / wanted
+    ax, ay = p.velocity_gain * (cx - vel[i, 0]), p.velocity_gain * (cy - vel[i, 1])
+    reach = math.sqrt(ax * ax + ay * ay)
+    if reach > p.max_tilt_accel:
+        ax, ay = ax * p.max_tilt_accel / reach, ay * p.max_tilt_accel / reach
+    follow = 1.0 - math.exp(-dt / p.tilt_time_constant)
+    tilt[i, 0] += follow * (p.tilt_gain * ax - tilt[i, 0])
+    tilt[i, 1] += follow * (p.tilt_gain * ay - tilt[i, 1])
+    air_x, air_y = vel[i, 0] - wind[0], vel[i, 1] - wind[1]
+    vel[i, 0] += (tilt[i, 0] - p.drag * air_x) * dt
+    vel[i, 1] += (tilt[i, 1] - p.drag * air_y) * dt
+    pos[i, 0] += vel[i, 0] * dt
+    pos[i, 1] += vel[i, 1] * dt
+    ground = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
+    swarm.speed[i] = ground
+    aim = swarm.heading[i]
+    if ground > 0.3:
+        aim = math.atan2(vel[i, 1], vel[i, 0])
+    elif wanted > 1e-9:
+        aim = math.atan2(cy, cx)
+    turn_limit = p.max_turn_rate * dt
+    turn = min(turn_limit, max(-turn_limit, wrap_angle(aim - swarm.heading[i])))
+    swarm.heading[i] = wrap_angle(swarm.heading[i] + turn)
+    air_x, air_y = vel[i, 0] - wind[0], vel[i, 1] - wind[1]
+    thrust = math.sqrt(1.0 + (tilt[i, 0] * tilt[i, 0] + tilt[i, 1] * tilt[i, 1]) / (GRAVITY * GRAVITY))
+    swarm.path_length[i] += ground * dt
+    swarm.energy[i] += thrusting_power(math.sqrt(air_x * air_x + air_y * air_y), thrust, p) * dt
+
+
+@borrowing_inline
+def thrusting_power(v, thrust, power):
+    """:func:`propulsion_power` at airspeed ``v`` with the induced power scaled by ``thrust``
+    (T / mg) to the power 3/2, as momentum theory has it."""
+    P0, Pi, U_tip, v0, d0, rho, s, A = power.P0, power.Pi, power.U_tip, power.v0, power.d0, power.rho, power.s, power.A
+    v2 = v * v
+    blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
+    induced = Pi * thrust * math.sqrt(thrust) * math.sqrt(
+        math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
+    return blade + induced + 0.5 * d0 * rho * s * A * v2 * v
+
+
+@borrowing_inline
 def stop_for_good(swarm, i, status):
     """Drone ``i`` stops where it is, with ``status`` (STUCK, LANDED), and never flies again."""
     swarm.status[i] = status
     swarm.velocity[i, 0] = 0.0
     swarm.velocity[i, 1] = 0.0
     swarm.speed[i] = 0.0
+    swarm.tilt[i, 0] = 0.0
+    swarm.tilt[i, 1] = 0.0
 
 
 def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.ndarray,
@@ -162,6 +220,7 @@ def new_swarm_state(spawn: np.ndarray, destination: np.ndarray, designated: np.n
         link_up=np.ones(n, np.bool_),
         sensor_up=np.ones(n, np.bool_),
         noise_std=np.array(noise_std, dtype=np.float64),
+        tilt=np.zeros((n, 2)),
     )
 
 

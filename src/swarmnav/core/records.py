@@ -39,6 +39,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+GRAVITY = 9.81  # m/s²
+
 if TYPE_CHECKING:
     from swarmnav.scenarios.model import DroneSpec, Scenario
 
@@ -134,14 +136,22 @@ class DroneParams(NamedTuple):
     A: float  # m², rotor disc area
     mass: float  # kg, for the work of acceleration
     hold_when_blind: bool  # DroneSpec.sensor_failsafe == "hold": hover while the range sensor is down
+    multirotor: bool = False  # DroneSpec.dynamics == "multirotor"
+    tilt_time_constant: float = 0.257  # s
+    tilt_gain: float = 0.75
+    max_tilt_accel: float = 4.57  # m/s², g tan(max_tilt)
+    drag: float = 0.01  # 1/s
+    velocity_gain: float = 2.0  # 1/s
 
     @classmethod
     def from_spec(cls, spec: DroneSpec) -> DroneParams:
-        p = spec.power
+        p, m = spec.power, spec.multirotor
         return cls(float(spec.width), float(spec.cruise_speed), float(spec.max_speed), float(spec.max_accel),
                    math.radians(spec.max_turn_rate), float(p.P0), float(p.Pi), float(p.U_tip), float(p.v0),
                    float(p.d0), float(p.rho), float(p.s), float(p.A), float(p.mass),
-                   spec.sensor_failsafe == "hold")  # fmt: skip
+                   spec.sensor_failsafe == "hold", spec.dynamics == "multirotor", float(m.tilt_time_constant),
+                   float(m.tilt_gain), GRAVITY * math.tan(math.radians(m.max_tilt)), float(m.drag),
+                   float(m.velocity_gain))  # fmt: skip
 
 
 class FormationParams(NamedTuple):
@@ -261,6 +271,7 @@ class SwarmState(NamedTuple):
     link_up: np.ndarray  # (N,) bool: its neighbour link works this step (comm_loss cuts it)
     sensor_up: np.ndarray  # (N,) bool: its range sensor works this step (sensor_dropout blanks it)
     noise_std: np.ndarray  # (N,) float64, m: its range noise this step
+    tilt: np.ndarray  # (N, 2) float64, m/s²: a multirotor's horizontal acceleration from its tilt
 
 
 class Sensed(NamedTuple):

@@ -43,6 +43,18 @@ class PowerModel(Strict):
     mass: NonNegativeFloat = 2.0
 
 
+class Multirotor(Strict):
+    """The translational multirotor (core/drones.py, docs/method.md): the commanded velocity is
+    tracked through a tilt whose response is first order. Defaults: the AscTec Firefly (1.56 kg)
+    of Kamel et al.'s nonlinear MPC (mav_control_rw, ``nonlinear_mpc_firefly.yaml``)."""
+
+    tilt_time_constant: PositiveFloat = 0.257  # s, the attitude loop's
+    tilt_gain: PositiveFloat = 0.75  # the attitude loop's static gain
+    max_tilt: Annotated[float, Field(gt=0, lt=90)] = 25.0  # degrees
+    drag: NonNegativeFloat = 0.01  # 1/s, linear drag on the airspeed
+    velocity_gain: PositiveFloat = 2.0  # 1/s, the velocity loop's: commanded tilt acceleration per m/s of error
+
+
 class DroneSpec(Strict):
     width: PositiveFloat = 0.5
     cruise_speed: PositiveFloat = 8.0
@@ -55,6 +67,10 @@ class DroneSpec(Strict):
     # "hold"; "none" flies the controller's command blind.
     sensor_failsafe: Literal["hold", "none"] = "hold"
     power: PowerModel = PowerModel()
+    # "kinematic": the unicycle whose speed and turns are limited (the paper's experiment); a
+    # wind carries it. "multirotor": the velocity tracked through a first-order tilt, with drag
+    dynamics: Literal["kinematic", "multirotor"] = "kinematic"
+    multirotor: Multirotor = Multirotor()
 
 
 class Spawn(Strict):
