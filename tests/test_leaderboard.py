@@ -47,3 +47,15 @@ def test_leaderboard_runs_every_controller_on_every_scenario_and_ranks_them(tmp_
     text = (tmp_path / "leaderboard.md").read_text()
     assert text.index("| 1 | coaware |") < text.index("| 2 | direct |")
     assert (tmp_path / "leaderboard.png").stat().st_size > 0
+
+
+def test_the_leaderboard_runs_once_per_wind_speed_and_names_a_bad_one(tmp_path):
+    from swarmnav.testing import run_cli
+
+    done = run_cli("leaderboard", "open", "--controllers", "direct", "--seeds", "1", "--wind", "0,5", "--set",
+                   "swarm.count=2", "--workers", "1", "--out", "lb", cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    for speed in ("0", "5"):
+        assert (tmp_path / "lb" / f"wind-{speed}" / "leaderboard.md").is_file()
+    bad = run_cli("leaderboard", "open", "--wind", "calm", "--out", "lb2", cwd=tmp_path)
+    assert bad.returncode == 2 and "--wind" in bad.stderr and "Traceback" not in bad.stderr

@@ -663,6 +663,10 @@ def leaderboard(
     ),
     workers: Annotated[int | None, typer.Option(min=1, help="processes (default: cores)")] = None,
     scheduler: SchedulerOption = None,
+    sets: Annotated[list[str] | None, typer.Option("--set", help="override every scenario's field, as for run")] = None,
+    wind: Annotated[str | None, typer.Option(help="wind speeds, m/s, comma-separated: one leaderboard each, in "
+                                             "OUT/wind-W, a steady wind across the way with moderate gusts "
+                                             "(0: calm)")] = None,
 ) -> None:
     """Every controller on every scenario and seed, ranked safety first: leaderboard.md,
     leaderboard.csv, leaderboard.png and results.parquet (one row per run)."""
@@ -672,6 +676,7 @@ def leaderboard(
         DEFAULT_SCENARIOS,
         leaderboard_plan,
         tag_rows,
+        wind_overrides,
         write_leaderboard,
     )
     from swarmnav.experiments.sweep import STRESS, run_sweep
@@ -685,22 +690,39 @@ def leaderboard(
             _load(s, None)
     _scheduler_errors(lambda: check_scheduler(scheduler))
     directory = _check_out(out_dir)
-    runs = _bad_input_from(lambda: leaderboard_plan(chosen, names, list(range(seeds))))
-    stage(f"leaderboard: {len(names)} controllers × {len(chosen)} scenarios × {seeds} seeds, {len(runs)} runs"
-          + _where(len(runs), workers, scheduler))  # fmt: skip
-    with Progress("leaderboard", len(runs), "runs", delay=0.0) as progress:
-        result = _scheduler_errors(lambda: run_sweep(runs, directory, [], Executor(scheduler, workers),
-                                                     progress.update))  # fmt: skip
-    by_id = {r["run_id"]: r for r in result.rows}
-    kept = [(by_id[r.run_id], r) for r in runs if r.run_id in by_id]
-    rows = tag_rows([row for row, _ in kept], [run for _, run in kept])
-    paths = write_leaderboard(rows, names, chosen, seeds, directory)
-    out.print((directory / "leaderboard.md").read_text().split("\n\nPer scenario")[0])
-    for path in [*paths, directory / "results.parquet"]:
-        out.print(f"wrote {path}")
-    if result.interrupted:
-        err.print(f"interrupted: {len(result.rows)} of {len(runs)} runs kept; run the same command again to resume")
-        sys.exit(130)
+    speeds = _bad_input_from(lambda: _wind_speeds(wind)) if wind is not None else [None]
+    for speed in speeds:
+        overrides = list(sets or []) + (wind_overrides(speed) if speed is not None else [])
+        where = directory if speed is None else directory / f"wind-{speed:g}"
+        where.mkdir(parents=True, exist_ok=True)
+        runs = _bad_input_from(lambda o=overrides: leaderboard_plan(chosen, names, list(range(seeds)), o))
+        stage(f"leaderboard{'' if speed is None else f' in {speed:g} m/s of wind'}: {len(names)} controllers × "
+              f"{len(chosen)} scenarios × {seeds} seeds, {len(runs)} runs" + _where(len(runs), workers, scheduler))
+        with Progress("leaderboard", len(runs), "runs", delay=0.0) as progress:
+            result = _scheduler_errors(lambda r=runs, w=where: run_sweep(r, w, [], Executor(scheduler, workers),
+                                                                         progress.update))  # fmt: skip
+        by_id = {r["run_id"]: r for r in result.rows}
+        kept = [(by_id[r.run_id], r) for r in runs if r.run_id in by_id]
+        rows = tag_rows([row for row, _ in kept], [run for _, run in kept])
+        paths = write_leaderboard(rows, names, chosen, seeds, where)
+        out.print((where / "leaderboard.md").read_text().split("\n\nPer scenario")[0])
+        for path in [*paths, where / "results.parquet"]:
+            out.print(f"wrote {path}")
+        if result.interrupted:
+            err.print(f"interrupted: {len(result.rows)} of {len(runs)} runs kept; run the same command again to "
+                      "resume")  # fmt: skip
+            sys.exit(130)
+
+
+def _wind_speeds(text: str) -> list[float]:
+    """``--wind 0,5,10`` as speeds (m/s); bad input names the option."""
+    try:
+        speeds = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise BadInput([f"--wind: {text!r} is not comma-separated speeds in m/s"]) from None
+    if not speeds or any(not (0.0 <= v < 100.0) for v in speeds):
+        raise BadInput([f"--wind: {text!r}: give speeds from 0 to 100 m/s"])
+    return speeds
 
 
 # eleven parameters: one for each of tune's command-line options (typer reads them off the signature)

@@ -8,8 +8,9 @@ The runs go through the sweep's machinery (:mod:`swarmnav.experiments.sweep`: th
 
 1. fewest collisions per run (obstacle and drone contacts);
 2. then the largest share of runs in which every live drone arrived;
-3. then the most formation kept (``formation_kept_fraction``, a run that never formed counting 0;
-   runs of single-drone squads have no formation and are left out of this mean);
+3. then the most formation kept (``formation_kept_fraction``; for a shape other than the queue,
+   ``shape_kept_fraction``; a run that never formed counting 0; runs of single-drone squads have
+   no formation and are left out of this mean);
 4. then the shortest time to destination over the runs that arrived;
 5. then the least energy per drone.
 
@@ -42,12 +43,21 @@ DEFAULT_SCENARIOS = ("open", "paper", "gap", "narrow", "wall", "forest", "leader
                      "line-gap", "ring-corridor", "wedge-forest", "hexagon-forest", "crossing", STRESS)  # fmt: skip
 
 
-def leaderboard_plan(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int]):
-    """The runs of every scenario (its rows tagged with the scenario), validated up front."""
+def leaderboard_plan(scenarios: Sequence[str], controllers: Sequence[str], seeds: Sequence[int],
+                     overrides: Sequence[str] = ()):  # fmt: skip
+    """The runs of every scenario (its rows tagged with the scenario), each with ``overrides``
+    (``--set`` paths), validated up front."""
     runs = []
     for scenario in scenarios:
-        runs += plan(scenario, [], controllers, seeds)
+        runs += plan(scenario, [], controllers, seeds, overrides)
     return runs
+
+
+def wind_overrides(speed: float, gusts: float = 2.9) -> list[str]:
+    """``swarmnav leaderboard --wind``'s: a steady wind of ``speed`` m/s from the south (across the
+    built-ins' way, west to east) with moderate Dryden gusts (MIL-F-8785C at 10 m: σ 2.9 m/s), or
+    calm air for 0."""
+    return [f"wind={{velocity: [0, {speed:g}], gusts: {{intensity: {gusts if speed > 0 else 0.0:g}}}}}"]
 
 
 @dataclass(frozen=True)
@@ -83,7 +93,7 @@ def standing(controller: str, rows: Sequence[dict]) -> Standing:
         failed=len(rows) - len(ok),
         collisions=estimate([float(r["collisions"]) for r in ok]),
         arrived=estimate([1.0 if r["all_arrived"] else 0.0 for r in ok]),
-        kept=estimate([r["formation_kept_fraction"] or 0.0 for r in ok if r["has_formation"]]),
+        kept=estimate([r[r.get("kept_key", "formation_kept_fraction")] or 0.0 for r in ok if r["has_formation"]]),
         time=estimate([r["time_to_destination_s"] for r in ok if r["all_arrived"]]),
         energy=estimate([r["energy_J"] / max(1, r["drones"]) / 1000.0 for r in ok]),
         stalled=estimate([r["stalled_time_s"] for r in ok if r.get("stalled_time_s") is not None]),
@@ -95,13 +105,16 @@ def tag_rows(rows: list[dict], runs) -> list[dict]:
     """Each row with its scenario's name and whether its squads have a formation to keep."""
     from swarmnav.experiments.sweep import scenario_of
 
-    shapes: dict[str, bool] = {}
+    shapes: dict[str, tuple[bool, str]] = {}
     out = []
     for row, run in zip(rows, runs, strict=True):
         if run.source not in shapes:
             scn = scenario_of(run.source, run.seed, run.controller, run.overrides)
-            shapes[run.source] = scn.squad_size > 1
-        out.append({**row, "scenario_name": run.source, "has_formation": shapes[run.source]})
+            # a shape's formation kept is its shape's (a queue's: every follower at its spacing)
+            key = "formation_kept_fraction" if scn.formation.shape == "queue" else "shape_kept_fraction"
+            shapes[run.source] = (scn.squad_size > 1, key)
+        has, key = shapes[run.source]
+        out.append({**row, "scenario_name": run.source, "has_formation": has, "kept_key": key})
     return out
 
 
