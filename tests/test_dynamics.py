@@ -127,3 +127,15 @@ def test_a_multirotor_pays_for_its_airspeed_and_the_thrust_it_tilts():
     _, velocity, accelerating = fly((8.0, 0.0), 100)
     at_airspeed = sum(propulsion_power(v, power) for v in np.hypot(*velocity.T)) * 0.05
     assert accelerating.energy[0] > 1.01 * at_airspeed
+
+
+def test_a_multirotors_controller_brakes_by_what_its_tilt_gives():
+    import swarmnav
+    from swarmnav.core.records import DroneConfig
+
+    kinematic = DroneConfig.from_scenario(swarmnav.load_scenario("paper"))
+    multirotor = DroneConfig.from_scenario(swarmnav.load_scenario("paper", ["swarm.drone.dynamics=multirotor"]))
+    assert kinematic.max_accel == 4.0
+    assert multirotor.max_accel == pytest.approx(0.75 * 9.81 * math.tan(math.radians(25.0)))
+    _, velocity, _ = fly((14.0, 0.0), 2000)
+    assert np.diff(velocity[:, 0]).max() / 0.05 <= multirotor.max_accel + 1e-9  # never faster than that

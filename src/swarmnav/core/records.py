@@ -232,11 +232,21 @@ class DroneConfig(NamedTuple):
         beside = scn.safety.collision_radius if f.shape == "queue" else scn.safety.safe_distance + d.width
         return cls(float(scn.dt), float(f.spacing), float(f.tolerance),
                    float(scn.safety.safe_distance), float(scn.safety.collision_radius), float(d.width),
-                   float(d.cruise_speed), float(d.max_speed), float(d.max_accel), math.radians(d.max_turn_rate),
+                   float(d.cruise_speed), float(d.max_speed), max_accel_of(d), math.radians(d.max_turn_rate),
                    float(scn.sensors.obstacle.range), math.radians(scn.sensors.obstacle.fov),
                    float(scn.sensors.neighbour.range), float(scn.arrival_radius),
                    float(min(scn.safety.collision_radius, beside)),
                    0 if f.shape == "queue" else int(scn.squad_size))  # fmt: skip
+
+
+def max_accel_of(spec: DroneSpec) -> float:
+    """The acceleration a drone can count on, m/s²: a kinematic drone's ``max_accel``; a
+    multirotor's, what its tilt gives at most (``tilt_gain g tan(max_tilt)``), if less. Its
+    controller brakes by it: with the Firefly's 25° at gain 0.75 that is 3.43 m/s², not 4."""
+    if spec.dynamics != "multirotor":
+        return float(spec.max_accel)
+    m = spec.multirotor
+    return float(min(spec.max_accel, m.tilt_gain * GRAVITY * math.tan(math.radians(m.max_tilt))))
 
 
 class System(NamedTuple):
