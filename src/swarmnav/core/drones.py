@@ -26,13 +26,16 @@ from swarmnav.core.records import GRAVITY, DroneParams, Parallel, SwarmState
 
 
 @njit(cache=True)
-def propulsion_power(v, power):
-    """P(V) in watts for horizontal speed ``v`` (docs/energy.md), with the model's parameters in
-    ``power`` (a :class:`~swarmnav.core.records.DroneParams`)."""
+def propulsion_power(v, power, thrust=1.0):
+    """P(V) in watts for horizontal airspeed ``v`` (docs/energy.md), with the model's parameters in
+    ``power`` (a :class:`~swarmnav.core.records.DroneParams`); the induced power scaled by
+    ``thrust`` (T / mg) to the power 3/2, as momentum theory has it (1: level flight, the
+    kinematic drone's)."""
     P0, Pi, U_tip, v0, d0, rho, s, A = power.P0, power.Pi, power.U_tip, power.v0, power.d0, power.rho, power.s, power.A
     v2 = v * v
     blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
-    induced = Pi * math.sqrt(math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
+    induced = Pi * (thrust * math.sqrt(thrust)) * math.sqrt(
+        math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
     parasite = 0.5 * d0 * rho * s * A * v2 * v
     return blade + induced + parasite
 
@@ -172,19 +175,7 @@ def _fly_multirotor(i, dt, command, swarm, p, wind):
     air_x, air_y = vel[i, 0] - wind[0], vel[i, 1] - wind[1]
     thrust = math.sqrt(1.0 + (tilt[i, 0] * tilt[i, 0] + tilt[i, 1] * tilt[i, 1]) / (GRAVITY * GRAVITY))
     swarm.path_length[i] += ground * dt
-    swarm.energy[i] += thrusting_power(math.sqrt(air_x * air_x + air_y * air_y), thrust, p) * dt
-
-
-@borrowing_inline
-def thrusting_power(v, thrust, power):
-    """:func:`propulsion_power` at airspeed ``v`` with the induced power scaled by ``thrust``
-    (T / mg) to the power 3/2, as momentum theory has it."""
-    P0, Pi, U_tip, v0, d0, rho, s, A = power.P0, power.Pi, power.U_tip, power.v0, power.d0, power.rho, power.s, power.A
-    v2 = v * v
-    blade = P0 * (1.0 + 3.0 * v2 / (U_tip * U_tip))
-    induced = Pi * thrust * math.sqrt(thrust) * math.sqrt(
-        math.sqrt(1.0 + v2 * v2 / (4.0 * (v0 * v0) * (v0 * v0))) - v2 / (2.0 * v0 * v0))
-    return blade + induced + 0.5 * d0 * rho * s * A * v2 * v
+    swarm.energy[i] += propulsion_power(math.sqrt(air_x * air_x + air_y * air_y), p, thrust) * dt
 
 
 @borrowing_inline

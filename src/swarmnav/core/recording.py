@@ -63,17 +63,16 @@ class Recorder:
         drone = np.tile(np.arange(1, self.n + 1, dtype=np.int32), k)[mask]
         t = np.repeat(self.t[:k], self.n)[mask]
         columns = {"t": t, "drone": drone}
-        for f, name in enumerate(FIELDS):
-            values = self.values[:k, f, :].ravel()[mask]
-            # nan where a measure does not apply: null in the table, so that two runs compare equal
-            columns[name] = pa.array(values, mask=np.isnan(values)) if name in MEASURED else values
+        values = {name: self.values[:k, f, :].ravel()[mask] for f, name in enumerate(FIELDS)}
+        columns.update({name: values[name] for name in FIELDS if name not in MEASURED})
         codes = self.mode[:k].ravel()[mask]
         columns["mode"] = pa.DictionaryArray.from_arrays(
             pa.array(codes.astype(np.int8), pa.int8()), pa.array(list(MODES), pa.string())
         )
         columns["leader"] = self.leader[:k].ravel()[mask].astype(np.int32)
         columns["speed"] = np.hypot(columns["vx"], columns["vy"])
-        columns = {**{c: columns[c] for c in columns if c not in MEASURED}, **{c: columns[c] for c in MEASURED}}
+        # nan where a measure does not apply: null in the table, so that two runs compare equal
+        columns.update({name: pa.array(values[name], mask=np.isnan(values[name])) for name in MEASURED})
         return pa.table(columns)
 
     def beam_table(self) -> pa.Table | None:

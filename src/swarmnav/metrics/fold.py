@@ -53,17 +53,13 @@ class Accumulators(NamedTuple):
     shape: ShapeAccumulator  # each squad's shape error and each follower's slot error
 
 
-def new_accumulators(n: int, squad: np.ndarray | None = None, places: np.ndarray | None = None,
-                     column: np.ndarray | None = None, tolerance: float = 1.5,
+def new_accumulators(n: int, squad: np.ndarray, places: np.ndarray, column: np.ndarray, tolerance: float,
                      shape_band: float | None = None, settle: float = 0.0) -> Accumulators:  # fmt: skip
-    """Accumulators for ``n`` drones before the first step; ``squad`` (N,): each drone's squad
-    (None: one squad); ``places`` and ``column`` (N, 2): its place in its squad's shape and in its
-    column (None: a queue at 12 m), ``tolerance`` and ``shape_band`` the shape's kept band
-    and ``settle`` the time a reshape may take (:func:`.shape.new_shape`)."""
-    squad = np.zeros(n, np.int64) if squad is None else np.ascontiguousarray(squad, dtype=np.int64)
-    if places is None:
-        places = np.stack([-12.0 * (np.arange(n) - np.searchsorted(squad, squad)), np.zeros(n)], axis=1)
-    column = places if column is None else column
+    """Accumulators for ``n`` drones before the first step; ``squad`` (N,): each drone's squad;
+    ``places`` and ``column`` (N, 2): its place in its squad's shape and in its column;
+    ``tolerance`` and ``shape_band`` the shape's kept band and ``settle`` the time a reshape may
+    take (:func:`.shape.new_shape`)."""
+    squad = np.ascontiguousarray(squad, dtype=np.int64)
     drone, cells = new_formation(n)
     return Accumulators(new_clearance(), new_stall(n), drone, cells, new_recovery(), squad, new_squads(squad),
                         new_jam(n), new_shape(squad, places, column, tolerance, shape_band, settle))  # fmt: skip

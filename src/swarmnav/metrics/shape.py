@@ -120,6 +120,13 @@ def new_shape(squad: np.ndarray, places: np.ndarray, column: np.ndarray, toleran
                             np.zeros((MAX_SHAPE, MAX_SHAPE)))  # fmt: skip
 
 
+@njit(cache=True, inline="always")
+def measured(i, active, with_squads, arrived):
+    """Whether drone ``i`` is measured this step: flying, and with squads not yet arrived (a
+    squad that arrived hovers in formation, which is no formation kept)."""
+    return active[i] and not (with_squads and arrived[i])
+
+
 @njit(cache=True)
 def fold_slots(swarm, active, with_squads, shape, acc):
     """Each follower's slot error this step: its distance from its place in the shape, from its
@@ -129,7 +136,7 @@ def fold_slots(swarm, active, with_squads, shape, acc):
     for i in range(pos.shape[0]):
         drones[i, SLOT_NOW] = np.nan
         j = swarm.metric_leader[i]
-        if not active[i] or j < 0 or (with_squads and swarm.arrived[i]):
+        if j < 0 or not measured(i, active, with_squads, swarm.arrived):
             continue
         c, s = math.cos(heading[j]), math.sin(heading[j])
         f, left = shape.metric_offset[i, 0], shape.metric_offset[i, 1]
@@ -153,18 +160,22 @@ def fold_shape(k, dt, swarm, active, with_squads, shape, acc):
     for q in range(cells.shape[0]):
         first, size = int(cells[q, FIRST]), int(cells[q, SIZE])
         head = -1
+        fold = scale = 0.0
         m = 0
         for i in range(first, first + size):
             drones[i, SHAPE_NOW] = np.nan
-            if active[i] and not (with_squads and swarm.arrived[i]):
-                if head < 0:
-                    head = i
-                if size <= MAX_SHAPE:
-                    acc.points[m, 0], acc.points[m, 1] = swarm.position[i, 0], swarm.position[i, 1]
-                    m += 1
+            if not measured(i, active, with_squads, swarm.arrived):
+                continue
+            if head < 0:  # the squad's first drone still measured: its fold and scale are the squad's
+                head = i
+                fold, scale = shape.fold[head], shape.scale[head]
+            if size <= MAX_SHAPE:
+                acc.points[m, 0], acc.points[m, 1] = swarm.position[i, 0], swarm.position[i, 1]
+                for c in range(2):
+                    acc.wanted[m, c] = (1.0 - fold) * scale * acc.places[i, c] + fold * acc.column[i, c]
+                m += 1
         if head < 0:
             continue
-        fold, scale = shape.fold[head], shape.scale[head]
         want_fold, want_scale = shape.want_fold[head], shape.want_scale[head]
         if want_fold != cells[q, WANT_FOLD] or want_scale != cells[q, WANT_SCALE]:
             restoring = want_fold == 0.0 and want_scale == 1.0
@@ -175,17 +186,11 @@ def fold_shape(k, dt, swarm, active, with_squads, shape, acc):
             cells[q, RESTORING] = 1.0 if restoring else 0.0
         if m < 3:
             continue  # two drones are always in shape: one distance, no shape
-        m = 0
-        for i in range(first, first + size):
-            if active[i] and not (with_squads and swarm.arrived[i]):
-                for c in range(2):
-                    acc.wanted[m, c] = (1.0 - fold) * scale * acc.places[i, c] + fold * acc.column[i, c]
-                m += 1
         points, wanted = acc.points[:m], acc.wanted[:m]
         laplacian(wanted, acc.want[:m, :m])
         error = similarity_error(points, acc.want[:m, :m], acc.got[:m, :m])
         for i in range(first, first + size):
-            if active[i] and not (with_squads and swarm.arrived[i]):
+            if measured(i, active, with_squads, swarm.arrived):
                 drones[i, SHAPE_NOW] = error
         within = error <= (1.0 - fold) * cells[q, BAND_SHAPE] + fold * cells[q, BAND_COLUMN]
         if cells[q, FORMED] < 0:
