@@ -7,6 +7,10 @@ import types
 
 import numba
 from numba import njit
+from numba.core import cgutils
+from numba.core import types as nbtypes
+from numba.extending import intrinsic
+from numba.typed.listobject import _list_getitem_borrowed
 
 from swarmnav.core.records import Parallel, Serial
 
@@ -28,6 +32,23 @@ borrowing_inline = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, inline="a
 # array of every record argument, and compiling those wrappers cost the cold compile seconds for
 # nothing; calling such a function from Python crashes, so only kernels call them.
 compiled_only = njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True)
+
+
+@intrinsic
+def borrowed_item(typingctx, items, index):
+    """Item ``index`` of the typed list ``items``, with no reference counting, for a
+    ``compiled_only`` loop over many records (the batched worlds of swarmnav.envs): a typed list's
+    getitem counts a reference up and down on every array of its item, 107 ns for a record of five
+    arrays against 2.5 ns borrowed, and a world holds 114. The list must outlive the loop."""
+    item_type = items.item_type
+    signature = item_type(items, nbtypes.intp)
+
+    def codegen(context, builder, sig, args):
+        getitem_sig, getitem = _list_getitem_borrowed._defn(typingctx, items, nbtypes.intp)
+        _, optional = cgutils.unpack_tuple(builder, getitem(context, builder, getitem_sig, args))
+        return context.make_helper(builder, nbtypes.Optional(item_type), value=optional).data
+
+    return signature, codegen
 
 
 def _twin(function, suffix: str):

@@ -199,6 +199,9 @@ class Params(NamedTuple):
     safety_filter: bool  # the controller's commands pass through the barrier filter (controllers/cbf.py)
     barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
     wind: tuple  # the wind's WindParams (core/wind.py)
+    # the metric families fold every step; a learning environment's worlds (swarmnav.envs) skip it,
+    # their episodes scored by their rewards: 1.3 µs of a 5-drone world's 13 µs step
+    measure: bool = True
 
 
 class DroneConfig(NamedTuple):

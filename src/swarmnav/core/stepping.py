@@ -206,8 +206,9 @@ def finish_step(split, step, system, state, commands, output, scratch):
     for q in range(starts.shape[0]):
         if starts[q] == step:
             note_fault(step, state.metrics.recovery)
-    accumulate(step + 1, params.dt, swarm, active, params.formation, state.formation, state.metrics, summary,
-               state.contacts.clearance, scratch.error)  # fmt: skip
+    if params.measure:
+        accumulate(step + 1, params.dt, swarm, active, params.formation, state.formation, state.metrics, summary,
+                   state.contacts.clearance, scratch.error)  # fmt: skip
     return everyone_arrived
 
 

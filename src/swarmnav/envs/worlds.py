@@ -1,0 +1,67 @@
+"""One world of a learning environment: a run's records (:mod:`swarmnav.core.records`), built as
+:class:`~swarmnav.core.engine.Simulation` builds them, and what the environment keeps of it between
+steps (:class:`Track`). Many of them, of one scenario, share one numba type, so that a typed list
+of them steps in one compiled call (swarmnav.envs.stepping)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from swarmnav.controllers.base import CompiledController
+from swarmnav.core.engine import EVENTS_PER_DRONE_STEP, build_system, new_state
+from swarmnav.core.events import new_event_buffer
+from swarmnav.core.recording import Recorder
+from swarmnav.core.records import Commands, Control, Output, Scratch, State, System
+from swarmnav.core.stepping import new_scratch
+from swarmnav.core.world import build_world
+from swarmnav.scenarios.model import Scenario
+
+# a world records its trajectory at step 0 only: an environment's episodes are not runs
+NEVER = 1 << 60
+
+
+class Track(NamedTuple):
+    """What the environment keeps of a world between steps."""
+
+    step: np.ndarray  # (1,) int64: steps taken in this episode
+    last_position: np.ndarray  # (N, 2) float64, m: where each drone was before the step
+    last_energy: np.ndarray  # (N,) float64, J: what it had spent before the step
+    finished: np.ndarray  # (N,) bool: it has arrived, crashed, landed, stuck or been lost
+    error: np.ndarray  # (1,) int64: the first drone whose built-in command could not be flown, -1 for none
+
+
+class EnvWorld(NamedTuple):
+    """A world's records: the run's static and dynamic halves, the built-in controller's, the
+    step's outputs and scratch, and the environment's :class:`Track`."""
+
+    system: System
+    state: State
+    control: Control
+    output: Output
+    scratch: Scratch
+    track: Track
+
+
+def event_room(n: int) -> int:
+    """Events a world's buffer holds: one step's, since every step empties it (a run's holds 65,536
+    and more, 2.6 MB a world: 2.6 GB for 1,000 worlds)."""
+    return 2 * EVENTS_PER_DRONE_STEP * n + 64
+
+
+def build_env_world(scn: Scenario, seed: int, controller: CompiledController, neighbours: int) -> EnvWorld:
+    """World ``seed`` of ``scn``, its drones hearing ``neighbours`` neighbours, its built-in
+    drones flown by ``controller`` (reset here, for this world)."""
+    world = build_world(scn, seed)
+    n = world.spawn.shape[0]
+    system = build_system(scn, world, seed, NEVER, neighbours)
+    system = system._replace(params=system.params._replace(measure=False))
+    state = new_state(world, system)
+    controller.reset(n, system.config)
+    control = Control(controller.kernel_params, controller.memory, Commands.empty(n))
+    recorder = Recorder(n, 2, (), scn.sensors.obstacle.beams)
+    output = Output(new_event_buffer(event_room(n)), recorder.buffers())
+    track = Track(np.zeros(1, np.int64), state.swarm.position.copy(), state.swarm.energy.copy(),
+                  np.zeros(n, np.bool_), np.full(1, -1, np.int64))  # fmt: skip
+    return EnvWorld(system, state, control, output, new_scratch(system, state, control), track)
