@@ -98,6 +98,9 @@ class BatchedEnv:
         self._worlds: List | None = None
         self.reward_terms = np.zeros((self.num_worlds, n, len(TERMS)), np.float32)
         self.last_observation = np.zeros((self.num_worlds, n, self.row_size), np.float32)
+        # the velocity every drone was commanded in the last step (m/s): the policy's, cut to the
+        # drone's limit, or its built-in controller's
+        self.commanded = np.zeros((self.num_worlds, n, 2))
 
     @staticmethod
     def _make_controller(name: str, scn: Scenario) -> CompiledController:
@@ -179,9 +182,11 @@ class BatchedEnv:
         terminated = np.zeros((b, n), np.bool_)
         truncated = np.zeros((b, n), np.bool_)
         done = np.zeros(b, np.bool_)
+        commanded = np.zeros((b, n, 2))
         step_worlds(self._split, self._drones, self._worlds, velocity, mode_codes, self.learner, self._settings,
-                    self._weights, obs, reward, terms, terminated, truncated, done)  # fmt: skip
+                    self._weights, obs, reward, terms, terminated, truncated, commanded, done)  # fmt: skip
         self.reward_terms = terms
+        self.commanded = commanded
         info: dict[str, Any] = {"reset": done}
         if done.any():
             self._check_errors(done)

@@ -25,9 +25,9 @@ def target_of(swarm, slot_offset, destination, i):
 
 
 @borrowing
-def score(system, state, track, i, step, weights, terms):
-    """Drone ``i``'s terms for the step just taken (the ``step``-th) into ``terms``; returns its reward,
-    their sum weighted by ``weights`` (one per term, in the order of :data:`TERMS`)."""
+def score(system, state, track, i, step, terms):
+    """Drone ``i``'s terms for the step just taken (the ``step``-th) into ``terms``, its contacts
+    with obstacles and with drones of larger ids only (:func:`share_contacts` adds the others)."""
     swarm, contacts = state.swarm, state.contacts
     config = system.config
     tx, ty = target_of(swarm, state.formation.slot_offset, system.fleet.destination, i)
@@ -50,6 +50,23 @@ def score(system, state, track, i, step, weights, terms):
     terms[CONTACT] = -float(begun)
     terms[ENERGY] = -(swarm.energy[i] - track.last_energy[i]) / 1000.0
     terms[ARRIVAL] = 1.0 if swarm.arrived[i] and swarm.arrival_step[i] == step else 0.0
+
+
+@borrowing
+def share_contacts(new_contacts, terms):
+    """A contact between two drones costs both: the collision check notes it on the drone of the
+    smaller id only (its last ``SLOTS`` columns)."""
+    slots = new_contacts.shape[1] // 2
+    for i in range(new_contacts.shape[0]):
+        for s in range(slots, 2 * slots):
+            j = new_contacts[i, s]
+            if j >= 0:
+                terms[j, CONTACT] -= 1.0
+
+
+@borrowing
+def weighted(weights, terms):
+    """The reward: the terms' sum weighted by ``weights`` (one per term, in the order of :data:`TERMS`)."""
     total = 0.0
     for t in range(weights.shape[0]):
         total += weights[t] * terms[t]

@@ -19,7 +19,7 @@ from swarmnav.core.jit import borrowed_item, borrowing, compiled_only
 from swarmnav.core.records import Parallel, Serial
 from swarmnav.core.stepping import bad_command, begin_step, decide, finish_step, observe
 from swarmnav.envs.layout import write_row
-from swarmnav.envs.rewards import score
+from swarmnav.envs.rewards import score, share_contacts, weighted
 
 # the modes a policy may name (codes.MODES' first five: the others the engine sets)
 POLICY_MODES = 5
@@ -37,6 +37,7 @@ def world_split(worlds: int) -> Serial | Parallel:
     return Parallel(min(worlds, threads))
 
 
+# Nine parameters: a compiled kernel takes the arrays it reads and writes, not an object holding them.
 @borrowing
 def take_actions(swarm, active, finished, learner, velocity, modes, use_modes, max_speed, commands):
     """The learners' commands from their actions: the velocity, within the drone's ``max_speed``;
@@ -77,6 +78,14 @@ def remember(swarm, track):
 
 
 @borrowing
+def copy_velocity(commands, commanded):
+    for i in range(commanded.shape[0]):
+        commanded[i, 0] = commands.velocity[i, 0]
+        commanded[i, 1] = commands.velocity[i, 1]
+
+
+# Eleven parameters: the world's records, the step and the rows it writes (reward, terms, dones).
+@borrowing
 def settle(system, state, track, step, learner, steps, weights, reward, terms, terminated, truncated):
     """Every drone's reward and terms for the step just taken (the ``step``-th), and whether it has
     finished; returns whether the episode has ended: every learner finished (every drone, with
@@ -85,7 +94,10 @@ def settle(system, state, track, step, learner, steps, weights, reward, terms, t
     learners_left, drones_left, learners = 0, 0, 0
     out_of_time = step >= steps
     for i in range(swarm.status.shape[0]):
-        reward[i] = score(system, state, track, i, step, weights, terms[i])
+        score(system, state, track, i, step, terms[i])
+    share_contacts(state.contacts.new_contacts, terms)
+    for i in range(swarm.status.shape[0]):
+        reward[i] = weighted(weights, terms[i])
         track.finished[i] = swarm.status[i] != ACTIVE or swarm.arrived[i]
         terminated[i] = track.finished[i]
         truncated[i] = out_of_time and not terminated[i]
@@ -98,10 +110,12 @@ def settle(system, state, track, step, learner, steps, weights, reward, terms, t
     return out_of_time or (learners_left == 0 if learners > 0 else drones_left == 0)
 
 
+# Thirteen parameters: a world, its rows of the batch's inputs and of the outputs the step writes.
 # step_world itself holds no loop: compiled with a loop of its own before the inlined decision, the
 # loop's stores were lost (numba 0.68; tests/test_envs.py checks the progress a step is paid)
 @borrowing
-def step_world(drones, world, velocity, modes, learner, settings, weights, obs, reward, terms, terminated, truncated):
+def step_world(drones, world, velocity, modes, learner, settings, weights, obs, reward, terms, terminated, truncated,
+               commanded):
     """One step of ``world`` (``settings``, int64: use_modes, any_builtin, steps, k_max); returns
     whether its episode ended (every learner finished, or truncation). Rows are the world's (N, ...)."""
     use_modes, any_builtin, steps, k_max = settings[0] != 0, settings[1] != 0, settings[2], settings[3]
@@ -119,6 +133,7 @@ def step_world(drones, world, velocity, modes, learner, settings, weights, obs, 
     if bad >= 0:
         track.error[0] = bad
         return True
+    copy_velocity(control.commands, commanded)
     finish_step(drones, step, system, state, control.commands, output, scratch.step)
     output.events.count[0] = 0  # an episode keeps no events: the buffer holds one step's
     step += 1
@@ -131,44 +146,48 @@ def step_world(drones, world, velocity, modes, learner, settings, weights, obs, 
     return done
 
 
+# Sixteen parameters: the batch's arrays in and out, each (B, ...), handed on to step_world.
 @compiled_only
 def step_range(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, done):  # fmt: skip
+               terminated, truncated, commanded, done):  # fmt: skip
     """Worlds ``first`` .. ``last - 1``, each borrowed from the typed list and stepped."""
     for b in range(first, last):
         done[b] = step_world(drones, borrowed_item(worlds, b), velocity[b], modes[b], learner, settings, weights,
-                             obs[b], reward[b], terms[b], terminated[b], truncated[b])  # fmt: skip
+                             obs[b], reward[b], terms[b], terminated[b], truncated[b], commanded[b])  # fmt: skip
 
 
+# Sixteen parameters: those of step_range.
 @njit(cache=True)
 def step_chunk(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, done):  # fmt: skip
+               terminated, truncated, commanded, done):  # fmt: skip
     """:func:`step_range`, from Python or a parallel loop (a typed list is unboxed with reference counting)."""
     step_range(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, done)  # fmt: skip
+               terminated, truncated, commanded, done)  # fmt: skip
 
 
+# Fifteen parameters: those of step_range, the chunks for its range.
 # The loop's body only calls a function: numba 0.68 loses what a parallel loop's body writes through
 # a record (core/jit.py), and the worlds are records.
 @njit(cache=True, parallel=True)
 def step_parallel(chunks, n, worlds, velocity, modes, learner, settings, weights, obs, reward, terms, terminated,
-                  truncated, done):  # fmt: skip
+                  truncated, commanded, done):  # fmt: skip
     for c in prange(chunks):
         step_chunk(c * n // chunks, (c + 1) * n // chunks, Serial(), worlds, velocity, modes, learner, settings,
-                   weights, obs, reward, terms, terminated, truncated, done)  # fmt: skip
+                   weights, obs, reward, terms, terminated, truncated, commanded, done)  # fmt: skip
 
 
+# Sixteen parameters: those of step_range, with how the worlds are split.
 def step_worlds(split, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms, terminated,
-                truncated, done) -> None:  # fmt: skip
+                truncated, commanded, done) -> None:  # fmt: skip
     """Every world one step, its per-world loop split as ``split`` says (per-drone loops as ``drones``
     says when the worlds run on one thread). Plain arrays and records only: numba types a tuple
     argument in Python, some microseconds a call."""
     if isinstance(split, Parallel):
         step_parallel(split.chunks, done.shape[0], worlds, velocity, modes, learner, settings, weights, obs, reward,
-                      terms, terminated, truncated, done)  # fmt: skip
+                      terms, terminated, truncated, commanded, done)  # fmt: skip
     else:
         step_chunk(0, done.shape[0], drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-                   terminated, truncated, done)  # fmt: skip
+                   terminated, truncated, commanded, done)  # fmt: skip
 
 
 @borrowing

@@ -51,11 +51,12 @@ def event_room(n: int) -> int:
 
 
 def build_env_world(scn: Scenario, seed: int, controller: CompiledController, neighbours: int) -> EnvWorld:
-    """World ``seed`` of ``scn``, its drones hearing ``neighbours`` neighbours, its built-in
-    drones flown by ``controller`` (reset here, for this world)."""
+    """World ``seed`` of ``scn``, its built-in drones flown by ``controller`` (reset here, for this
+    world); its drones hear ``neighbours`` neighbours, or as many as the controller asks for, so
+    that it flies as it flies in a run."""
     world = build_world(scn, seed)
     n = world.spawn.shape[0]
-    system = build_system(scn, world, seed, NEVER, neighbours)
+    system = build_system(scn, world, seed, NEVER, max(neighbours, controller.wanted_neighbours))
     system = system._replace(params=system.params._replace(measure=False))
     state = new_state(world, system)
     controller.reset(n, system.config)
