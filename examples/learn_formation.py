@@ -1,11 +1,13 @@
-"""Behaviour cloning of coaware's formation keeping, on batched worlds.
+"""Cloning coaware's formation keeping, on batched worlds (DAgger: behaviour cloning that also
+learns from the states its own mistakes lead to).
 
 1. A ``BatchedEnv`` in which nobody learns records what coaware's followers observe, and what it
    commands them.
 2. A small network (scikit-learn's ``MLPRegressor``) learns to map one to the other, an epoch at
    a time.
-3. After every epoch the network flies the followers of new worlds, coaware their leader, and
-   earns the environment's reward (docs/envs.md).
+3. After every epoch the network flies the followers of new worlds, coaware their leader. It
+   earns the environment's reward (docs/envs.md). What coaware would have commanded its followers
+   (``BatchedEnv.advised``) labels the states it went through, for the next epoch.
 
 The figure shows the loss and that reward per epoch, beside coaware's own on the same worlds.
 
@@ -29,33 +31,9 @@ SCENARIO = "open"  # five drones form a queue and cross an empty arena
 FOLLOWERS = [2, 3, 4, 5]
 
 
-def features(env: BatchedEnv, rows: np.ndarray) -> np.ndarray:
-    """What the network sees of a row: all but the absolute position (a policy should not
-    depend on where in the arena it is)."""
-    keep = np.ones(env.row_size, bool)
-    keep[0:2] = False
-    return rows[..., keep]
-
-
-def record(worlds: int, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray, BatchedEnv]:
-    """coaware's followers: their rows and the velocities they were commanded, ``(samples, ...)``."""
-    env = BatchedEnv(SCENARIO, worlds, learners=[], controller="coaware", duration=steps * 0.05)
-    obs, _ = env.reset(seed=seed)
-    rows, commands = [], []
-    followers = np.array(FOLLOWERS) - 1
-    for _ in range(steps - 1):
-        before = obs
-        obs, *_ = env.step(np.zeros((worlds, env.n_drones, 2)))
-        rows.append(before[:, followers])
-        commands.append(env.commanded[:, followers])
-    x = np.concatenate(rows).reshape(-1, env.row_size)
-    y = np.concatenate(commands).reshape(-1, 2)
-    return x, y, env
-
-
-def fly(policy, scaler: StandardScaler | None, worlds: int, steps: int, seed: int) -> float:
-    """The followers' mean reward per drone per step in ``worlds`` worlds, flown by ``policy``
-    (None: coaware)."""
+def fly(policy, scaler: StandardScaler | None, worlds: int, steps: int, seed: int):
+    """The followers' mean reward per drone per step in ``worlds`` worlds flown by ``policy`` (None:
+    coaware), with what they observed and what coaware advised them, ``(samples, ...)``."""
     learners = [] if policy is None else FOLLOWERS
     env = BatchedEnv(SCENARIO, worlds, learners=learners, controller="coaware", duration=steps * 0.05)
     obs, _ = env.reset(seed=seed)
@@ -63,53 +41,64 @@ def fly(policy, scaler: StandardScaler | None, worlds: int, steps: int, seed: in
     total, count = 0.0, 0
     actions = np.zeros((worlds, env.n_drones, 2))
     alive = np.ones(worlds, bool)
+    rows, advice = [], []
     for _ in range(steps - 1):
+        seen = obs[:, followers]
         if policy is not None:
-            x = features(env, obs[:, followers]).reshape(-1, obs.shape[-1] - 2)
+            x = features(seen.reshape(-1, env.row_size))
             actions[:, followers] = policy.predict(scaler.transform(x)).reshape(worlds, len(FOLLOWERS), 2)
         obs, reward, terminated, truncated, info = env.step(actions)
+        rows.append(seen[alive])
+        advice.append(env.advised[alive][:, followers])
         total += float(reward[alive][:, followers].sum())
         count += int(alive.sum()) * len(FOLLOWERS)
         alive &= ~info["reset"]  # a world's first episode only
         if not alive.any():
             break
-    return total / max(count, 1)
+    x = features(np.concatenate(rows).reshape(-1, env.row_size))
+    return total / max(count, 1), x, np.concatenate(advice).reshape(-1, 2)
+
+
+def features(rows: np.ndarray) -> np.ndarray:
+    """What the network sees of a row: all but the absolute position (a policy should not
+    depend on where in the arena it is)."""
+    return rows[:, 2:]
 
 
 def train(worlds: int, steps: int, epochs: int, eval_worlds: int, seed: int = 0) -> dict[str, list[float]]:
-    """Record, then ``epochs`` epochs of cloning, flying the network after each; returns the curves."""
+    """Record coaware, then ``epochs`` epochs of cloning, each flying the network on new worlds and
+    adding what it saw, labelled by coaware; returns the curves."""
     tick = time.perf_counter()
-    x, y, _ = record(worlds, steps, seed)
-    x = features(_env_shape(), x)
+    coaware, x, y = fly(None, None, worlds, steps, seed)
     print(f"recorded {len(x):,} samples of coaware's followers in {time.perf_counter() - tick:.1f} s")
     scaler = StandardScaler().fit(x)
-    xs = scaler.transform(x)
     policy = MLPRegressor(hidden_layer_sizes=(64, 64), learning_rate_init=1e-3, batch_size=256, random_state=seed)
     rng = np.random.default_rng(seed)
-    held_out = seed + 10_000  # worlds the network never saw
-    history: dict[str, list[float]] = {"epoch": [], "loss": [], "reward": []}
-    history["coaware"] = [fly(None, None, eval_worlds, steps, held_out)]
+    held_out = seed + 10_000  # worlds the network never trains on
+    history: dict[str, list[float]] = {"epoch": [], "loss": [], "reward": [], "samples": []}
+    history["coaware"] = [fly(None, None, eval_worlds, steps, held_out)[0]]
     for epoch in range(epochs + 1):
-        if epoch > 0:
-            order = rng.permutation(len(xs))
-            for start in range(0, len(order), 4096):
-                part = order[start : start + 4096]
-                policy.partial_fit(xs[part], y[part])
-            loss = float(np.mean((policy.predict(xs) - y) ** 2))
-        else:
+        xs = scaler.transform(x)
+        if epoch == 0:
             policy.partial_fit(xs[:256], y[:256])  # the untrained network: one small update
-            loss = float(np.mean((policy.predict(xs) - y) ** 2))
-        reward = fly(policy, scaler, eval_worlds, steps, held_out)
+        else:
+            for _ in range(3):
+                order = rng.permutation(len(xs))
+                for start in range(0, len(order), 4096):
+                    part = order[start : start + 4096]
+                    policy.partial_fit(xs[part], y[part])
+        loss = float(np.mean((policy.predict(xs) - y) ** 2))
+        reward = fly(policy, scaler, eval_worlds, steps, held_out)[0]
         history["epoch"].append(epoch)
         history["loss"].append(loss)
         history["reward"].append(reward)
-        print(f"epoch {epoch}: loss {loss:.3f} (m/s)², reward {reward:+.4f} a step "
+        history["samples"].append(len(x))
+        print(f"epoch {epoch}: {len(x):,} samples, loss {loss:.3f} (m/s)², reward {reward:+.4f} a step "
               f"(coaware {history['coaware'][0]:+.4f})")  # fmt: skip
+        if epoch < epochs:  # the states the network flies into, labelled by coaware
+            _, seen, advised = fly(policy, scaler, worlds, steps, seed + 1 + epoch)
+            x, y = np.concatenate([x, seen]), np.concatenate([y, advised])
     return history
-
-
-def _env_shape() -> BatchedEnv:
-    return BatchedEnv(SCENARIO, 1, learners=[], controller="coaware")
 
 
 def plot(history: dict[str, list[float]], path: Path) -> None:
@@ -123,7 +112,7 @@ def plot(history: dict[str, list[float]], path: Path) -> None:
     left.set_xlabel("epoch")
     left.set_ylabel("mean squared error, (m/s)²")
     left.set_yscale("log")
-    left.set_title("Cloning coaware's commands")
+    left.set_title("Cloning coaware's commands (all samples so far)")
     right.plot(history["epoch"], history["reward"], "o-", label="cloned policy")
     right.axhline(history["coaware"][0], color="k", ls="--", label="coaware")
     right.set_xlabel("epoch")

@@ -117,6 +117,8 @@ def test_learner_beside_coaware():
     moved = np.linalg.norm(env.world(0).state.swarm.position - start, axis=1)
     assert moved[2] < 1.0 and (np.delete(moved, 2) > 20.0).all()
     assert env.agents == ["drone_3"]
+    # coaware's advice for the learner (a DAgger label) is to fly on; what it was commanded is to hover
+    assert np.linalg.norm(env.advised[0, 2]) > 1.0 and not env.commanded[0, 2].any()
 
 
 def test_progress_is_the_move_toward_the_target():

@@ -101,6 +101,9 @@ class BatchedEnv:
         # the velocity every drone was commanded in the last step (m/s): the policy's, cut to the
         # drone's limit, or its built-in controller's
         self.commanded = np.zeros((self.num_worlds, n, 2))
+        # what the built-in controller would have commanded every drone, the learners too, in the
+        # last step (m/s; zeros when every drone learns): an expert's labels, for DAgger
+        self.advised = np.zeros((self.num_worlds, n, 2))
 
     @staticmethod
     def _make_controller(name: str, scn: Scenario) -> CompiledController:
@@ -182,11 +185,11 @@ class BatchedEnv:
         terminated = np.zeros((b, n), np.bool_)
         truncated = np.zeros((b, n), np.bool_)
         done = np.zeros(b, np.bool_)
-        commanded = np.zeros((b, n, 2))
+        commanded, advised = np.zeros((b, n, 2)), np.zeros((b, n, 2))
         step_worlds(self._split, self._drones, self._worlds, velocity, mode_codes, self.learner, self._settings,
-                    self._weights, obs, reward, terms, terminated, truncated, commanded, done)  # fmt: skip
+                    self._weights, obs, reward, terms, terminated, truncated, commanded, advised, done)  # fmt: skip
         self.reward_terms = terms
-        self.commanded = commanded
+        self.commanded, self.advised = commanded, advised
         info: dict[str, Any] = {"reset": done}
         if done.any():
             self._check_errors(done)

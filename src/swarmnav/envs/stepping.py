@@ -110,12 +110,12 @@ def settle(system, state, track, step, learner, steps, weights, reward, terms, t
     return out_of_time or (learners_left == 0 if learners > 0 else drones_left == 0)
 
 
-# Thirteen parameters: a world, its rows of the batch's inputs and of the outputs the step writes.
+# Fourteen parameters: a world, its rows of the batch's inputs and of the outputs the step writes.
 # step_world itself holds no loop: compiled with a loop of its own before the inlined decision, the
 # loop's stores were lost (numba 0.68; tests/test_envs.py checks the progress a step is paid)
 @borrowing
 def step_world(drones, world, velocity, modes, learner, settings, weights, obs, reward, terms, terminated, truncated,
-               commanded):
+               commanded, advised):
     """One step of ``world`` (``settings``, int64: use_modes, any_builtin, steps, k_max); returns
     whether its episode ended (every learner finished, or truncation). Rows are the world's (N, ...)."""
     use_modes, any_builtin, steps, k_max = settings[0] != 0, settings[1] != 0, settings[2], settings[3]
@@ -125,6 +125,7 @@ def step_world(drones, world, velocity, modes, learner, settings, weights, obs, 
     remember(state.swarm, track)
     if any_builtin:
         decide(drones, scratch.decision, observe(step, system, state, active), control)
+        copy_velocity(control.commands, advised)  # what it would have every drone fly, learners too
     take_actions(state.swarm, active, track.finished, learner, velocity, modes, use_modes, system.config.max_speed,
                  control.commands)  # fmt: skip
     if system.params.safety_filter:
@@ -146,48 +147,49 @@ def step_world(drones, world, velocity, modes, learner, settings, weights, obs, 
     return done
 
 
-# Sixteen parameters: the batch's arrays in and out, each (B, ...), handed on to step_world.
+# Seventeen parameters: the batch's arrays in and out, each (B, ...), handed on to step_world.
 @compiled_only
 def step_range(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, commanded, done):  # fmt: skip
+               terminated, truncated, commanded, advised, done):  # fmt: skip
     """Worlds ``first`` .. ``last - 1``, each borrowed from the typed list and stepped."""
     for b in range(first, last):
         done[b] = step_world(drones, borrowed_item(worlds, b), velocity[b], modes[b], learner, settings, weights,
-                             obs[b], reward[b], terms[b], terminated[b], truncated[b], commanded[b])  # fmt: skip
+                             obs[b], reward[b], terms[b], terminated[b], truncated[b], commanded[b],
+                             advised[b])  # fmt: skip
 
 
-# Sixteen parameters: those of step_range.
+# Seventeen parameters: those of step_range.
 @njit(cache=True)
 def step_chunk(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, commanded, done):  # fmt: skip
+               terminated, truncated, commanded, advised, done):  # fmt: skip
     """:func:`step_range`, from Python or a parallel loop (a typed list is unboxed with reference counting)."""
     step_range(first, last, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-               terminated, truncated, commanded, done)  # fmt: skip
+               terminated, truncated, commanded, advised, done)  # fmt: skip
 
 
-# Fifteen parameters: those of step_range, the chunks for its range.
+# Sixteen parameters: those of step_range, the chunks for its range.
 # The loop's body only calls a function: numba 0.68 loses what a parallel loop's body writes through
 # a record (core/jit.py), and the worlds are records.
 @njit(cache=True, parallel=True)
 def step_parallel(chunks, n, worlds, velocity, modes, learner, settings, weights, obs, reward, terms, terminated,
-                  truncated, commanded, done):  # fmt: skip
+                  truncated, commanded, advised, done):  # fmt: skip
     for c in prange(chunks):
         step_chunk(c * n // chunks, (c + 1) * n // chunks, Serial(), worlds, velocity, modes, learner, settings,
-                   weights, obs, reward, terms, terminated, truncated, commanded, done)  # fmt: skip
+                   weights, obs, reward, terms, terminated, truncated, commanded, advised, done)  # fmt: skip
 
 
-# Sixteen parameters: those of step_range, with how the worlds are split.
+# Seventeen parameters: those of step_range, with how the worlds are split.
 def step_worlds(split, drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms, terminated,
-                truncated, commanded, done) -> None:  # fmt: skip
+                truncated, commanded, advised, done) -> None:  # fmt: skip
     """Every world one step, its per-world loop split as ``split`` says (per-drone loops as ``drones``
     says when the worlds run on one thread). Plain arrays and records only: numba types a tuple
     argument in Python, some microseconds a call."""
     if isinstance(split, Parallel):
         step_parallel(split.chunks, done.shape[0], worlds, velocity, modes, learner, settings, weights, obs, reward,
-                      terms, terminated, truncated, commanded, done)  # fmt: skip
+                      terms, terminated, truncated, commanded, advised, done)  # fmt: skip
     else:
         step_chunk(0, done.shape[0], drones, worlds, velocity, modes, learner, settings, weights, obs, reward, terms,
-                   terminated, truncated, commanded, done)  # fmt: skip
+                   terminated, truncated, commanded, advised, done)  # fmt: skip
 
 
 @borrowing

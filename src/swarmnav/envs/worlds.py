@@ -65,4 +65,53 @@ def build_env_world(scn: Scenario, seed: int, controller: CompiledController, ne
     output = Output(new_event_buffer(event_room(n)), recorder.buffers())
     track = Track(np.zeros(1, np.int64), state.swarm.position.copy(), state.swarm.energy.copy(),
                   np.zeros(n, np.bool_), np.full(1, -1, np.int64))  # fmt: skip
-    return EnvWorld(system, state, control, output, new_scratch(system, state, control), track)
+    return packed(EnvWorld(system, state, control, output, new_scratch(system, state, control), track))
+
+
+# arrays up to this size move into a world's one buffer; larger ones (the shape metric's 32 kB
+# matrices, which an environment's world never touches) stay where they are
+PACKED_UP_TO = 4096
+ALIGN = 64  # a cache line
+
+
+def packed(world: EnvWorld) -> EnvWorld:
+    """``world`` with its small arrays moved, in order, into one buffer of its own: a step reads
+    them as one stretch of memory instead of a hundred allocations scattered among a thousand
+    worlds'. An array two records share stays shared; arrays that overlap stay as they are."""
+    leaves: list[np.ndarray] = []
+
+    def collect(x) -> None:
+        if isinstance(x, np.ndarray):
+            leaves.append(x)
+        elif isinstance(x, tuple):
+            for v in x:
+                collect(v)
+
+    collect(world)
+    unique = list({id(a): a for a in leaves}.values())
+    small = [a for a in unique if 0 < a.nbytes <= PACKED_UP_TO and a.flags.c_contiguous]
+    overlapping = {id(a) for a in small for b in small if a is not b and np.may_share_memory(a, b)}
+    small = [a for a in small if id(a) not in overlapping]
+    offsets, size = {}, 0
+    for a in small:
+        offsets[id(a)] = size
+        size += -(-a.nbytes // ALIGN) * ALIGN
+    buffer = np.empty(size + ALIGN, np.uint8)
+    start = -buffer.ctypes.data % ALIGN
+    moved = {}
+    for a in small:
+        at = start + offsets[id(a)]
+        view = buffer[at : at + a.nbytes].view(a.dtype).reshape(a.shape)
+        view[...] = a
+        moved[id(a)] = view
+
+    def rebuild(x):
+        if isinstance(x, np.ndarray):
+            return moved.get(id(x), x)
+        if isinstance(x, tuple) and hasattr(x, "_fields"):
+            return type(x)(*(rebuild(v) for v in x))
+        if isinstance(x, tuple):
+            return tuple(rebuild(v) for v in x)
+        return x
+
+    return rebuild(world)
