@@ -135,6 +135,7 @@ class BatchedEnv:
         worlds = List()
         for b in range(self.num_worlds):
             worlds.append(self._build(b))
+        worlds[0] = worlds[0]  # numba compiles the list's setitem (4 s, uncached) here, not at an episode's end
         self._worlds = worlds
         obs = np.zeros((self.num_worlds, self.n_drones, self.row_size), np.float32)
         begin_worlds(self._drones, worlds, np.arange(self.num_worlds), self.neighbours, obs)
