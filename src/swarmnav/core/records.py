@@ -200,7 +200,7 @@ class Params(NamedTuple):
     barrier: tuple  # the filter's parameters: cbf's parameter tuple (CbfParamsTuple)
     wind: tuple  # the wind's WindParams (core/wind.py)
     # the metric families fold every step; a learning environment's worlds (swarmnav.envs) skip it,
-    # their episodes scored by their rewards: 1.3 µs of a 5-drone world's 13 µs step
+    # their episodes scored by their rewards: 3.2 µs of a 5-drone world's 15.7 µs step (1,000 worlds of open)
     measure: bool = True
 
 
