@@ -210,3 +210,34 @@ def test_the_learning_example_runs(tmp_path):
     assert out.stat().st_size > 0
     assert len(history["reward"]) == 3 and np.isfinite(history["reward"]).all()
     assert history["loss"][-1] < history["loss"][0]
+
+
+INTERPRETED = """
+import sys
+import numpy as np
+from swarmnav.envs import BatchedEnv
+env = BatchedEnv("open", 2, duration=5)
+obs, _ = env.reset(seed=3)
+rng = np.random.default_rng(0)
+for _ in range(10):
+    obs, reward, *_ = env.step(rng.uniform(-8, 8, (2, 5, 2)))
+np.save(sys.argv[1], np.concatenate([obs.ravel(), reward.ravel(), env.reward_terms.ravel()]))
+"""
+
+
+def test_interpreted_equals_compiled(tmp_path):
+    """The batched step with numba's JIT off (a new process) gives the compiled step's observations,
+    rewards and terms bit for bit."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "interpreted.npy"
+    subprocess.run([sys.executable, "-c", INTERPRETED, str(out)], check=True, timeout=600,
+                   env={**os.environ, "NUMBA_DISABLE_JIT": "1"})  # fmt: skip
+    env = BatchedEnv("open", 2, duration=5)
+    obs, _ = env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        obs, reward, *_ = env.step(rng.uniform(-8, 8, (2, 5, 2)))
+    assert np.array_equal(np.load(out), np.concatenate([obs.ravel(), reward.ravel(), env.reward_terms.ravel()]))

@@ -51,6 +51,12 @@ def borrowed_item(typingctx, items, index):
     return signature, codegen
 
 
+if numba.config.DISABLE_JIT:
+
+    def borrowed_item(items, index):  # noqa: F811 - interpreted, the list is a Python list
+        return items[index]
+
+
 def _twin(function, suffix: str):
     """The Python function behind ``function`` under another name: numba's cache keys a compiled
     function on its name (not on how it was compiled), so a twin of the same name would load the

@@ -4,10 +4,9 @@ measure a policy is trained on."""
 
 from __future__ import annotations
 
-import math
-
 from swarmnav.codes import ACTIVE
 from swarmnav.controllers.shared.slots import slot_of
+from swarmnav.core.geometry import norm
 from swarmnav.core.jit import borrowing
 
 TERMS: tuple[str, ...] = ("progress", "formation", "clearance", "contact", "energy", "arrival")
@@ -32,8 +31,8 @@ def score(system, state, track, i, step, terms):
     config = system.config
     tx, ty = target_of(swarm, state.formation.slot_offset, system.fleet.destination, i)
     x, y = swarm.position[i, 0], swarm.position[i, 1]
-    before = math.hypot(track.last_position[i, 0] - tx, track.last_position[i, 1] - ty)
-    after = math.hypot(x - tx, y - ty)
+    before = norm(track.last_position[i, 0] - tx, track.last_position[i, 1] - ty)
+    after = norm(x - tx, y - ty)
     # the move's gain toward where the target is now: a target that jumps (a new leader) pays nothing
     terms[PROGRESS] = before - after
     following = swarm.following[i] and swarm.followed[i] >= 0

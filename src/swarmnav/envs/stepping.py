@@ -9,12 +9,11 @@ sensing) and every drone's observation row (layout.write_row)."""
 
 from __future__ import annotations
 
-import math
-
 from numba import njit, prange
 
 from swarmnav.codes import ACTIVE, COLLISION_AWARE, CRUISE, FORMATION, SELF_LEAD
 from swarmnav.controllers.cbf import filter_commands
+from swarmnav.core.geometry import norm
 from swarmnav.core.jit import borrowed_item, borrowing, compiled_only
 from swarmnav.core.records import Parallel, Serial
 from swarmnav.core.stepping import bad_command, begin_step, decide, finish_step, observe
@@ -53,7 +52,7 @@ def take_actions(swarm, active, finished, learner, velocity, modes, use_modes, m
             commands.velocity[i, 1] = 0.0
         else:
             vx, vy = float(velocity[i, 0]), float(velocity[i, 1])
-            speed = math.hypot(vx, vy)
+            speed = norm(vx, vy)
             cut = max_speed / speed if speed > max_speed else 1.0  # a command beyond the limit keeps its direction
             commands.velocity[i, 0] = vx * cut
             commands.velocity[i, 1] = vy * cut
