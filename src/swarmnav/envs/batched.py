@@ -11,7 +11,6 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
-from numba.typed import List
 from pydantic import ValidationError
 
 from swarmnav.controllers.base import CompiledController
@@ -22,7 +21,7 @@ from swarmnav.envs.layout import ObservationField, observation_fields, row_size
 from swarmnav.envs.options import EnvOptions
 from swarmnav.envs.rewards import TERMS
 from swarmnav.envs.stepping import POLICY_MODES, begin_worlds, step_worlds, world_split
-from swarmnav.envs.worlds import EnvWorld, build_env_world
+from swarmnav.envs.worlds import EnvWorld, append_world, build_env_world, put_world, world_at, world_list
 from swarmnav.errors import ScenarioError, format_validation_error
 from swarmnav.scenarios.load import load_scenario
 from swarmnav.scenarios.model import Scenario
@@ -95,7 +94,7 @@ class BatchedEnv:
         self._base_seed = scn.seed
         self.episodes = np.zeros(self.num_worlds, np.int64)
         self.seeds = np.zeros(self.num_worlds, np.int64)
-        self._worlds: List | None = None
+        self._worlds = None  # a numba typed list of EnvWorld (worlds.world_list)
         self.reward_terms = np.zeros((self.num_worlds, n, len(TERMS)), np.float32)
         self.last_observation = np.zeros((self.num_worlds, n, self.row_size), np.float32)
         # the velocity every drone was commanded in the last step (m/s): the policy's, cut to the
@@ -132,10 +131,9 @@ class BatchedEnv:
             self.episodes[:] = 0
         elif self._worlds is not None:
             self.episodes += 1
-        worlds = List()
-        for b in range(self.num_worlds):
-            worlds.append(self._build(b))
-        worlds[0] = worlds[0]  # numba compiles the list's setitem (4 s, uncached) here, not at an episode's end
+        worlds = world_list(self._build(0))
+        for b in range(1, self.num_worlds):
+            append_world(worlds, self._build(b))
         self._worlds = worlds
         obs = np.zeros((self.num_worlds, self.n_drones, self.row_size), np.float32)
         begin_worlds(self._drones, worlds, np.arange(self.num_worlds), self.neighbours, obs)
@@ -201,7 +199,7 @@ class BatchedEnv:
 
     def _check_errors(self, done: np.ndarray) -> None:
         for b in np.flatnonzero(done):
-            world = self._worlds[int(b)]
+            world = world_at(self._worlds, int(b))
             bad = int(world.track.error[0])
             if bad >= 0:
                 raise ValueError(f"controller {self.controller_name} returned a command that cannot be flown for "
@@ -212,7 +210,7 @@ class BatchedEnv:
         """The worlds ``which`` start their next episode; their rows of ``obs`` become its first."""
         for b in which.tolist():
             self.episodes[b] += 1
-            self._worlds[b] = self._build(b)
+            put_world(self._worlds, b, self._build(b))
         begin_worlds(self._drones, self._worlds, which.astype(np.int64), self.neighbours, obs)
 
     # --- views ------------------------------------------------------------------------------------
@@ -221,7 +219,7 @@ class BatchedEnv:
         """World ``b``'s records as they are now."""
         if self._worlds is None:
             raise RuntimeError("call reset() first")
-        return self._worlds[b]
+        return world_at(self._worlds, int(b))
 
     @property
     def agents(self) -> list[str]:

@@ -8,6 +8,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
+from numba.typed import List
 
 from swarmnav.controllers.base import CompiledController
 from swarmnav.core.engine import EVENTS_PER_DRONE_STEP, build_system, new_state
@@ -115,3 +117,28 @@ def packed(world: EnvWorld) -> EnvWorld:
         return x
 
     return rebuild(world)
+
+
+# The list of worlds is made, grown and read in compiled code that numba caches: its methods called
+# from Python compile anew in every process for a world's type, 27 s before a first reset.
+@njit(cache=True)
+def world_list(first):
+    """A typed list of worlds, holding ``first``."""
+    items = List()
+    items.append(first)
+    return items
+
+
+@njit(cache=True)
+def append_world(items, world):
+    items.append(world)
+
+
+@njit(cache=True)
+def put_world(items, b, world):
+    items[b] = world
+
+
+@njit(cache=True)
+def world_at(items, b):
+    return items[b]
