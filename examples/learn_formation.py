@@ -29,13 +29,14 @@ from swarmnav.envs import BatchedEnv
 
 SCENARIO = "open"  # five drones form a queue and cross an empty arena
 FOLLOWERS = [2, 3, 4, 5]
+EXPERT = "coaware"  # the controller cloned (--expert)
 
 
 def fly(policy, scaler: StandardScaler | None, worlds: int, steps: int, seed: int):
     """The followers' mean reward per drone per step in ``worlds`` worlds flown by ``policy`` (None:
     coaware), with what they observed and what coaware advised them, ``(samples, ...)``."""
     learners = [] if policy is None else FOLLOWERS
-    env = BatchedEnv(SCENARIO, worlds, learners=learners, controller="coaware", duration=steps * 0.05)
+    env = BatchedEnv(SCENARIO, worlds, learners=learners, controller=EXPERT, duration=steps * 0.05)
     obs, _ = env.reset(seed=seed)
     followers = np.array(FOLLOWERS) - 1
     total, count = 0.0, 0
@@ -131,7 +132,10 @@ def main(argv: list[str] | None = None) -> dict[str, list[float]]:
     parser.add_argument("--epochs", type=int, default=8)
     parser.add_argument("--eval-worlds", type=int, default=32, help="new worlds the policy flies after each epoch")
     parser.add_argument("--out", type=Path, default=Path("learn_formation.png"))
+    parser.add_argument("--expert", default="coaware", help="the built-in controller cloned")
     args = parser.parse_args(argv)
+    global EXPERT
+    EXPERT = args.expert
     history = train(args.worlds, args.steps, args.epochs, args.eval_worlds)
     plot(history, args.out)
     print(f"wrote {args.out}")

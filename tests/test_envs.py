@@ -45,12 +45,12 @@ def test_pettingzoo_render():
 
 @pytest.mark.parametrize("options", [{}, {"observation": "dict", "modes": True}])
 def test_gymnasium_env_checker(options):
-    env = DroneEnv("open", drone=2, duration=10, render_mode="rgb_array", **options)
+    env = DroneEnv("open", drone=2, duration=10, render_mode="rgb_array", controller="direct", **options)
     check_env(env, skip_render_check=False)
 
 
 def test_vector_env_resets_in_the_same_step():
-    env = DroneVectorEnv("open", num_envs=3, drone=1, duration=1.0)
+    env = DroneVectorEnv("open", num_envs=3, drone=1, duration=1.0, controller="direct")
     obs, info = env.reset(seed=4)
     assert obs.shape == (3, env.single_observation_space.shape[0]) and list(info["seed"]) == [4, 5, 6]
     for _ in range(19):
@@ -93,31 +93,32 @@ def test_pettingzoo_is_the_batched_view():
 
 
 def test_nobody_learning_is_the_engine():
-    """With every drone flown by coaware, a world is the run `simulate` flies, step for step."""
+    """With every drone flown by a built-in controller, a world is the run `simulate` flies, step for
+    step (direct: coaware's kernel would cost the suite two minutes more to compile)."""
     scn = load_scenario("paper")
-    wanted = make_controller("coaware", {}).wanted_neighbours
-    env = BatchedEnv(scn, 1, learners=[], controller="coaware", neighbours=wanted)
+    wanted = make_controller("direct", {}).wanted_neighbours
+    env = BatchedEnv(scn, 1, learners=[], controller="direct", neighbours=wanted)
     env.reset(seed=5)
     steps = 400
     for _ in range(steps):
         env.step(np.zeros((1, 5, 2)))
-    run = simulate(scn.model_copy(update={"duration": steps * scn.dt}), "coaware", seed=5)
+    run = simulate(scn.model_copy(update={"duration": steps * scn.dt}), "direct", seed=5)
     frames = dense_frames(run.trajectory)
     assert frames.t[-1] == pytest.approx(steps * scn.dt)
     assert np.array_equal(env.world(0).state.swarm.position[:, 0], frames.x[-1])
     assert np.array_equal(env.world(0).state.swarm.position[:, 1], frames.y[-1])
 
 
-def test_learner_beside_coaware():
-    env = BatchedEnv("paper", 1, learners=[3], controller="coaware", duration=20)
+def test_learner_beside_a_builtin():
+    env = BatchedEnv("paper", 1, learners=[3], controller="direct", duration=20)
     obs, _ = env.reset(seed=1)
     start = env.world(0).state.swarm.position.copy()
     for _ in range(100):
-        obs, *_ = env.step(np.zeros((1, 5, 2)))  # the learner hovers; coaware flies the rest
+        obs, *_ = env.step(np.zeros((1, 5, 2)))  # the learner hovers; direct flies the rest
     moved = np.linalg.norm(env.world(0).state.swarm.position - start, axis=1)
     assert moved[2] < 1.0 and (np.delete(moved, 2) > 20.0).all()
     assert env.agents == ["drone_3"]
-    # coaware's advice for the learner (a DAgger label) is to fly on; what it was commanded is to hover
+    # the built-in's advice for the learner (a DAgger label) is to fly on; what it was commanded is to hover
     assert np.linalg.norm(env.advised[0, 2]) > 1.0 and not env.commanded[0, 2].any()
 
 
@@ -196,7 +197,8 @@ def test_observation_fields_are_documented():
 
 
 def test_the_learning_example_runs(tmp_path):
-    """examples/learn_formation.py, a few updates: it records coaware, clones it and flies the clone."""
+    """examples/learn_formation.py, a few updates: it records its expert, clones it and flies the clone
+    (direct as the expert, which compiles in a fraction of coaware's time)."""
     import importlib.util
     from pathlib import Path
 
@@ -206,7 +208,8 @@ def test_the_learning_example_runs(tmp_path):
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
     out = tmp_path / "curve.png"
-    history = example.main(["--worlds", "4", "--steps", "80", "--epochs", "2", "--eval-worlds", "2", "--out", str(out)])
+    history = example.main(["--worlds", "4", "--steps", "80", "--epochs", "2", "--eval-worlds", "2", "--out", str(out),
+                            "--expert", "direct"])  # fmt: skip
     assert out.stat().st_size > 0
     assert len(history["reward"]) == 3 and np.isfinite(history["reward"]).all()
     assert history["loss"][-1] < history["loss"][0]
