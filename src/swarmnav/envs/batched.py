@@ -83,7 +83,7 @@ class BatchedEnv:
         beams = scn.sensors.obstacle.beams
         self.fields: tuple[ObservationField, ...] = observation_fields(beams, self.neighbours,
                                                                        scn.sensors.obstacle.range)  # fmt: skip
-        self.row_size = row_size(beams, self.neighbours)
+        self.row_size = row_size(self.fields)
         self.max_speed = float(scn.swarm.drone.max_speed)
         self.policy_modes = POLICY_MODES
         w = self.options.rewards

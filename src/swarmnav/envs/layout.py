@@ -47,14 +47,14 @@ def observation_fields(beams: int, neighbours: int, sensor_range: float) -> tupl
     return tuple(fields)
 
 
-def row_size(beams: int, neighbours: int) -> int:
-    """Floats in a drone's observation row."""
-    return 17 + beams + 5 * neighbours
+def row_size(fields: tuple[ObservationField, ...]) -> int:
+    """Floats in a drone's observation row of these fields."""
+    return fields[-1].start + fields[-1].size
 
 
 def bounds(fields: tuple[ObservationField, ...]) -> tuple[np.ndarray, np.ndarray]:
     """The row's lower and upper bounds, float32."""
-    size = fields[-1].start + fields[-1].size
+    size = row_size(fields)
     low, high = np.empty(size, np.float32), np.empty(size, np.float32)
     for f in fields:
         low[f.start : f.start + f.size] = f.low

@@ -5,11 +5,15 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
+
+from swarmnav.scenarios.model import Strict as ScenarioStrict
 
 
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+class Strict(ScenarioStrict):
+    """A scenario model's strictness, frozen: an environment reads its options once, when it is made."""
+
+    model_config = ConfigDict(**ScenarioStrict.model_config, frozen=True)
 
 
 class RewardWeights(Strict):

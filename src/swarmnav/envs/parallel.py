@@ -28,7 +28,7 @@ class SwarmParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.possible_agents = self.batched.agents
         self.agents: list[str] = []
-        self._row = {name: int(name.split("_")[1]) - 1 for name in self.possible_agents}
+        self._row = dict(zip(self.possible_agents, np.flatnonzero(self.batched.learner).tolist(), strict=True))
         self._observation_space = observation_space(self.batched)
         self._action_space = action_space(self.batched)
         self._velocity = np.zeros((1, self.batched.n_drones, 2))
