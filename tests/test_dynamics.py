@@ -85,6 +85,12 @@ def fly(command, steps, wind=(0.0, 0.0), dt=0.05, **multirotor):
     return np.array(tilt), np.array(velocity), swarm
 
 
+def swarm_params():
+    from swarmnav.scenarios.model import Multirotor
+
+    return DroneParams.from_spec(DroneSpec(dynamics="multirotor", multirotor=Multirotor()))
+
+
 def test_the_tilt_answers_in_first_order_with_its_time_constant_and_gain():
     # a command far away saturates the velocity loop at g tan(max_tilt): the tilt then rises as
     # gain * a_max * (1 - exp(-t / tau)), and tau is recovered from the trace
@@ -106,6 +112,34 @@ def test_the_velocity_settles_on_the_command_and_stays_within_the_tilt():
     assert np.hypot(*tilt.T).max() <= 0.75 * 9.81 * math.tan(math.radians(25.0)) + 1e-12
     assert swarm.speed[0] == pytest.approx(math.hypot(6.0, -3.0) * held, rel=1e-6)
     assert swarm.heading[0] == pytest.approx(math.atan2(-3.0, 6.0), abs=1e-3)  # it faces where it flies
+
+
+def test_a_multirotor_turns_before_it_flies_where_its_sensor_does_not_look():
+    # at rest facing east, told to fly west: it turns at max_turn_rate first (the range sensor
+    # looks along the heading), flies only the command's share its nose can see, then goes west
+    _, velocity, swarm = fly((-5.0, 0.0), 600)
+    heading = math.atan2(swarm.velocity[0, 1], swarm.velocity[0, 0])
+    assert velocity[:19, 0].max() <= 0.0 and velocity[:19, 0].min() == 0.0  # nothing before 90 degrees of turn
+    assert abs(abs(heading) - math.pi) < 1e-3 and abs(abs(swarm.heading[0]) - math.pi) < 1e-3
+    assert velocity[-1, 0] == pytest.approx(-5.0 * 2.0 * 0.75 / (2.0 * 0.75 + 0.01), rel=1e-6)
+
+
+def test_a_moving_multirotor_brakes_for_a_command_its_nose_does_not_face():
+    # flying east at speed, told to fly north: the heading follows the ground velocity, so the
+    # drone brakes along its way and turns as it slows, never sliding on beside a nose turned away
+    _, velocity, swarm = fly((8.0, 0.0), 400)
+    heading, velocity = [], []
+    for _ in range(200):
+        integrate(0.05, np.array([(0.0, 8.0)]), np.array([True]), swarm, swarm_params(), np.zeros(4))
+        velocity.append(swarm.velocity[0].copy())
+        heading.append(swarm.heading[0])
+    velocity = np.array(velocity)
+    moving = np.hypot(*velocity.T) > 0.3
+    off = np.abs(np.angle(np.exp(1j * (np.arctan2(velocity[:, 1], velocity[:, 0]) - np.array(heading)))))
+    assert off[moving].max() < 0.5 * math.pi  # within a 180-degree sensor's view
+    stopped = np.argmax(velocity[:, 0] < 0.05)
+    assert stopped > 0 and np.all(np.diff(velocity[: stopped + 1, 0]) < 0.0)  # it brakes along its way
+    assert velocity[-1] == pytest.approx((0.0, 8.0 * 2.0 * 0.75 / (2.0 * 0.75 + 0.01)), abs=1e-3)
 
 
 def test_the_wind_acts_through_drag_and_the_velocity_loop_holds_against_it():

@@ -139,17 +139,33 @@ def _integrate_one(i, dt, command, active, swarm, p, wind):
 
 @borrowing_inline
 def _fly_multirotor(i, dt, command, swarm, p, wind):
-    """One step of drone ``i`` as a translational multirotor (docs/method.md, Dynamics): its
-    velocity loop asks for the tilt acceleration ``velocity_gain (v_cmd - v)``, at most
-    ``g tan(max_tilt)``; the tilt answers in first order (``tilt_time_constant``, ``tilt_gain``),
-    exactly over the step; drag acts on the airspeed. The heading turns toward the ground velocity
-    (toward the command when nearly still) at ``max_turn_rate``, and the energy is the power at the
-    airspeed with the induced part scaled by the thrust, ``(T / mg)^(3/2)``."""
+    """One step of drone ``i`` as a translational multirotor (docs/method.md, Dynamics): the heading
+    turns toward the command at ``max_turn_rate``, and the velocity loop flies the command scaled by
+    the cosine of its angle off the turned heading (none beyond 90°), as the kinematic drone does;
+    it asks for the tilt acceleration ``velocity_gain (v_cmd - v)``, at most ``g tan(max_tilt)``; the
+    tilt answers in first order (``tilt_time_constant``, ``tilt_gain``), exactly over the step; drag
+    acts on the airspeed. The energy is the power at the airspeed with the induced part scaled by the
+    thrust, ``(T / mg)^(3/2)``."""
     pos, vel, tilt = swarm.position, swarm.velocity, swarm.tilt
     cx, cy = command[i, 0], command[i, 1]
     wanted = math.sqrt(cx * cx + cy * cy)
     if wanted > p.max_speed:
         cx, cy = cx * p.max_speed / wanted, cy * p.max_speed / wanted
+    # the sensor looks along the heading, and the heading follows where the drone flies (its
+    # command, when nearly still); the velocity loop flies only the command's share that the
+    # nose can see, so a drone never speeds up toward what it has not sensed
+    ground = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
+    aim = swarm.heading[i]
+    if ground > 0.3:
+        aim = math.atan2(vel[i, 1], vel[i, 0])
+    elif wanted > 1e-9:
+        aim = math.atan2(cy, cx)
+    turn_limit = p.max_turn_rate * dt
+    turn = min(turn_limit, max(-turn_limit, wrap_angle(aim - swarm.heading[i])))
+    swarm.heading[i] = wrap_angle(swarm.heading[i] + turn)
+    if wanted > 1e-9:
+        share = max(0.0, math.cos(math.atan2(cy, cx) - swarm.heading[i]))
+        cx, cy = cx * share, cy * share
     ax, ay = p.velocity_gain * (cx - vel[i, 0]), p.velocity_gain * (cy - vel[i, 1])
     reach = math.sqrt(ax * ax + ay * ay)
     if reach > p.max_tilt_accel:
@@ -164,14 +180,6 @@ def _fly_multirotor(i, dt, command, swarm, p, wind):
     pos[i, 1] += vel[i, 1] * dt
     ground = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1])
     swarm.speed[i] = ground
-    aim = swarm.heading[i]
-    if ground > 0.3:
-        aim = math.atan2(vel[i, 1], vel[i, 0])
-    elif wanted > 1e-9:
-        aim = math.atan2(cy, cx)
-    turn_limit = p.max_turn_rate * dt
-    turn = min(turn_limit, max(-turn_limit, wrap_angle(aim - swarm.heading[i])))
-    swarm.heading[i] = wrap_angle(swarm.heading[i] + turn)
     air_x, air_y = vel[i, 0] - wind[0], vel[i, 1] - wind[1]
     thrust = math.sqrt(1.0 + (tilt[i, 0] * tilt[i, 0] + tilt[i, 1] * tilt[i, 1]) / (GRAVITY * GRAVITY))
     swarm.path_length[i] += ground * dt
