@@ -11,7 +11,7 @@ import pytest
 
 import swarmnav
 from swarmnav.codes import ACTIVE, LOST
-from swarmnav.controllers.coaware.decision import coaware_kernel, coaware_kernel_parallel
+from swarmnav.controllers.registry import controller_names, make_controller, runs_in_compiled_loop
 from swarmnav.core import engine
 from swarmnav.core.collisions import SLOTS, contacts
 from swarmnav.core.drones import move
@@ -98,18 +98,22 @@ def test_sensing_scratch_can_be_kept_from_step_to_step(fleet_state):
         assert np.array_equal(a, b)
 
 
-def test_decisions_do_not_depend_on_the_split(fleet_state):
-    system, state, control = fleet_state
+@pytest.mark.parametrize("name", [n for n in controller_names() if runs_in_compiled_loop(make_controller(n))])
+def test_decisions_do_not_depend_on_the_split(fleet_state, name):
+    system, state, _ = fleet_state
     obs = observations_of(int(round(15.0 / system.params.dt)), system, state, state.swarm.status == ACTIVE)
+    controller = make_controller(name)
+    assert type(controller).parallel_kernel is not None, f"{name} decides on one thread"
+    controller.reset(N, obs.config)
     results = []
     for decide in ("split", "whole"):
-        memory = copy_memory(control.memory)
+        memory = copy_memory(controller.memory)
         out = Commands.empty(N)
         if decide == "split":
-            coaware_kernel_parallel(numba.get_num_threads(), obs, control.params, memory, out)
+            type(controller).parallel_kernel(numba.get_num_threads(), obs, controller.kernel_params, memory, out)
         else:
-            coaware_kernel(obs, control.params, memory, out)
-        results.append((*memory, *out))
+            type(controller).kernel(obs, controller.kernel_params, memory, out)
+        results.append(((memory,) if isinstance(memory, np.ndarray) else tuple(memory)) + tuple(out))
     assert np.abs(results[1][-3]).sum() > 0
     for a, b in zip(*results, strict=True):
         assert np.array_equal(a, b, equal_nan=True)

@@ -142,9 +142,16 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
 def cbf_kernel(obs, params, memory, out):
     """Every active drone's slot-tracker command through its barrier certificates."""
     n = obs.position.shape[0]
+    # 0 * n: numba would compile cbf_range once more for a literal 0
+    cbf_range(0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True, _nrt=True, error_model="numpy")
+def cbf_range(first, last, obs, params, memory, out):
+    """Drones ``first`` .. ``last - 1`` of :func:`cbf_kernel`."""
     lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
     estimate = memory[:, 0]
-    for i in range(n):
+    for i in range(first, last):
         if not obs.active[i]:
             continue
         nx, ny, following = slot_or_destination(i, obs, estimate, params)
@@ -184,3 +191,4 @@ class Cbf(HeardSlotFollower, CompiledController):
     name = "cbf"
     Params = CbfParams
     kernel = cbf_kernel
+    range_kernel = cbf_range

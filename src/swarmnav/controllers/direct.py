@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
+from numba import njit
 from pydantic import Field
 
 from swarmnav.controllers.base import FORMATION, SELF_LEAD, CompiledController, ControllerParams
@@ -22,9 +22,17 @@ class DirectParams(ControllerParams):
     gain: float = Field(0.8, gt=0, description="speed added per metre of distance error, 1/s")
 
 
-@njit(cache=True, parallel=False)
+@njit(cache=True)
 def direct_kernel(obs, params, memory, out):
     """Every active drone straight at its slot, or at its destination when it leads itself."""
+    n = obs.position.shape[0]
+    # 0 * n: numba would compile direct_range once more for a literal 0
+    direct_range(0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True)
+def direct_range(first, last, obs, params, memory, out):
+    """Drones ``first`` .. ``last - 1`` of :func:`direct_kernel`."""
     position, velocity, destination, active, config = (
         obs.position,
         obs.velocity,
@@ -35,7 +43,7 @@ def direct_kernel(obs, params, memory, out):
     leader_visible, leader_position, leader_velocity = obs.leader_visible, obs.leader_position, obs.leader_velocity
     leader_heading = obs.leader_heading
     out_velocity, out_mode, out_following = out
-    for i in prange(position.shape[0]):
+    for i in range(first, last):
         if not active[i]:
             continue
         if leader_visible[i]:
@@ -73,3 +81,4 @@ class Direct(CompiledController):
     name = "direct"
     Params = DirectParams
     kernel = direct_kernel
+    range_kernel = direct_range

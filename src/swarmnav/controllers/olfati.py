@@ -215,6 +215,14 @@ def gamma_term(i, obs, params, estimate):
 @njit(cache=True, _nrt=True, error_model="numpy")
 def olfati_kernel(obs, params, memory, out):
     """Every active drone's command (see the module's docstring)."""
+    n = obs.position.shape[0]
+    # 0 * n: numba would compile olfati_range once more for a literal 0
+    olfati_range(0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True, _nrt=True, error_model="numpy")
+def olfati_range(first, last, obs, params, memory, out):
+    """Every active drone's command (see the module's docstring)."""
     config = obs.config
     estimate = memory[:, 0]
     d = params.lattice if params.lattice > 0.0 else config.spacing
@@ -223,7 +231,7 @@ def olfati_kernel(obs, params, memory, out):
     else:
         top = config.cruise_speed + math.sqrt(params.c1_gamma) / params.damping if params.damping > 0.0 else 0.0
         d_prime = top * top / (2.0 * config.max_accel) + config.width / 2.0 + config.safe_distance
-    for i in range(obs.position.shape[0]):
+    for i in range(first, last):
         if not obs.active[i]:
             continue
         ax, ay = alpha_term(i, obs, params, d)
@@ -252,3 +260,4 @@ class Olfati(HeardSlotFollower, CompiledController):
     name = "olfati"
     Params = OlfatiParams
     kernel = olfati_kernel
+    range_kernel = olfati_range

@@ -122,6 +122,13 @@ def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
 def orca_kernel(obs, params, memory, out):
     """Every active drone's ORCA velocity (see the module's docstring)."""
     n = obs.position.shape[0]
+    # 0 * n: numba would compile orca_range once more for a literal 0
+    orca_range(0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True, _nrt=True, error_model="numpy")
+def orca_range(first, last, obs, params, memory, out):
+    """Drones ``first`` .. ``last - 1`` of :func:`orca_kernel`, in a workspace of their own."""
     beams = obs.ranges.shape[1]
     capacity = 2 * beams
     point = np.zeros((capacity, 2))
@@ -141,7 +148,7 @@ def orca_kernel(obs, params, memory, out):
     orca = OrcaParams(params.time_horizon, params.time_horizon_obst, radius, config.max_speed, config.dt)
     estimate = memory[:, 0]
     step = int(round(obs.t / config.dt))
-    for i in range(n):
+    for i in range(first, last):
         if not obs.active[i]:
             continue
         px, py = obs.position[i, 0], obs.position[i, 1]
@@ -190,3 +197,4 @@ class Orca(HeardSlotFollower, CompiledController):
     name = "orca"
     Params = OrcaControllerParams
     kernel = orca_kernel
+    range_kernel = orca_range

@@ -104,11 +104,19 @@ def _match(vx, vy, target_x, target_y, distance, curve, slack, coefficient):
 @njit(cache=True, _nrt=True, error_model="numpy")
 def vasarhelyi_kernel(obs, params, memory, out):
     """Every active drone's preferred velocity (see the module's docstring)."""
+    n = obs.position.shape[0]
+    # 0 * n: numba would compile vasarhelyi_range once more for a literal 0
+    vasarhelyi_range(0 * n, n, obs, params, memory, out)
+
+
+@njit(cache=True, _nrt=True, error_model="numpy")
+def vasarhelyi_range(first, last, obs, params, memory, out):
+    """Drones ``first`` .. ``last - 1`` of :func:`vasarhelyi_kernel`."""
     config = obs.config
     estimate = memory[:, 0]
     r0_rep = params.r0_rep if params.r0_rep >= 0.0 else config.spacing
     r0_frict = r0_rep + params.r0_frict_offset
-    for i in range(obs.position.shape[0]):
+    for i in range(first, last):
         if not obs.active[i]:
             continue
         vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
@@ -164,3 +172,4 @@ class Vasarhelyi(HeardSlotFollower, CompiledController):
     name = "vasarhelyi"
     Params = VasarhelyiParams
     kernel = vasarhelyi_kernel
+    range_kernel = vasarhelyi_range

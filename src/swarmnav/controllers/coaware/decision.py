@@ -82,7 +82,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from swarmnav.controllers.base import (
     AVOIDANCE,
@@ -134,7 +134,6 @@ from swarmnav.controllers.shared.orca_core import new_lines
 from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, track_slot
 from swarmnav.core.geometry import beam_directions, norm, wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
-from swarmnav.core.records import Observations
 from swarmnav.scenarios.model import MAX_NEIGHBOURS
 
 # the keep-offs' half-planes: the leader, the tracks and every drone heard (sensors.neighbour)
@@ -582,31 +581,13 @@ def coaware_kernel_in(W, obs, params, memory, out):
     _decide_chunk(W, 0 * n, n, obs, params, memory, out)
 
 
-@njit(cache=True)
-def coaware_kernel_parallel(chunks, obs, params, memory, out):
-    """:func:`coaware_kernel` with the drones split into ``chunks`` chunks, one per thread."""
-    _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
-                    obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
-                    obs.active, obs.config, obs.neighbour_count, obs.neighbour_id, obs.neighbour_position,
-                    obs.neighbour_velocity, obs.slot_offset, params, memory, out)  # fmt: skip
-
-
-# Twenty-two parameters: numba's parallel loops take arrays, scalars and records of those, but not a
-# record that holds a record (the observations hold the drones' config), so the observations come
-# in field by field and are made into a record again inside the loop.
-# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
-# from stepping's borrowing loop, yet makes each thread's workspace
-@njit(cache=True, parallel=True, _nrt=True)
-def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
-                    leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                    neighbour_id, neighbour_position, neighbour_velocity, slot_offset, params, memory,
-                    out):  # fmt: skip
-    n = position.shape[0]
-    for c in prange(chunks):
-        obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
-                           leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                           neighbour_id, neighbour_position, neighbour_velocity, slot_offset)  # fmt: skip
-        decide_chunk(new_workspace(beam_angles), c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
+# _nrt=True said outright: the engine's parallel loop calls this one, which makes its chunk's workspace
+@njit(cache=True, _nrt=True)
+def coaware_range(first, last, obs, params, memory, out):
+    """Algorithm 1 for drones ``first`` .. ``last - 1``, in a workspace of their own: the
+    controller's ``range_kernel``, which runs it on every core
+    (:mod:`swarmnav.controllers.shared.threads`)."""
+    decide_chunk(new_workspace(obs.beam_angles), first, last, obs, params, memory, out)
 
 
 @compiled_only
@@ -629,7 +610,7 @@ class Coaware(CompiledController):
     name = "coaware"
     Params = CoawareParams
     kernel = coaware_kernel
-    parallel_kernel = coaware_kernel_parallel
+    range_kernel = coaware_range
     new_scratch = workspace
     scratch_kernel = coaware_kernel_in
 
