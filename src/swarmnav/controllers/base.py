@@ -89,11 +89,12 @@ class CompiledController(Controller):
 
     Subclasses set ``kernel`` and either ``memory_width`` (floats of per-drone memory, an
     ``(N, memory_width)`` array) or their own :meth:`new_memory` (a record of ``(N, ...)``
-    arrays). They may set ``range_kernel(first, last, obs, params, memory, out)`` too, the
-    decisions of drones ``first`` .. ``last - 1``: their ``parallel_kernel`` is then
-    :func:`~swarmnav.controllers.shared.threads.decide_parallel`, the same decisions with the
-    drones split into chunks on numba's threads, bit for bit; the engine uses it for swarms that
-    :func:`~swarmnav.core.jit.drone_split` splits. And they may
+    arrays). They may set ``range_kernel(first, last, obs, params, memory, out)`` instead, the
+    decisions of drones ``first`` .. ``last - 1``: their ``kernel`` is then
+    :func:`~swarmnav.controllers.shared.threads.decide_all` (unless they set one) and their
+    ``parallel_kernel`` :func:`~swarmnav.controllers.shared.threads.decide_parallel`, the same
+    decisions with the drones split into chunks on numba's threads, bit for bit; the engine uses
+    it for swarms that :func:`~swarmnav.core.jit.drone_split` splits. And they may
     set ``new_scratch(beam_angles)`` with ``scratch_kernel(scratch, obs, params, memory, out)``:
     the kernel working in scratch arrays the engine makes once per run instead of once per call.
     """
@@ -108,10 +109,13 @@ class CompiledController(Controller):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
-        if cls.range_kernel is not None and cls.parallel_kernel is None:
-            from swarmnav.controllers.shared.threads import decide_parallel
+        if cls.range_kernel is not None:
+            from swarmnav.controllers.shared.threads import decide_all, decide_parallel
 
-            cls.parallel_kernel = decide_parallel
+            if getattr(cls, "kernel", None) is None:
+                cls.kernel = decide_all
+            if cls.parallel_kernel is None:
+                cls.parallel_kernel = decide_parallel
         fields = [(name, float) for name in cls.Params.model_fields]
         inherited = getattr(cls, "ParamsTuple", None)
         if inherited is not None and list(inherited._fields) == [name for name, _ in fields]:

@@ -139,16 +139,9 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes its workspace
 @njit(cache=True, _nrt=True, error_model="numpy")
-def cbf_kernel(obs, params, memory, out):
-    """Every active drone's slot-tracker command through its barrier certificates."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile cbf_range once more for a literal 0
-    cbf_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True, _nrt=True, error_model="numpy")
 def cbf_range(first, last, obs, params, memory, out):
-    """Drones ``first`` .. ``last - 1`` of :func:`cbf_kernel`."""
+    """Each active drone of ``first`` .. ``last - 1``: its slot-tracker command through its
+    barrier certificates."""
     lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
     estimate = memory[:, 0]
     for i in range(first, last):
@@ -190,5 +183,4 @@ class Cbf(HeardSlotFollower, CompiledController):
 
     name = "cbf"
     Params = CbfParams
-    kernel = cbf_kernel
     range_kernel = cbf_range

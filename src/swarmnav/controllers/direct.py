@@ -23,16 +23,9 @@ class DirectParams(ControllerParams):
 
 
 @njit(cache=True)
-def direct_kernel(obs, params, memory, out):
-    """Every active drone straight at its slot, or at its destination when it leads itself."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile direct_range once more for a literal 0
-    direct_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True)
 def direct_range(first, last, obs, params, memory, out):
-    """Drones ``first`` .. ``last - 1`` of :func:`direct_kernel`."""
+    """Each active drone of ``first`` .. ``last - 1`` straight at its slot, or at its destination
+    when it leads itself."""
     position, velocity, destination, active, config = (
         obs.position,
         obs.velocity,
@@ -80,5 +73,4 @@ class Direct(CompiledController):
 
     name = "direct"
     Params = DirectParams
-    kernel = direct_kernel
     range_kernel = direct_range

@@ -171,16 +171,9 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes each drone's scratch
 @njit(cache=True, _nrt=True)
-def forcefield_kernel(obs, params, memory, out):
-    """Every active drone's sum of attraction, repulsion and tangential term, saturated."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile forcefield_range once more for a literal 0
-    forcefield_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True, _nrt=True)
 def forcefield_range(first, last, obs, params, memory, out):
-    """Drones ``first`` .. ``last - 1`` of :func:`forcefield_kernel`."""
+    """Each active drone of ``first`` .. ``last - 1``: its sum of attraction, repulsion and
+    tangential term, saturated."""
     t, position, heading, destination = obs.t, obs.position, obs.heading, obs.destination
     leader_visible, leader_position = obs.leader_visible, obs.leader_position
     ranges, beam_angles, active, config = obs.ranges, obs.beam_angles, obs.active, obs.config
@@ -251,7 +244,6 @@ class Forcefield(CompiledController):
 
     name = "forcefield"
     Params = ForcefieldParams
-    kernel = forcefield_kernel
     range_kernel = forcefield_range
 
     def new_memory(self, n_drones: int) -> ForcefieldMemory:

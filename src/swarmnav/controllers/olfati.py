@@ -213,16 +213,8 @@ def gamma_term(i, obs, params, estimate):
 
 
 @njit(cache=True, _nrt=True, error_model="numpy")
-def olfati_kernel(obs, params, memory, out):
-    """Every active drone's command (see the module's docstring)."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile olfati_range once more for a literal 0
-    olfati_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True, _nrt=True, error_model="numpy")
 def olfati_range(first, last, obs, params, memory, out):
-    """Every active drone's command (see the module's docstring)."""
+    """Each active drone of ``first`` .. ``last - 1``: its command (see the module's docstring)."""
     config = obs.config
     estimate = memory[:, 0]
     d = params.lattice if params.lattice > 0.0 else config.spacing
@@ -259,5 +251,4 @@ class Olfati(HeardSlotFollower, CompiledController):
 
     name = "olfati"
     Params = OlfatiParams
-    kernel = olfati_kernel
     range_kernel = olfati_range

@@ -119,16 +119,9 @@ def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes its workspace
 @njit(cache=True, _nrt=True, error_model="numpy")
-def orca_kernel(obs, params, memory, out):
-    """Every active drone's ORCA velocity (see the module's docstring)."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile orca_range once more for a literal 0
-    orca_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True, _nrt=True, error_model="numpy")
 def orca_range(first, last, obs, params, memory, out):
-    """Drones ``first`` .. ``last - 1`` of :func:`orca_kernel`, in a workspace of their own."""
+    """Each active drone of ``first`` .. ``last - 1``: its ORCA velocity (see the module's
+    docstring), in a workspace of their own."""
     beams = obs.ranges.shape[1]
     capacity = 2 * beams
     point = np.zeros((capacity, 2))
@@ -196,5 +189,4 @@ class Orca(HeardSlotFollower, CompiledController):
 
     name = "orca"
     Params = OrcaControllerParams
-    kernel = orca_kernel
     range_kernel = orca_range

@@ -102,16 +102,9 @@ def _match(vx, vy, target_x, target_y, distance, curve, slack, coefficient):
 
 
 @njit(cache=True, _nrt=True, error_model="numpy")
-def vasarhelyi_kernel(obs, params, memory, out):
-    """Every active drone's preferred velocity (see the module's docstring)."""
-    n = obs.position.shape[0]
-    # 0 * n: numba would compile vasarhelyi_range once more for a literal 0
-    vasarhelyi_range(0 * n, n, obs, params, memory, out)
-
-
-@njit(cache=True, _nrt=True, error_model="numpy")
 def vasarhelyi_range(first, last, obs, params, memory, out):
-    """Drones ``first`` .. ``last - 1`` of :func:`vasarhelyi_kernel`."""
+    """Each active drone of ``first`` .. ``last - 1``: its preferred velocity (see the module's
+    docstring)."""
     config = obs.config
     estimate = memory[:, 0]
     r0_rep = params.r0_rep if params.r0_rep >= 0.0 else config.spacing
@@ -171,5 +164,4 @@ class Vasarhelyi(HeardSlotFollower, CompiledController):
 
     name = "vasarhelyi"
     Params = VasarhelyiParams
-    kernel = vasarhelyi_kernel
     range_kernel = vasarhelyi_range

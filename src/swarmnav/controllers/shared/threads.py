@@ -1,6 +1,7 @@
-"""Any built-in controller's decisions on every core. A controller that sets
+"""Any built-in controller's decisions, on one core or on every core. A controller that sets
 ``range_kernel(first, last, obs, params, memory, out)``, its decisions for drones ``first`` ..
-``last - 1``, gets :func:`decide_parallel` as its ``parallel_kernel``
+``last - 1``, gets :func:`decide_all` as its ``kernel`` (unless it has its own) and
+:func:`decide_parallel` as its ``parallel_kernel``
 (:class:`~swarmnav.controllers.base.CompiledController`): the drones split into chunks, one per
 thread, bit for bit the serial decisions, since a drone's row depends on its own observation
 only."""
@@ -26,6 +27,16 @@ def _decide_range_compiled(first, last, obs, params, memory, out):
         range_kernel(first, last, obs, params, memory, out)
 
     return impl
+
+
+# _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
+# from stepping's borrowing loop, yet the range kernels make their workspaces
+@njit(cache=True, _nrt=True)
+def decide_all(obs, params, memory, out):
+    """The decisions of every drone, on this thread."""
+    n = obs.position.shape[0]
+    # 0 * n: numba would compile the range kernel once more for a literal 0
+    decide_range(0 * n, n, obs, params, memory, out)
 
 
 @njit(cache=True)
