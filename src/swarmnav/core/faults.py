@@ -111,9 +111,9 @@ def shape_offsets(swarm, fleet, formation, shape):
         for c in range(2):
             if formation.closes_up:
                 queue = -formation.spacing if c == 0 else 0.0
-                shape.place_offset[i, c] = queue
-                shape.column_offset[i, c] = queue
-                shape.metric_offset[i, c] = queue
+                shape.place_offset[i, c] = queue if j >= 0 else 0.0
+                shape.column_offset[i, c] = queue if j >= 0 else 0.0
+                shape.metric_offset[i, c] = queue if m >= 0 else 0.0
             else:
                 shape.place_offset[i, c] = places[i, c] - places[j, c] if j >= 0 else 0.0
                 shape.column_offset[i, c] = column[i, c] - column[j, c] if j >= 0 else 0.0

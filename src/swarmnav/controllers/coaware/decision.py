@@ -130,7 +130,7 @@ from swarmnav.controllers.shared.edges import (
     new_groups,
     unmark_near,
 )
-from swarmnav.controllers.shared.orca_core import new_lines
+from swarmnav.controllers.shared.orca_core import new_lines, orca_line
 from swarmnav.controllers.shared.slots import Slot, head_for, no_leader_heading, track_slot
 from swarmnav.core.geometry import beam_directions, norm, wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
@@ -306,8 +306,11 @@ def situation(i, obs, params, memory):
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
     toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
+    own_speed = config.cruise_speed
+    if not following and (obs.slot_offset[i, 0] != 0.0 or obs.slot_offset[i, 1] != 0.0):
+        own_speed = max(own_speed, params.catch_up * config.max_speed)
     return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
-                     E_formation, slot, goal, toward_destination, dest_x, dest_y)  # fmt: skip
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y, own_speed)  # fmt: skip
 
 
 @borrowing_inline
@@ -320,7 +323,9 @@ def obstacle_distance(s, obs, params, memory, W):
     r = obs.ranges[i]
     mask_leader(r, W.directions, s.heading, s.following, s.leader_x, s.leader_y,
                 config.width / 2.0 + params.leader_mask, W.valid)  # fmt: skip
-    if params.mask_formation_mates:
+    if params.reciprocal:
+        mask_heard(s, obs, params, W)
+    elif params.mask_formation_mates:
         mask_formation_mates(s, obs, params, W)
     memory.mover_beam[i], memory.mover_side[i] = track_movers(s, r, W, memory.tracks[i], config, params)
     usable_returns(W.scan, W.valid, np.inf, W.returns, W.valid)
@@ -363,6 +368,17 @@ def mask_formation_mates(s, obs, params, W):
 
 
 @borrowing_inline
+def mask_heard(s, obs, params, W):
+    """Unmark (in ``W.valid``) the returns on the body of every drone ``s.i`` hears: with
+    ``reciprocal`` they are avoided as agents, not bent round as obstacles."""
+    i = s.i
+    reach = obs.config.width / 2.0 + params.leader_mask
+    for k in range(obs.neighbour_count[i]):
+        unmark_near(obs.ranges[i], W.directions, s.heading, obs.neighbour_position[i, k, 0],
+                    obs.neighbour_position[i, k, 1], reach, W.valid)  # fmt: skip
+
+
+@borrowing_inline
 def keep_off(s, obs, params, memory, W, out_velocity):
     """Cap drone ``s.i``'s speed of approach to its leader (``leader_gap``), to every confirmed
     track (``keep_off_tracks``) and to every drone it hears on the neighbour channel
@@ -380,7 +396,7 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     n = keep_off_lines(s, obs, params, memory, W, np.inf)
     if n == 0:
         return
-    if not params.keep_off_jointly:
+    if not params.keep_off_jointly and not params.reciprocal:
         obey_in_turn(W.keep_off, n, i, out_velocity)
         return
     wanted_x, wanted_y = out_velocity[i, 0], out_velocity[i, 1]
@@ -388,6 +404,14 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     # a command faster than max_speed is the drone's to clip, not the program's
     radius = max(obs.config.max_speed, wanted)
     obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+    if params.reciprocal and params.keep_right > 0.0 and wanted > params.min_speed:
+        got = norm(out_velocity[i, 0], out_velocity[i, 1])
+        if got < 0.5 * wanted:
+            # held up by the drones it hears: keep right of them, as every drone does
+            a = -math.radians(params.keep_right)
+            out_velocity[i, 0] = wanted_x * math.cos(a) - wanted_y * math.sin(a)
+            out_velocity[i, 1] = wanted_x * math.sin(a) + wanted_y * math.cos(a)
+            obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
     slow = params.min_speed
     if wanted <= slow or norm(out_velocity[i, 0], out_velocity[i, 1]) >= slow or norm(s.vx, s.vy) >= slow:
         return
@@ -409,7 +433,14 @@ def keep_off_lines(s, obs, params, memory, W, keepout_cap):
         n = keep_off_line(lines, n, s.leader_x, s.leader_y, s.slot.leader_vx, s.slot.leader_vy,
                           min(params.leader_gap, keepout_cap), brake)  # fmt: skip
     n = keep_off_tracks(s, memory.tracks[i], params, min(params.track_keepout, keepout_cap), brake, lines, n)
-    if params.keep_off_heard:
+    if params.reciprocal:
+        vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+        combined = config.width + 2.0 * config.safe_distance
+        for k in range(obs.neighbour_count[i]):
+            n = orca_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                          -obs.neighbour_velocity[i, k, 0], -obs.neighbour_velocity[i, k, 1], combined,
+                          1.0 / params.reciprocal_horizon, config.dt, vx, vy)  # fmt: skip
+    elif params.keep_off_heard:
         vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
         gap = min(params.track_keepout, keepout_cap)
         for k in range(obs.neighbour_count[i]):
@@ -476,7 +507,7 @@ def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
     """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
     course turned by ``turn`` rad."""
     dist = norm(dest_x - s.x, dest_y - s.y)
-    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    speed = speed_factor * approach_speed(dist, s.own_speed, config.max_accel, 0.5)
     angle = math.atan2(dest_y - s.y, dest_x - s.x) + turn
     out_velocity[s.i, 0] = speed * math.cos(angle)
     out_velocity[s.i, 1] = speed * math.sin(angle)
@@ -553,7 +584,7 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
         speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
     else:
         to_go = norm(s.slot.target_x - s.x, s.slot.target_y - s.y)
-        speed = approach_speed(to_go, config.cruise_speed, config.max_accel, 0.5)
+        speed = approach_speed(to_go, s.own_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0

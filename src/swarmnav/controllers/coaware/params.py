@@ -63,6 +63,13 @@ class CoawareParams(ControllerParams):
         description="Algorithm 4: a free gap of headings narrower than this between two "
         "obstacles is flown through its middle, deg",
     )
+    catch_up: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="lines 14-17: a follower that has lost its leader leads itself at this share of max_speed "
+        "when that is above cruise_speed (0: cruise_speed)",
+    )
     # --- readings of the paper: coaware-literal takes the one its text supports -------------
     avoid_aim_destination: bool = Field(
         False,
@@ -111,6 +118,19 @@ class CoawareParams(ControllerParams):
         ge=0,
         description="a follower approaches its leader no faster than it could brake to a stop this far "
         "from it (centre to centre; 0 turns the guard off), m",
+    )
+    reciprocal: bool = Field(
+        False,
+        description="a drone heard on the neighbour channel is no obstacle: its returns are masked and it is "
+        "avoided by ORCA's reciprocal half-plane (radius width/2 + f_s, horizon reciprocal_horizon) in the "
+        "keep-offs' linear program; off: its returns are obstacles, as the paper's",
+    )
+    reciprocal_horizon: float = Field(
+        3.0, gt=0, description="reciprocal: ORCA's time horizon tau for the drones heard, s"
+    )
+    keep_right: float = Field(
+        30.0, ge=0, le=90, description="reciprocal: a drone the drones it hears slow below half its command "
+        "asks again with its command turned this far right (0: off), deg"
     )
     # --- our extras: calm modes ------------------------------------------------------------
     mask_formation_mates: bool = Field(

@@ -333,45 +333,55 @@ def obstacle_lines(agent, params, vertices, neighbours, n_neighbours, lines):
     return n
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def orca_line(lines, n, rpx, rpy, rvx, rvy, combined, inv_tau, time_step, vx, vy):
+    """RVO2's ORCA line for one other agent, written as line ``n``; returns ``n + 1``. ``(rpx, rpy)``
+    is the other agent relative to this one, ``(rvx, rvy)`` this one's velocity ``(vx, vy)`` less
+    the other's, ``combined`` the sum of their radii (eleven parameters, as RVO2's loop holds them)."""
+    dist_sq = rpx * rpx + rpy * rpy
+    combined_sq = combined * combined
+    if dist_sq > combined_sq:  # no collision
+        wx, wy = rvx - inv_tau * rpx, rvy - inv_tau * rpy  # from the cut-off centre to the relative velocity
+        w_sq = wx * wx + wy * wy
+        dot = wx * rpx + wy * rpy
+        if dot < 0.0 and dot * dot > combined_sq * w_sq:  # on the cut-off circle
+            w_len = math.sqrt(w_sq)
+            ux, uy = wx / w_len, wy / w_len
+            dx, dy = uy, -ux
+            u_x, u_y = (combined * inv_tau - w_len) * ux, (combined * inv_tau - w_len) * uy
+        else:  # on the legs
+            leg = math.sqrt(dist_sq - combined_sq)
+            if _det(rpx, rpy, wx, wy) > 0.0:
+                dx, dy = (rpx * leg - rpy * combined) / dist_sq, (rpx * combined + rpy * leg) / dist_sq
+            else:
+                dx, dy = -(rpx * leg + rpy * combined) / dist_sq, -(-rpx * combined + rpy * leg) / dist_sq
+            along = rvx * dx + rvy * dy
+            u_x, u_y = along * dx - rvx, along * dy - rvy
+    else:  # already overlapping: cut off at the time step
+        inv_dt = 1.0 / time_step
+        wx, wy = rvx - inv_dt * rpx, rvy - inv_dt * rpy
+        w_len = math.sqrt(wx * wx + wy * wy)
+        ux, uy = wx / w_len, wy / w_len
+        dx, dy = uy, -ux
+        u_x, u_y = (combined * inv_dt - w_len) * ux, (combined * inv_dt - w_len) * uy
+    # reciprocal: each agent takes half of the change
+    return _push(lines, n, vx + 0.5 * u_x, vy + 0.5 * u_y, dx, dy)
+
+
 @njit(cache=True, error_model="numpy")
 def agent_lines(agent, params, neighbours, n_neighbours, lines, first):
     """RVO2's agent ORCA lines (reciprocal: each takes half), written from line ``first`` on;
     returns the number of lines then."""
     inv_tau = 1.0 / params.time_horizon
     n = first
+    vx, vy = agent.velocity[0], agent.velocity[1]
     for k in range(n_neighbours):
         rpx = neighbours.position[k, 0] - agent.position[0]
         rpy = neighbours.position[k, 1] - agent.position[1]
-        rvx = agent.velocity[0] - neighbours.velocity[k, 0]
-        rvy = agent.velocity[1] - neighbours.velocity[k, 1]
-        dist_sq = rpx * rpx + rpy * rpy
+        rvx = vx - neighbours.velocity[k, 0]
+        rvy = vy - neighbours.velocity[k, 1]
         combined = params.radius + neighbours.radius[k]
-        combined_sq = combined * combined
-        if dist_sq > combined_sq:  # no collision
-            wx, wy = rvx - inv_tau * rpx, rvy - inv_tau * rpy  # from the cut-off centre to the relative velocity
-            w_sq = wx * wx + wy * wy
-            dot = wx * rpx + wy * rpy
-            if dot < 0.0 and dot * dot > combined_sq * w_sq:  # on the cut-off circle
-                w_len = math.sqrt(w_sq)
-                ux, uy = wx / w_len, wy / w_len
-                dx, dy = uy, -ux
-                u_x, u_y = (combined * inv_tau - w_len) * ux, (combined * inv_tau - w_len) * uy
-            else:  # on the legs
-                leg = math.sqrt(dist_sq - combined_sq)
-                if _det(rpx, rpy, wx, wy) > 0.0:
-                    dx, dy = (rpx * leg - rpy * combined) / dist_sq, (rpx * combined + rpy * leg) / dist_sq
-                else:
-                    dx, dy = -(rpx * leg + rpy * combined) / dist_sq, -(-rpx * combined + rpy * leg) / dist_sq
-                along = rvx * dx + rvy * dy
-                u_x, u_y = along * dx - rvx, along * dy - rvy
-        else:  # already overlapping: cut off at the time step
-            inv_dt = 1.0 / params.time_step
-            wx, wy = rvx - inv_dt * rpx, rvy - inv_dt * rpy
-            w_len = math.sqrt(wx * wx + wy * wy)
-            ux, uy = wx / w_len, wy / w_len
-            dx, dy = uy, -ux
-            u_x, u_y = (combined * inv_dt - w_len) * ux, (combined * inv_dt - w_len) * uy
-        n = _push(lines, n, agent.velocity[0] + 0.5 * u_x, agent.velocity[1] + 0.5 * u_y, dx, dy)
+        n = orca_line(lines, n, rpx, rpy, rvx, rvy, combined, inv_tau, params.time_step, vx, vy)
     return n
 
 

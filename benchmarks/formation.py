@@ -1,0 +1,87 @@
+"""Formation suite: how controllers form and keep a queue, and what it costs in safety.
+
+Usage::
+
+    python benchmarks/formation.py                                   # coaware, coaware-literal
+    python benchmarks/formation.py --variant "lit+cruise=coaware-literal:cruise=true"
+    python benchmarks/formation.py --scenarios queue-10,queue-20,paper --seeds 0-9
+
+A variant is ``label=controller[:name=value,...]``. Per scenario and variant, over the seeds:
+runs where every drone arrived, contacts (obstacle / drone), runs formed and formed within 60 s,
+the formation kept after forming (mean, least over the runs that formed), followers jammed for
+more than 3 s, and σ2 < σ1 over every follower.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import yaml
+
+import swarmnav
+from swarmnav.experiments.batches import Variant, followers, run_variants
+
+
+def parse_variant(text: str) -> Variant:
+    label, _, spec = text.partition("=")
+    controller, _, settings = spec.partition(":")
+    params = []
+    for item in filter(None, settings.split(",")):
+        name, _, value = item.partition("=")
+        params.append((name, yaml.safe_load(value)))
+    return Variant(label, controller, tuple(params))
+
+
+def parse_seeds(text: str) -> list[int]:
+    first, _, last = text.partition("-")
+    return list(range(int(first), int(last or first) + 1))
+
+
+def row(runs: list, within: float) -> dict:
+    ms = [r.metrics for r in runs]
+    formed = [m for m in ms if m["formation_time_s"] is not None]
+    kept = [m["formation_kept_fraction"] for m in formed]
+    pairs = [(f["sigma_after"], f["sigma_before"]) for m in ms for f in followers(m)]
+    return {
+        "arrived": sum(bool(m["all_arrived"]) for m in ms),
+        "contacts": f"{sum(m['obstacle_collisions'] for m in ms)} / {sum(m['drone_collisions'] for m in ms)}",
+        "formed": len(formed),
+        "formed_60": sum(m["formation_time_s"] <= within for m in formed),
+        "kept": f"{sum(kept) / len(kept):.2f}, {min(kept):.2f}" if kept else "—",
+        "jammed": sum(m["jammed_drones"] for m in ms),
+        "sigma2<sigma1": f"{sum(a is not None and a < b for a, b in pairs)}/{len(pairs)}",
+        "runs": len(ms),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenarios", default="paper,queue-10,queue-20")
+    parser.add_argument("--seeds", default="0-9")
+    parser.add_argument("--variant", action="append", help="label=controller[:name=value,...]")
+    parser.add_argument("--set", action="append", default=[], help="a scenario override for every run")
+    parser.add_argument("--within", type=float, default=60.0, help="formed within this long counts, s")
+    parser.add_argument("--json", help="write the rows here too")
+    args = parser.parse_args()
+    variants = [parse_variant(v) for v in (args.variant or ["coaware=coaware", "coaware-literal=coaware-literal"])]
+    seeds = parse_seeds(args.seeds)
+    table = []
+    print("| scenario | variant | arrived | contacts (obstacle / drone) | formed | within 60 s | kept (mean, least) "
+          "| jammed | σ2 < σ1 |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for name in args.scenarios.split(","):
+        scenario = swarmnav.load_scenario(name, args.set)
+        runs = run_variants(scenario, variants, seeds, keep_results=False)
+        for v in variants:
+            r = row(runs[v.label], args.within)
+            table.append({"scenario": name, "variant": v.label, **r})
+            print(f"| {name} | {v.label} | {r['arrived']}/{r['runs']} | {r['contacts']} | {r['formed']} | "
+                  f"{r['formed_60']} | {r['kept']} | {r['jammed']} | {r['sigma2<sigma1']} |", flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(table, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
