@@ -474,7 +474,8 @@ def formation(s, target_x, target_y, config, params):
     """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
     the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
     speed = s.slot.leader_speed + params.formation_gain * s.distance_error
-    speed = min(config.max_speed, max(0.0, speed))
+    # back_off: nearer than the spacing with a slow leader, the drone backs away along the bearing
+    speed = min(config.max_speed, max(-config.cruise_speed if params.back_off else 0.0, speed))
     x = target_x - s.x
     y = target_y - s.y
     angle = math.atan2(y, x)  # eq. 2

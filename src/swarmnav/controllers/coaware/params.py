@@ -63,6 +63,11 @@ class CoawareParams(ControllerParams):
         description="Algorithm 4: a free gap of headings narrower than this between two "
         "obstacles is flown through its middle, deg",
     )
+    back_off: bool = Field(
+        False,
+        description="eq. 1's deceleration goes on below zero: a follower nearer its leader than the spacing, "
+        "with a leader too slow to open the gap, backs away along the bearing (at most cruise_speed)",
+    )
     catch_up: float = Field(
         0.0,
         ge=0,
