@@ -648,7 +648,7 @@ class Coaware(CompiledController):
 
     @property
     def wanted_neighbours(self) -> int:
-        heard = self.params.mask_formation_mates or self.params.keep_off_heard
+        heard = self.params.mask_formation_mates or self.params.keep_off_heard or self.params.reciprocal
         return int(self.params.neighbours) if heard else 0
 
     def new_memory(self, n_drones: int) -> CoawareMemory:
