@@ -628,7 +628,7 @@ def test_one_cap_after_another_can_undo_the_first_and_together_they_hold():
     obey_in_turn(lines, n, 0, in_turn)
     assert excess_over_caps(in_turn[0], bodies) > 1.0  # the second cap pushed it back over the first
     together = np.array([[8.0, 4.0]])
-    obey_together(lines, n, 14.0, np.empty(2), 0, together)
+    obey_together(lines, n, 0, 14.0, np.empty(2), 0, together)
     assert excess_over_caps(together[0], bodies) < 1e-9
     # and it is the nearest such velocity: no point of a fine grid within both caps is nearer
     grid = np.stack(np.meshgrid(np.linspace(-14, 14, 561), np.linspace(-14, 14, 561)), -1).reshape(-1, 2)

@@ -171,7 +171,7 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
         np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
-        new_lines(KEEP_OFF_LINES),
+        new_lines(KEEP_OFF_LINES + beams),
         np.empty(2),
         np.zeros(2, np.bool_),
         np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
@@ -200,7 +200,7 @@ def new_workspace(beam_angles):
         np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
-        new_lines(KEEP_OFF_LINES),
+        new_lines(KEEP_OFF_LINES + beams),
         np.empty(2),
         np.zeros(2, np.bool_),
         np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
@@ -393,7 +393,7 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     their keep-out on either side of its way) gets the program again with each keep-out cut to
     ``squeeze_keepout``: else it stays there for good."""
     i = s.i
-    n = keep_off_lines(s, obs, params, memory, W, np.inf)
+    n = keep_off_lines(s, obs, params, memory, W, np.inf, 0)
     if n == 0:
         return
     if not params.keep_off_jointly and not params.reciprocal:
@@ -403,7 +403,15 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     wanted = norm(wanted_x, wanted_y)
     # a command faster than max_speed is the drone's to clip, not the program's
     radius = max(obs.config.max_speed, wanted)
-    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+    hard = 0
+    obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
+    if params.reciprocal and norm(out_velocity[i, 0] - wanted_x, out_velocity[i, 1] - wanted_y) > 1e-9:
+        # the drones heard moved the command: again, with what the drone sees kept as well
+        out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
+        hard = keep_off_returns(s, W, obs.config, params.brake_share * obs.config.max_accel, wanted_x, wanted_y,
+                                W.keep_off)  # fmt: skip
+        n = keep_off_lines(s, obs, params, memory, W, np.inf, hard)
+        obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
     if params.reciprocal and params.keep_right > 0.0 and wanted > params.min_speed:
         got = norm(out_velocity[i, 0], out_velocity[i, 1])
         if got < 0.5 * wanted:
@@ -411,24 +419,24 @@ def keep_off(s, obs, params, memory, W, out_velocity):
             a = -math.radians(params.keep_right)
             out_velocity[i, 0] = wanted_x * math.cos(a) - wanted_y * math.sin(a)
             out_velocity[i, 1] = wanted_x * math.sin(a) + wanted_y * math.cos(a)
-            obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+            obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
     slow = params.min_speed
     if wanted <= slow or norm(out_velocity[i, 0], out_velocity[i, 1]) >= slow or norm(s.vx, s.vy) >= slow:
         return
     out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
-    n = keep_off_lines(s, obs, params, memory, W, params.squeeze_keepout)
-    obey_together(W.keep_off, n, radius, W.keep_off_result, i, out_velocity)
+    n = keep_off_lines(s, obs, params, memory, W, params.squeeze_keepout, hard)
+    obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
 
 
 @borrowing_inline
-def keep_off_lines(s, obs, params, memory, W, keepout_cap):
-    """The keep-offs' half-planes for drone ``s.i`` in ``W.keep_off``, every keep-out at most
-    ``keepout_cap`` m; returns how many."""
+def keep_off_lines(s, obs, params, memory, W, keepout_cap, first):
+    """The keep-offs' half-planes for drone ``s.i`` in ``W.keep_off`` from line ``first`` on,
+    every keep-out at most ``keepout_cap`` m; returns how many lines there are then."""
     i = s.i
     config = obs.config
     brake = params.brake_share * config.max_accel
     lines = W.keep_off
-    n = 0
+    n = first
     if s.following:
         n = keep_off_line(lines, n, s.leader_x, s.leader_y, s.slot.leader_vx, s.slot.leader_vy,
                           min(params.leader_gap, keepout_cap), brake)  # fmt: skip
@@ -447,6 +455,26 @@ def keep_off_lines(s, obs, params, memory, W, keepout_cap):
             n = keep_off_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
                               vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1], gap,
                               brake)  # fmt: skip
+    return n
+
+
+@borrowing_inline
+def keep_off_returns(s, W, config, brake, wanted_x, wanted_y, lines):
+    """A keep-off for each of the drone's usable returns (``W.returns``), a still body it could stop
+    ``f_s + d_u/2`` short of, or approach as fast as the command ``(wanted_x, wanted_y)`` does if
+    that is faster: the drones heard may push the command sideways, never nearer to what the drone
+    sees than its own choice. Written from line 0; returns how many."""
+    ch, sh = math.cos(s.heading), math.sin(s.heading)
+    gap = config.safe_distance + config.width / 2.0
+    n = 0
+    for b in range(W.returns.shape[0]):
+        r = W.returns[b]
+        if r < np.inf:
+            cx, cy = W.directions[0, b], W.directions[1, b]
+            ux, uy = cx * ch - cy * sh, cy * ch + cx * sh
+            # the bound is raised to the command's own approach by a body "moving" toward the drone
+            extra = max(0.0, wanted_x * ux + wanted_y * uy - math.sqrt(2.0 * brake * max(0.0, r - gap)))
+            n = keep_off_line(lines, n, r * ux, r * uy, extra * ux, extra * uy, gap, brake)
     return n
 
 

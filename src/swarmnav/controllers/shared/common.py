@@ -76,15 +76,15 @@ def obey_in_turn(lines, n, i, out_velocity):
 
 
 @njit(cache=True)
-def obey_together(lines, n, radius, result, i, out_velocity):
+def obey_together(lines, n, hard, radius, result, i, out_velocity):
     """Drone ``i``'s command replaced by the velocity nearest to it that lies in all of the first
     ``n`` half-planes of ``lines`` and within ``radius`` of zero (RVO2's linearProgram2); where
-    no velocity lies in all of them, the one that leaves them least (linearProgram3, every line
-    soft). ``result`` is (2,) scratch."""
+    no velocity lies in all of them, the one that leaves them least (linearProgram3), the first
+    ``hard`` kept as RVO2 keeps its obstacles' and the others soft. ``result`` is (2,) scratch."""
     vx, vy = out_velocity[i, 0], out_velocity[i, 1]
     fail = linear_program2(lines, n, radius, vx, vy, False, result)
     if fail < n:
-        linear_program3(lines, n, 0, fail, radius, result)
+        linear_program3(lines, n, hard, fail, radius, result)
     out_velocity[i, 0] = result[0]
     out_velocity[i, 1] = result[1]
 
