@@ -178,8 +178,8 @@ def test_collision_avoidance_begins_as_soon_as_a_return_is_within_the_collision_
 def test_avoidance_is_left_only_past_the_release_distance_and_dwell():
     # docs/method.md, avoid_release and avoid_dwell: a drone in avoidance leaves it once
     # D_obstacle > R_c + avoid_release and avoid_dwell after E_collision was last positive
-    controller = Coaware()
-    release, dwell = DEFAULTS.avoid_release, DEFAULTS.avoid_dwell
+    release, dwell = 2.0, 0.5  # the opt-in's band and dwell
+    controller = Coaware(avoid_release=release, avoid_dwell=dwell)
     first = observation((100, 100), 0, (600, 100), post_at(11.0), velocity=(4, 0))
     controller.reset(1, first.config)
 

@@ -9,6 +9,7 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware.decision import Coaware, choose_course, new_workspace, situation
+from swarmnav.controllers.coaware.params import DRONES_AS_OBSTACLES
 from swarmnav.controllers.coaware.records import Aim
 from swarmnav.controllers.shared.common import (
     ACCEL,
@@ -377,7 +378,7 @@ def mate_scene(mate, mate_velocity, **params):
     assert np.isfinite(ranges[np.arange(31) != 15]).any()  # the mate is seen (beam 15 sees the leader)
     obs = observation((100, 100), 0, DEST, ranges, leader=(112, 100), leader_velocity=(8, 0), velocity=(8, 0),
                       neighbours=[((112, 100), (8, 0)), (mate, mate_velocity)])  # fmt: skip
-    return decide(Coaware(**params), obs)[1]
+    return decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)[1]
 
 
 # on the beam at 24° (31 beams over 180°), 20 m away
@@ -411,6 +412,9 @@ def test_collision_aware_lasts_aware_dwell_after_the_last_return():
     assert act_in_turn(Coaware(aware_dwell=0.0), sequence) == ["collision_aware"] + ["self_lead"] * 4
 
 
+BAND = {"avoid_release": 2.0, "avoid_dwell": 0.5}  # the opt-in release band and dwell
+
+
 @pytest.mark.parametrize("x", [110.0, 111.0])
 def test_avoidance_is_entered_at_once_and_released_past_the_band(x):
     def at(distance, t):
@@ -421,11 +425,11 @@ def test_avoidance_is_entered_at_once_and_released_past_the_band(x):
     sequence = [at(20.0, 0.0), at(near, 0.05), at(13.0, 1.0), at(20.0, 1.05), at(20.0, 1.6)]
     # aware, then avoidance at once; 13 m is inside the 2 m band; 20 m, a second after the last
     # E_collision > 0, is released
-    assert act_in_turn(Coaware(), sequence) == ["collision_aware", "avoidance", "avoidance", "collision_aware",
+    assert act_in_turn(Coaware(**BAND), sequence) == ["collision_aware", "avoidance", "avoidance", "collision_aware",
                                                 "collision_aware"]  # fmt: skip
     # the dwell: released by distance, yet within 0.5 s of the last E_collision > 0
     quick = [at(20.0, 0.0), at(near, 0.05), at(20.0, 0.3), at(20.0, 0.6)]
-    assert act_in_turn(Coaware(), quick) == ["collision_aware", "avoidance", "avoidance", "collision_aware"]
+    assert act_in_turn(Coaware(**BAND), quick) == ["collision_aware", "avoidance", "avoidance", "collision_aware"]
     # the paper: the mode follows E_collision's sign step by step
     assert act_in_turn(Coaware(avoid_release=0.0, avoid_dwell=0.0), sequence)[2] == "collision_aware"
 
@@ -434,9 +438,9 @@ def test_a_heard_drone_the_scan_misses_is_kept_off():
     # a still drone 6 m ahead that slips between the beams (nothing in the scan): the drone brakes
     # so that it could stop track_keepout (3 m) short of it, at half of max_accel
     obs = observation((100, 100), 0, DEST, velocity=(8, 0), neighbours=[((106, 100), (0, 0))])
-    v, _, _ = decide(Coaware(), obs)
+    v, _, _ = decide(Coaware(**DRONES_AS_OBSTACLES), obs)
     assert v[0] == pytest.approx(math.sqrt(2 * 0.5 * 4.0 * (6.0 - 3.0)))
-    v, _, _ = decide(Coaware(keep_off_heard=False), obs)
+    v, _, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, "keep_off_heard": False}), obs)
     assert v[0] > 7.0
 
 
@@ -501,7 +505,7 @@ def test_a_drone_heard_alongside_does_not_stop_a_turn():
 
     def course(neighbours):
         obs = observation((100, 100), 0, (100, 400), ranges, velocity=(8, 0), neighbours=neighbours)
-        v, mode, _ = decide(Coaware(), obs)
+        v, mode, _ = decide(Coaware(**DRONES_AS_OBSTACLES), obs)
         assert mode == "avoidance"
         return course_of(v)
 
@@ -561,7 +565,7 @@ def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turn
             out.append(course_of(commands.velocity[0], heading))
         return out
 
-    first, second = courses()
+    first, second = courses(hold_hidden_goal=True)
     assert -90.0 < first and -90.0 < second  # held: it keeps turning away from the hidden goal
     first, second = courses(hold_hidden_goal=False)
     assert -90.0 < first and second < -90.0  # not held: back toward the goal at once
@@ -660,7 +664,7 @@ def turning_heard_scene(turn_deg, **params):
     steps = [observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), t=k * 0.05, neighbours=[(other, v)])
              for k, v in enumerate(heard)]  # fmt: skip
     assert steps[0].config.dt == 0.05
-    controller = Coaware(**params)
+    controller = Coaware(**{**DRONES_AS_OBSTACLES, **params})
     controller.reset(1, steps[0].config)
     commands = [controller.act(obs) for obs in steps][-1]
     assert MODES[int(commands.mode[0])] == "collision_aware"
@@ -681,7 +685,7 @@ def turn_back_scene(other, other_velocity, **params):
     its destination far behind it to the west-north-west, with one drone heard at ``other``."""
     ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
     obs = observation((100, 100), 0, (-200, 60), ranges, velocity=(6, 0), neighbours=[(other, other_velocity)])
-    v, mode, _ = decide(Coaware(**params), obs)
+    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
     assert mode == "avoidance"
     return v
 
@@ -768,7 +772,7 @@ def heard_turn_scene(**params):
     other = (104.0, 96.0)
     ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
     obs = observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
-    v, mode, _ = decide(Coaware(**params), obs)
+    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
     assert mode == "collision_aware"
     return v
 
@@ -792,7 +796,7 @@ def guarded_turn_scene(**params):
     ranges = scan((100, 100), 0, obstacles_from(circles=[obstacle]), others=[other])
     destination = (100 + 300 * math.cos(math.radians(60)), 100 + 300 * math.sin(math.radians(60)))
     obs = observation((100, 100), 0, destination, ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
-    v, mode, _ = decide(Coaware(**params), obs)
+    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
     assert mode == "avoidance"
     return v
 

@@ -22,16 +22,19 @@ def test_algorithm_2_pursues_the_leader_along_the_bearing_to_it():
     d = math.hypot(15, 5)
     assert math.atan2(v[1], v[0]) == pytest.approx(math.atan2(5, 15))
     assert np.hypot(*v) == pytest.approx(8.0 + 0.8 * (d - 12.0))
-    # coaware steers to the slot 12 m behind the leader along its heading, 1 s ahead (lead_time)
-    v_slot, _, _ = decide(Coaware(), obs)
-    assert math.atan2(v_slot[1], v_slot[0]) == pytest.approx(math.atan2(5, 3 + 8 * 1.0), abs=0.05)
+    # coaware pursues its leader in a queue too
+    v_coaware, _, _ = decide(Coaware(), obs)
+    assert math.atan2(v_coaware[1], v_coaware[0]) == pytest.approx(math.atan2(5, 15))
 
 
 def test_the_old_slot_reading_is_an_option():
     obs = observation((100, 100), 0, DEST, leader=(115, 105), leader_velocity=(8, 0), leader_heading_deg=0)
-    v, _, _ = decide(CoawareLiteral(slot_steering=True), obs)
+    v, _, _ = decide(CoawareLiteral(slot_steering=True, lead_time=0.0), obs)
     # the slot 12 m behind the leader: (103, 105), straight from the drone
     assert math.atan2(v[1], v[0]) == pytest.approx(math.atan2(5, 3))
+    # 1 s ahead (lead_time): where the slot will be at the leader's velocity
+    v_slot, _, _ = decide(Coaware(slot_steering=True), obs)
+    assert math.atan2(v_slot[1], v_slot[0]) == pytest.approx(math.atan2(5, 3 + 8 * 1.0), abs=0.05)
 
 
 @pytest.fixture(scope="module")

@@ -43,8 +43,7 @@ def test_the_gap_rule_measures_the_gap_narrower_by_the_edge_uncertainty():
     # Algorithm 4, lines 6-10, as docs/method.md reads them: fly through when D_fs >= 2 f_s + d_u,
     # D_fs measured less gap_edge_uncertainty beam spacings of arc at each inner edge (a true edge
     # lies between the last return and the first miss)
-    u = DEFAULTS.gap_edge_uncertainty
-    assert u > 0
+    u = 0.5  # the opt-in's beam spacings
     assert clusters(5.0, 0.0) == 2  # seen as it is, 5 m passes
     assert clusters(5.0, u) == 1  # measured conservatively, it is too narrow: one obstacle
     # two beams apart the posts are W / (2 sin s) away, and the rule takes u s / sin s of W off

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from swarmnav.controllers.coaware.decision import Coaware, new_workspace
+from swarmnav.controllers.coaware.params import DRONES_AS_OBSTACLES
 from swarmnav.controllers.coaware.records import Situation
 from swarmnav.controllers.coaware.tracking import (
     LEFT,
@@ -34,7 +35,7 @@ def situation(position, heading, velocity, t):
     """A drone's Situation with only what tracking reads filled in."""
     slot = Slot(*([0.0] * 10))
     return Situation(0, t, *map(float, position), float(heading), *map(float, velocity), False, 0.0, 0.0, 0.0, 0.0,
-                     slot, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                     slot, 0.0, 0.0, 0.0, 0.0, False, 8.0)  # fmt: skip
 
 
 class Tracker:
@@ -42,7 +43,7 @@ class Tracker:
 
     def __init__(self, **params):
         self.config = observation((0, 0), 0, (1000, 0)).config
-        self.controller = Coaware(**params)
+        self.controller = Coaware(**{**DRONES_AS_OBSTACLES, **params})
         self.controller.reset(1, self.config)
         self.tracks = self.controller.memory.tracks[0]
         self.workspace = new_workspace(BETA)

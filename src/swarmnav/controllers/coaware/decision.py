@@ -295,10 +295,14 @@ def situation(i, obs, params, memory):
         slot = track_slot(i, obs, memory.leader_heading, params)
         E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, obs.slot_offset[i],
                                                                 config, params)  # fmt: skip
-        if not params.slot_steering:  # eqs. 1-3 as written: the bearing is the leader's own
+        # eqs. 1-3 as written, a pursuit of the leader: a place straight behind it, as in the paper's queue
+        # (a place beside the leader has no bearing to pursue: it is steered to as a slot)
+        pursuit = not params.slot_steering and obs.slot_offset[i, 1] == 0.0 and obs.slot_offset[i, 0] < 0.0
+        if pursuit:
             slot = Slot(slot.leader_x, slot.leader_y, slot.leader_vx, slot.leader_vy, slot.leader_speed,
                         slot.leader_heading, slot.slot_x, slot.slot_y, slot.leader_x, slot.leader_y)  # fmt: skip
     else:
+        pursuit = False
         memory.leader_heading[i] = np.nan
         slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, dest_x, dest_y)  # no leader: the destination
         E_formation, distance_error = 0.0, 0.0
@@ -310,7 +314,7 @@ def situation(i, obs, params, memory):
     if not following and (obs.slot_offset[i, 0] != 0.0 or obs.slot_offset[i, 1] != 0.0):
         own_speed = max(own_speed, params.catch_up * config.max_speed)
     return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
-                     E_formation, slot, goal, toward_destination, dest_x, dest_y, own_speed)  # fmt: skip
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y, pursuit, own_speed)  # fmt: skip
 
 
 @borrowing_inline
@@ -502,8 +506,8 @@ def formation(s, target_x, target_y, config, params):
     """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
     the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
     speed = s.slot.leader_speed + params.formation_gain * s.distance_error
-    # back_off: nearer than the spacing with a slow leader, the drone backs away along the bearing
-    speed = min(config.max_speed, max(-config.cruise_speed if params.back_off else 0.0, speed))
+    # back_off: nearer than the spacing to a leader too slow to open the gap, a pursuer backs away
+    speed = min(config.max_speed, max(-config.cruise_speed if params.back_off and s.pursuit else 0.0, speed))
     x = target_x - s.x
     y = target_y - s.y
     angle = math.atan2(y, x)  # eq. 2
@@ -564,7 +568,7 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
         return
     # newTemporaryFormation: the slot moved sideways by `shift`, fed to Formation (line 3)
     leader = (s.x + s.leader_x, s.y + s.leader_y)
-    if params.slot_steering:
+    if not s.pursuit:
         # the slot of the shape moved `shift` to the leader's left (slot_behind's sum, term by term)
         h = s.slot.leader_heading
         slot = (s.slot.slot_x - shift * math.sin(h), s.slot.slot_y + shift * math.cos(h))

@@ -84,7 +84,7 @@ class CoawareParams(ControllerParams):
     )
     # --- our extras: formation keeping ------------------------------------------------------
     slot_steering: bool = Field(
-        True,
+        False,
         description="Algorithm 2 steers a follower to a slot spacing behind its leader along the leader's heading; "
         "off (coaware-literal): eqs. 1-3 as written, a pursuit of the leader along the bearing to it at "
         "v_L + k (d - spacing). Lead_time, heading_smoothing and leader_keepout act on the slot only",
@@ -119,13 +119,13 @@ class CoawareParams(ControllerParams):
         "to its leader goes round the leader (its own sensor ignores the leader; 0: off), m",
     )
     leader_gap: float = Field(
-        3.0,
+        0.0,
         ge=0,
         description="a follower approaches its leader no faster than it could brake to a stop this far "
         "from it (centre to centre; 0 turns the guard off), m",
     )
     reciprocal: bool = Field(
-        False,
+        True,
         description="a drone heard on the neighbour channel is no obstacle: its returns are masked and it is "
         "avoided by ORCA's reciprocal half-plane (radius width/2 + f_s, horizon reciprocal_horizon) in the "
         "keep-offs' linear program; off: its returns are obstacles, as the paper's",
@@ -134,19 +134,19 @@ class CoawareParams(ControllerParams):
         3.0, gt=0, description="reciprocal: ORCA's time horizon tau for the drones heard, s"
     )
     keep_right: float = Field(
-        30.0, ge=0, le=90, description="reciprocal: a drone the drones it hears slow below half its command "
+        60.0, ge=0, le=90, description="reciprocal: a drone the drones it hears slow below half its command "
         "asks again with its command turned this far right (0: off), deg"
     )
     # --- our extras: calm modes ------------------------------------------------------------
     mask_formation_mates: bool = Field(
-        True,
+        False,
         description="returns on the body of a drone heard on the neighbour channel that moves with this one "
         "(relative speed below mate_speed, closing no faster than mate_closing) and is farther than R_c are not "
         "obstacles: squad-mates flying in formation ahead are not to be bent around; off: every return is an "
         "obstacle, as in the paper",
     )
     neighbours: int = Field(
-        8,
+        16,
         ge=0,
         le=MAX_NEIGHBOURS,
         description="mask_formation_mates: how many of the nearest drones coaware asks to hear on the neighbour "
@@ -154,7 +154,7 @@ class CoawareParams(ControllerParams):
         "drones meeting in the middle touch)",
     )
     keep_off_heard: bool = Field(
-        True,
+        False,
         description="a drone caps its speed of approach to every drone it hears on the neighbour channel so that "
         "it could stop track_keepout from it (as keep_off_tracks does for tracked returns)",
     )
@@ -173,13 +173,13 @@ class CoawareParams(ControllerParams):
         "paper's seeds 0-9, against 0.135 at 5 s, s",
     )
     avoid_dwell: float = Field(
-        0.5,
+        0.0,
         ge=0,
         description="Algorithm 1: a drone in collision avoidance stays in it at least this long after E_collision "
         "was last positive (0: the paper), s",
     )
     avoid_release: float = Field(
-        2.0,
+        0.0,
         ge=0,
         description="Algorithm 1: a drone in collision avoidance leaves it only once D_obstacle exceeds "
         "R_c + this (entering at D_obstacle < R_c is immediate: safety is never delayed; 0: the paper), m",
@@ -191,7 +191,7 @@ class CoawareParams(ControllerParams):
         "oblivious of the formation, as the paper says, and heads for the destination",
     )
     slot_horizon: bool = Field(
-        True,
+        False,
         description="a follower's course only avoids returns nearer than its way to the slot plus R_c (what lies "
         "well beyond the slot is its leader's to avoid); off: every return in range",
     )
@@ -227,20 +227,20 @@ class CoawareParams(ControllerParams):
         "against 2 without",
     )
     heard_turn_guard: bool = Field(
-        True,
+        False,
         description="at speed, a turn of more than 15 degrees whose path (flown as drones.py flies it, every drone "
         "heard flying straight on) comes within track_keepout of a heard drone waits: the drone brakes straight on "
         "first, if that keeps it farther from them and clear of every return",
     )
     heard_turn_side: bool = Field(
-        True,
+        False,
         description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest drone "
         "heard goes the other way round, if that way's path stays track_keepout clear of every heard drone and of "
         "every return: two drones sent back at once then each turn away from the other, the contact the 10,000-drone "
         "fleet met about once a seed. Only with heard_turn_guard",
     )
     leave_alongside: bool = Field(
-        True,
+        False,
         description="in avoidance and collision-aware formation, when the keep-off cut more than half of a turn toward "
         "the nearest heard drone, that drone keeps pace within R_c, the drone flies faster than min_speed and its "
         "destination is more than 90 degrees off its heading, it turns away from that drone. Two drones side by side, "
@@ -260,7 +260,7 @@ class CoawareParams(ControllerParams):
         "velocity. Off: noisy stress worlds 14,506 and 14,660 meet an obstacle with it (1.09 m deep)",
     )
     keep_off_jointly: bool = Field(
-        True,
+        False,
         description="the keep-offs (leader_gap, keep_off_tracks, keep_off_heard) are one linear program: the "
         "command nearest to the chosen one within every cap (RVO2's linearProgram2; none: the one exceeding them "
         "least, linearProgram3). false: each cap in turn, and a later one can undo an earlier one",
@@ -306,7 +306,7 @@ class CoawareParams(ControllerParams):
         "arrives",
     )
     hold_hidden_goal: bool = Field(
-        True,
+        False,
         description="out_of_view_rules: a goal found blocked beyond the view's edge stays blocked (by the nearest "
         "cone on that side) while it stays beyond that edge and anything is in view, though the obstacle that "
         "ran out of view there has slipped out of it",
@@ -322,7 +322,7 @@ class CoawareParams(ControllerParams):
         "D_fs >= 2 f_s + d_u, the width a drone needs",
     )
     gap_edge_uncertainty: float = Field(
-        0.5,
+        0.0,
         ge=0,
         description="the gap rule measures D_fs less this many beam spacings of arc at each inner edge "
         "(a true edge lies between the last return and the first miss; 0 is the paper's rule as written)",
@@ -334,13 +334,13 @@ class CoawareParams(ControllerParams):
         "somewhere between the last return and the first miss; 0: f_s + d_u/2 only, the paper's)",
     )
     merge_unseen_gaps: bool = Field(
-        True,
+        False,
         description="a gap whose inner edges were not both seen to end is closed, unless the free beams between "
         "them span the gap needed",
     )
     # --- our extras: other drones -----------------------------------------------------------
     track_movers: bool = Field(
-        True,
+        False,
         description="drone-sized returns are tracked from scan to scan, and a moving one is avoided where it "
         "will be (controllers.tracking)",
     )
@@ -382,7 +382,7 @@ class CoawareParams(ControllerParams):
         "(more: steadier velocity, slower to follow a turn)",
     )
     keep_off_tracks: bool = Field(
-        True,
+        False,
         description="a drone caps its speed of approach to every confirmed track, relative to the track's "
         "velocity, so that it could stop track_keepout from it",
     )
@@ -410,11 +410,10 @@ def _constraints(name: str) -> dict:
 
 # The paper's rules: every extra of coaware off (docs/method.md lists them)
 LITERAL = {
+    "reciprocal": False,
+    "back_off": False,
     "slot_steering": False,
     "cruise": False,
-    "lead_time": 0.0,
-    "heading_smoothing": 0.0,
-    "leader_keepout": 0.0,
     "leader_gap": 0.0,
     "avoid_toward_slot": False,
     "slot_horizon": False,
@@ -440,6 +439,23 @@ LITERAL = {
     "leave_alongside": False,
     "avoid_release": 0.0,
     "avoid_dwell": 0.0,
+}
+
+
+# coaware with the drones it hears taken as obstacles (reciprocal off), and the opt-ins written for
+# that reading on: the mates masked, the keep-offs, the tracks and the heard-turn guards
+DRONES_AS_OBSTACLES = {
+    "reciprocal": False,
+    "mask_formation_mates": True,
+    "keep_off_heard": True,
+    "keep_off_jointly": True,
+    "track_movers": True,
+    "keep_off_tracks": True,
+    "heard_turn_guard": True,
+    "heard_turn_side": True,
+    "leave_alongside": True,
+    "leader_gap": 3.0,
+    "neighbours": 8,
 }
 
 

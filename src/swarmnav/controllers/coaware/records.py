@@ -57,6 +57,7 @@ class Situation(NamedTuple):
     toward_destination: float  # rad, the bearing the tangent-line rule looks at (the goal's, for a follower)
     dest_x: float  # m, its destination
     dest_y: float  # m
+    pursuit: bool  # it pursues its leader (eqs. 1-3 as written), else it steers to its slot
     own_speed: float  # m/s, the speed it leads itself at (cruise; a follower that lost its leader, catch_up's)
 
 
