@@ -29,50 +29,31 @@ side of the tangent line to the destination (lines 14-16). The last rules of Alg
 which turn and slow the command once it is chosen, are :mod:`~swarmnav.controllers.coaware.guards`; the
 parameters :mod:`~swarmnav.controllers.coaware.params`.
 
-The extras, and the parameter that switches each off (``coaware-literal`` has them all off, and
-reads the paper where it is silent as :mod:`~swarmnav.controllers.coaware.params` says):
+The extras on by default, and the parameter that switches each off (``coaware-literal`` has them
+all off; docs/method.md gives each one's measurement and lists the opt-ins, off):
 
-========================== ==================================================================
-``slot_steering``          Algorithm 2 steers to a slot behind the leader along its heading;
-                           off: eqs. 1-3 as written, a pursuit of the leader itself
-``cruise``                 a follower within tolerance keeps its leader's velocity (mode
-                           ``cruise``); off: it keeps its own velocity (the paper's "does not
-                           change the formation"), mode ``formation``
-``lead_time``              the bearing of eq. 2 is taken to where the slot will be (0: the slot)
-``heading_smoothing``      the leader's heading that places the slot is low-pass filtered (0: raw)
-``leader_keepout``         a follower whose way to the slot passes near its leader goes round it
-``leader_gap``             a follower approaches its leader no faster than it could stop short of it
-``avoid_toward_slot``      collision avoidance keeps steering toward the slot at the formation's
-                           speed; off: it is oblivious of the formation, as the paper says, and
-                           heads for the destination
-``slot_horizon``           a follower only avoids returns nearer than its slot plus R_c
-``stopping_limit``         in every avoiding mode the speed lets the drone stop before the first
-                           return in its way
-``turn_one_way``           a turn on the spot goes on the way it began until the command is
-                           within 90° of the heading
-``turn_guard``             a turn whose arc passes too close to a return gives way to the
-                           nearest turn whose arc is clear
-``heard_turn_guard``       a turn at speed whose path meets a heard drone waits while it brakes
-``heard_turn_side``        a turn back at speed goes round away from the nearest heard drone
-``heard_guard_after_turn_guard`` opt-in: the heard guard checks the turn the turn guard leaves
-``leave_alongside``        a drone the keep-off holds straight on beside another turns away from it
-``keep_off_jointly``       the keep-offs are one linear program, not one cap after another
-``remember_side``          the side taken round an obstacle is kept (hysteresis, dwell, memory)
-``out_of_view_rules``      (on in both: only a visible edge is bypassed, the paper's lines 12-13)
-                           an obstacle running out of the view hides how far it reaches: the
-                           goal beyond it counts as blocked, and it is passed on the other side
-``hold_hidden_goal``       a goal found blocked beyond the view's edge stays blocked while it
-                           stays beyond that edge, though the obstacle slips out of view
+============================= ==================================================================
+``reciprocal``                the drones heard are agents: their returns masked, ORCA's half-plane
+                              for each in the keep-offs' program, what the drone sees kept
+``cruise``                    a follower within tolerance keeps its leader's velocity (mode
+                              ``cruise``); off: its own velocity, mode ``formation``
+``aware_dwell``               "obstacle probable" holds a while after the last return
+``avoid_toward_slot``         collision avoidance steers a follower at the formation's speed
+``stopping_limit``            in every avoiding mode the speed lets the drone stop before the first
+                              return in its way
+``turn_one_way``              a turn on the spot goes on the way it began
+``turn_guard``                a turn whose arc passes too close to a return gives way to the
+                              nearest turn whose arc is clear
+``remember_side``             the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
-``paper_gap_rule``         off (default): go through a gap when ``D_fs >= 2 f_s + d_u`` (the width
-                           a drone needs); on: Algorithm 4 line 6 as written, ``D_fs > R_c``
-``gap_edge_uncertainty``   ``D_fs`` is measured less this much arc at each inner edge (0: as seen)
-``edge_margin_beams``      a visible edge is cleared by this much more arc (0: ``f_s + d_u/2`` only)
-``merge_unseen_gaps``      a gap whose inner edges were not both seen to end is closed
-``track_movers``           drone-sized returns are tracked and avoided where they will be
-``mover_side_in_view``     opt-in: a mover's side is not taken where its cone runs out of view
-``keep_off_tracks``        the speed of approach to tracked drones is capped (``track_keepout``)
-========================== ==================================================================
+``paper_gap_rule``            off (default): go through a gap when ``D_fs >= 2 f_s + d_u``; on:
+                              Algorithm 4 line 6 as written, ``D_fs > R_c``
+``edge_margin_beams``         a visible edge is cleared by this much more arc
+============================= ==================================================================
+
+In a queue a follower pursues its leader (eqs. 1-3, ``slot_steering`` off); a place beside the
+leader is steered to as a slot (``controllers.shared.slots``). ``out_of_view_rules`` is on in both
+controllers: an obstacle running out of the view is passed on its other side.
 
 Choices the paper leaves open are parameters too (:class:`CoawareParams`).
 """

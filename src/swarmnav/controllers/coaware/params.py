@@ -85,9 +85,9 @@ class CoawareParams(ControllerParams):
     # --- our extras: formation keeping ------------------------------------------------------
     slot_steering: bool = Field(
         False,
-        description="Algorithm 2 steers a follower to a slot spacing behind its leader along the leader's heading; "
-        "off (coaware-literal): eqs. 1-3 as written, a pursuit of the leader along the bearing to it at "
-        "v_L + k (d - spacing). Lead_time, heading_smoothing and leader_keepout act on the slot only",
+        description="a queue follower steers to a slot spacing behind its leader along the leader's heading; off (both "
+        "controllers): eqs. 1-3 as written, a pursuit of the leader along the bearing to it at v_L + k (d - "
+        "spacing). A place beside the leader is a slot either way",
     )
     cruise: bool = Field(
         True,
@@ -221,9 +221,9 @@ class CoawareParams(ControllerParams):
     )
     turn_guard_fallback: bool = Field(
         False,
-        description="opt-in: when turn_guard finds no turn of its fan clear and the drone cannot stop within f_s + "
-        "d_u/2, the command takes the turn that keeps the most clearance from the returns, if that is more than its "
-        "own (off: the command stands). Off: with it, 9 drones did not arrive on the 10,000-drone fleet's seeds 1-3, "
+        description="opt-in: when turn_guard finds no turn of its fan clear and the drone cannot stop "
+        "within f_s + d_u/2, the command takes the turn that keeps the most clearance from the returns "
+        "(off: the command stands). With it, 9 drones did not arrive on the 10,000-drone fleet's seeds 1-3, "
         "against 2 without",
     )
     heard_turn_guard: bool = Field(
@@ -234,18 +234,15 @@ class CoawareParams(ControllerParams):
     )
     heard_turn_side: bool = Field(
         False,
-        description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest drone "
-        "heard goes the other way round, if that way's path stays track_keepout clear of every heard drone and of "
-        "every return: two drones sent back at once then each turn away from the other, the contact the 10,000-drone "
-        "fleet met about once a seed. Only with heard_turn_guard",
+        description="at speed, a turn of more than 90 degrees whose sweep passes the bearing of the nearest "
+        "drone heard goes the other way round, if that way is clear of every heard drone and every return: two drones "
+        "sent back at once then turn away from each other. Only with heard_turn_guard",
     )
     leave_alongside: bool = Field(
         False,
-        description="in avoidance and collision-aware formation, when the keep-off cut more than half of a turn toward "
-        "the nearest heard drone, that drone keeps pace within R_c, the drone flies faster than min_speed and its "
-        "destination is more than 90 degrees off its heading, it turns away from that drone. Two drones side by side, "
-        "each with its destination behind it on the other's side, otherwise fly off together for good: 8 of 400 "
-        "ring-swap worlds lose such a pair without it, none with it",
+        description="with drones taken as obstacles, a drone the keep-off holds straight on beside another that keeps "
+        "pace, its destination behind it, turns away from that drone. Without it 8 of 400 ring-swap worlds "
+        "lose such a pair that flies off together",
     )
     heard_guard_after_turn_guard: bool = Field(
         False,
@@ -352,10 +349,10 @@ class CoawareParams(ControllerParams):
     )
     mover_side_in_view: bool = Field(
         False,
-        description="opt-in: the side that widens a moving drone's miss is not taken when the cone in the way runs out "
-        "of the view on that side (the mover's cone joined an obstacle's that reaches the view's edge); the cone is "
-        "then passed by the obstacle's rules. On noisy stress seeds 60,000-69,999 it raises the least clearance from "
-        "0.62 m to 1.65 m; off until a fleet has been flown with it",
+        description="opt-in: the side that widens a moving drone's miss is not taken when the cone in the "
+        "way runs out of the view on that side; the cone is then passed by the obstacle's rules. On noisy stress seeds "
+        "60,000-69,999 it raises the least clearance from 0.62 m to 1.65 m "
+        "(tests/worlds/stress-68374-noise.yaml)",
     )
     mover_size: float = Field(
         1.5, gt=0, description="only a return no wider than this (m) is tracked as a possible moving drone"
