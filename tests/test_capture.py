@@ -48,7 +48,7 @@ def test_replayed_decisions_are_the_run_s_and_an_override_changes_them(captured)
     assert differ == 0
     assert len(commands) == len(taken.steps)
     assert np.array_equal(commands[-1].velocity, taken.steps[-1].commands["velocity"])
-    _, differ = replay(taken, reciprocal=False, side_hysteresis=0.0)
+    _, differ = replay(taken, formation_gain=0.4, cruise_gain=0.1)
     assert differ > 0
 
 
