@@ -49,6 +49,7 @@ all off; docs/method.md gives each one's measurement and lists the opt-ins, off)
 ``paper_gap_rule``            off (default): go through a gap when ``D_fs >= 2 f_s + d_u``; on:
                               Algorithm 4 line 6 as written, ``D_fs > R_c``
 ``edge_margin_beams``         a visible edge is cleared by this much more arc
+``merge_unseen_gaps``         a gap whose inner edges were not both seen to end is closed
 ============================= ==================================================================
 
 In a queue a follower pursues its leader (eqs. 1-3, ``slot_steering`` off); a place beside the
@@ -428,7 +429,7 @@ def keep_off_lines(s, obs, params, memory, W, keepout_cap, first):
     n = keep_off_tracks(s, memory.tracks[i], params, min(params.track_keepout, keepout_cap), brake, lines, n)
     if params.reciprocal:
         vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-        combined = config.width + 2.0 * config.safe_distance
+        combined = min(config.width + 2.0 * config.safe_distance, keepout_cap)
         for k in range(obs.neighbour_count[i]):
             n = orca_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
                           -obs.neighbour_velocity[i, k, 0], -obs.neighbour_velocity[i, k, 1], combined,

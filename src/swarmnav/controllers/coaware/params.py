@@ -331,7 +331,7 @@ class CoawareParams(ControllerParams):
         "somewhere between the last return and the first miss; 0: f_s + d_u/2 only, the paper's)",
     )
     merge_unseen_gaps: bool = Field(
-        False,
+        True,
         description="a gap whose inner edges were not both seen to end is closed, unless the free beams between "
         "them span the gap needed",
     )
