@@ -38,7 +38,8 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str], list[str]
     result = swarmnav.simulate(swarmnav.load_scenario("fleet", overrides), seed=seed)
     metrics = result.metrics
     squads = metrics.get("squads", {})
-    kept = metrics.get("squad_summary", {}).get("formation_kept_fraction", {}).get("mean")
+    kept_summary = metrics.get("squad_summary", {}).get("formation_kept_fraction", {})
+    kept, worst = kept_summary.get("mean"), kept_summary.get("worst")
     last = metrics["time_to_destination_s"]
     row = {
         "seed": seed,
@@ -49,6 +50,8 @@ def run_one(overrides: list[str], seed: int) -> tuple[dict, list[str], list[str]
         "least clearance m": f"{metrics['min_obstacle_clearance_m']:.2f}",
         "longest stall s": f"{metrics['longest_stall_s']:.1f}",
         "kept (mean over squads)": "-" if kept is None else f"{kept:.3f}",
+        "kept (worst squad)": "-" if worst is None else f"{worst:.3f}",
+        "squads never formed": sum(1 for squad in squads.values() if squad["formation_time_s"] is None),
         "wall s": f"{time.perf_counter() - tick:.0f}",
     }
     late = []

@@ -284,8 +284,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "eq1-gain-sign",
         "controllers/coaware/decision.py",
-        "speed = s.slot.leader_speed + params.formation_gain * s.distance_error\n    speed = min(config",
-        "speed = s.slot.leader_speed - params.formation_gain * s.distance_error\n    speed = min(config",
+        "speed = s.slot.leader_speed + params.formation_gain * s.distance_error\n    # back_off",
+        "speed = s.slot.leader_speed - params.formation_gain * s.distance_error\n    # back_off",
         "eq. 1 slows a follower that is too far",
     ),
     Mutant(
@@ -369,8 +369,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "orca-full-responsibility",
         "controllers/shared/orca_core.py",
-        "agent.velocity[0] + 0.5 * u_x, agent.velocity[1] + 0.5 * u_y",
-        "agent.velocity[0] + u_x, agent.velocity[1] + u_y",
+        "vx + 0.5 * u_x, vy + 0.5 * u_y",
+        "vx + u_x, vy + u_y",
         "each agent takes the whole avoidance, not half",
     ),
 )
