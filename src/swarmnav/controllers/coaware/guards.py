@@ -82,8 +82,8 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
     """The turn guard for the drones it hears. A drone flies along its heading (drones.py), so a
     turn at speed sweeps its velocity through every bearing between the heading and the command,
     whatever speed is commanded: in the crowds of the 10,000-drone fleet two drones that each
-    turned back from the other swept their headings through the other's bearing and met (session
-    11). When the commanded turn, flown as drones.py flies it with every heard drone flying
+    turned back from the other swept their headings through the other's bearing and met
+    (2026-12-21). When the commanded turn, flown as drones.py flies it with every heard drone flying
     straight on (``common.heard_clearance``; with the opt-in ``predict_heard_turns``, turning on
     as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
     one, and braking straight on keeps the drone farther from them and clear of every return, it
