@@ -377,7 +377,13 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     straight at a drone it capped first (the 10,000-drone fleet). Jointly, a drone
     nearly still whose every way forward the caps close (two drones closer together than twice
     their keep-out on either side of its way) gets the program again with each keep-out cut to
-    ``squeeze_keepout``: else it stays there for good."""
+    ``squeeze_keepout``: else it stays there for good.
+
+    With ``reciprocal`` the drones heard give ORCA's half-planes instead (``orca_core.orca_line``),
+    always in one program. A command they moved is solved again with :func:`keep_off_returns`
+    first and never relaxed, and one they hold below half its speed is asked again turned
+    ``keep_right`` to the right: ORCA's symmetric deadlock, 16 drones standing round the centre of
+    ``crossing``, breaks when every drone keeps right."""
     i = s.i
     n = keep_off_lines(s, obs, params, memory, W, np.inf, 0)
     if n == 0:
