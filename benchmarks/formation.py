@@ -24,6 +24,7 @@ import argparse
 import json
 
 import yaml
+from ring_swaps import seed_range
 
 import swarmnav
 from swarmnav.experiments.batches import Variant, followers, run_variants
@@ -37,11 +38,6 @@ def parse_variant(text: str) -> Variant:
         name, _, value = item.partition("=")
         params.append((name, yaml.safe_load(value)))
     return Variant(label, controller, tuple(params))
-
-
-def parse_seeds(text: str) -> list[int]:
-    first, _, last = text.partition("-")
-    return list(range(int(first), int(last or first) + 1))
 
 
 def row(runs: list, within: float) -> dict:
@@ -107,12 +103,12 @@ def main() -> None:
     if args.ideal:
         for name in args.scenarios.split(","):
             scenario = swarmnav.load_scenario(name, args.set)
-            times = [ideal_forming(scenario, s) for s in parse_seeds(args.seeds)]
+            times = [ideal_forming(scenario, s) for s in seed_range(args.seeds)]
             print(f"{name}: ideal queue formed at {times} s; within {args.within:g} s: "
                   f"{sum(t is not None and t <= args.within for t in times)} of {len(times)}")
         return
     variants = [parse_variant(v) for v in (args.variant or ["coaware=coaware", "coaware-literal=coaware-literal"])]
-    seeds = parse_seeds(args.seeds)
+    seeds = seed_range(args.seeds)
     table = []
     print("| scenario | variant | arrived | contacts (obstacle / drone) | formed | within 60 s | kept (mean, least) "
           "| jammed | σ2 < σ1 |")

@@ -35,7 +35,7 @@ def situation(position, heading, velocity, t):
     """A drone's Situation with only what tracking reads filled in."""
     slot = Slot(*([0.0] * 10))
     return Situation(0, t, *map(float, position), float(heading), *map(float, velocity), False, 0.0, 0.0, 0.0, 0.0,
-                     slot, 0.0, 0.0, 0.0, 0.0, False, 8.0)  # fmt: skip
+                     slot, 0.0, 0.0, 0.0, 0.0, False)  # fmt: skip
 
 
 class Tracker:

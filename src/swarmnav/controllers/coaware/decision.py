@@ -292,11 +292,8 @@ def situation(i, obs, params, memory):
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
     toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
-    own_speed = config.cruise_speed
-    if not following and (obs.slot_offset[i, 0] != 0.0 or obs.slot_offset[i, 1] != 0.0):
-        own_speed = max(own_speed, params.catch_up * config.max_speed)
     return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
-                     E_formation, slot, goal, toward_destination, dest_x, dest_y, pursuit, own_speed)  # fmt: skip
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y, pursuit)  # fmt: skip
 
 
 @borrowing_inline
@@ -528,7 +525,7 @@ def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
     """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
     course turned by ``turn`` rad."""
     dist = norm(dest_x - s.x, dest_y - s.y)
-    speed = speed_factor * approach_speed(dist, s.own_speed, config.max_accel, 0.5)
+    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
     angle = math.atan2(dest_y - s.y, dest_x - s.x) + turn
     out_velocity[s.i, 0] = speed * math.cos(angle)
     out_velocity[s.i, 1] = speed * math.sin(angle)
@@ -605,7 +602,7 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
         speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
     else:
         to_go = norm(s.slot.target_x - s.x, s.slot.target_y - s.y)
-        speed = approach_speed(to_go, s.own_speed, config.max_accel, 0.5)
+        speed = approach_speed(to_go, config.cruise_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0

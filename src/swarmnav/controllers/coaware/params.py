@@ -68,13 +68,6 @@ class CoawareParams(ControllerParams):
         description="eq. 1's deceleration goes on below zero: a follower nearer its leader than the spacing, "
         "with a leader too slow to open the gap, backs away along the bearing (at most cruise_speed)",
     )
-    catch_up: float = Field(
-        0.0,
-        ge=0,
-        le=1,
-        description="lines 14-17: a follower that has lost its leader leads itself at this share of max_speed "
-        "when that is above cruise_speed (0: cruise_speed)",
-    )
     # --- readings of the paper: coaware-literal takes the one its text supports -------------
     avoid_aim_destination: bool = Field(
         False,

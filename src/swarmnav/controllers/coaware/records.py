@@ -58,7 +58,6 @@ class Situation(NamedTuple):
     dest_x: float  # m, its destination
     dest_y: float  # m
     pursuit: bool  # it pursues its leader (eqs. 1-3 as written), else it steers to its slot
-    own_speed: float  # m/s, the speed it leads itself at (cruise; a follower that lost its leader, catch_up's)
 
 
 class Aim(NamedTuple):
