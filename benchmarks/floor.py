@@ -28,7 +28,7 @@ def rate(n: int, m: int, steps: int, controller: str, threads: int | None) -> fl
     if threads is not None:
         env["NUMBA_NUM_THREADS"] = str(threads)
     done = subprocess.run(
-        [sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), "20", controller, "warm"],
+        [sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), "20", controller, "[]", "warm"],
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -42,10 +42,12 @@ FLEET_CHILD = """
 import json, resource, sys, swarmnav
 n, m, steps, every = map(int, sys.argv[1:5])
 controller = sys.argv[5] if len(sys.argv) > 5 else None
+extra = json.loads(sys.argv[6]) if len(sys.argv) > 6 else []
 side = max(1000, int((n * 1600) ** 0.5))  # keeps the spawn strip's density the same at every N
 scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
-                                       f"arena.height={side}", f"duration={steps * 0.05}", f"record_every={every}"])
-if len(sys.argv) > 6:  # warm up first: the run's own compilation is not timed anyway, but its caches are
+                                       f"arena.height={side}", f"duration={steps * 0.05}", f"record_every={every}",
+                                       *extra])
+if len(sys.argv) > 7:  # warm up first: the run's own compilation is not timed anyway, but its caches are
     swarmnav.simulate(scn, seed=1, controller=controller)
 r = swarmnav.simulate(scn, seed=1, controller=controller)
 m_ = r.metrics
@@ -152,7 +154,7 @@ def fleet_speed(
         for m in obstacles:
             ours = {}
             for controller in controllers:
-                row = swarmnav_speed(n, m, steps, controller)
+                row = swarmnav_speed(n, m, steps, controller, sides)
                 rows.append(row)
                 if "agent_steps_per_s" in row:
                     ours[controller] = row["agent_steps_per_s"]
@@ -161,10 +163,24 @@ def fleet_speed(
     return rows
 
 
-def swarmnav_speed(n: int, m: int, steps: int, controller: str) -> dict:
-    """One fleet row: ``controller`` on fleet N, M in a fresh process (FLEET_CHILD)."""
+# ``--controllers orca-exact``: orca on RVO2's work, RVO2's own perception and none of our limits.
+# The obstacles within RVO2's reach (tau_obst * max_speed + radius: orca's 2 s, 14 m/s, 0.25 + 2 m),
+# as they are (sensors.obstacle.model: exact), the field's circles as RVO2's polygons; its 10
+# neighbours within 60 m; acceleration and turns unlimited, as RVO2's agents take their new
+# velocity at once. swarmnav still checks contacts, arrivals and metrics at every step.
+def same_work(sides: int) -> list[str]:
+    return ["sensors.obstacle.model=exact", f"obstacle_field.sides={sides}", "sensors.obstacle.range=30.25",
+            "sensors.neighbour.range=60", "sensors.neighbour.max_neighbours=10", "swarm.drone.max_accel=1e9",
+            "swarm.drone.max_turn_rate=1e9"]  # fmt: skip
+
+
+def swarmnav_speed(n: int, m: int, steps: int, controller: str, sides: int = 16) -> dict:
+    """One fleet row: ``controller`` on fleet N, M in a fresh process (FLEET_CHILD); a name ending
+    in ``-exact`` is that controller on :func:`same_work`."""
     case = f"fleet N={n} M={m}" + ("" if controller == "coaware" else f", {controller}")
-    done = subprocess.run([sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), "20", controller],
+    name, exact = (controller[: -len("-exact")], True) if controller.endswith("-exact") else (controller, False)
+    extra = json.dumps(same_work(sides) if exact else [])
+    done = subprocess.run([sys.executable, "-c", FLEET_CHILD, str(n), str(m), str(steps), "20", name, extra],
                           capture_output=True, text=True, cwd=ROOT)  # fmt: skip
     if done.returncode != 0:
         return {"case": case, "error": done.stderr.strip().splitlines()[-1]}

@@ -188,7 +188,7 @@ def test_neighbour_selection_is_rvo2s():
             k = nearest_agents(i, pos, np.ones(n, np.bool_), 15.0, 10, out_agents)
             theirs = [sim.get_agent_agent_neighbor(i, j) for j in range(sim.get_agent_num_agent_neighbors(i))]
             assert sorted(out_agents[:k].tolist()) == sorted(theirs)
-            m = nearest_obstacle_edges(pos[i], vertices, range_obst, out_edges)
+            m = nearest_obstacle_edges(pos[i], vertices, range_obst, out_edges, np.empty(out_edges.shape[0]))
             theirs = [sim.get_agent_obstacle_neighbor(i, j) for j in range(sim.get_agent_num_obstacle_neighbors(i))]
             assert sorted(out_edges[:m].tolist()) == sorted(theirs)
             checked += m

@@ -25,7 +25,8 @@ from swarmnav.core.world import build_obstacles, drone_grid, rectangle_corners
 from swarmnav.metrics.fold import accumulate, finalize, new_accumulators, squad_metrics
 from swarmnav.metrics.table import MACHINE, PER_DRONE, RUN
 from swarmnav.scenarios.model import Scenario
-from swarmnav.sensors.range import SensorParams, beam_angles, cast_beams, new_sensor_scratch
+from swarmnav.sensors.exact import sense_exact
+from swarmnav.sensors.range import SensorParams, beam_angles, cast_beams, new_sensed, new_sensor_scratch
 
 if TYPE_CHECKING:
     from swarmnav.core.result import Result
@@ -66,10 +67,32 @@ def scan(
     grid = drone_grid(obstacles, pos.shape[0])
     bin_points(pos, present, grid, np.empty(pos.shape[0], np.int64), np.empty(grid.nx * grid.ny, np.int64))
     out = np.full(beams, np.inf)
-    sensor = SensorParams(angles, float(sensor_range), 0.0, 150.0, body_width / 2.0, 0)
+    sensor = SensorParams(angles, float(sensor_range), 0.0, 150.0, body_width / 2.0, 0, False, 0, 0)
     scratch = new_sensor_scratch(angles, obstacles.count)
     cast_beams(0, 0, math.radians(heading_deg), Scene(obstacles, grid, pos, present), sensor, scratch, out)
     return out
+
+
+def sense_exactly(
+    position: tuple[float, float],
+    obstacles: Obstacles,
+    sensor_range: float = 40.0,
+    max_edges: int = 32,
+    max_discs: int = 16,
+) -> tuple[np.ndarray, np.ndarray]:
+    """What the exact obstacle model tells a drone at ``position``: its edges ``(e, 8)`` and
+    discs ``(c, 3)``, nearest first, in absolute coordinates (the layout of
+    :class:`~swarmnav.core.records.Sensed`), from the real kernel."""
+    pos = np.array([position], dtype=np.float64)
+    present = np.ones(1, np.bool_)
+    grid = drone_grid(obstacles, 1)
+    bin_points(pos, present, grid, np.empty(1, np.int64), np.empty(grid.nx * grid.ny, np.int64))
+    sensed = new_sensed(1, 0, 0, max_edges, max_discs)
+    seen = np.full(obstacles.count, -1, np.int64)
+    sense_exact(0, 0, Scene(obstacles, grid, pos, present), float(sensor_range), seen, sensed)
+    edges = sensed.edges[0, : sensed.edge_count[0]] + np.tile(pos[0], 4)
+    discs = sensed.discs[0, : sensed.disc_count[0]] + np.array([*pos[0], 0.0])
+    return edges, discs
 
 
 def observation(
@@ -87,11 +110,15 @@ def observation(
     t: float = 0.0,
     neighbours: Sequence[tuple[tuple[float, float], tuple[float, float]]] = (),
     slot_offset: tuple[float, float] | None = None,
+    edges: Sequence[Sequence[float]] = (),
+    discs: Sequence[tuple[float, float, float]] = (),
 ) -> Observations:
     """A one-drone :class:`Observations`; ``leader`` is the followed drone's absolute position
     (None: not visible) and ``leader_velocity`` its absolute velocity; ``neighbours`` the
     (absolute position, absolute velocity) of each drone it hears, nearest first (ids 2, 3, ...);
-    ``slot_offset`` its slot (forward, left) from its leader (None: a queue's, ``spacing`` behind)."""
+    ``slot_offset`` its slot (forward, left) from its leader (None: a queue's, ``spacing`` behind);
+    ``edges`` and ``discs`` the exact model's obstacles, in absolute coordinates, as
+    :class:`~swarmnav.core.records.Sensed` lays them out."""
     config = config or DroneConfig.from_scenario(Scenario(name="test", destination=destination))
     if ranges is None:
         ranges = np.full(31, np.inf)
@@ -120,6 +147,10 @@ def observation(
         neighbour_position=np.array([[np.subtract(p, position) for p, _ in neighbours]], np.float64).reshape(1, -1, 2),
         neighbour_velocity=np.array([[np.subtract(v, vel[0]) for _, v in neighbours]], np.float64).reshape(1, -1, 2),
         slot_offset=np.array([slot_offset if slot_offset is not None else (-config.spacing, 0.0)], np.float64),
+        edge_count=np.array([len(edges)], np.int64),
+        edges=(np.array(edges, np.float64).reshape(1, -1, 8) - np.tile(position, 4)).reshape(1, -1, 8),
+        disc_count=np.array([len(discs)], np.int64),
+        discs=(np.array(discs, np.float64).reshape(1, -1, 3) - np.array([*position, 0.0])).reshape(1, -1, 3),
     )
 
 

@@ -61,6 +61,9 @@ class Controller(ABC):
 
     name: ClassVar[str]
     Params: ClassVar[type[ControllerParams]] = ControllerParams
+    # the obstacle sensors (sensors.obstacle.model) whose readings it understands: the beams'
+    # ``ranges``, or the exact model's ``edges`` and ``discs``
+    obstacle_models: ClassVar[tuple[str, ...]] = ("beams",)
 
     def __init__(self, **params: Any) -> None:
         self.params = self.Params(**params)

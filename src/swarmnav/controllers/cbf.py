@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 from pydantic import Field
 
@@ -117,6 +116,23 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
         cx, cy = px + rx, py + ry
         dpx, dpy = px - cx, py - cy
         n = _add(lines, n, -dpx, -dpy, _barrier_b(dpx, dpy, vx, vy, alpha, ds_obstacle, params.gamma))
+    # the exact model's obstacles. A circle's barrier is its centre's, D_s grown by its radius. An
+    # edge's nearest point slides along with the drone, so within the edge the barrier is the
+    # line's: the velocity along the edge brings it no nearer, and takes no part (a point's barrier
+    # there let a drone sliding along `wall` press 0.2 m into it); at an end, the corner's.
+    for e in range(obs.edge_count[i]):
+        row = obs.edges[i, e]
+        ex, ey = row[2] - row[0], row[3] - row[1]
+        s = -(row[0] * ex + row[1] * ey) / (ex * ex + ey * ey)
+        dpx, dpy = -(row[0] + min(1.0, max(0.0, s)) * ex), -(row[1] + min(1.0, max(0.0, s)) * ey)
+        wx, wy = vx, vy
+        if 0.0 < s < 1.0:
+            along = (vx * ex + vy * ey) / (ex * ex + ey * ey)
+            wx, wy = vx - along * ex, vy - along * ey
+        n = _add(lines, n, -dpx, -dpy, _barrier_b(dpx, dpy, wx, wy, alpha, ds_obstacle, params.gamma))
+    for e in range(obs.disc_count[i]):
+        dpx, dpy, r = -obs.discs[i, e, 0], -obs.discs[i, e, 1], obs.discs[i, e, 2]
+        n = _add(lines, n, -dpx, -dpy, _barrier_b(dpx, dpy, vx, vy, alpha, ds_obstacle + r, params.gamma))
     hard = n
     ds_pair = config.width + margin
     for k in range(min(obs.neighbour_count[i], int(params.max_neighbours))):
@@ -124,7 +140,7 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
         dvx, dvy = -obs.neighbour_velocity[i, k, 0], -obs.neighbour_velocity[i, k, 1]
         b = _barrier_b(dpx, dpy, dvx, dvy, 2.0 * alpha, ds_pair, params.gamma)
         n = _add(lines, n, -dpx, -dpy, 0.5 * b)  # drone i's share alpha_i / A of the pair's constraint
-    result = np.empty(2)
+    result = lines.result
     fail = linear_program2(lines, n, a_max, ax, ay, False, result)
     if fail < n:
         linear_program3(lines, n, hard, fail, a_max, result)
@@ -136,13 +152,19 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
     return out_x, out_y, changed
 
 
+@njit(cache=True, inline="always")
+def barrier_room(obs, params):
+    """Lines for a barrier per beam, per exact edge and circle, and per neighbour."""
+    return obs.ranges.shape[1] + obs.edges.shape[1] + obs.discs.shape[1] + int(params.max_neighbours) + 1
+
+
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes its workspace
 @njit(cache=True, _nrt=True, error_model="numpy")
 def cbf_range(first, last, obs, params, memory, out):
     """Each active drone of ``first`` .. ``last - 1``: its slot-tracker command through its
     barrier certificates."""
-    lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
+    lines = new_lines(barrier_room(obs, params))
     estimate = memory[:, 0]
     for i in range(first, last):
         if not obs.active[i]:
@@ -161,7 +183,7 @@ def filter_commands(obs, params, out):
     """``controller.safety_filter: cbf``: every active drone's command, whichever controller
     made it, through its barrier certificates (``params``: cbf's parameter tuple); a command the
     filter changes is marked ``avoidance``."""
-    lines = new_lines(obs.ranges.shape[1] + int(params.max_neighbours) + 1)  # a barrier per beam and neighbour
+    lines = new_lines(barrier_room(obs, params))
     for i in range(obs.position.shape[0]):
         if not obs.active[i]:
             continue
@@ -182,5 +204,6 @@ class Cbf(HeardSlotFollower, CompiledController):
     """The slot tracker's command through decentralized double-integrator barrier certificates."""
 
     name = "cbf"
+    obstacle_models = ("beams", "exact")
     Params = CbfParams
     range_kernel = cbf_range

@@ -72,5 +72,6 @@ class Direct(CompiledController):
     """Straight to the destination or the slot; no obstacle avoidance."""
 
     name = "direct"
+    obstacle_models = ("beams", "exact")  # it reads neither
     Params = DirectParams
     range_kernel = direct_range

@@ -36,6 +36,7 @@ allowed to overlap by ``linearProgram3``, are kept as they are.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -47,10 +48,14 @@ from swarmnav.controllers.shared.orca_core import (
     AgentNeighbours,
     ObstacleVertices,
     OrcaAgent,
+    OrcaLines,
     OrcaParams,
+    agent_lines,
+    disc_line,
     nearest_obstacle_edges,
     new_lines,
-    new_velocity,
+    obstacle_lines,
+    solve,
 )
 from swarmnav.controllers.shared.slots import HeardSlotFollower, slot_or_destination
 from swarmnav.sensors.range import hash_uniform
@@ -80,10 +85,11 @@ class OrcaControllerParams(ControllerParams):
     leader_keepout: float = Field(0.0, ge=0, description="a way to the slot this near the leader goes round it, m")
 
 
-@njit(cache=True, error_model="numpy")
-def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
-    """Drone ``i``'s beam returns as RVO2 segments (two vertices each, both convex), leaving out
-    returns on the body of a drone it hears; returns the vertex count."""
+@njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True, error_model="numpy")
+def _beam_obstacles(i, obs, radius, vertices):
+    """Drone ``i``'s beam returns as RVO2 segments (two vertices each, both convex) from vertex 0
+    on, leaving out returns on the body of a drone it hears; returns the vertex count."""
+    point, next_, previous, convex = vertices.point, vertices.next, vertices.previous, vertices.convex
     px, py = obs.position[i, 0], obs.position[i, 1]
     heading = obs.heading[i]
     join_sq = (2.0 * radius) ** 2
@@ -116,31 +122,100 @@ def _beam_obstacles(i, obs, radius, point, next_, previous, convex):
     return v
 
 
+@njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True, error_model="numpy")
+def _exact_edges(i, obs, vertices, v):
+    """Drone ``i``'s exact edges as RVO2 vertices from vertex ``v`` on, three an edge: the vertex
+    before, whose direction leads into the edge, and the edge's two ends, each convex or not as
+    RVO2's ``addObstacle`` finds it; returns the vertex count. Only an edge's first end starts an
+    edge of RVO2's (:func:`nearest_obstacle_edges` takes it so), so two edges sharing a corner
+    give the same lines as RVO2's one polygon."""
+    point, next_, previous, convex = vertices.point, vertices.next, vertices.previous, vertices.convex
+    px, py = obs.position[i, 0], obs.position[i, 1]
+    for e in range(obs.edge_count[i]):
+        row = obs.edges[i, e]
+        before, first, second = v, v + 1, v + 2
+        point[before, 0], point[before, 1] = px + row[4], py + row[5]
+        point[first, 0], point[first, 1] = px + row[0], py + row[1]
+        point[second, 0], point[second, 1] = px + row[2], py + row[3]
+        # the first end alone starts an edge here; a vertex that is its own next starts none
+        next_[before], next_[first], next_[second] = before, second, second
+        previous[before], previous[first], previous[second] = before, before, first
+        convex[before] = True
+        convex[first] = _left_of(row[4], row[5], row[0], row[1], row[2], row[3]) >= 0.0
+        convex[second] = _left_of(row[0], row[1], row[2], row[3], row[6], row[7]) >= 0.0
+        # each vertex's direction is that of the polygon's edge starting at it
+        _unit_into(vertices.direction, before, row[0] - row[4], row[1] - row[5])
+        _unit_into(vertices.direction, first, row[2] - row[0], row[3] - row[1])
+        _unit_into(vertices.direction, second, row[6] - row[2], row[7] - row[3])
+        v += 3
+    return v
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _left_of(ax, ay, bx, by, cx, cy):
+    """RVO2's leftOf(a, c, b), as its ``addObstacle`` asks it of a vertex b between a and c: not
+    negative where the polygon's corner at b is convex."""
+    return (ax - cx) * (by - ay) - (ay - cy) * (bx - ax)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _unit_into(direction, v, x, y):
+    length = math.sqrt(x * x + y * y)
+    direction[v, 0], direction[v, 1] = x / length, y / length
+
+
+@njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True, error_model="numpy")
+def _directions(vertices, count):
+    """The beam segments' vertex directions, toward their next, of the first ``count`` vertices."""
+    for v in range(count):
+        w = vertices.next[v]
+        _unit_into(vertices.direction, v, vertices.point[w, 0] - vertices.point[v, 0],
+                   vertices.point[w, 1] - vertices.point[v, 1])  # fmt: skip
+
+
+class OrcaWorkspace(NamedTuple):
+    """What one thread's ORCA decisions work in, made once per call of :func:`orca_range`: RVO2's
+    obstacle vertices and neighbours, and the agent as :func:`new_velocity` reads it."""
+
+    vertices: ObstacleVertices  # room for a segment per two beams and three vertices per exact edge
+    edges: np.ndarray  # (V,) int64: the obstacle neighbours, their first vertex
+    edge_dist: np.ndarray  # (V,) float64: their squared distances (scratch)
+    neighbours: AgentNeighbours  # room for max_neighbours
+    lines: OrcaLines
+    agent: OrcaAgent  # its three (2,) arrays written for each drone
+
+
 # _nrt=True said outright: numba's callees inherit the caller's setting, and this one is called
 # from stepping's borrowing loop, yet makes its workspace
 @njit(cache=True, _nrt=True, error_model="numpy")
 def orca_range(first, last, obs, params, memory, out):
     """Each active drone of ``first`` .. ``last - 1``: its ORCA velocity (see the module's
     docstring), in a workspace of their own."""
-    beams = obs.ranges.shape[1]
-    capacity = 2 * beams
-    point = np.zeros((capacity, 2))
-    direction = np.zeros((capacity, 2))
-    next_ = np.zeros(capacity, np.int64)
-    previous = np.zeros(capacity, np.int64)
-    convex = np.zeros(capacity, np.bool_)
-    edges = np.zeros(capacity, np.int64)
-    k_max = int(params.max_neighbours)
-    nb_position = np.zeros((max(1, k_max), 2))
-    nb_velocity = np.zeros((max(1, k_max), 2))
-    nb_radius = np.zeros(max(1, k_max))
-    lines = new_lines(capacity + k_max + 1)
+    capacity = 2 * obs.ranges.shape[1] + 3 * obs.edges.shape[1]
+    k_max = max(1, int(params.max_neighbours))
+    vertices = ObstacleVertices(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros(capacity, np.bool_),
+                                np.zeros(capacity, np.int64), np.zeros(capacity, np.int64))  # fmt: skip
+    neighbours = AgentNeighbours(np.zeros((k_max, 2)), np.zeros((k_max, 2)), np.zeros(k_max))
+    lines = new_lines(capacity + obs.discs.shape[1] + k_max + 1)
+    agent = OrcaAgent(np.zeros(2), np.zeros(2), np.zeros(2))
+    work = OrcaWorkspace(vertices, np.zeros(capacity, np.int64), np.zeros(capacity), neighbours, lines, agent)
+    orca_drones(first, last, obs, params, memory, work, out)
+
+
+# borrowing, with C's division (inf or nan, as RVO2's): the per-drone loop allocates nothing, so that
+# numba counts no references in it (a sixth of the decision's samples when it made its arrays per drone)
+@njit(cache=True, _nrt=False, no_cfunc_wrapper=True, no_cpython_wrapper=True, error_model="numpy")
+def orca_drones(first, last, obs, params, memory, work, out):
+    """:func:`orca_range`'s decisions in the workspace ``work`` (:class:`OrcaWorkspace`)."""
     config = obs.config
     margin = params.radius_margin if params.radius_margin >= 0.0 else config.safe_distance
     radius = config.width / 2.0 + margin
     orca = OrcaParams(params.time_horizon, params.time_horizon_obst, radius, config.max_speed, config.dt)
     estimate = memory[:, 0]
     step = int(round(obs.t / config.dt))
+    agent, neighbours, lines = work.agent, work.neighbours, work.lines
+    k_max = min(int(params.max_neighbours), neighbours.radius.shape[0])
+    reach = params.time_horizon_obst * config.max_speed + radius
     for i in range(first, last):
         if not obs.active[i]:
             continue
@@ -158,24 +233,29 @@ def orca_range(first, last, obs, params, memory, out):
             rx, ry = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
             if rx * rx + ry * ry >= params.neighbour_dist * params.neighbour_dist:
                 break
-            nb_position[m, 0], nb_position[m, 1] = px + rx, py + ry
-            nb_velocity[m, 0] = obs.velocity[i, 0] + obs.neighbour_velocity[i, k, 0]
-            nb_velocity[m, 1] = obs.velocity[i, 1] + obs.neighbour_velocity[i, k, 1]
-            nb_radius[m] = radius
+            neighbours.position[m, 0], neighbours.position[m, 1] = px + rx, py + ry
+            neighbours.velocity[m, 0] = obs.velocity[i, 0] + obs.neighbour_velocity[i, k, 0]
+            neighbours.velocity[m, 1] = obs.velocity[i, 1] + obs.neighbour_velocity[i, k, 1]
+            neighbours.radius[m] = radius
             m += 1
-        # the obstacles: the beams' segments, in range as RVO2 takes them
-        vertices_used = _beam_obstacles(i, obs, radius, point, next_, previous, convex)
-        for v in range(vertices_used):
-            ex, ey = point[next_[v], 0] - point[v, 0], point[next_[v], 1] - point[v, 1]
-            length = math.sqrt(ex * ex + ey * ey)
-            direction[v, 0], direction[v, 1] = ex / length, ey / length
-        vertices = ObstacleVertices(point[:vertices_used], direction[:vertices_used], convex[:vertices_used],
-                                    next_[:vertices_used], previous[:vertices_used])  # fmt: skip
-        reach = params.time_horizon_obst * config.max_speed + radius
-        n_edges = nearest_obstacle_edges(obs.position[i], vertices, reach * reach, edges)
-        agent = OrcaAgent(obs.position[i], obs.velocity[i], np.array([pvx, pvy]))
-        neighbours = AgentNeighbours(nb_position, nb_velocity, nb_radius)
-        vx, vy = new_velocity(agent, orca, vertices, edges, n_edges, neighbours, m, lines)
+        # the obstacles: the beams' segments and the exact model's edges, in range as RVO2 takes them
+        v = _beam_obstacles(i, obs, radius, work.vertices)
+        _directions(work.vertices, v)
+        v = _exact_edges(i, obs, work.vertices, v)
+        n_edges = nearest_obstacle_edges(obs.position[i], work.vertices, reach * reach, work.edges, work.edge_dist, v)
+        agent.position[0], agent.position[1] = px, py
+        agent.velocity[0], agent.velocity[1] = obs.velocity[i, 0], obs.velocity[i, 1]
+        agent.pref_velocity[0], agent.pref_velocity[1] = pvx, pvy
+        n_obstacle_lines = obstacle_lines(agent, orca, work.vertices, work.edges, n_edges, lines)
+        # the exact model's circles, after the edges and as hard as they are
+        vx, vy = agent.velocity[0], agent.velocity[1]
+        for c in range(obs.disc_count[i]):
+            rx, ry, rim = obs.discs[i, c, 0], obs.discs[i, c, 1], obs.discs[i, c, 2]
+            if math.sqrt(rx * rx + ry * ry) - rim < reach:
+                n_obstacle_lines = disc_line(lines, n_obstacle_lines, rx, ry, radius + rim,
+                                             1.0 / params.time_horizon_obst, vx, vy)  # fmt: skip
+        n = agent_lines(agent, orca, neighbours, m, lines, n_obstacle_lines)
+        vx, vy = solve(lines, n, n_obstacle_lines, config.max_speed, pvx, pvy)
         out.velocity[i, 0] = vx
         out.velocity[i, 1] = vy
         if (vx - pvx) ** 2 + (vy - pvy) ** 2 > params.avoidance_threshold**2:
@@ -188,5 +268,6 @@ class Orca(HeardSlotFollower, CompiledController):
     """ORCA (RVO2's law) over the neighbour channel and the range sensor, v_pref from the slot."""
 
     name = "orca"
+    obstacle_models = ("beams", "exact")
     Params = OrcaControllerParams
     range_kernel = orca_range

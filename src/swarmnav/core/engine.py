@@ -61,6 +61,7 @@ from swarmnav.core.stepping import (
 )
 from swarmnav.core.wind import new_wind, wind_params
 from swarmnav.core.world import World, WorldError, build_world, drone_grid
+from swarmnav.errors import ScenarioError
 from swarmnav.metrics.fold import finalize, new_accumulators, squad_metrics
 from swarmnav.scenarios.load import load_scenario
 from swarmnav.scenarios.model import MAX_NEIGHBOURS, ControllerSpec, Scenario
@@ -147,13 +148,15 @@ def new_state(world: World, system: System) -> State:
     """The dynamic half of a run before its first step."""
     n = world.spawn.shape[0]
     fleet, formation, reshape = system.fleet, system.params.formation, system.params.reshape
+    sensor = system.params.sensor
     swarm = new_swarm_state(world.spawn, fleet.destination, fleet.designated, fleet.base_noise)
     shape = new_formation_state(n)
     shape_offsets(swarm, fleet, system.params.formation, shape)
     return State(
         swarm=swarm,
         formation=shape,
-        sensed=new_sensed(n, system.params.sensor.beam_angles.shape[0], system.params.neighbour.max_neighbours),
+        sensed=new_sensed(n, sensor.beam_angles.shape[0], system.params.neighbour.max_neighbours, sensor.max_edges,
+                          sensor.max_discs),
         contacts=new_contact_memory(n, world.obstacles.count),
         metrics=new_accumulators(n, fleet.squad, fleet.places, fleet.column, formation.tolerance,
                                  None if np.isnan(formation.shape_band) else formation.shape_band,
@@ -204,6 +207,18 @@ def refuse_beyond_memory(scenario: Scenario, record_every: int | None = None) ->
                          "record_every would fit")  # fmt: skip
 
 
+def refuse_unsensed(scenario: Scenario, controller: Controller) -> None:
+    """Refuse a controller that cannot read the scenario's obstacle sensor (``obstacle_models``).
+
+    Raises:
+        ScenarioError: naming sensors.obstacle.model and what the controller reads.
+    """
+    model = scenario.sensors.obstacle.model
+    if model not in controller.obstacle_models:
+        raise ScenarioError([f"sensors.obstacle.model: {name_of(controller)} reads the obstacle model "
+                             f"{' or '.join(controller.obstacle_models)}, not {model}"])  # fmt: skip
+
+
 class Simulation:
     """One run of a scenario with a controller and a seed, stepped by :meth:`run`.
 
@@ -225,6 +240,7 @@ class Simulation:
         self.seed = scenario.seed if seed is None else int(seed)
         self.controller = controller or make_controller(scenario.controller.name, scenario.controller.params)
         self.record_every = record_every or scenario.record_every
+        refuse_unsensed(scenario, self.controller)
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> Result:
         """Simulate until every live drone has arrived or ``duration`` is reached.

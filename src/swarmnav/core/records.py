@@ -299,6 +299,12 @@ class Sensed(NamedTuple):
     neighbour_id: np.ndarray  # (N, K) int64: their 1-based ids, nearest first
     neighbour_position: np.ndarray  # (N, K, 2) float64, m: where they were (delay steps ago), relative to the observer
     neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s: their velocity then, relative to the observer's now
+    edge_count: np.ndarray  # (N,) int64: polygon edges within range (the exact model; 0 with beams)
+    # (N, E, 8) float64, m, relative to the observer, nearest first: x1, y1, x2, y2 of an edge (its polygon
+    # counter-clockwise, so on its left), then the polygon's vertex before (x1, y1) and the one after (x2, y2)
+    edges: np.ndarray
+    disc_count: np.ndarray  # (N,) int64: circles within range (the exact model; 0 with beams)
+    discs: np.ndarray  # (N, C, 3) float64, m: nearest first, each circle's centre and radius
 
 
 class ContactMemory(NamedTuple):
@@ -412,6 +418,10 @@ class Observations(NamedTuple):
     neighbour_position: np.ndarray  # (N, K, 2) float64, m, relative to the observer
     neighbour_velocity: np.ndarray  # (N, K, 2) float64, m/s, relative to the observer's velocity
     slot_offset: np.ndarray  # (N, 2) float64, m: its slot (forward, left) from its leader, in the leader's frame
+    edge_count: np.ndarray  # (N,) int64: the exact model's obstacles (Sensed's fields of these names)
+    edges: np.ndarray  # (N, E, 8) float64, m, relative to the observer
+    disc_count: np.ndarray  # (N,) int64
+    discs: np.ndarray  # (N, C, 3) float64, m, centres relative to the observer
 
     def drone(self, i: int) -> DroneObservation:
         """Drone ``i``'s own observation (0-based row), as a per-drone controller sees it."""
@@ -432,6 +442,8 @@ class Observations(NamedTuple):
             neighbour_position=self.neighbour_position[i, : self.neighbour_count[i]].copy(),
             neighbour_velocity=self.neighbour_velocity[i, : self.neighbour_count[i]].copy(),
             slot_offset=self.slot_offset[i].copy(),
+            edges=self.edges[i, : self.edge_count[i]].copy(),
+            discs=self.discs[i, : self.disc_count[i]].copy(),
         )
 
 
@@ -454,6 +466,8 @@ class DroneObservation(NamedTuple):
     neighbour_position: np.ndarray  # (k, 2), relative
     neighbour_velocity: np.ndarray  # (k, 2), relative
     slot_offset: np.ndarray  # (2,): its slot (forward, left) from its leader, in the leader's frame
+    edges: np.ndarray  # (e, 8): the polygon edges within range, nearest first (exact model)
+    discs: np.ndarray  # (c, 3): the circles within range, nearest first (exact model)
 
 
 # --- what a run leaves behind ------------------------------------------------------------------

@@ -138,7 +138,8 @@ def observations_of(step, system, state, active):
                         sensed.leader_velocity, sensed.leader_heading, sensed.ranges,
                         system.params.sensor.beam_angles, active, system.config, sensed.neighbour_count,
                         sensed.neighbour_id, sensed.neighbour_position, sensed.neighbour_velocity,
-                        state.formation.slot_offset)  # fmt: skip
+                        state.formation.slot_offset, sensed.edge_count, sensed.edges, sensed.disc_count,
+                        sensed.discs)  # fmt: skip
 
 
 observe = njit(cache=True, inline="always")(observations_of)

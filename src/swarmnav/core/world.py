@@ -191,7 +191,13 @@ def build_world(scn: Scenario, seed: int) -> World:
     field: list[tuple[float, float, float]] = []
     if scn.obstacle_field is not None and scn.obstacle_field.count > 0:
         field = _draw_field(scn, seed, spawn, np.unique(destination, axis=0), body_clearance)
-    obstacles = build_obstacles(explicit_circles + field, polygons, bounds, cell) if field else explicit
+    if field and scn.obstacle_field.sides is not None:
+        sides = scn.obstacle_field.sides
+        obstacles = build_obstacles(explicit_circles, polygons + [circumscribed(c, sides) for c in field], bounds, cell)
+    elif field:
+        obstacles = build_obstacles(explicit_circles + field, polygons, bounds, cell)
+    else:
+        obstacles = explicit
     return World(scn.arena.width, scn.arena.height, obstacles, field, spawn, destination, squad, designated,
                  shape_places, column)  # fmt: skip
 
@@ -229,6 +235,15 @@ def _z_order(points: np.ndarray) -> np.ndarray:
         return (v | (v << np.uint64(1))) & np.uint64(0x55555555)
 
     return spread(q[:, 0]) | (spread(q[:, 1]) << np.uint64(1))
+
+
+def circumscribed(circle: tuple[float, float, float], sides: int) -> list[tuple[float, float]]:
+    """The regular polygon of ``sides`` sides around ``circle`` (its edges touch it), counter-clockwise:
+    how benchmarks/run.py hands RVO2 a circle."""
+    cx, cy, r = circle
+    reach = r / math.cos(math.pi / sides)
+    return [(cx + reach * math.cos(2.0 * math.pi * k / sides), cy + reach * math.sin(2.0 * math.pi * k / sides))
+            for k in range(sides)]  # fmt: skip
 
 
 def _counter_clockwise(vertices: list[tuple[float, float]]) -> list[tuple[float, float]]:

@@ -64,6 +64,9 @@ class BatchedEnv:
             scn = scn.model_copy(update={"duration": float(self.options.duration)})
         if int(num_worlds) < 1:
             raise ScenarioError([f"num_worlds: must be at least 1, got {num_worlds}"])
+        if scn.sensors.obstacle.model != "beams":
+            raise ScenarioError([f"sensors.obstacle.model: a learner observes the range beams, not the "
+                                 f"{scn.sensors.obstacle.model} model"])  # fmt: skip
         self.scenario = scn
         self.num_worlds = int(num_worlds)
         self.n_drones = n = scn.swarm.count

@@ -145,11 +145,28 @@ class Formation(Strict):
 
 
 class ObstacleSensor(Strict):
+    """The obstacle sensor (docs/scenario-format.md): ``beams`` range beams over ``fov`` (the
+    default), or, with ``model: exact``, the obstacles within ``range`` as they are
+    (sensors/exact.py), the ``max_edges`` nearest polygon edges and ``max_discs`` nearest circles."""
+
+    model: Literal["beams", "exact"] = "beams"
     range: PositiveFloat = 40.0
     fov: Annotated[float, Field(gt=0, le=360)] = 180.0
     beams: Annotated[int, Field(ge=1, le=1024)] = 31
     noise_std: NonNegativeFloat = 0.0
     dropout: Annotated[float, Field(ge=0, le=1)] = 0.0
+    max_edges: Annotated[int, Field(ge=1, le=1024)] = 32
+    max_discs: Annotated[int, Field(ge=1, le=1024)] = 16
+
+    @model_validator(mode="after")
+    def _settings_of_its_model(self) -> ObstacleSensor:
+        # a setting the chosen model has no use for is an error, never dropped silently (its
+        # default is no setting: paper.yaml spells out the beams' defaults)
+        unused = ("fov", "beams", "noise_std", "dropout") if self.model == "exact" else ("max_edges", "max_discs")
+        for name in unused:
+            if getattr(self, name) != type(self).model_fields[name].default:
+                raise ValueError(f"{name}: the {self.model} model has no {name} (model: {self.model})")
+        return self
 
 
 # the most drones the neighbour channel tells a drone of (controllers size their scratch by it)
@@ -241,6 +258,9 @@ class ObstacleField(Strict):
     clearance: NonNegativeFloat = 30.0
     region: Region | None = None
     seed: int | None = Field(None, ge=0)
+    # each circle drawn as the regular polygon of this many sides around it (None: circles), as
+    # RVO2 keeps circles, so that a comparison with it flies the same obstacles
+    sides: Annotated[int, Field(ge=3, le=256)] | None = None
 
     @model_validator(mode="after")
     def _ordered_radius(self) -> ObstacleField:
@@ -329,6 +349,18 @@ class Scenario(Strict):
     def _one_destination_key(self) -> Scenario:
         if (self.destination is None) == (self.destinations is None):
             raise ValueError("give exactly one of destination or destinations")
+        return self
+
+    @model_validator(mode="after")
+    def _beams_for_what_reads_them(self) -> Scenario:
+        if self.sensors.obstacle.model != "exact":
+            return self
+        if self.record_beams:
+            raise ValueError("record_beams: the exact obstacle model casts no beams (sensors.obstacle.model: exact)")
+        for k, fault in enumerate(self.faults):
+            if fault.kind == "sensor_noise":
+                raise ValueError(f"faults: fault {k + 1} is sensor_noise, and the exact obstacle model has no noise "
+                                 "(sensors.obstacle.model: exact)")  # fmt: skip
         return self
 
     @property

@@ -34,6 +34,7 @@ from swarmnav.core.geometry import (
 )
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
 from swarmnav.core.records import Obstacles, Parallel, Pose, Scene, Sensed
+from swarmnav.sensors.exact import sense_exact
 
 
 class SensorParams(NamedTuple):
@@ -45,6 +46,9 @@ class SensorParams(NamedTuple):
     neighbour_range: float  # m: the followed drone is known within this distance
     body_radius: float  # m: half a drone's width, what a beam hits of another drone
     seed: int  # the run's seed, which keys the noise and dropout (sensors.hash_uniform)
+    exact: bool  # the exact obstacle model (sensors.exact) instead of the beams, which are then none
+    max_edges: int  # the exact model's room for polygon edges a drone (0 with beams)
+    max_discs: int  # and for circles
 
 
 class SensorScratch(NamedTuple):
@@ -399,13 +403,20 @@ def sense_one(i, step, scene, swarm, active, sensor, scratch, sensed):
     sensed.leader_velocity[i, 0] = 0.0
     sensed.leader_velocity[i, 1] = 0.0
     sensed.leader_heading[i] = 0.0
+    sensed.edge_count[i] = 0
+    sensed.disc_count[i] = 0
     if not active[i]:
         for b in range(nb):
             ranges[i, b] = np.inf
         return
-    row = ranges[i]
-    cast_beams(i, step * swarm.position.shape[0] + i, swarm.heading[i], scene, sensor, scratch, row)
-    perturb_returns(i, step, swarm, sensor, row)
+    stamp = step * swarm.position.shape[0] + i
+    if sensor.exact:
+        if swarm.sensor_up[i]:
+            sense_exact(i, stamp, scene, sensor.range, scratch.seen, sensed)
+    else:
+        row = ranges[i]
+        cast_beams(i, stamp, swarm.heading[i], scene, sensor, scratch, row)
+        perturb_returns(i, step, swarm, sensor, row)
     sense_leader(i, swarm, active, sensor.neighbour_range, sensed)
 
 
@@ -447,17 +458,22 @@ def sense_leader(i, swarm, active, neighbour_range, sensed):
             sensed.leader_heading[i] = swarm.heading[j]
 
 
-def new_sensed(drones: int, beams: int, neighbours: int = 0) -> Sensed:
+def new_sensed(drones: int, beams: int, neighbours: int = 0, edges: int = 0, discs: int = 0) -> Sensed:
     """Observation arrays for ``drones`` drones with ``beams`` beams and room for ``neighbours``
-    neighbours each, before the first step."""
+    neighbours, ``edges`` polygon edges and ``discs`` circles each (the exact model's), before the
+    first step."""
     return Sensed(np.full((drones, beams), np.inf), np.zeros(drones, np.bool_), np.zeros((drones, 2)),
                   np.zeros((drones, 2)), np.zeros(drones), np.zeros(drones, np.int64),
                   np.zeros((drones, neighbours), np.int64), np.zeros((drones, neighbours, 2)),
-                  np.zeros((drones, neighbours, 2)))  # fmt: skip
+                  np.zeros((drones, neighbours, 2)), np.zeros(drones, np.int64), np.zeros((drones, edges, 8)),
+                  np.zeros(drones, np.int64), np.zeros((drones, discs, 3)))  # fmt: skip
 
 
 def sensor_params(scn, seed: int) -> SensorParams:
     """The :class:`~swarmnav.sensors.range.SensorParams` of a scenario's drones, for a run of ``seed``."""
     sensor = scn.sensors.obstacle
-    return SensorParams(beam_angles(sensor.beams, sensor.fov), float(sensor.range), float(sensor.dropout),
-                        float(scn.sensors.neighbour.range), scn.swarm.drone.width / 2.0, int(seed))  # fmt: skip
+    exact = sensor.model == "exact"
+    angles = np.zeros(0) if exact else beam_angles(sensor.beams, sensor.fov)
+    return SensorParams(angles, float(sensor.range), float(sensor.dropout), float(scn.sensors.neighbour.range),
+                        scn.swarm.drone.width / 2.0, int(seed), exact, int(sensor.max_edges) if exact else 0,
+                        int(sensor.max_discs) if exact else 0)  # fmt: skip

@@ -69,6 +69,7 @@ class OrcaLines(NamedTuple):
     direction: np.ndarray  # (L, 2) float64, unit
     projected_point: np.ndarray  # (L, 2) float64
     projected_direction: np.ndarray  # (L, 2) float64
+    result: np.ndarray  # (2,) float64, m/s: the linear programs' answer
 
 RVO_EPSILON = 1e-5
 
@@ -145,7 +146,7 @@ def linear_program3(lines, n, n_obstacle_lines, begin_line, radius, result):
     """RVO2's linearProgram3: the velocity that violates the agent lines least, the obstacle lines
     kept hard."""
     projected = OrcaLines(lines.projected_point, lines.projected_direction, lines.projected_point,
-                          lines.projected_direction)  # fmt: skip
+                          lines.projected_direction, lines.result)  # fmt: skip
     distance = 0.0
     for i in range(begin_line, n):
         dx, dy = lines.direction[i, 0], lines.direction[i, 1]
@@ -185,7 +186,7 @@ def new_lines(capacity):
     """Room for ``capacity`` half-planes (:class:`~swarmnav.controllers.shared.orca_core.OrcaLines`), from Python or a
     kernel."""
     return OrcaLines(np.zeros((capacity, 2)), np.zeros((capacity, 2)), np.zeros((capacity, 2)),
-                     np.zeros((capacity, 2)))  # fmt: skip
+                     np.zeros((capacity, 2)), np.zeros(2))  # fmt: skip
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -334,10 +335,9 @@ def obstacle_lines(agent, params, vertices, neighbours, n_neighbours, lines):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def orca_line(lines, n, rpx, rpy, rvx, rvy, combined, inv_tau, time_step, vx, vy):
-    """RVO2's ORCA line for one other agent, written as line ``n``; returns ``n + 1``. ``(rpx, rpy)``
-    is the other agent relative to this one, ``(rvx, rvy)`` this one's velocity ``(vx, vy)`` less
-    the other's, ``combined`` the sum of their radii (eleven parameters, as RVO2's loop holds them)."""
+def _velocity_obstacle_exit(rpx, rpy, rvx, rvy, combined, inv_tau, time_step):
+    """The direction of the ORCA line for another disc, and ``u``, the least change of the relative
+    velocity ``(rvx, rvy)`` that leaves its velocity obstacle (RVO2's computeNewVelocity)."""
     dist_sq = rpx * rpx + rpy * rpy
     combined_sq = combined * combined
     if dist_sq > combined_sq:  # no collision
@@ -347,25 +347,44 @@ def orca_line(lines, n, rpx, rpy, rvx, rvy, combined, inv_tau, time_step, vx, vy
         if dot < 0.0 and dot * dot > combined_sq * w_sq:  # on the cut-off circle
             w_len = math.sqrt(w_sq)
             ux, uy = wx / w_len, wy / w_len
-            dx, dy = uy, -ux
-            u_x, u_y = (combined * inv_tau - w_len) * ux, (combined * inv_tau - w_len) * uy
-        else:  # on the legs
-            leg = math.sqrt(dist_sq - combined_sq)
-            if _det(rpx, rpy, wx, wy) > 0.0:
-                dx, dy = (rpx * leg - rpy * combined) / dist_sq, (rpx * combined + rpy * leg) / dist_sq
-            else:
-                dx, dy = -(rpx * leg + rpy * combined) / dist_sq, -(-rpx * combined + rpy * leg) / dist_sq
-            along = rvx * dx + rvy * dy
-            u_x, u_y = along * dx - rvx, along * dy - rvy
-    else:  # already overlapping: cut off at the time step
-        inv_dt = 1.0 / time_step
-        wx, wy = rvx - inv_dt * rpx, rvy - inv_dt * rpy
-        w_len = math.sqrt(wx * wx + wy * wy)
-        ux, uy = wx / w_len, wy / w_len
-        dx, dy = uy, -ux
-        u_x, u_y = (combined * inv_dt - w_len) * ux, (combined * inv_dt - w_len) * uy
+            return uy, -ux, (combined * inv_tau - w_len) * ux, (combined * inv_tau - w_len) * uy
+        leg = math.sqrt(dist_sq - combined_sq)  # on the legs
+        if _det(rpx, rpy, wx, wy) > 0.0:
+            dx, dy = (rpx * leg - rpy * combined) / dist_sq, (rpx * combined + rpy * leg) / dist_sq
+        else:
+            dx, dy = -(rpx * leg + rpy * combined) / dist_sq, -(-rpx * combined + rpy * leg) / dist_sq
+        along = rvx * dx + rvy * dy
+        return dx, dy, along * dx - rvx, along * dy - rvy
+    # already overlapping: cut off at the time step
+    inv_dt = 1.0 / time_step
+    wx, wy = rvx - inv_dt * rpx, rvy - inv_dt * rpy
+    w_len = math.sqrt(wx * wx + wy * wy)
+    ux, uy = wx / w_len, wy / w_len
+    return uy, -ux, (combined * inv_dt - w_len) * ux, (combined * inv_dt - w_len) * uy
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def orca_line(lines, n, rpx, rpy, rvx, rvy, combined, inv_tau, time_step, vx, vy):
+    """RVO2's ORCA line for one other agent, written as line ``n``; returns ``n + 1``. ``(rpx, rpy)``
+    is the other agent relative to this one, ``(rvx, rvy)`` this one's velocity ``(vx, vy)`` less
+    the other's, ``combined`` the sum of their radii (eleven parameters, as RVO2's loop holds them)."""
+    dx, dy, u_x, u_y = _velocity_obstacle_exit(rpx, rpy, rvx, rvy, combined, inv_tau, time_step)
     # reciprocal: each agent takes half of the change
     return _push(lines, n, vx + 0.5 * u_x, vy + 0.5 * u_y, dx, dy)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def disc_line(lines, n, rpx, rpy, combined, inv_tau_obst, vx, vy):
+    """The ORCA line of a still circle (the exact obstacle model's ``discs``), written as line
+    ``n``; returns ``n + 1``. ``(rpx, rpy)`` is its centre relative to the agent, ``combined`` its
+    radius plus the agent's. RVO2 knows only polygons: as for its obstacle edges, the agent takes
+    the whole change, over ``timeHorizonObst``, and one already touching may only move away."""
+    dist_sq = rpx * rpx + rpy * rpy
+    if dist_sq <= combined * combined:
+        length = math.sqrt(dist_sq)
+        return _push(lines, n, 0.0, 0.0, -rpy / length, rpx / length)
+    dx, dy, u_x, u_y = _velocity_obstacle_exit(rpx, rpy, vx, vy, combined, inv_tau_obst, 1.0)
+    return _push(lines, n, vx + u_x, vy + u_y, dx, dy)
 
 
 @njit(cache=True, error_model="numpy")
@@ -391,10 +410,18 @@ def new_velocity(agent, params, vertices, obstacle_neighbours, n_obstacles, neig
     half-planes allow, within ``max_speed`` (eight parameters, as RVO2's agent holds them)."""
     n_obstacle_lines = obstacle_lines(agent, params, vertices, obstacle_neighbours, n_obstacles, lines)
     n = agent_lines(agent, params, neighbours, n_agents, lines, n_obstacle_lines)
-    result = np.empty(2)
-    fail = linear_program2(lines, n, params.max_speed, agent.pref_velocity[0], agent.pref_velocity[1], False, result)
+    return solve(lines, n, n_obstacle_lines, params.max_speed, agent.pref_velocity[0], agent.pref_velocity[1])
+
+
+@njit(cache=True, error_model="numpy")
+def solve(lines, n, n_obstacle_lines, max_speed, pvx, pvy):
+    """The velocity nearest ``(pvx, pvy)`` within ``max_speed`` that the first ``n`` lines allow
+    (linearProgram2), or that violates the agent lines least, the first ``n_obstacle_lines``
+    kept hard (linearProgram3), as RVO2's computeNewVelocity ends."""
+    result = lines.result
+    fail = linear_program2(lines, n, max_speed, pvx, pvy, False, result)
     if fail < n:
-        linear_program3(lines, n, n_obstacle_lines, fail, params.max_speed, result)
+        linear_program3(lines, n, n_obstacle_lines, fail, max_speed, result)
     return result[0], result[1]
 
 
@@ -427,15 +454,17 @@ def nearest_agents(me, positions, present, neighbour_dist, max_neighbours, out):
 
 
 @njit(cache=True, error_model="numpy")
-def nearest_obstacle_edges(position, vertices, range_sq, out):
+def nearest_obstacle_edges(position, vertices, range_sq, out, dist, n_vertices=-1):
     """RVO2's obstacle neighbours: the edges (their first vertex) closer than ``sqrt(range_sq)``
     that the agent sees from their outer (right) side, nearest first (ties: the lower index
-    first); writes them into ``out`` and returns how many."""
-    dist = np.empty(vertices.point.shape[0])
+    first); writes them into ``out`` and returns how many. Only the first ``n_vertices`` vertices
+    start an edge (-1: all); ``dist`` is scratch as long as ``out``."""
     count = 0
     px, py = position[0], position[1]
-    for v in range(vertices.point.shape[0]):
+    for v in range(vertices.point.shape[0] if n_vertices < 0 else n_vertices):
         w = vertices.next[v]
+        if w == v:
+            continue  # a vertex of its own starts no edge (the exact model's corners, controllers/orca.py)
         ax, ay = vertices.point[v, 0], vertices.point[v, 1]
         bx, by = vertices.point[w, 0], vertices.point[w, 1]
         left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)  # RVO2's leftOf(a, b, p)

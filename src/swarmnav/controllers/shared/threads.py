@@ -45,21 +45,23 @@ def decide_parallel(chunks, obs, params, memory, out):
     _decide_threads(chunks, obs.t, obs.position, obs.velocity, obs.heading, obs.destination, obs.leader_visible,
                     obs.leader_position, obs.leader_velocity, obs.leader_heading, obs.ranges, obs.beam_angles,
                     obs.active, obs.config, obs.neighbour_count, obs.neighbour_id, obs.neighbour_position,
-                    obs.neighbour_velocity, obs.slot_offset, params, memory, out)  # fmt: skip
+                    obs.neighbour_velocity, obs.slot_offset, obs.edge_count, obs.edges, obs.disc_count, obs.discs,
+                    params, memory, out)  # fmt: skip
 
 
-# Twenty-two parameters: numba's parallel loops take arrays, scalars and records of those, but not a
+# Twenty-six parameters: numba's parallel loops take arrays, scalars and records of those, but not a
 # record that holds a record (the observations hold the drones' config), so the observations come
 # in field by field and are made into a record again inside the loop.
 # _nrt=True said outright: the range kernels make their workspaces, one per chunk
 @njit(cache=True, parallel=True, _nrt=True)
 def _decide_threads(chunks, t, position, velocity, heading, destination, leader_visible, leader_position,
                     leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                    neighbour_id, neighbour_position, neighbour_velocity, slot_offset, params, memory,
-                    out):  # fmt: skip
+                    neighbour_id, neighbour_position, neighbour_velocity, slot_offset, edge_count, edges, disc_count,
+                    discs, params, memory, out):  # fmt: skip
     n = position.shape[0]
     for c in prange(chunks):
         obs = Observations(t, position, velocity, heading, destination, leader_visible, leader_position,
                            leader_velocity, leader_heading, ranges, beam_angles, active, config, neighbour_count,
-                           neighbour_id, neighbour_position, neighbour_velocity, slot_offset)  # fmt: skip
+                           neighbour_id, neighbour_position, neighbour_velocity, slot_offset, edge_count, edges,
+                           disc_count, discs)  # fmt: skip
         decide_range(c * n // chunks, (c + 1) * n // chunks, obs, params, memory, out)
