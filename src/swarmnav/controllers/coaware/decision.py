@@ -44,6 +44,8 @@ all off; docs/method.md gives each one's measurement and lists the opt-ins, off)
 ``turn_one_way``              a turn on the spot goes on the way it began
 ``turn_guard``                a turn whose arc passes too close to a return gives way to the
                               nearest turn whose arc is clear
+``heard_turn_guard``          a turn at speed whose path meets a heard drone waits while the drone
+                              brakes straight on
 ``remember_side``             the side taken round an obstacle is kept (hysteresis, dwell, memory)
 ``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
 ``paper_gap_rule``            off (default): go through a gap when ``D_fs >= 2 f_s + d_u``; on:

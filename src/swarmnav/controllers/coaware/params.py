@@ -220,10 +220,11 @@ class CoawareParams(ControllerParams):
         "against 2 without",
     )
     heard_turn_guard: bool = Field(
-        False,
+        True,
         description="at speed, a turn of more than 15 degrees whose path (flown as drones.py flies it, every drone "
         "heard flying straight on) comes within track_keepout of a heard drone waits: the drone brakes straight on "
-        "first, if that keeps it farther from them and clear of every return",
+        "first, if that keeps it farther from them and clear of every return. Off, the 10,000-drone fleet's seeds 1 "
+        "and 3 have 1 and 2 drone contacts by 330 s, in turns reciprocal asks for that a drone cannot fly at once",
     )
     heard_turn_side: bool = Field(
         False,
@@ -441,7 +442,6 @@ DRONES_AS_OBSTACLES = {
     "keep_off_jointly": True,
     "track_movers": True,
     "keep_off_tracks": True,
-    "heard_turn_guard": True,
     "heard_turn_side": True,
     "leave_alongside": True,
     "leader_gap": 3.0,
