@@ -14,12 +14,14 @@ itself, without start-up, compilation or writing files. Usage::
     python benchmarks/run.py                 # everything but N = 100,000
     python benchmarks/run.py --sizes 100,1000,10000,100000 --json
     python benchmarks/run.py --fleet-only --sizes 10000     # swarmnav and RVO2 at N = 10,000
+    python benchmarks/run.py --fleet-only --sizes 10000 --obstacles 10,1000 --controllers orca-exact,orca,direct,coaware
 
 Each fleet row is followed by RVO2's at the same N and M and the ratio of the two, measured in the
 same run (``--no-rvo2`` leaves them out): the ``pyrvo`` wheel (``pip install -e '.[bench]'``),
 which runs on one thread, and, once ``python benchmarks/build_rvo2.py`` has built it, RVO2 at its
 best: the same source compiled here with its own OpenMP, on one thread and on every core.
-``--controllers coaware,orca`` times swarmnav's ``orca`` beside it, ORCA against ORCA.
+``--controllers coaware,orca`` times swarmnav's ``orca`` beside it, ORCA against ORCA, and
+``orca-exact`` the same ``orca`` on RVO2's own work (:func:`same_work`).
 """
 
 from __future__ import annotations
