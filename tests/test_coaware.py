@@ -786,6 +786,18 @@ def test_a_turn_across_a_heard_drone_waits_while_the_drone_brakes():
     assert course_of(heard_turn_scene(heard_turn_side=True)) > 90.0
 
 
+def test_by_default_a_turn_across_a_heard_drone_waits_too():
+    """With the drones heard as agents (the default), the same turn across a still drone waits:
+    the reciprocal line alone lets the drone swing round through it."""
+    other = (104.0, 96.0)
+    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
+    obs = observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
+    v, _, _ = decide(Coaware(heard_turn_guard=False), obs)
+    assert abs(course_of(v)) > 90.0  # the turn back, its arc through the other drone
+    v, _, _ = decide(Coaware(), obs)
+    assert np.all(v == 0.0)  # braking straight on
+
+
 def guarded_turn_scene(**params):
     """A drone at (100, 100) flying east at 8 m/s, 7 m from an obstacle (radius 3 m) at 50° to its
     left, its destination beyond it at 60°, and a still drone heard 5.7 m away at -45°. Its course
