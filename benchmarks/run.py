@@ -67,7 +67,7 @@ print(json.dumps({"steps": m_["steps"], "wall": m_["wall_time_s"], "rss_mb": rss
 # setting each agent's preferred velocity from Python is left out, which favours RVO2.
 RVO2_CHILD = """
 import json, math, sys, time, numpy as np, pyrvo, swarmnav
-from swarmnav.core.world import build_world
+from swarmnav.core.world import build_world, circumscribed
 n, m, steps, sides = map(int, sys.argv[1:5])
 side = max(1000, int((n * 1600) ** 0.5))
 scn = swarmnav.load_scenario("fleet", [f"swarm.count={n}", f"obstacle_field.count={m}", f"arena.width={side}",
@@ -79,10 +79,8 @@ sim.set_time_step(scn.dt)
 sim.set_agent_defaults(60.0, 10, 5.0, 2.0, drone.width / 2 + scn.safety.safe_distance, drone.max_speed)
 for x, y in world.spawn:
     sim.add_agent((float(x), float(y)))
-for cx, cy, r in world.field_circles:
-    R = r / math.cos(math.pi / sides)
-    sim.add_obstacle([(cx + R * math.cos(2 * math.pi * k / sides), cy + R * math.sin(2 * math.pi * k / sides))
-                      for k in range(sides)])
+for circle in world.field_circles:
+    sim.add_obstacle(circumscribed(circle, sides))
 sim.process_obstacles()
 goal = world.destination
 cruise = drone.cruise_speed

@@ -148,9 +148,9 @@ def observation(
         neighbour_velocity=np.array([[np.subtract(v, vel[0]) for _, v in neighbours]], np.float64).reshape(1, -1, 2),
         slot_offset=np.array([slot_offset if slot_offset is not None else (-config.spacing, 0.0)], np.float64),
         edge_count=np.array([len(edges)], np.int64),
-        edges=(np.array(edges, np.float64).reshape(1, -1, 8) - np.tile(position, 4)).reshape(1, -1, 8),
+        edges=np.array(edges, np.float64).reshape(1, -1, 8) - np.tile(position, 4),
         disc_count=np.array([len(discs)], np.int64),
-        discs=(np.array(discs, np.float64).reshape(1, -1, 3) - np.array([*position, 0.0])).reshape(1, -1, 3),
+        discs=np.array(discs, np.float64).reshape(1, -1, 3) - np.array([*position, 0.0]),
     )
 
 

@@ -124,7 +124,8 @@ def filter_velocity(i, obs, vx_nom, vy_nom, params, lines):
         row = obs.edges[i, e]
         ex, ey = row[2] - row[0], row[3] - row[1]
         s = -(row[0] * ex + row[1] * ey) / (ex * ex + ey * ey)
-        dpx, dpy = -(row[0] + min(1.0, max(0.0, s)) * ex), -(row[1] + min(1.0, max(0.0, s)) * ey)
+        nearest = min(1.0, max(0.0, s))
+        dpx, dpy = -(row[0] + nearest * ex), -(row[1] + nearest * ey)
         wx, wy = vx, vy
         if 0.0 < s < 1.0:
             along = (vx * ex + vy * ey) / (ex * ex + ey * ey)

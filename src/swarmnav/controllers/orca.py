@@ -52,6 +52,7 @@ from swarmnav.controllers.shared.orca_core import (
     OrcaParams,
     agent_lines,
     disc_line,
+    left_of,
     nearest_obstacle_edges,
     new_lines,
     obstacle_lines,
@@ -141,21 +142,14 @@ def _exact_edges(i, obs, vertices, v):
         next_[before], next_[first], next_[second] = before, second, second
         previous[before], previous[first], previous[second] = before, before, first
         convex[before] = True
-        convex[first] = _left_of(row[4], row[5], row[0], row[1], row[2], row[3]) >= 0.0
-        convex[second] = _left_of(row[0], row[1], row[2], row[3], row[6], row[7]) >= 0.0
+        convex[first] = left_of(row[4], row[5], row[0], row[1], row[2], row[3]) >= 0.0
+        convex[second] = left_of(row[0], row[1], row[2], row[3], row[6], row[7]) >= 0.0
         # each vertex's direction is that of the polygon's edge starting at it
         _unit_into(vertices.direction, before, row[0] - row[4], row[1] - row[5])
         _unit_into(vertices.direction, first, row[2] - row[0], row[3] - row[1])
         _unit_into(vertices.direction, second, row[6] - row[2], row[7] - row[3])
         v += 3
     return v
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _left_of(ax, ay, bx, by, cx, cy):
-    """RVO2's leftOf(a, c, b), as its ``addObstacle`` asks it of a vertex b between a and c: not
-    negative where the polygon's corner at b is convex."""
-    return (ax - cx) * (by - ay) - (ay - cy) * (bx - ax)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -453,6 +453,13 @@ def nearest_agents(me, positions, present, neighbour_dist, max_neighbours, out):
     return count
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def left_of(ax, ay, bx, by, cx, cy):
+    """RVO2's leftOf(a, b, c): positive where c lies left of the line from a to b (``addObstacle``
+    asks it of a vertex b between a and c: not negative where that corner is convex)."""
+    return (ax - cx) * (by - ay) - (ay - cy) * (bx - ax)
+
+
 @njit(cache=True, error_model="numpy")
 def nearest_obstacle_edges(position, vertices, range_sq, out, dist, n_vertices=-1):
     """RVO2's obstacle neighbours: the edges (their first vertex) closer than ``sqrt(range_sq)``
@@ -467,8 +474,7 @@ def nearest_obstacle_edges(position, vertices, range_sq, out, dist, n_vertices=-
             continue  # a vertex of its own starts no edge (the exact model's corners, controllers/orca.py)
         ax, ay = vertices.point[v, 0], vertices.point[v, 1]
         bx, by = vertices.point[w, 0], vertices.point[w, 1]
-        left_of = (ax - px) * (by - ay) - (ay - py) * (bx - ax)  # RVO2's leftOf(a, b, p)
-        if left_of >= 0.0:
+        if left_of(ax, ay, bx, by, px, py) >= 0.0:
             continue
         ex, ey = bx - ax, by - ay
         r = ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey)
