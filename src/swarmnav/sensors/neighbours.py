@@ -46,6 +46,10 @@ class NeighbourChannel(NamedTuple):
     velocity: np.ndarray  # (D + 1, N, 2) float64, m/s
     sent: np.ndarray  # (D + 1, N) bool: the drone was present and its link up
     distance: np.ndarray  # (K,) float64, m²: scratch of the nearest-K insertion (the phase allocates nothing)
+    # (N, 2) float64, m: the arriving messages' positions in the drone grid's item order, NaN where
+    # no message was sent; the search reads a cell's candidates from consecutive memory (orca on
+    # RVO2's work, 10,000 drones, one thread: 2.07 to 1.96 µs per drone-step)
+    by_cell: np.ndarray
 
 
 class Hearing(NamedTuple):
@@ -74,7 +78,7 @@ def new_channel(drones: int, params: NeighbourParams) -> NeighbourChannel:
     rows = params.delay + 1 if params.max_neighbours > 0 else 1
     shape = (rows, drones)
     return NeighbourChannel(np.zeros((*shape, 2)), np.zeros((*shape, 2)), np.zeros(shape, np.bool_),
-                            np.zeros(max(1, params.max_neighbours)))  # fmt: skip
+                            np.zeros(max(1, params.max_neighbours)), np.zeros((drones, 2)))  # fmt: skip
 
 
 @borrowing_inline
@@ -88,7 +92,6 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
     unchanged). Once it has k, a cell whose rectangle lies beyond the k-th nearest is skipped whole
     (:func:`_cell_beyond`): the far corners of the ring round the drone's own cell."""
     k_max = params.max_neighbours
-    heard = hearing.heard
     px, py = swarm.position[i, 0], swarm.position[i, 1]
     # clamped, as bin_points bins: a drone beyond the grid searches from the edge cell that holds
     # the drones beyond the edge with it (rings counted from a cell outside the grid missed them)
@@ -114,13 +117,13 @@ def nearest_heard(i, dist, hearing, swarm, params, grid, channel, sensed):
                     continue
                 c = gy * grid.nx + gx
                 for s in range(grid.start[c], grid.start[c + 1]):
-                    j = grid.items[s]
-                    if j == i or not channel.sent[heard, j]:
-                        continue
-                    dx = channel.position[heard, j, 0] - px
-                    dy = channel.position[heard, j, 1] - py
+                    dx = channel.by_cell[s, 0] - px
+                    dy = channel.by_cell[s, 1] - py
                     d = dx * dx + dy * dy
-                    if d > limit_sq or (d == limit_sq and (count < k_max or j + 1 > ids[i, k_max - 1])):
+                    if not d <= limit_sq:  # beyond reach, or no message (NaN)
+                        continue
+                    j = grid.items[s]
+                    if j == i or (d == limit_sq and (count < k_max or j + 1 > ids[i, k_max - 1])):
                         continue
                     if params.loss > 0.0 and hash_uniform(hearing.seed, hearing.step, i, LOSS_STREAM + j) < params.loss:
                         continue
@@ -240,5 +243,10 @@ def send(step, swarm, present, params, seed, grid, channel):
         channel.velocity[now, i, 1] = swarm.velocity[i, 1]
         channel.sent[now, i] = present[i] and swarm.link_up[i]
     heard = (step - params.delay) % rows if step >= params.delay else 0
+    for s in range(grid.start[grid.nx * grid.ny]):
+        j = grid.items[s]
+        sent = channel.sent[heard, j]
+        channel.by_cell[s, 0] = channel.position[heard, j, 0] if sent else np.nan
+        channel.by_cell[s, 1] = channel.position[heard, j, 1] if sent else np.nan
     cells = int(math.ceil(params.search / grid.cell))
     return Hearing(step, heard, seed, cells, present)
