@@ -8,7 +8,7 @@ compilation is not timed). Usage::
 
     python benchmarks/ab.py 9559efd HEAD                 # the default cases, 5 rounds
     python benchmarks/ab.py 9559efd HEAD --rounds 9 --cases paper:coaware,fleet:1000
-    python benchmarks/ab.py HEAD HEAD --b-set controller.params.predict_heard_turns=true  # one option's cost
+    python benchmarks/ab.py HEAD HEAD --b-set controller.params.aware_dwell=5  # one option's cost
 
 A case is ``SCENARIO:CONTROLLER`` (a built-in scenario run to its end, steps/s) or
 ``fleet:N`` (N drones, N/10 obstacles, 400 steps, agent-steps/s). Two revisions whose behaviour

@@ -39,7 +39,6 @@ BEHAVIOUR = (
     "tests/test_sensors.py",
     "tests/test_dynamics.py",
     "tests/test_metrics.py",
-    "tests/test_tracking.py",
     "tests/test_events.py",
     "tests/test_behaviour.py",
     "tests/test_coaware.py",
@@ -247,13 +246,6 @@ MUTANTS: tuple[Mutant, ...] = (
     ),
     # --- coaware's rules
     Mutant(
-        "gap-edge-plus",
-        "controllers/shared/edges.py",
-        "- edge_uncertainty * (r[a] + r[b])",
-        "+ edge_uncertainty * (r[a] + r[b])",
-        "the gap is measured wider by the edge uncertainty",
-    ),
-    Mutant(
         "hysteresis-flipped",
         "controllers/coaware/course.py",
         "dev_left > dev_right + hysteresis",
@@ -266,13 +258,6 @@ MUTANTS: tuple[Mutant, ...] = (
         "if E_collision > 0.0:",
         "if E_collision > 1.0:",
         "collision avoidance begins a metre inside R_c",
-    ),
-    Mutant(
-        "release-inside",
-        "controllers/coaware/decision.py",
-        "E_collision > -params.avoid_release",
-        "E_collision > params.avoid_release",
-        "avoidance is released before the drone leaves R_c",
     ),
     Mutant(
         "aware-dwell-inverted",
@@ -333,8 +318,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "merge-seen-gaps-only",
         "controllers/shared/edges.py",
-        "D_fs = norm(xb - xa, yb - ya) - edge",
-        "D_fs = 2.0 * norm(xb - xa, yb - ya) - edge",
+        "D_fs = norm(xb - xa, yb - ya)\n",
+        "D_fs = 2.0 * norm(xb - xa, yb - ya)\n",
         "every gap is measured twice as wide",
     ),
     Mutant(
@@ -343,13 +328,6 @@ MUTANTS: tuple[Mutant, ...] = (
         "    own = turn_clearance(rr, W.directions, turn, speed, rate, stop, margin)\n    if own >= margin:",
         "    own = turn_clearance(rr, W.directions, turn, speed, rate, stop, margin)\n    if own >= 0.0:",
         "the turn guard passes any turn that does not touch a return",
-    ),
-    Mutant(
-        "movers-not-predicted",
-        "controllers/coaware/tracking.py",
-        "if tau <= 0.0 or tau > params.predict_horizon:",
-        "if tau <= 0.0 or tau > 0.0:",
-        "a moving drone is avoided where it is, not where it will be",
     ),
     Mutant(
         "side-never-forgotten",

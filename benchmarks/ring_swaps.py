@@ -4,7 +4,7 @@
 Usage::
 
     python benchmarks/ring_swaps.py                                         # 400 worlds, coaware
-    python benchmarks/ring_swaps.py --try controller.params.leave_alongside=true
+    python benchmarks/ring_swaps.py --try controller.params.heard_turn_guard=false
     python benchmarks/ring_swaps.py --counts 16 --seeds 0-99 --noise 0.3
 
 World (N, seed): drone k starts at angle 2πk/N plus a jitter drawn uniformly within ``--jitter``

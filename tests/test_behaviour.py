@@ -175,11 +175,10 @@ def test_collision_avoidance_begins_as_soon_as_a_return_is_within_the_collision_
     assert decide(Coaware(), obs)[1] == mode
 
 
-def test_avoidance_is_left_only_past_the_release_distance_and_dwell():
-    # docs/method.md, avoid_release and avoid_dwell: a drone in avoidance leaves it once
-    # D_obstacle > R_c + avoid_release and avoid_dwell after E_collision was last positive
-    release, dwell = 2.0, 0.5  # the opt-in's band and dwell
-    controller = Coaware(avoid_release=release, avoid_dwell=dwell)
+def test_avoidance_is_left_and_entered_again_step_by_step():
+    # Algorithm 1, lines 6-13: the mode follows E_collision's sign at every step; neither leaving
+    # nor entering avoidance waits
+    controller = Coaware()
     first = observation((100, 100), 0, (600, 100), post_at(11.0), velocity=(4, 0))
     controller.reset(1, first.config)
 
@@ -188,6 +187,5 @@ def test_avoidance_is_left_only_past_the_release_distance_and_dwell():
         return MODES[int(commands.mode[0])]
 
     assert mode_at(11.0, 0.0) == "avoidance"
-    assert mode_at(12.0 + release / 2, dwell + 0.1) == "avoidance"  # within the release distance
-    assert mode_at(12.0 + 2 * release, dwell / 2) == "avoidance"  # past it, but within the dwell
-    assert mode_at(12.0 + 2 * release, dwell + 0.2) == "collision_aware"
+    assert mode_at(12.5, 0.05) == "collision_aware"
+    assert mode_at(11.5, 0.10) == "avoidance"

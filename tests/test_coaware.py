@@ -9,19 +9,8 @@ import pytest
 import swarmnav
 from swarmnav.codes import MODES
 from swarmnav.controllers.coaware.decision import Coaware, choose_course, new_workspace, situation
-from swarmnav.controllers.coaware.params import DRONES_AS_OBSTACLES
 from swarmnav.controllers.coaware.records import Aim
-from swarmnav.controllers.shared.common import (
-    ACCEL,
-    HEARD_PATH_FIELDS,
-    RATE,
-    heard_clearance,
-    heard_motion,
-    keep_off_line,
-    obey_in_turn,
-    obey_together,
-    remember_heard,
-)
+from swarmnav.controllers.shared.common import heard_clearance, keep_off_line, obey_together
 from swarmnav.controllers.shared.edges import (
     Groups,
     Scan,
@@ -95,22 +84,6 @@ def test_followed_leader_is_not_an_obstacle():
     assert mode == "cruise"
 
 
-@pytest.mark.parametrize("gap", [0.0, 3.0])
-def test_follower_closing_on_its_leader_brakes_in_time(gap):
-    # joining fast, 20 m behind a leader that hovers: its sensor ignores the leader, so only
-    # leader_gap keeps it from flying into it
-    obs = observation((100, 100), 0, DEST, leader=(120, 100), leader_velocity=(0, 0), velocity=(14, 0))
-    controller = Coaware(leader_gap=gap, formation_gain=5.0)  # eq. 1 alone asks for max_speed
-    v, mode, _ = decide(controller, obs)
-    assert mode == "formation"
-    brake = controller.params.brake_share * obs.config.max_accel
-    allowed = math.sqrt(2 * brake * (20 - gap))
-    if gap:
-        assert v[0] == pytest.approx(allowed)
-    else:
-        assert v[0] > allowed + 1.0
-
-
 def test_fail_safe_leads_itself_and_rejoins():
     lost = observation((100, 100), 90, DEST)
     v, mode, following = decide(Coaware(), lost)
@@ -142,7 +115,7 @@ def groups_of(r, beta, link=4.5):
 
 def merged(scan, groups, n, link=4.5):
     clusters = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
-    m = merge_close_obstacles(scan, groups, n, link, 0.0, True, clusters)
+    m = merge_close_obstacles(scan, groups, n, link, True, clusters)
     return [(int(clusters.first[c]), int(clusters.last[c])) for c in range(m)]
 
 
@@ -214,10 +187,10 @@ def test_a2_rule(a2, blocked):
     obs = observation((100, 100), 0, DEST, r)
     controller.reset(1, obs.config)
     W = new_workspace(beta)
-    W.scan[:] = r
+    W.returns[:] = r  # what obstacle_distance leaves: the usable returns, inf elsewhere
     W.valid[:] = np.isfinite(r)
     s = situation(0, obs, controller.kernel_params, controller.memory)
-    course, _, side, _ = choose_course(s, Aim(0.0, 0.0, np.inf), True, W, obs.config, controller.kernel_params,
+    course, _, side, _ = choose_course(s, Aim(0.0, 0.0), True, W, obs.config, controller.kernel_params,
                                        controller.memory)  # fmt: skip
     assert (side != 0.0) == blocked
     assert (course > 0) == blocked  # a2 < d_u/2 + f_s: divert left; otherwise keep the course
@@ -358,7 +331,7 @@ def test_the_literal_controller_is_coaware_with_every_extra_off():
     assert np.array_equal(decide(literal, obs)[0], decide(coaware, obs)[0])
 
 
-# --- calm modes (issue 19): formation mates, dwell and release ------------------------------
+# --- calm modes: "obstacle probable" dwells -----------------------------------------------
 
 
 def act_in_turn(controller, observations):
@@ -371,36 +344,6 @@ def act_in_turn(controller, observations):
     return modes
 
 
-def mate_scene(mate, mate_velocity, **params):
-    """A follower at (100, 100) flying east at 8 m/s behind its leader (112, 100), with one more
-    drone at ``mate`` that it both senses and hears flying at ``mate_velocity``."""
-    ranges = scan((100, 100), 0, obstacles_from(), others=[(112, 100), mate])
-    assert np.isfinite(ranges[np.arange(31) != 15]).any()  # the mate is seen (beam 15 sees the leader)
-    obs = observation((100, 100), 0, DEST, ranges, leader=(112, 100), leader_velocity=(8, 0), velocity=(8, 0),
-                      neighbours=[((112, 100), (8, 0)), (mate, mate_velocity)])  # fmt: skip
-    return decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)[1]
-
-
-# on the beam at 24° (31 beams over 180°), 20 m away
-MATE = (100 + 20 * math.cos(math.radians(24)), 100 + 20 * math.sin(math.radians(24)))
-
-
-def test_a_formation_mate_flying_alongside_is_not_an_obstacle():
-    assert mate_scene(MATE, (8, 0)) == "cruise"
-    # the paper's reading: every return is an obstacle
-    assert mate_scene(MATE, (8, 0), mask_formation_mates=False) == "collision_aware"
-
-
-def test_a_drone_closing_in_or_flying_otherwise_is_still_an_obstacle():
-    assert mate_scene(MATE, (6.5, 0)) == "collision_aware"  # 1.5 m/s slower: closing at 1.4 m/s
-    assert mate_scene(MATE, (8, 5)) == "collision_aware"  # not flying with it (5 m/s across)
-
-
-def test_a_mate_within_the_collision_radius_is_an_obstacle_again():
-    near = (100 + 9 * math.cos(math.radians(24)), 100 + 9 * math.sin(math.radians(24)))
-    assert mate_scene(near, (8, 0)) == "avoidance"
-
-
 def test_collision_aware_lasts_aware_dwell_after_the_last_return():
     sensed = scan((100, 100), 0, obstacles_from(circles=[(130, 100, 3)]))
     nothing = np.full(31, np.inf)
@@ -410,38 +353,6 @@ def test_collision_aware_lasts_aware_dwell_after_the_last_return():
     assert act_in_turn(Coaware(), sequence) == ["collision_aware"] * 4 + ["self_lead"]
     assert act_in_turn(Coaware(aware_dwell=3.0), sequence) == ["collision_aware"] * 3 + ["self_lead"] * 2
     assert act_in_turn(Coaware(aware_dwell=0.0), sequence) == ["collision_aware"] + ["self_lead"] * 4
-
-
-BAND = {"avoid_release": 2.0, "avoid_dwell": 0.5}  # the opt-in release band and dwell
-
-
-@pytest.mark.parametrize("x", [110.0, 111.0])
-def test_avoidance_is_entered_at_once_and_released_past_the_band(x):
-    def at(distance, t):
-        ranges = scan((100, 100), 0, obstacles_from(circles=[(100 + distance + 3, 100, 3)]))
-        return observation((100, 100), 0, DEST, ranges, t=t)
-
-    near = x - 100.0  # nearer than R_c = 12 m
-    sequence = [at(20.0, 0.0), at(near, 0.05), at(13.0, 1.0), at(20.0, 1.05), at(20.0, 1.6)]
-    # aware, then avoidance at once; 13 m is inside the 2 m band; 20 m, a second after the last
-    # E_collision > 0, is released
-    assert act_in_turn(Coaware(**BAND), sequence) == ["collision_aware", "avoidance", "avoidance", "collision_aware",
-                                                "collision_aware"]  # fmt: skip
-    # the dwell: released by distance, yet within 0.5 s of the last E_collision > 0
-    quick = [at(20.0, 0.0), at(near, 0.05), at(20.0, 0.3), at(20.0, 0.6)]
-    assert act_in_turn(Coaware(**BAND), quick) == ["collision_aware", "avoidance", "avoidance", "collision_aware"]
-    # the paper: the mode follows E_collision's sign step by step
-    assert act_in_turn(Coaware(avoid_release=0.0, avoid_dwell=0.0), sequence)[2] == "collision_aware"
-
-
-def test_a_heard_drone_the_scan_misses_is_kept_off():
-    # a still drone 6 m ahead that slips between the beams (nothing in the scan): the drone brakes
-    # so that it could stop track_keepout (3 m) short of it, at half of max_accel
-    obs = observation((100, 100), 0, DEST, velocity=(8, 0), neighbours=[((106, 100), (0, 0))])
-    v, _, _ = decide(Coaware(**DRONES_AS_OBSTACLES), obs)
-    assert v[0] == pytest.approx(math.sqrt(2 * 0.5 * 4.0 * (6.0 - 3.0)))
-    v, _, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, "keep_off_heard": False}), obs)
-    assert v[0] > 7.0
 
 
 # --- turning within reach: the arc a turn flies ---------------------------------------------
@@ -505,7 +416,7 @@ def test_a_drone_heard_alongside_does_not_stop_a_turn():
 
     def course(neighbours):
         obs = observation((100, 100), 0, (100, 400), ranges, velocity=(8, 0), neighbours=neighbours)
-        v, mode, _ = decide(Coaware(**DRONES_AS_OBSTACLES), obs)
+        v, mode, _ = decide(Coaware(reciprocal=False), obs)  # the drones heard are obstacles too
         assert mode == "avoidance"
         return course_of(v)
 
@@ -538,39 +449,6 @@ def test_a_turn_on_the_spot_goes_on_the_way_it_began():
     assert first > 90.0 and second < -90.0
 
 
-def test_a_goal_hidden_beyond_the_view_s_edge_stays_blocked_while_the_drone_turns_away():
-    # a drone facing east, its destination 120° to its right (beyond the view's edge at -90°), a
-    # small post at -89° (on the edge beam only) and a body ahead-right at -30°: the post runs
-    # out of view, so the goal counts as blocked and the drone turns left, away from it. Turned
-    # 4.5° left a step later the post has slipped out of view; stress worlds 1580 and 7839
-    # (2026-12-21) turned back to the goal then, brought the post into view again, and
-    # chattered one step each way for 550 s
-    post = (100 + 12 * math.cos(math.radians(-89)), 100 + 12 * math.sin(math.radians(-89)), 0.6)
-    body = (100 + 15 * math.cos(math.radians(-30)), 100 + 15 * math.sin(math.radians(-30)), 3.0)
-    world = obstacles_from(circles=[post, body])
-    destination = (100 + 400 * math.cos(math.radians(-120)), 100 + 400 * math.sin(math.radians(-120)))
-
-    def courses(**params):
-        controller = Coaware(**params)
-        out = []
-        for t, heading in ((0.0, 0.0), (0.05, 4.5)):
-            ranges = scan((100, 100), heading, world)
-            obs = observation((100, 100), heading, destination, ranges, t=t)
-            if t == 0.0:
-                assert np.isfinite(ranges[0])  # the post is on the edge beam
-                controller.reset(1, obs.config)
-            else:
-                assert not np.isfinite(ranges[0])  # and slipped out of view
-            commands = controller.act(obs)
-            out.append(course_of(commands.velocity[0], heading))
-        return out
-
-    first, second = courses(hold_hidden_goal=True)
-    assert -90.0 < first and -90.0 < second  # held: it keeps turning away from the hidden goal
-    first, second = courses(hold_hidden_goal=False)
-    assert -90.0 < first and second < -90.0  # not held: back toward the goal at once
-
-
 # stress world 14506's pocket (noise 0.3, 2026-12-21): a concave polygon and two circles round a
 # self-leading drone whose destination lies behind it, to the east
 POCKET = dict(
@@ -584,7 +462,7 @@ POCKET = dict(
 )  # fmt: skip
 
 
-def test_a_hidden_goal_that_goes_round_behind_the_drone_stays_held():
+def test_a_goal_that_goes_round_behind_the_drone_keeps_it_turning_the_same_way():
     # facing west at -165.65°, the destination 172° to the left, beyond the view's edge and past
     # the pocket's wall running out of view there: held blocked, so the drone turns right, away
     # from it, on the spot. Three steps on (-179.15°) the goal lies at -174°: beyond the other
@@ -626,11 +504,8 @@ def excess_over_caps(v, bodies):
     return worst
 
 
-def test_one_cap_after_another_can_undo_the_first_and_together_they_hold():
+def test_the_caps_together_hold_with_the_nearest_velocity():
     lines, n, bodies = keep_off_scene()
-    in_turn = np.array([[8.0, 4.0]])
-    obey_in_turn(lines, n, 0, in_turn)
-    assert excess_over_caps(in_turn[0], bodies) > 1.0  # the second cap pushed it back over the first
     together = np.array([[8.0, 4.0]])
     obey_together(lines, n, 0, 14.0, np.empty(2), 0, together)
     assert excess_over_caps(together[0], bodies) < 1e-9
@@ -650,140 +525,17 @@ def test_a_drone_heard_is_kept_off_by_the_keep_offs_together():
     assert excess_over_caps(v, keep_off_scene()[2]) < 1e-9
 
 
-def turning_heard_scene(turn_deg, **params):
-    """heard_turn_scene's drone, with a drone 12.6 m to its south-south-east flying west at
-    6 m/s, heard at two steps between which it turned by ``turn_deg`` (negative: right, up
-    toward the first drone's right turn). Returns the first drone's command at the second step.
-    ``heard_turn_side`` is off unless asked: the turn is more than 90°, and it is the braking that
-    is tested."""
-    params.setdefault("heard_turn_side", False)
-    other = (104.0, 88.0)
-    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
-    heading = math.radians(180.0 + turn_deg)
-    heard = ((-6.0, 0.0), (6.0 * math.cos(heading), 6.0 * math.sin(heading)))
-    steps = [observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), t=k * 0.05, neighbours=[(other, v)])
-             for k, v in enumerate(heard)]  # fmt: skip
-    assert steps[0].config.dt == 0.05
-    controller = Coaware(**{**DRONES_AS_OBSTACLES, **params})
-    controller.reset(1, steps[0].config)
-    commands = [controller.act(obs) for obs in steps][-1]
-    assert MODES[int(commands.mode[0])] == "collision_aware"
-    return commands.velocity[0].copy()
-
-
-def test_a_turn_waits_for_a_heard_drone_that_turns_into_its_path():
-    # flying straight on (the default's prediction), the other drone passes south of the right
-    # turn's arc: the turn goes on
-    assert course_of(turning_heard_scene(-4.0)) < -90.0
-    assert course_of(turning_heard_scene(4.0, predict_heard_turns=True)) < -90.0  # and turning away
-    # turning up into the arc (80°/s), read off its two messages: brake straight on first
-    assert np.all(turning_heard_scene(-4.0, predict_heard_turns=True) == 0.0)
-
-
-def turn_back_scene(other, other_velocity, **params):
-    """A drone at (100, 100) flying east at 6 m/s in avoidance (an obstacle to its north-east),
-    its destination far behind it to the west-north-west, with one drone heard at ``other``."""
-    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
-    obs = observation((100, 100), 0, (-200, 60), ranges, velocity=(6, 0), neighbours=[(other, other_velocity)])
-    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
-    assert mode == "avoidance"
-    return v
-
-
-def test_a_turn_back_goes_round_away_from_the_nearest_heard_drone():
-    # a drone alongside at the right front, flying on at the same speed: the short way round
-    # (right) sweeps the heading past its bearing, so the turn goes left
-    alongside = ((104.0, 97.0), (6.0, 0.0))
-    assert -180.0 < course_of(turn_back_scene(*alongside, heard_turn_side=False)) < -90.0
-    assert 90.0 < course_of(turn_back_scene(*alongside, heard_turn_side=True)) <= 180.0
-    assert np.all(turn_back_scene(*alongside) == turn_back_scene(*alongside, heard_turn_side=True))  # the default
-    # at the left front instead, the short way passes nowhere near it: the turn goes on
-    left = ((104.0, 103.0), (6.0, 0.0))
-    assert np.all(turn_back_scene(*left, heard_turn_side=True) == turn_back_scene(*left, heard_turn_side=False))
-    assert -180.0 < course_of(turn_back_scene(*left, heard_turn_side=True)) < -90.0
-
-
 def test_heard_clearance_follows_the_drone_s_turn():
     # a drone at 8 m/s heading east turns at 90°/s along an arc of radius 5.1 m while braking;
     # a still drone at (5, -5) lies on the right turn's arc
     obs = observation((0, 0), 0, (0, -300), velocity=(8, 0), neighbours=[((5.0, -5.0), (0.0, 0.0))])
-    assert heard_clearance(0, obs, -math.pi / 2, 8.0, 50, no_turns()) < 1.0
-    assert heard_clearance(0, obs, math.pi / 2, 8.0, 50, no_turns()) > 6.0
+    assert heard_clearance(0, obs, -math.pi / 2, 8.0, 50) < 1.0
+    assert heard_clearance(0, obs, math.pi / 2, 8.0, 50) > 6.0
     # braking straight on (8 m at 4 m/s²) passes it 5 m away
-    assert heard_clearance(0, obs, 0.0, 0.0, 50, no_turns()) == pytest.approx(5.0, abs=0.05)
+    assert heard_clearance(0, obs, 0.0, 0.0, 50) == pytest.approx(5.0, abs=0.05)
     # a heard drone moving with it stays where it is relative to it when it flies straight on
     obs = observation((0, 0), 0, (300, 0), velocity=(8, 0), neighbours=[((0.0, 4.0), (8.0, 0.0))])
-    assert heard_clearance(0, obs, 0.0, 8.0, 50, no_turns()) == pytest.approx(4.0)
-
-
-def no_turns(neighbours=8):
-    """Flights for heard_clearance with every heard drone flying straight on."""
-    return np.zeros((neighbours, HEARD_PATH_FIELDS))
-
-
-def two_messages(velocity_before, velocity_now, dt_apart=None):
-    """A still drone at the origin that heard one drone (5, 5) off at ``velocity_before`` one step
-    (or ``dt_apart`` s) ago and at ``velocity_now`` now: the flights heard_motion reads off them."""
-    before = observation((0, 0), 0, (300, 0), neighbours=[((5.0, 5.0), velocity_before)])
-    heard_id, heard_velocity = np.zeros(8, np.int64), np.zeros((8, 2))
-    remember_heard(0, before, heard_id, heard_velocity)
-    dt = before.config.dt
-    now = observation((0, 0), 0, (300, 0), t=dt_apart or dt, neighbours=[((5.0, 5.0), velocity_now)])
-    paths = no_turns()
-    heard_motion(0, now, heard_id, heard_velocity, 0.0, paths)
-    return paths[0], dt, now.config
-
-
-def test_heard_motion_reads_a_turn_and_a_braking_off_two_messages():
-    rate = math.radians(30.0)  # per step
-    path, dt, config = two_messages((8.0, 0.0), (6.0 * math.cos(rate), 6.0 * math.sin(rate)))
-    # a turn of 30° in one step is more than a drone can: at most max_turn_rate
-    assert path[RATE] == pytest.approx(config.max_turn_rate)
-    assert path[ACCEL] == pytest.approx(-config.max_accel)  # likewise 2 m/s in one step
-    small = 0.5 * config.max_turn_rate * dt
-    path, _, _ = two_messages((8.0, 0.0), (8.0 * math.cos(-small), 8.0 * math.sin(-small)))
-    assert path[RATE] == pytest.approx(-0.5 * config.max_turn_rate)
-    assert path[ACCEL] == pytest.approx(0.0, abs=1e-9)
-    # messages two steps apart, or a drone too slow to show a heading: straight on
-    path, _, _ = two_messages((8.0, 0.0), (0.0, 8.0), dt_apart=2 * dt)
-    assert path[RATE] == 0.0 and path[ACCEL] == 0.0
-    path, _, _ = two_messages((0.0, 0.0), (0.0, 0.05))
-    assert path[RATE] == 0.0
-
-
-def test_heard_clearance_follows_a_heard_drone_s_turn():
-    # a still drone; a heard drone 10 m to its north flies east at 8 m/s, turning right at the
-    # full 90°/s: its arc (radius 5.1 m) passes 0.2 m from the still one, flown straight on 10 m
-    obs = observation((0, 0), 0, (300, 0), neighbours=[((0.0, 10.0), (8.0, 0.0))])
-    assert heard_clearance(0, obs, 0.0, 0.0, 50, no_turns()) == pytest.approx(10.0, abs=0.01)
-    turning = no_turns()
-    turning[0, RATE] = -obs.config.max_turn_rate
-    assert heard_clearance(0, obs, 0.0, 0.0, 50, turning) < 0.5
-    turning[0, RATE] = obs.config.max_turn_rate  # away from it
-    assert heard_clearance(0, obs, 0.0, 0.0, 50, turning) >= 10.0
-
-
-def heard_turn_scene(**params):
-    """A drone at (100, 100) flying east at 8 m/s, aware of an obstacle to its north-east, its
-    destination due south: its command turns it right, across a still drone 5.7 m away at -45°.
-    ``heard_turn_side`` is off unless asked (the turn is more than 90°: it would go round the
-    other way)."""
-    params.setdefault("heard_turn_side", False)
-    other = (104.0, 96.0)
-    ranges = scan((100, 100), 0, obstacles_from(circles=[(110, 125, 2)]), others=[other])
-    obs = observation((100, 100), 0, (100, -200), ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
-    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
-    assert mode == "collision_aware"
-    return v
-
-
-def test_a_turn_across_a_heard_drone_waits_while_the_drone_brakes():
-    v = heard_turn_scene(heard_turn_guard=False)
-    assert course_of(v) < -90.0  # the right turn, its arc through the other drone
-    v = heard_turn_scene()
-    assert np.all(v == 0.0)  # braking straight on, which passes 4 m from it
-    # with heard_turn_side (the default) the turn back goes the other way round, away from it
-    assert course_of(heard_turn_scene(heard_turn_side=True)) > 90.0
+    assert heard_clearance(0, obs, 0.0, 8.0, 50) == pytest.approx(4.0)
 
 
 def test_by_default_a_turn_across_a_heard_drone_waits_too():
@@ -796,32 +548,3 @@ def test_by_default_a_turn_across_a_heard_drone_waits_too():
     assert abs(course_of(v)) > 90.0  # the turn back, its arc through the other drone
     v, _, _ = decide(Coaware(), obs)
     assert np.all(v == 0.0)  # braking straight on
-
-
-def guarded_turn_scene(**params):
-    """A drone at (100, 100) flying east at 8 m/s, 7 m from an obstacle (radius 3 m) at 50° to its
-    left, its destination beyond it at 60°, and a still drone heard 5.7 m away at -45°. Its course
-    turns it left, round the obstacle; that arc runs into the obstacle, so the turn guard's nearest
-    clear turn of the fan sends it back the short way, to the right, across the heard drone."""
-    other = (104.0, 96.0)
-    obstacle = (100 + 7 * math.cos(math.radians(50)), 100 + 7 * math.sin(math.radians(50)), 3.0)
-    ranges = scan((100, 100), 0, obstacles_from(circles=[obstacle]), others=[other])
-    destination = (100 + 300 * math.cos(math.radians(60)), 100 + 300 * math.sin(math.radians(60)))
-    obs = observation((100, 100), 0, destination, ranges, velocity=(8, 0), neighbours=[(other, (0.0, 0.0))])
-    v, mode, _ = decide(Coaware(**{**DRONES_AS_OBSTACLES, **params}), obs)
-    assert mode == "avoidance"
-    return v
-
-
-def test_the_heard_guard_after_the_turn_guard_checks_the_turn_it_put_in_place():
-    assert course_of(guarded_turn_scene(turn_guard=False)) > 90.0  # left, round the obstacle
-    assert course_of(guarded_turn_scene(heard_turn_guard=False)) < -90.0  # the fan's turn back, to the right
-    # by default the heard guard checked the left turn, which passes nowhere near the heard drone
-    assert np.all(guarded_turn_scene() == guarded_turn_scene(heard_turn_guard=False))
-    # after the turn guard it checks the turn back, whose sweep crosses the heard drone's bearing:
-    # brake straight on first
-    assert np.all(guarded_turn_scene(heard_guard_after_turn_guard=True) == 0.0)
-    assert np.all(
-        guarded_turn_scene(heard_guard_after_turn_guard=True, heard_turn_guard=False)
-        == guarded_turn_scene(heard_turn_guard=False)
-    )

@@ -31,6 +31,6 @@ def test_the_behaviour_tests_named_exist():
 def test_a_mutant_is_killed_and_the_unmutated_package_survives():
     by_name = {m.name: m for m in mutants.MUTANTS}
     tests = ("tests/test_rules.py",)
-    outcome, reason, _ = mutants.run_mutant(by_name["gap-edge-plus"], tests, 300)
+    outcome, reason, _ = mutants.run_mutant(by_name["merge-seen-gaps-only"], tests, 300)
     assert outcome == "killed" and "test_the_gap_rule" in reason
     assert mutants.run_mutant(mutants.Mutant("none", "__init__.py", "", "", ""), tests, 300)[0] == "survived"

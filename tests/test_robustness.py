@@ -365,15 +365,13 @@ def test_stress_applies_overrides_to_every_world_and_writes_a_row_per_world(tmp_
 
 
 WORLDS = Path(__file__).parent / "worlds"
-# Each world below was kept because it once failed. Each test asserts the good outcome: with
-# today's defaults, and with the rule it is about where an opt-in or an older default brings the
-# world back to its old failure. What the rule changed is measured in benchmarks/RESULTS.md, not
-# required to fail here. These are coaware's defaults before 2026-12-22, the worlds were found with
-DEFAULTS_BEFORE_DEC_22 = [
-    "controller.params.aware_dwell=5",
-    "controller.params.heard_turn_side=false",
-    "controller.params.leave_alongside=false",
-]
+# Each world below was kept because it once failed, and each test asserts the good outcome with
+# today's defaults, and with the setting it is about where one still exists. What a rule changed
+# is measured in benchmarks/RESULTS.md, not required to fail here.
+
+
+def clean(m: dict) -> bool:
+    return m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
 
 
 def test_replayed_stress_world_no_longer_deadlocks():
@@ -392,82 +390,43 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
     # one round the southern polygon once it faced 67-76°; turning right toward that, it chose
     # west again once it faced 22-31°: it turned back and forth on the spot for 550 s, and the
     # three behind it waited. turn_one_way keeps a turn on the spot going the way it began, with
-    # today's defaults and with the older ones that brought the drone there
+    # today's aware_dwell and with the 5 s that brought the drone there
     world = WORLDS / "stress-44571.yaml"
-    for overrides in ([], DEFAULTS_BEFORE_DEC_22):
+    for overrides in ([], ["controller.params.aware_dwell=5"]):
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0
+        assert clean(m), overrides
         assert m["longest_stall_s"] < 10.0
 
 
-def test_a_movers_side_is_not_taken_through_an_obstacle_running_out_of_view_if_asked():
-    # stress-68374 (noise 0.3, 2026-12-22): follower 7, 2.7 m from a circle of 16 m radius on its
-    # right at 8 m/s, saw its leader 13.5 m ahead as a mover whose cone joined the circle's; the
-    # mover's side, right, sent it back round through the circle's side while it braked, to
-    # 0.62 m of it. With mover_side_in_view the joined cone runs out of view on that side, so the
-    # circle is passed by its own rules (on the left) and the drone keeps Algorithm 4's margin
-    world = WORLDS / "stress-68374-noise.yaml"
-    for overrides in ([], ["controller.params.mover_side_in_view=true"]):
-        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
-    # the opt-in keeps Algorithm 4's margin and more past the circle (f_s = 2 m less a beam's noise)
+@pytest.mark.parametrize("world", ["stress-68374-noise.yaml", "stress-14660-noise.yaml"])
+def test_a_drone_beside_an_obstacle_is_not_turned_back_through_it(world):
+    # noisy stress worlds (noise 0.3, 2026-12-22) where a follower at 8 m/s, 2-3 m beside an
+    # obstacle, was once sent back the short way, through the obstacle's side: the turn guard and
+    # Algorithm 4's margin keep it f_s less a beam's noise clear (drone 2 of 14660 is stuck by a
+    # fault)
+    m = swarmnav.simulate(swarmnav.load_scenario(WORLDS / world)).metrics
+    assert clean(m)  # every drone that can still fly arrives
     assert m["min_obstacle_clearance_m"] >= 1.5, m["min_obstacle_clearance_m"]
 
 
-def test_two_drones_held_side_by_side_turn_away_from_each_other():
-    # ring-swap-12 (2026-12-22): twelve drones swap across a ring. Two pairs end up side by side,
-    # each drone's destination behind it on the other's side: each one's avoidance course turns
-    # toward the other, the keep-off holds it straight on, and the pair flies off together for
-    # the rest of the run. With leave_alongside (on since 2026-12-22) each turns away from the
-    # other and both arrive; heard_turn_side alone, on today, also keeps these pairs from forming
-    world = WORLDS / "ring-swap-12.yaml"
-    alongside = [*DEFAULTS_BEFORE_DEC_22, "controller.params.leave_alongside=true"]
-    for overrides in ([], alongside):
-        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
-
-
-def test_a_heard_drone_that_turns_is_predicted_turning_if_asked():
-    # ring-swap-20 (2026-12-22): when the ring reaches the centre, drones 14 and 15, 3.7 m apart
-    # at 4-5 m/s, are sent back within a step of each other (18.65 and 18.70 s), 14 turning right
-    # and 15 left, each toward the other. Flying every heard drone straight on (the default),
-    # neither's heard-turn guard sees the other's sweep, and they meet. With predict_heard_turns
-    # the guard flies each heard drone on as its last two messages show, turning, and the drone
-    # brakes straight on first. heard_turn_side (on since 2026-12-22) removes this contact too, by
-    # turning one of them the other way round, so it is off here
-    world = WORLDS / "ring-swap-20.yaml"
-    predict = ["controller.params.heard_turn_side=false", "controller.params.predict_heard_turns=true"]
-    for overrides in ([], predict):
-        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
-
-
-def test_a_turn_the_guard_cannot_clear_takes_the_widest_path_if_asked():
-    # stress-14660 (noise 0.3, 2026-12-22), with predict_heard_turns: follower 5, at 8.4 m/s and
-    # 2.3 m beside a polygon, is sent back the short way, through the polygon's side (a path
-    # 0.34 m clear). No turn of turn_guard's fan is clear by f_s + d_u/2, so the command stands
-    # and the drone meets the polygon. With turn_guard_fallback it takes the fan's widest path
-    # (30 degrees the other way, 2.03 m clear) and passes. With aware_dwell 15 s (the default since
-    # 2026-12-22) the drone does not come to that corner, so the defaults before it are set
-    world = WORLDS / "stress-14660-noise.yaml"
-    predict = ["controller.params.predict_heard_turns=true", *DEFAULTS_BEFORE_DEC_22]
-    for overrides in ([], [*predict, "controller.params.turn_guard_fallback=true"]):
-        m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
-        assert m["arrived"] == m["drones"] - 1, overrides  # drone 2 is stuck by a fault
-        assert m["min_obstacle_clearance_m"] >= 1.5, (overrides, m["min_obstacle_clearance_m"])
+@pytest.mark.parametrize("world", ["ring-swap-12.yaml", "ring-swap-20.yaml"])
+def test_drones_swapping_across_a_ring_meet_and_part(world):
+    # ring swaps (2026-12-22): in ring-swap-12 two pairs ended up side by side, each drone's
+    # destination behind it on the other's side, and flew off together; in ring-swap-20 drones 14
+    # and 15, 3.7 m apart at 4-5 m/s, were sent back within a step of each other toward each other
+    # and met. With the drones heard as agents (reciprocal) and the heard-turn guard, all arrive
+    m = swarmnav.simulate(swarmnav.load_scenario(WORLDS / world)).metrics
+    assert clean(m)
 
 
 def test_a_drone_turning_on_the_spot_keeps_its_side():
     # stress-21006: five drones met near the spawn; drone 2, turning on the spot, brought a
     # drone into and out of its view's edge at every step, and the view-edge rule switched its
     # side at every step with it: it never turned far enough to move, and the four behind it
-    # waited for 590 s (CoawareParams.side_dwell now holds a side for 0.5 s). keep_off_tracks,
-    # added later, keeps the five from meeting there at all: it is off here, to meet them.
-    # Since Algorithm 4's gap priority (a gap on one side of the blocking cone is taken), the
-    # deadlock no longer recurs even with side_dwell=0; the world stays as a regression test
+    # waited for 590 s (CoawareParams.side_dwell holds a side for 0.5 s). Since Algorithm 4's
+    # gap priority (a gap on one side of the blocking cone is taken), the deadlock does not recur
+    # even with side_dwell=0
     world = WORLDS / "stress-21006.yaml"
-    off = "controller.params.keep_off_tracks=false"
-    for overrides in ([off], [off, "controller.params.side_dwell=0"], []):
+    for overrides in ([], ["controller.params.side_dwell=0"]):
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
-        assert m["all_arrived"] and m["obstacle_collisions"] == 0 and m["drone_collisions"] == 0, overrides
+        assert clean(m), overrides

@@ -33,23 +33,17 @@ def two_posts(seen_gap: float) -> tuple[Scan, Groups, int]:
     return scan, groups, detect_edges(scan, 40.0, GAP_NEEDED, 0.5, groups)
 
 
-def clusters(seen_gap: float, uncertainty_beams: float) -> int:
+def clusters(seen_gap: float) -> int:
     scan, groups, n = two_posts(seen_gap)
     out = Groups(np.empty(64, np.int64), np.empty(64, np.int64), np.empty(64, np.bool_), np.empty(64, np.bool_))
-    return merge_close_obstacles(scan, groups, n, GAP_NEEDED, uncertainty_beams * BEAM_STEP, True, out)
+    return merge_close_obstacles(scan, groups, n, GAP_NEEDED, True, out)
 
 
-def test_the_gap_rule_measures_the_gap_narrower_by_the_edge_uncertainty():
-    # Algorithm 4, lines 6-10, as docs/method.md reads them: fly through when D_fs >= 2 f_s + d_u,
-    # D_fs measured less gap_edge_uncertainty beam spacings of arc at each inner edge (a true edge
-    # lies between the last return and the first miss)
-    u = 0.5  # the opt-in's beam spacings
-    assert clusters(5.0, 0.0) == 2  # seen as it is, 5 m passes
-    assert clusters(5.0, u) == 1  # measured conservatively, it is too narrow: one obstacle
-    # two beams apart the posts are W / (2 sin s) away, and the rule takes u s / sin s of W off
-    kept = 1.0 - u * BEAM_STEP / math.sin(BEAM_STEP)
-    assert clusters(1.02 * GAP_NEEDED / kept, u) == 2
-    assert clusters(0.98 * GAP_NEEDED / kept, u) == 1
+def test_the_gap_rule_keeps_apart_obstacles_a_drone_can_pass_between():
+    # Algorithm 4, lines 6-10, as docs/method.md reads them: fly through when D_fs >= 2 f_s + d_u
+    assert clusters(5.0) == 2  # 5 m passes
+    assert clusters(1.02 * GAP_NEEDED) == 2
+    assert clusters(0.98 * GAP_NEEDED) == 1  # too narrow: one obstacle, bypassed by its outer edges
 
 
 def test_a_side_taken_is_kept_until_the_other_deviates_the_hysteresis_less():

@@ -59,5 +59,5 @@ swarm:
   - - 383.03
     - 180.69
 description: Twelve drones on a 150 m ring, each at most 0.05 rad off its twelfth,
-  swap to the antipode (session 22's ring swaps, count 12, seed 6). Without leave_alongside
-  two pairs fly off side by side.
+  swap to the antipode (benchmarks/ring_swaps.py, 2026-12-22, count 12, seed 6). Two pairs once
+  flew off side by side.

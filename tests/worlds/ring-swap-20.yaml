@@ -1,7 +1,7 @@
 name: ring-swap-20
 description: Twenty drones on a 150 m ring, each at most 0.05 rad off its twentieth, swap to the antipode
-  with range noise 0.1 m (session 22's ring swaps, count 20, seed 21). When the ring reaches the centre
-  at 19 s, with the heard-turn guard flying every heard drone straight on, drones 14 and 15 meet.
+  with range noise 0.1 m (benchmarks/ring_swaps.py, 2026-12-22, count 20, seed 21). When the ring
+  reaches the centre at 19 s, drones 14 and 15, sent back toward each other, once met.
 seed: 21
 arena:
   width: 500.0

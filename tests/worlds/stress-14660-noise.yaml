@@ -279,6 +279,6 @@ faults:
   kind: stuck
 record_every: 1
 record_beams: []
-description: Stress world 14660 with range noise 0.3 (session 23). With predict_heard_turns,
-  follower 5, at 8.4 m/s 2.3 m beside a polygon, is sent back the short way, through the polygon's
-  side, while a turn of 30 degrees the other way keeps 2 m clear.
+description: Stress world 14660 with range noise 0.3 (swarmnav stress, 2026-12-22). Follower 5, at
+  8.4 m/s 2.3 m beside a polygon, was once sent back the short way, through the polygon's side,
+  while a turn of 30 degrees the other way keeps 2 m clear.

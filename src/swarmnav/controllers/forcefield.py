@@ -132,7 +132,7 @@ def repulsive_field(r, beta, directions, valid, config, params, engaged):
     n = detect_edges(scan, config.sensor_range, gap_link, 0.5, groups)
     # merge neighbours closer than merge_distance, whatever the gap between them
     clusters = new_groups(MAX_GROUPS)
-    m = merge_close_obstacles(scan, groups, n, params.merge_distance, 0.0, False, clusters)
+    m = merge_close_obstacles(scan, groups, n, params.merge_distance, False, clusters)
     c_first, c_last, c_lv, c_rv = clusters
     fx = 0.0
     fy = 0.0

@@ -32,28 +32,24 @@ PAPER_SIGMA_AFTER = {2: 7.0531634715, 3: 3.1362290768, 4: 3.128475562, 5: 3.5387
 EXTRAS = {
     "slot_steering": "slot steering: a follower steers to a slot behind its leader along the leader's heading "
     "(paper: it pursues the leader along the bearing to it, eqs. 1-3)",
+    "reciprocal": "the drones heard are agents, kept off by ORCA's reciprocal half-planes (paper: obstacles)",
+    "back_off": "a pursuer nearer its leader than the spacing backs away (paper: it slows to a stop)",
+    "aware_dwell": "collision-aware formation holds 15 s after the last return (paper: it ends with it)",
     "cruise": "cruise mode: inside the tolerance a follower keeps its leader's velocity (paper: keeps its own)",
     "lead_time": "slot prediction: the bearing is taken to where the slot will be in 1 s",
     "heading_smoothing": "the leader's heading that places the slot is smoothed (0.5 s)",
     "leader_keepout": "a follower goes round its leader on the way to its slot",
-    "leader_gap": "a follower could always stop 3 m short of its leader",
     "avoid_toward_slot": "avoidance keeps steering to the slot (paper: oblivious of the formation)",
-    "slot_horizon": "a follower avoids only returns nearer than its slot plus R_c",
     "stopping_limit": "the speed lets the drone stop before the first return in its way",
     "remember_side": "the side taken round an obstacle is kept (hysteresis, dwell, memory)",
     "out_of_view_rules": "an obstacle running out of the view is passed on its other side",
-    "hold_hidden_goal": "a goal blocked beyond the view's edge stays blocked while it stays beyond it",
     "back_away_when_surrounded": "a drone blocked on every heading backs away",
     "paper_gap_rule": "the gap rule D_fs >= 2 f_s + d_u (paper: D_fs > R_c)",
-    "gap_edge_uncertainty": "D_fs measured half a beam narrower at each inner edge",
     "edge_margin_beams": "a visible edge cleared by one beam more (the a2 test one beam wider)",
     "merge_unseen_gaps": "a gap whose edges were not seen to end is closed",
-    "track_movers": "other drones tracked and avoided where they will be",
-    "keep_off_tracks": "the speed of approach to tracked drones capped",
     "turn_one_way": "a turn on the spot goes on the way it began until the command is within 90 degrees",
     "turn_guard": "no turn whose arc passes too close to a return while another turn is clear",
     "heard_turn_guard": "a turn at speed whose path meets a heard drone waits while the drone brakes",
-    "keep_off_jointly": "the keep-offs are one linear program (one after another, a cap can undo another)",
 }
 
 

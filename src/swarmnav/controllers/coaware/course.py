@@ -2,8 +2,8 @@
 into obstacles with their visible edges (line 2), the gap rule between neighbours (lines 4-10),
 each obstacle turned into the cone of headings that would pass within ``f_s + d_u/2`` of one of
 its returns, and the side to pass the one in the way on (lines 11-16), with our extras for an
-obstacle that runs out of the view (``out_of_view_rules``, ``hold_hidden_goal``) and for a side
-kept (``remember_side``). :mod:`~swarmnav.controllers.coaware.decision` calls :func:`choose_course` from
+obstacle that runs out of the view (``out_of_view_rules``) and for a side kept (``remember_side``).
+:mod:`~swarmnav.controllers.coaware.decision` calls :func:`choose_course` from
 Algorithms 3 and 4; docs/method.md says what each rule does and why."""
 
 from __future__ import annotations
@@ -13,13 +13,15 @@ import math
 import numpy as np
 
 from swarmnav.controllers.coaware.records import Course
-from swarmnav.controllers.coaware.tracking import LEFT, RIGHT
 from swarmnav.controllers.shared.edges import Scan, detect_edges, hit_points, merge_close_obstacles, pass_headings
-from swarmnav.core.geometry import norm, wrap_angle
+from swarmnav.core.geometry import wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline
 
 # at most this many obstacles in a scan (groups of returns, clusters, cones)
 MAX_GROUPS = 64
+# the sides an obstacle is passed on
+LEFT = 1.0
+RIGHT = -1.0
 
 
 # --- small helpers -------------------------------------------------------------------------
@@ -74,8 +76,7 @@ def choose_course(s, aim, commit, W, config, params, memory):
     collision avoidance: the side chosen then is kept (with ``remember_side``).
     """
     i = s.i
-    m, k = obstacles_in_view(aim.horizon, W, config, params)  # lines 2 and 4-10
-    hidden = memory.hidden_goal[i]
+    m, k = obstacles_in_view(W, config, params)  # lines 2 and 4-10
     q = obstacle_in_the_way(s, aim.goal, m, k, W, params, memory)  # a2 < d_u/2 + f_s
     if q < 0:
         forget_side(s, params, memory)
@@ -86,25 +87,16 @@ def choose_course(s, aim, commit, W, config, params, memory):
     # is kept while the obstacle blocks; the others only with remember_side
     side = memory.side[i]
     if params.back_away_when_surrounded and cones.right[q] <= -math.pi and cones.left[q] >= math.pi:
-        rr = W.course_returns
+        rr = W.returns
         b_near = first_extreme(rr, rr.shape[0], -1.0)
         return Course(wrap_angle(W.beam_angles[b_near] + math.pi), cones.near[q], side, True)
     # lines 5-7: a gap beside it is flown through its middle
     left, right, gap_left, gap_right = passing_headings(q, k, cones, params)
     no_edge = not cones.left_visible[q] and not cones.right_visible[q]
-    mover = int(memory.mover_beam[i])
-    if cones.first[q] <= mover <= cones.last[q] and not (
-        params.mover_side_in_view and runs_out_of_view_on(q, memory.mover_side[i], W)
-    ):
-        # a moving drone: the side that widens the miss (tracking.py); with mover_side_in_view, not
-        # where the mover's cone joined an obstacle's that runs out of view on that side
-        side = memory.mover_side[i]
-    elif gap_left != gap_right:
+    if gap_left != gap_right:
         # lines 4-7: more than one obstacle, and the gap beside this one is passable (the gap rule
         # kept them apart): "align the UAV to pass through the obstacles"
         side = LEFT if gap_left else RIGHT
-    elif params.hold_hidden_goal and hidden != 0.0 and memory.hidden_goal[i] == hidden:
-        side = -hidden  # the goal is still hidden beyond that edge: keep passing on the other side
     elif no_edge:
         if side == 0.0:  # lines 14-16
             side = tangent_line_side(aim.toward_destination, left, right, W, config)
@@ -134,23 +126,21 @@ def choose_course(s, aim, commit, W, config, params, memory):
 
 
 @borrowing_inline
-def obstacles_in_view(horizon, W, config, params):
-    """Algorithm 4, line 2 and lines 4-10: the returns nearer than ``horizon``, grouped into
+def obstacles_in_view(W, config, params):
+    """Algorithm 4, line 2 and lines 4-10: the usable returns (``W.returns``) grouped into
     obstacles with their visible edges, neighbours merged by the gap rule, and each cluster's
     cone of headings, overlapping cones joined (into ``W.joined``). Returns (clusters, cones)."""
     nb = W.beam_angles.shape[0]
     beta = W.beam_angles
     gap_needed = 2.0 * config.safe_distance + config.width
     beam_step = (beta[nb - 1] - beta[0]) / (nb - 1) if nb > 1 else 0.0
-    usable_returns(W.scan, W.valid, horizon, W.course_returns, W.course_valid)
-    rr = W.course_returns
+    rr = W.returns
     hit_points(rr, W.directions, W.points)
-    scan = Scan(rr, beta, W.points, W.course_valid)
+    scan = Scan(rr, beta, W.points, W.valid)
     n = detect_edges(scan, config.sensor_range, gap_needed, params.collinear_tolerance, W.groups)
     # merge when D_fs < the threshold: 2 f_s + d_u; or D_fs <= R_c, Algorithm 4 line 6 as written
     threshold = np.nextafter(config.collision_radius, np.inf) if params.paper_gap_rule else gap_needed
-    m = merge_close_obstacles(scan, W.groups, n, threshold, params.gap_edge_uncertainty * beam_step,
-                              params.merge_unseen_gaps, W.clusters)  # fmt: skip
+    m = merge_close_obstacles(scan, W.groups, n, threshold, params.merge_unseen_gaps, W.clusters)
     cones_of_clusters(m, rr, beam_step, W, config, params)
     return m, join_cones(m, W)
 
@@ -206,56 +196,24 @@ def obstacle_in_the_way(s, goal, m, k, W, params, memory):
     something (``remember_side``) needs the goal clear by ``unblock_margin`` before it turns back
     to it, or it chatters on the cone's boundary. With ``out_of_view_rules``, a goal beyond the
     edge of the view, past an obstacle that runs out of view on that side, is taken as blocked
-    by it: nothing says the obstacle ends before the goal's bearing.
-
-    With ``hold_hidden_goal`` that goal stays blocked, by the nearest cone on its side, while it
-    stays beyond that edge. A drone turning away from it brings the obstacle out of view at the
-    edge within a step (4.5° at 90°/s); taken as free then, the goal turned the drone back, the
-    obstacle came into view again, and the drone turned one step each way for 550 s (stress
-    worlds 1580 and 7839). The hold ends when the goal comes into view or nothing is
-    in view. A goal that goes from beyond one edge to beyond the other without coming into view
-    has gone round behind the drone: it stays held, the same way round (a drone in a pocket whose
-    goal lay behind it turned three steps each way for 560 s, stress world 14506). It does not
-    begin on a return that lies on a drone the drone hears (``W.edge_on_heard``): a drone moves
-    out of view by itself, and held on drones in the crowds of the 10,000-drone fleet, drones
-    deadlocked."""
+    by it: nothing says the obstacle ends before the goal's bearing."""
     cones, clusters, beta = W.joined, W.clusters, W.beam_angles
-    i = s.i
     nb = beta.shape[0]
-    remembering = params.remember_side and memory.side[i] != 0.0
+    remembering = params.remember_side and memory.side[s.i] != 0.0
     hold = math.radians(params.unblock_margin) if remembering else 0.0
     blocker = -1
     for q in range(k):
         if cones.right[q] - hold < goal < cones.left[q] + hold:
             blocker = q
-    beyond = 1.0 if goal > beta[nb - 1] else (-1.0 if goal < beta[0] else 0.0)
-    if params.hold_hidden_goal and beyond != 0.0 and beyond == -memory.hidden_goal[i]:
-        # beyond the other edge without coming into view: the goal went round behind the drone
-        # (from +179° to -179°), so it is still the same way round, past the edge it was held at
-        beyond = memory.hidden_goal[i]
-        goal += 2.0 * math.pi * beyond
-    # nothing in view (k == 0) ends a hold too: no cone blocks then, and choose_course forgets it
-    if beyond != memory.hidden_goal[i]:
-        memory.hidden_goal[i] = 0.0
     if blocker < 0 and k > 0 and params.out_of_view_rules:
-        top = first_extreme(cones.left, k, 1.0)
-        bottom = first_extreme(cones.right, k, -1.0)
-        held = params.hold_hidden_goal and memory.hidden_goal[i] == beyond
-        if (
-            beyond > 0.0
-            and goal > cones.left[top]
-            and (held or (clusters.last[m - 1] == nb - 1 and not clusters.left_visible[m - 1]))
-        ):
-            blocker = top
-        elif (
-            beyond < 0.0
-            and goal < cones.right[bottom]
-            and (held or (clusters.first[0] == 0 and not clusters.right_visible[0]))
-        ):
-            blocker = bottom
-        # a drone at the edge moves on by itself: what slips out of view there says nothing
-        if blocker >= 0 and (held or not W.edge_on_heard[1 if beyond > 0.0 else 0]):
-            memory.hidden_goal[i] = beyond
+        if goal > beta[nb - 1] and clusters.last[m - 1] == nb - 1 and not clusters.left_visible[m - 1]:
+            top = first_extreme(cones.left, k, 1.0)
+            if goal > cones.left[top]:
+                blocker = top
+        elif goal < beta[0] and clusters.first[0] == 0 and not clusters.right_visible[0]:
+            bottom = first_extreme(cones.right, k, -1.0)
+            if goal < cones.right[bottom]:
+                blocker = bottom
     return blocker
 
 
@@ -283,7 +241,7 @@ def tangent_line_side(toward_destination, left, right, W, config):
     tangent line to the destination points to, seen from its nearest return. (The nearest return
     is looked for within ``f_s + d_u/2`` *radians* of the cone: a wide window, kept as it was.)"""
     margin = config.safe_distance + config.width / 2.0
-    rr, beta = W.course_returns, W.beam_angles
+    rr, beta = W.returns, W.beam_angles
     b_near = W.clusters.first[0]
     best = np.inf
     for b in range(beta.shape[0]):
@@ -328,17 +286,7 @@ def least_deviation_side(goal, left, right, side, commit, params):
 
 @borrowing_inline
 def forget_side(s, params, memory):
-    """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked;
-    a goal held blocked beyond the view's edge (``hold_hidden_goal``) as soon as nothing blocks."""
-    memory.hidden_goal[s.i] = 0.0
+    """The side taken round an obstacle is forgotten ``side_memory`` after the last one blocked."""
     if s.t - memory.last_blocked[s.i] > params.side_memory:
         memory.side[s.i] = 0.0
 
-
-@borrowing_inline
-def course_horizon(s, config, params):
-    """How far ahead obstacles matter for the course: the whole sensor range for a drone
-    leading itself; for a follower (with ``slot_horizon``), the way to its slot plus R_c."""
-    if not s.following or not params.slot_horizon:
-        return np.inf
-    return norm(s.slot.target_x - s.x, s.slot.target_y - s.y) + config.collision_radius

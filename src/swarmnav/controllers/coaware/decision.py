@@ -76,35 +76,16 @@ from swarmnav.controllers.base import (
     SELF_LEAD,
     CompiledController,
 )
-from swarmnav.controllers.coaware.course import (
-    MAX_GROUPS,
-    choose_course,
-    course_horizon,
-    first_extreme,
-    forget_side,
-    usable_returns,
-)
+from swarmnav.controllers.coaware.course import MAX_GROUPS, choose_course, first_extreme, forget_side, usable_returns
 from swarmnav.controllers.coaware.guards import (
-    commanded_turn,
     guard_turn,
     guard_turn_from_heard,
-    leave_alongside,
     limit_to_stopping_distance,
     turn_one_way,
 )
 from swarmnav.controllers.coaware.params import LITERAL, CoawareLiteralParams, CoawareParams
 from swarmnav.controllers.coaware.records import Aim, CoawareMemory, CoawareWorkspace, Situation
-from swarmnav.controllers.coaware.tracking import MAX_BLOBS, TRACKS, keep_off_tracks, new_tracks, track_movers
-from swarmnav.controllers.shared.common import (
-    HEARD_PATH_FIELDS,
-    approach_speed,
-    beam_on_a_heard_drone,
-    keep_off_line,
-    obey_in_turn,
-    obey_together,
-    remember_heard,
-    unit,
-)
+from swarmnav.controllers.shared.common import approach_speed, keep_off_line, obey_together, unit
 from swarmnav.controllers.shared.edges import (
     Cones,
     Groups,
@@ -120,8 +101,8 @@ from swarmnav.core.geometry import beam_directions, norm, wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline, compiled_only, inlined_copy
 from swarmnav.scenarios.model import MAX_NEIGHBOURS
 
-# the keep-offs' half-planes: the leader, the tracks and every drone heard (sensors.neighbour)
-KEEP_OFF_LINES = 1 + TRACKS + MAX_NEIGHBOURS
+# the keep-offs' half-planes: one for every drone heard (sensors.neighbour)
+KEEP_OFF_LINES = MAX_NEIGHBOURS
 
 
 def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
@@ -140,25 +121,18 @@ def workspace(beam_angles: np.ndarray) -> CoawareWorkspace:
     return CoawareWorkspace(
         beam_angles,
         beam_directions(beam_angles),  # the sensor's own, bit for bit (numpy's cos may round otherwise)
-        np.empty(beams),
         np.empty(beams, np.bool_),
         np.empty(beams),
-        np.empty(beams),
-        np.empty(beams, np.bool_),
         np.empty((2, beams)),
         groups(),
         groups(),
         np.empty((3, MAX_GROUPS)),
         np.empty(MAX_GROUPS, np.int64),
         cones(),
-        np.empty((2, MAX_BLOBS)),
-        np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
         new_lines(KEEP_OFF_LINES + beams),
         np.empty(2),
-        np.zeros(2, np.bool_),
-        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
     )
 
 
@@ -169,25 +143,18 @@ def new_workspace(beam_angles):
     return CoawareWorkspace(
         beam_angles,
         beam_directions(beam_angles),
-        np.empty(beams),
         np.empty(beams, np.bool_),
         np.empty(beams),
-        np.empty(beams),
-        np.empty(beams, np.bool_),
         np.empty((2, beams)),
         new_groups(MAX_GROUPS),
         new_groups(MAX_GROUPS),
         np.empty((3, MAX_GROUPS)),
         np.empty(MAX_GROUPS, np.int64),
         new_cones(MAX_GROUPS),
-        np.empty((2, MAX_BLOBS)),
-        np.empty(MAX_BLOBS, np.bool_),
         np.empty(beams),
         np.empty(beams, np.bool_),
         new_lines(KEEP_OFF_LINES + beams),
         np.empty(2),
-        np.zeros(2, np.bool_),
-        np.zeros((MAX_NEIGHBOURS, HEARD_PATH_FIELDS)),
     )
 
 
@@ -205,7 +172,7 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
     D_obstacle = obstacle_distance(s, obs, params, memory, W)
     E_collision = config.collision_radius - D_obstacle
     # lines 6-13: STATE = (0 < E_formation, obstacle probable, 0 < E_collision)
-    if critical(E_collision, i, s.t, params, memory):
+    if E_collision > 0.0:
         collision_avoidance(s, W, config, params, memory, out.velocity)
         mode = AVOIDANCE
     elif obstacle_probable(D_obstacle, s, params, memory):
@@ -218,41 +185,14 @@ def formation_collision_coawareness(i, obs, params, memory, W, out):
         else:
             lead_to(s, s.slot.target_x, s.slot.target_y, 1.0, 0.0, config, out.velocity)
             mode = SELF_LEAD
-    wanted_turn = commanded_turn(s, out.velocity)[1] if params.leave_alongside else 0.0
-    keep_off(s, obs, params, memory, W, out.velocity)
+    keep_off(s, obs, params, W, out.velocity)
     # last: a keep-off turns the command away from a drone, maybe toward an obstacle (guards.py)
     if mode == AVOIDANCE or mode == COLLISION_AWARE:
-        if params.leave_alongside:
-            leave_alongside(s, obs, params, wanted_turn, out.velocity)
         turn_one_way(s, params, memory, out.velocity)
-        if not params.heard_guard_after_turn_guard:
-            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
+        guard_turn_from_heard(s, obs, W, params, out.velocity)
         guard_turn(s, obs, W, params, out.velocity)
-        # opt-in: the turn guard_turn leaves is the one flown, and guard_turn counts no heard drone
-        if params.heard_guard_after_turn_guard:
-            guard_turn_from_heard(s, obs, W, params, memory, out.velocity)
         limit_to_stopping_distance(s, W, config, params, out.velocity)
-    if params.heard_turn_guard and params.predict_heard_turns:
-        remember_heard(i, obs, memory.heard_id[i], memory.heard_velocity[i])
-        memory.heard_time[i] = s.t
     return mode, s.following
-
-
-@borrowing_inline
-def critical(E_collision, i, t, params, memory):
-    """Algorithm 1's ``0 < E_collision``, entered at once. A drone already avoiding stays in
-    avoidance while ``E_collision > -avoid_release`` or for ``avoid_dwell`` after E_collision was
-    last positive: the nearest return of a drone between two beams comes and goes from scan to
-    scan. Leaving is what waits, never entering."""
-    if E_collision > 0.0:
-        memory.last_critical[i] = t
-        avoiding = True
-    else:
-        avoiding = memory.avoiding[i] and (
-            E_collision > -params.avoid_release or t - memory.last_critical[i] < params.avoid_dwell
-        )
-    memory.avoiding[i] = avoiding
-    return avoiding
 
 
 @borrowing_inline
@@ -302,7 +242,7 @@ def situation(i, obs, params, memory):
 def obstacle_distance(s, obs, params, memory, W):
     """Algorithm 1, line 5: ``D_obstacle``, the nearest of the drone's usable returns (inf: none),
     which it leaves in ``W.returns`` for Algorithms 3 and 4. The leader's body is masked out
-    (``leader_mask``), and with ``track_movers`` moving drones are added where they will be."""
+    (``leader_mask``), and with ``reciprocal`` the body of every drone heard."""
     config = obs.config
     i = s.i
     r = obs.ranges[i]
@@ -310,46 +250,12 @@ def obstacle_distance(s, obs, params, memory, W):
                 config.width / 2.0 + params.leader_mask, W.valid)  # fmt: skip
     if params.reciprocal:
         mask_heard(s, obs, params, W)
-    elif params.mask_formation_mates:
-        mask_formation_mates(s, obs, params, W)
-    memory.mover_beam[i], memory.mover_side[i] = track_movers(s, r, W, memory.tracks[i], config, params)
-    usable_returns(W.scan, W.valid, np.inf, W.returns, W.valid)
+    usable_returns(r, W.valid, np.inf, W.returns, W.valid)
     rr = W.returns
     D_obstacle = rr[first_extreme(rr, rr.shape[0], -1.0)]  # rr is inf wherever a return is not valid
     if D_obstacle < np.inf:
         memory.last_sensed[i] = s.t
-    if params.hold_hidden_goal and params.out_of_view_rules:  # obstacle_in_the_way's only reader
-        last = r.shape[0] - 1
-        W.edge_on_heard[0] = math.isfinite(r[0]) and beam_on_a_heard_drone(i, obs, 0)
-        W.edge_on_heard[1] = math.isfinite(r[last]) and beam_on_a_heard_drone(i, obs, last)
     return D_obstacle
-
-
-@borrowing_inline
-def mask_formation_mates(s, obs, params, W):
-    """Unmark (in ``W.valid``) the returns on the body of every heard drone that flies with drone
-    ``s.i``, farther than ``config.mates_beside`` (R_c in a queue; in a shape, as near as mates
-    fly beside it by design; nearer, every return is an obstacle again): a squad-mate of a shape
-    (``config.shape_squad``), which converges on its place from any side, or a drone that keeps
-    pace, relative speed below ``mate_speed`` and closing no faster than ``mate_closing``. Bending
-    round them made the queue's last drones switch modes every step in open air, put every drone of
-    a line abreast, 12 m from its neighbours, in collision avoidance, and held a hexagon's centre
-    drone 15 m short of its place behind the mates it had to pass (the keep-offs still cap the
-    approach to every drone heard)."""
-    i = s.i
-    config = obs.config
-    reach = config.width / 2.0 + params.leader_mask
-    squad = config.shape_squad
-    for k in range(obs.neighbour_count[i]):
-        qx, qy = obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1]
-        ux, uy = obs.neighbour_velocity[i, k, 0], obs.neighbour_velocity[i, k, 1]
-        d = norm(qx, qy)
-        if d <= config.mates_beside:
-            continue
-        squad_mate = squad > 0 and (obs.neighbour_id[i, k] - 1) // squad == i // squad
-        if not squad_mate and (norm(ux, uy) > params.mate_speed or -(qx * ux + qy * uy) / d > params.mate_closing):
-            continue
-        unmark_near(obs.ranges[i], W.directions, s.heading, qx, qy, reach, W.valid)
 
 
 @borrowing_inline
@@ -364,31 +270,19 @@ def mask_heard(s, obs, params, W):
 
 
 @borrowing_inline
-def keep_off(s, obs, params, memory, W, out_velocity):
-    """Cap drone ``s.i``'s speed of approach to its leader (``leader_gap``), to every confirmed
-    track (``keep_off_tracks``) and to every drone it hears on the neighbour channel
-    (``keep_off_heard``), each relative to that drone's velocity, so that it could brake to a stop
-    that far from it (``common.keep_off_line``). A 0.5 m body slips between 6° beams beyond about
-    5 m and the tracks lose it; the channel says where it is.
-
-    The caps go one after another unless ``keep_off_jointly``: then they are one linear program
-    (``common.obey_together``), since one after another the last cap can turn a drone in a crowd
-    straight at a drone it capped first (the 10,000-drone fleet). Jointly, a drone
-    nearly still whose every way forward the caps close (two drones closer together than twice
-    their keep-out on either side of its way) gets the program again with each keep-out cut to
-    ``squeeze_keepout``: else it stays there for good.
-
-    With ``reciprocal`` the drones heard give ORCA's half-planes instead (``orca_core.orca_line``),
-    always in one program. A command they moved is solved again with :func:`keep_off_returns`
-    first and never relaxed, and one they hold below half its speed is asked again turned
-    ``keep_right`` to the right: ORCA's symmetric deadlock, 16 drones standing round the centre of
-    ``crossing``, breaks when every drone keeps right."""
-    i = s.i
-    n = keep_off_lines(s, obs, params, memory, W, np.inf, 0)
-    if n == 0:
+def keep_off(s, obs, params, W, out_velocity):
+    """With ``reciprocal``, keep drone ``s.i`` off every drone it hears by ORCA's half-planes
+    (``orca_core.orca_line``), in one linear program (``common.obey_together``). A command they
+    moved is solved again with :func:`keep_off_returns` first and never relaxed, and one they hold
+    below half its speed is asked again turned ``keep_right`` to the right: ORCA's symmetric
+    deadlock, 16 drones standing round the centre of ``crossing``, breaks when every drone keeps
+    right. A drone nearly still whose every way forward the half-planes close gets the program
+    again with the combined radius cut to ``squeeze_keepout``: else it stays there for good."""
+    if not params.reciprocal:
         return
-    if not params.keep_off_jointly and not params.reciprocal:
-        obey_in_turn(W.keep_off, n, i, out_velocity)
+    i = s.i
+    n = reciprocal_lines(s, obs, params, W, np.inf, 0)
+    if n == 0:
         return
     wanted_x, wanted_y = out_velocity[i, 0], out_velocity[i, 1]
     wanted = norm(wanted_x, wanted_y)
@@ -396,14 +290,14 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     radius = max(obs.config.max_speed, wanted)
     hard = 0
     obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
-    if params.reciprocal and norm(out_velocity[i, 0] - wanted_x, out_velocity[i, 1] - wanted_y) > 1e-9:
+    if norm(out_velocity[i, 0] - wanted_x, out_velocity[i, 1] - wanted_y) > 1e-9:
         # the drones heard moved the command: again, with what the drone sees kept as well
         out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
         hard = keep_off_returns(s, W, obs.config, params.brake_share * obs.config.max_accel, wanted_x, wanted_y,
                                 W.keep_off)  # fmt: skip
-        n = keep_off_lines(s, obs, params, memory, W, np.inf, hard)
+        n = reciprocal_lines(s, obs, params, W, np.inf, hard)
         obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
-    if params.reciprocal and params.keep_right > 0.0 and wanted > params.min_speed:
+    if params.keep_right > 0.0 and wanted > params.min_speed:
         got = norm(out_velocity[i, 0], out_velocity[i, 1])
         if got < 0.5 * wanted:
             # held up by the drones it hears: keep right of them, as every drone does
@@ -415,37 +309,25 @@ def keep_off(s, obs, params, memory, W, out_velocity):
     if wanted <= slow or norm(out_velocity[i, 0], out_velocity[i, 1]) >= slow or norm(s.vx, s.vy) >= slow:
         return
     out_velocity[i, 0], out_velocity[i, 1] = wanted_x, wanted_y
-    n = keep_off_lines(s, obs, params, memory, W, params.squeeze_keepout, hard)
+    n = reciprocal_lines(s, obs, params, W, params.squeeze_keepout, hard)
     obey_together(W.keep_off, n, hard, radius, W.keep_off_result, i, out_velocity)
 
 
 @borrowing_inline
-def keep_off_lines(s, obs, params, memory, W, keepout_cap, first):
-    """The keep-offs' half-planes for drone ``s.i`` in ``W.keep_off`` from line ``first`` on,
-    every keep-out at most ``keepout_cap`` m; returns how many lines there are then."""
+def reciprocal_lines(s, obs, params, W, radius_cap, first):
+    """ORCA's half-plane for every drone that drone ``s.i`` hears, in ``W.keep_off`` from line
+    ``first`` on, the combined radius ``d_u + 2 f_s`` at most ``radius_cap`` m; returns how many
+    lines there are then."""
     i = s.i
     config = obs.config
-    brake = params.brake_share * config.max_accel
     lines = W.keep_off
     n = first
-    if s.following:
-        n = keep_off_line(lines, n, s.leader_x, s.leader_y, s.slot.leader_vx, s.slot.leader_vy,
-                          min(params.leader_gap, keepout_cap), brake)  # fmt: skip
-    n = keep_off_tracks(s, memory.tracks[i], params, min(params.track_keepout, keepout_cap), brake, lines, n)
-    if params.reciprocal:
-        vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-        combined = min(config.width + 2.0 * config.safe_distance, keepout_cap)
-        for k in range(obs.neighbour_count[i]):
-            n = orca_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
-                          -obs.neighbour_velocity[i, k, 0], -obs.neighbour_velocity[i, k, 1], combined,
-                          1.0 / params.reciprocal_horizon, config.dt, vx, vy)  # fmt: skip
-    elif params.keep_off_heard:
-        vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-        gap = min(params.track_keepout, keepout_cap)
-        for k in range(obs.neighbour_count[i]):
-            n = keep_off_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
-                              vx + obs.neighbour_velocity[i, k, 0], vy + obs.neighbour_velocity[i, k, 1], gap,
-                              brake)  # fmt: skip
+    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
+    combined = min(config.width + 2.0 * config.safe_distance, radius_cap)
+    for k in range(obs.neighbour_count[i]):
+        n = orca_line(lines, n, obs.neighbour_position[i, k, 0], obs.neighbour_position[i, k, 1],
+                      -obs.neighbour_velocity[i, k, 0], -obs.neighbour_velocity[i, k, 1], combined,
+                      1.0 / params.reciprocal_horizon, config.dt, vx, vy)  # fmt: skip
     return n
 
 
@@ -543,7 +425,7 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
     """Algorithm 3: an obstacle is sensed but not critical. If it lies on the way, shift the
     formation toward the side it will be passed on and slow down; the drone's followers follow
     the shifted drone, so the queue bends early. Nothing on the way: the reference formation."""
-    aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+    aim = Aim(s.goal, s.toward_destination)
     # np.bool_, not a literal: numba would compile choose_course once per literal value
     course = choose_course(s, aim, np.bool_(False), W, config, params, memory)
     if course.side == 0.0:
@@ -589,13 +471,13 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
     heads for its destination, as the paper has it."""
     toward_slot = s.following and params.avoid_toward_slot
     if toward_slot or not s.following:
-        aim = Aim(s.goal, s.toward_destination, course_horizon(s, config, params))
+        aim = Aim(s.goal, s.toward_destination)
     elif params.avoid_aim_destination:
         to_destination = wrap_angle(math.atan2(s.dest_y - s.y, s.dest_x - s.x) - s.heading)
-        aim = Aim(to_destination, to_destination, np.inf)
+        aim = Aim(to_destination, to_destination)
     else:  # a follower's destination is its leader: "the followers ... following the leader"
         to_leader = wrap_angle(math.atan2(s.leader_y, s.leader_x) - s.heading)
-        aim = Aim(to_leader, to_leader, np.inf)
+        aim = Aim(to_leader, to_leader)
     # np.bool_, not a literal: numba would compile choose_course once per literal value
     course = choose_course(s, aim, np.bool_(True), W, config, params, memory).heading
     if toward_slot:
@@ -667,29 +549,16 @@ class Coaware(CompiledController):
 
     @property
     def wanted_neighbours(self) -> int:
-        heard = self.params.mask_formation_mates or self.params.keep_off_heard or self.params.reciprocal
-        return int(self.params.neighbours) if heard else 0
+        return int(self.params.neighbours) if self.params.reciprocal else 0
 
     def new_memory(self, n_drones: int) -> CoawareMemory:
-        # the messages predict_heard_turns remembers; a column only without it (100,000 drones
-        # would otherwise carry 19 MB that nothing reads)
-        heard = max(1, self.params.neighbours) if self.params.predict_heard_turns else 1
         return CoawareMemory(
             side=np.zeros(n_drones),
             side_time=np.zeros(n_drones),
             last_blocked=np.full(n_drones, -np.inf),
             last_sensed=np.full(n_drones, -np.inf),
-            avoiding=np.zeros(n_drones, np.bool_),
-            last_critical=np.full(n_drones, -np.inf),
             leader_heading=no_leader_heading(n_drones),
-            mover_beam=np.zeros(n_drones),
-            mover_side=np.zeros(n_drones),
-            tracks=new_tracks(n_drones),
             turn_sign=np.zeros(n_drones),
-            hidden_goal=np.zeros(n_drones),
-            heard_id=np.zeros((n_drones, heard), np.int64),
-            heard_velocity=np.zeros((n_drones, heard, 2)),
-            heard_time=np.full(n_drones, -np.inf),
         )
 
 

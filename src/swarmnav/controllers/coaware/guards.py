@@ -3,8 +3,7 @@ are chosen in collision-aware formation or avoidance, the command is turned and 
 the drone, flown as ``drones.py`` flies it (along its heading, turning at most ``max_turn_rate``,
 braking at most ``max_accel``), keeps clear: a turn on the spot kept one way
 (:func:`turn_one_way`), the turn guards for heard drones and for returns
-(:func:`guard_turn_from_heard`, :func:`guard_turn`; the other way round with the opt-in
-``heard_guard_after_turn_guard``) and the stopping-distance limit
+(:func:`guard_turn_from_heard`, :func:`guard_turn`) and the stopping-distance limit
 (:func:`limit_to_stopping_distance`). Each is an extra behind its own parameter
 (docs/method.md)."""
 
@@ -15,7 +14,7 @@ import math
 import numpy as np
 
 from swarmnav.controllers.coaware.course import usable_returns
-from swarmnav.controllers.shared.common import heard_clearance, heard_motion
+from swarmnav.controllers.shared.common import heard_clearance
 from swarmnav.controllers.shared.edges import free_way, turn_clearance, unmark_near
 from swarmnav.core.geometry import norm, wrap_angle
 from swarmnav.core.jit import borrowing_inline
@@ -26,8 +25,8 @@ GUARD_FAN = 11
 # guard_turn_from_heard looks at most this far ahead (s), and brakes only if that keeps it this much farther (m)
 HEARD_HORIZON = 2.5
 HEARD_GAIN = 0.25
-# a turn commanded the other way round (turn_one_way, heard_turn_side): as far as the drone
-# turns that way, just short of the half turn, so that drones.py turns it that way
+# a turn commanded the other way round (turn_one_way): as far as the drone turns that way, just
+# short of the half turn, so that drones.py turns it that way
 SHORT_OF_HALF_TURN = math.pi - 1e-3
 
 
@@ -78,25 +77,16 @@ def turn_one_way(s, params, memory, out_velocity):
 
 
 @borrowing_inline
-def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
+def guard_turn_from_heard(s, obs, W, params, out_velocity):
     """The turn guard for the drones it hears. A drone flies along its heading (drones.py), so a
     turn at speed sweeps its velocity through every bearing between the heading and the command,
     whatever speed is commanded: in the crowds of the 10,000-drone fleet two drones that each
-    turned back from the other swept their headings through the other's bearing and met
-    (2026-12-21). When the commanded turn, flown as drones.py flies it with every heard drone flying
-    straight on (``common.heard_clearance``; with the opt-in ``predict_heard_turns``, turning on
-    as its last two messages show, ``common.heard_motion``), comes within ``track_keepout`` of
-    one, and braking straight on keeps the drone farther from them and clear of every return, it
-    brakes straight on first: the slower it flies, the tighter the turn. Before that, with
-    ``heard_turn_side`` (on by default), a turn of more than 90° whose sweep passes the
-    nearest heard drone's bearing goes the other way round when that way's path keeps
-    ``track_keepout`` from every heard drone and is clear of every return: two drones sent back
-    at the same step each turned the short way, toward the other, and met (the 10,000-drone
-    fleet); each drone's guard saw the other flying straight on, so neither waited.
-    It runs before :func:`guard_turn`, which counts no return on a heard drone, so a turn that
-    guard_turn puts in place of the one checked is flown unchecked against the heard drones;
-    with the opt-in ``heard_guard_after_turn_guard`` it runs after it and checks that turn. Off
-    without ``heard_turn_guard``."""
+    turned back from the other swept their headings through the other's bearing and met. When
+    the commanded turn, flown as drones.py flies it with every heard drone flying straight on
+    (``common.heard_clearance``), comes within ``track_keepout`` of one, and braking straight on
+    keeps the drone farther from them and clear of every return, it brakes straight on first:
+    the slower it flies, the tighter the turn. It runs before :func:`guard_turn`, which counts no
+    return on a heard drone. Off without ``heard_turn_guard``."""
     if not params.heard_turn_guard:
         return
     i = s.i
@@ -107,75 +97,12 @@ def guard_turn_from_heard(s, obs, W, params, memory, out_velocity):
         return
     # look as far as the drone takes to stop, and half a second more
     steps = int(min(HEARD_HORIZON, speed / config.max_accel + 0.5) / config.dt) + 1
-    paths = W.heard_paths
-    # without predict_heard_turns no two messages count as fresh: every heard drone flies straight on
-    since = memory.heard_time[i] if params.predict_heard_turns else -np.inf
-    heard_motion(i, obs, memory.heard_id[i], memory.heard_velocity[i], since, paths)
-    if params.heard_turn_side and abs(turn) > 0.5 * math.pi:
-        # a turn back sweeps every bearing between the heading and the command: not the nearest
-        # heard drone's, when going the other way round keeps clear of every drone and return
-        reach = speed * steps * config.dt + params.track_keepout
-        if swept_past_nearest_heard(s, obs, turn, reach):
-            around = turn - math.copysign(2.0 * math.pi, turn)
-            first = math.copysign(SHORT_OF_HALF_TURN, around)
-            if heard_clearance(i, obs, around, command, steps, paths) >= params.track_keepout and clear_of_every_return(
-                s, obs, W, first, speed
-            ):
-                command_toward(s, command, first, out_velocity)
-                return
-    turning = heard_clearance(i, obs, turn, command, steps, paths)
-    if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps, paths) <= turning + HEARD_GAIN:
+    turning = heard_clearance(i, obs, turn, command, steps)
+    if turning >= params.track_keepout or heard_clearance(i, obs, 0.0, 0.0, steps) <= turning + HEARD_GAIN:
         return
     if clear_of_every_return(s, obs, W, 0.0, speed):
         out_velocity[i, 0] = 0.0
         out_velocity[i, 1] = 0.0
-
-
-@borrowing_inline
-def leave_alongside(s, obs, params, wanted_turn, out_velocity):
-    """``leave_alongside`` (on by default): a drone held straight on beside another turns away from it.
-
-    Two drones side by side, each flying away from a destination behind it on the other's side,
-    lock: each one's avoidance course turns toward the other (its destination's side), the
-    keep-off from the other holds it straight on, and they fly off together for good (ring swaps:
-    such pairs in 8 of 400 worlds, about 2 km outside the arena at 300 s). So when the
-    keep-off cut more than half of a turn of ``wanted_turn`` rad (7.5° at least) toward the nearest
-    heard drone, that drone is within R_c and keeps pace (relative speed below ``mate_speed``), the
-    drone flies faster than ``min_speed`` and its destination is more than 90° off its heading, it
-    turns the other way round, away from that drone, just short of the half turn; it decides again
-    at the next step."""
-    i = s.i
-    if obs.neighbour_count[i] == 0 or abs(s.toward_destination) <= 0.5 * math.pi:
-        return
-    if wanted_turn * s.toward_destination <= 0.0 or abs(wanted_turn) < 0.5 * GUARD_STEP:
-        return
-    if norm(s.vx, s.vy) <= params.min_speed:
-        return
-    command, turn = commanded_turn(s, out_velocity)
-    if abs(turn) >= 0.5 * abs(wanted_turn) and turn * wanted_turn > 0.0:
-        return
-    x, y = obs.neighbour_position[i, 0, 0], obs.neighbour_position[i, 0, 1]
-    ux, uy = obs.neighbour_velocity[i, 0, 0], obs.neighbour_velocity[i, 0, 1]
-    if norm(x, y) > obs.config.collision_radius or norm(ux, uy) > params.mate_speed:
-        return
-    if wrap_angle(math.atan2(y, x) - s.heading) * wanted_turn <= 0.0:
-        return
-    command_toward(s, command, math.copysign(SHORT_OF_HALF_TURN, -wanted_turn), out_velocity)
-
-
-@borrowing_inline
-def swept_past_nearest_heard(s, obs, turn, reach):
-    """Whether the nearest drone that drone ``s.i`` hears (the channel's first: it lists them
-    nearest first, by the positions it gives) is within ``reach`` (m) and lies between its
-    heading and a turn of ``turn`` rad: the bearings its heading sweeps, turning that way."""
-    i = s.i
-    if obs.neighbour_count[i] == 0:
-        return False
-    x, y = obs.neighbour_position[i, 0, 0], obs.neighbour_position[i, 0, 1]
-    if x * x + y * y >= reach * reach:
-        return False
-    bearing = wrap_angle(math.atan2(y, x) - s.heading)
-    return bearing * turn > 0.0 and abs(bearing) < abs(turn)
 
 
 @borrowing_inline
@@ -185,9 +112,7 @@ def guard_turn(s, obs, W, params, out_velocity):
     ``max_accel``: a course across an obstacle's front chosen 5 m from it at 8 m/s sweeps the
     drone into it, whatever speed is then commanded (issue 19). When the commanded turn's path
     (the arc, then the stopping distance straight on) is not clear, the command takes the
-    nearest turn of a fan (every ``GUARD_STEP``) whose path is; if none is, it is left alone, or
-    with the opt-in ``turn_guard_fallback`` a drone that cannot stop within the margin takes the
-    fan's turn whose path keeps the most clearance, if that is more than the command's own.
+    nearest turn of a fan (every ``GUARD_STEP``) whose path is; if none is, it is left alone.
 
     Only returns on no drone it hears count (:func:`still_returns`): a drone flying alongside
     moves with the turning one, so its return now is not where the arc meets it, and two drones
@@ -210,25 +135,14 @@ def guard_turn(s, obs, W, params, out_velocity):
     own = turn_clearance(rr, W.directions, turn, speed, rate, stop, margin)
     if own >= margin:
         return
-    # turn_guard_fallback: where no turn is clear, the fan's widest path, if wider than the
-    # command's. Only for a drone that cannot stop within the margin: nearly still, it turns on
-    # the spot (turn_one_way), and the widest path was a dash straight on beside an obstacle
-    # (stress world 13,823: 2 mm from it)
-    fallback = params.turn_guard_fallback and stop > margin
     best, best_off = turn, np.inf
-    widest, widest_clearance = turn, own
     for k in range(-GUARD_FAN, GUARD_FAN + 1):
         candidate = k * GUARD_STEP
         off = abs(wrap_angle(candidate - turn))
         if off >= best_off:
-            continue  # a nearer clear turn is taken already, and the widest path is then not wanted
-        clearance = turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin)
-        if clearance >= margin:
+            continue  # a nearer clear turn is taken already
+        if turn_clearance(rr, W.directions, candidate, speed, rate, stop, margin) >= margin:
             best, best_off = candidate, off
-        if clearance > widest_clearance:
-            widest, widest_clearance = candidate, clearance
-    if fallback and best_off == np.inf:
-        best = widest
     command_toward(s, command, best, out_velocity)
 
 

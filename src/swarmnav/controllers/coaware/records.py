@@ -15,25 +15,18 @@ class CoawareWorkspace(NamedTuple):
 
     beam_angles: np.ndarray  # (B,) float64, rad
     directions: np.ndarray  # (2, B) float64: cos and sin of the beam angles
-    scan: np.ndarray  # (B,) float64, m: the drone's returns, with where moving drones will be (tracking)
-    valid: np.ndarray  # (B,) bool: returns not masked as the leader
-    returns: np.ndarray  # (B,) float64, m: the valid returns, inf elsewhere
-    course_returns: np.ndarray  # (B,) float64, m: those nearer than the course horizon
-    course_valid: np.ndarray  # (B,) bool
+    valid: np.ndarray  # (B,) bool: returns, on neither the leader nor (reciprocal) a drone heard
+    returns: np.ndarray  # (B,) float64, m: the valid returns, inf elsewhere (Algorithm 4 reads these)
     points: np.ndarray  # (2, B) float64, m: the hits relative to the drone (edges.hit_points)
     groups: Groups  # the returns grouped into obstacles
     clusters: Groups  # the groups after the gap rule
     cluster_cones: np.ndarray  # (3, G) float64: each cluster's right and left passing headings (rad), nearest (m)
     order: np.ndarray  # (G,) int64: the clusters by their right passing heading
     joined: Cones  # the clusters' cones, those that overlap joined
-    blobs: np.ndarray  # (2, MAX_BLOBS) float64, m: drone-sized returns (tracking.find_blobs)
-    blob_taken: np.ndarray  # (MAX_BLOBS,) bool
     still_returns: np.ndarray  # (B,) float64, m: the returns on no drone the drone hears, inf elsewhere
     still_valid: np.ndarray  # (B,) bool
     keep_off: OrcaLines  # the keep-offs' half-planes of velocity (coaware.keep_off), KEEP_OFF_LINES at most
     keep_off_result: np.ndarray  # (2,) float64, m/s: their linear program's answer
-    edge_on_heard: np.ndarray  # (2,) bool: the right and the left edge beam hit a drone it hears
-    heard_paths: np.ndarray  # (MAX_NEIGHBOURS, HEARD_PATH_FIELDS) float64: heard drones' flights (common.heard_motion)
 
 
 class Situation(NamedTuple):
@@ -65,7 +58,6 @@ class Aim(NamedTuple):
 
     goal: float  # rad, the way it would fly if nothing were in it
     toward_destination: float  # rad, the bearing the tangent-line rule looks at
-    horizon: float  # m, only returns nearer than this can block the way
 
 
 class Course(NamedTuple):
@@ -84,17 +76,8 @@ class CoawareMemory(NamedTuple):
     side_time: np.ndarray  # (N,) float64, s: when it took that side
     last_blocked: np.ndarray  # (N,) float64, s: when an obstacle last blocked its way (-inf: never)
     last_sensed: np.ndarray  # (N,) float64, s: when it last sensed a usable return (-inf: never)
-    avoiding: np.ndarray  # (N,) bool: it was in collision avoidance at its last decision
-    last_critical: np.ndarray  # (N,) float64, s: when E_collision was last positive (-inf: never)
     leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
-    mover_beam: np.ndarray  # (N,) float64: the beam of the most urgent mover's predicted return (-1: none)
-    mover_side: np.ndarray  # (N,) float64: the side to pass that mover on
-    tracks: np.ndarray  # (N, TRACKS, TRACK_FIELDS) float64: drone-sized returns tracked (controllers.tracking)
     turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
-    hidden_goal: np.ndarray  # (N,) float64: the view's edge its goal is held blocked beyond, +1 left, -1 right, 0 none
-    heard_id: np.ndarray  # (N, K) int64: ids + 1 of the drones heard at its last decision (0: none; K 1 if unused)
-    heard_velocity: np.ndarray  # (N, K, 2) float64, m/s: their absolute velocities then
-    heard_time: np.ndarray  # (N,) float64, s: when that was (-inf: never)
 
 if TYPE_CHECKING:
     from swarmnav.controllers.shared.edges import Cones, Groups

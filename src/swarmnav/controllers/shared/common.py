@@ -61,20 +61,6 @@ def keep_off_line(lines, n, rx, ry, other_vx, other_vy, gap, brake):
     return n + 1
 
 
-@borrowing
-def obey_in_turn(lines, n, i, out_velocity):
-    """Drone ``i``'s command moved onto each of the first ``n`` half-planes of ``lines`` that it
-    leaves, one after another (:func:`cap_approach` for each): a later line can push the command
-    back out of an earlier one."""
-    for k in range(n):
-        dx, dy = lines.direction[k, 0], lines.direction[k, 1]
-        # the outward normal is the direction turned right: (dy, -dx)
-        excess = (out_velocity[i, 0] - lines.point[k, 0]) * dy - (out_velocity[i, 1] - lines.point[k, 1]) * dx
-        if excess > 0.0:
-            out_velocity[i, 0] -= excess * dy
-            out_velocity[i, 1] += excess * dx
-
-
 @njit(cache=True)
 def obey_together(lines, n, hard, radius, result, i, out_velocity):
     """Drone ``i``'s command replaced by the velocity nearest to it that lies in all of the first
@@ -89,70 +75,12 @@ def obey_together(lines, n, hard, radius, result, i, out_velocity):
     out_velocity[i, 1] = result[1]
 
 
-# the columns of a heard drone's predicted flight (heard_motion, heard_clearance): its turn rate
-# (rad/s) and acceleration (m/s²), then its state as heard_clearance flies it on
-RATE, ACCEL, PATH_X, PATH_Y, DIR_X, DIR_Y, PATH_SPEED, ROT_COS, ROT_SIN = range(9)
-HEARD_PATH_FIELDS = 9
-# slower than this (m/s), a heard drone's velocity tells no heading
-HEADING_SPEED = 0.1
-
-
 @borrowing
-def heard_motion(i, obs, heard_id, heard_velocity, heard_time, paths):
-    """Each heard drone's turn rate and acceleration into ``paths[k, RATE]`` and ``paths[k,
-    ACCEL]``, as its last two messages tell: the messages of drone ``i``'s previous step
-    (``heard_id``, ``heard_velocity``: (K,) ids + 1 and (K, 2) absolute velocities, heard at
-    ``heard_time``) against this step's. Both 0 (flying straight on) for a drone not heard at the
-    previous step, or too slow there or now to show a heading. The rate is at most
-    ``max_turn_rate`` and the acceleration at most ``max_accel`` either way: the heard drones fly
-    as drone ``i`` does."""
-    config = obs.config
-    dt = config.dt
-    fresh = abs(obs.t - heard_time - dt) < 0.5 * dt
-    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-    for k in range(obs.neighbour_count[i]):
-        paths[k, RATE] = 0.0
-        paths[k, ACCEL] = 0.0
-        if not fresh:
-            continue
-        for j in range(heard_id.shape[0]):
-            if heard_id[j] != obs.neighbour_id[i, k]:
-                continue
-            nx = vx + obs.neighbour_velocity[i, k, 0]
-            ny = vy + obs.neighbour_velocity[i, k, 1]
-            px, py = heard_velocity[j, 0], heard_velocity[j, 1]
-            before, now = norm(px, py), norm(nx, ny)
-            accel = (now - before) / dt
-            paths[k, ACCEL] = min(config.max_accel, max(-config.max_accel, accel))
-            if before > HEADING_SPEED and now > HEADING_SPEED:
-                rate = math.atan2(px * ny - py * nx, px * nx + py * ny) / dt
-                paths[k, RATE] = min(config.max_turn_rate, max(-config.max_turn_rate, rate))
-            break
-
-
-@borrowing
-def remember_heard(i, obs, heard_id, heard_velocity):
-    """Drone ``i``'s messages of this step, for :func:`heard_motion` at the next: the ids + 1 of
-    the first K drones it hears into ``heard_id`` (the rest 0) and their absolute velocities into
-    ``heard_velocity``."""
-    vx, vy = obs.velocity[i, 0], obs.velocity[i, 1]
-    kept = min(obs.neighbour_count[i], heard_id.shape[0])
-    for k in range(kept):
-        heard_id[k] = obs.neighbour_id[i, k]
-        heard_velocity[k, 0] = vx + obs.neighbour_velocity[i, k, 0]
-        heard_velocity[k, 1] = vy + obs.neighbour_velocity[i, k, 1]
-    for k in range(kept, heard_id.shape[0]):
-        heard_id[k] = 0
-
-
-@borrowing
-def heard_clearance(i, obs, turn, command, steps, paths):
+def heard_clearance(i, obs, turn, command, steps):
     """The least distance (centre to centre, m) from drone ``i`` to any drone it hears over the
     next ``steps`` steps, if it turns by ``turn`` rad toward a command of speed ``command``, flown
-    as the simulator flies it (``drones.turn_and_speed``), while each heard drone ``k`` flies on
-    at its velocity, turning at ``paths[k, RATE]`` and accelerating at ``paths[k, ACCEL]`` (both
-    0, as :func:`heard_motion` leaves them for a drone it has no two messages of: straight on).
-    ``paths`` (at least (neighbours, HEARD_PATH_FIELDS)) is also the flights' scratch."""
+    as the simulator flies it (``drones.turn_and_speed``), while each heard drone flies straight
+    on at its velocity."""
     config = obs.config
     dt = config.dt
     turn_step = config.max_turn_rate * dt
@@ -161,18 +89,6 @@ def heard_clearance(i, obs, turn, command, steps, paths):
     heading = obs.heading[i]
     speed = norm(vx, vy)
     n = obs.neighbour_count[i]
-    for k in range(n):
-        if paths[k, RATE] == 0.0 and paths[k, ACCEL] == 0.0:
-            continue  # flown straight on below, from its message: no flight to set up
-        paths[k, PATH_X] = obs.neighbour_position[i, k, 0]
-        paths[k, PATH_Y] = obs.neighbour_position[i, k, 1]
-        nx = vx + obs.neighbour_velocity[i, k, 0]
-        ny = vy + obs.neighbour_velocity[i, k, 1]
-        paths[k, PATH_SPEED] = norm(nx, ny)
-        paths[k, DIR_X] = nx / paths[k, PATH_SPEED] if paths[k, PATH_SPEED] > 0.0 else 0.0
-        paths[k, DIR_Y] = ny / paths[k, PATH_SPEED] if paths[k, PATH_SPEED] > 0.0 else 0.0
-        paths[k, ROT_COS] = math.cos(paths[k, RATE] * dt)
-        paths[k, ROT_SIN] = math.sin(paths[k, RATE] * dt)
     x = 0.0
     y = 0.0
     left = turn
@@ -185,20 +101,8 @@ def heard_clearance(i, obs, turn, command, steps, paths):
         y += speed * math.sin(heading) * dt
         t = step * dt
         for k in range(n):
-            if paths[k, RATE] == 0.0 and paths[k, ACCEL] == 0.0:
-                # straight on: the plain product, as the golden digests were recorded with (bit for bit)
-                ox = obs.neighbour_position[i, k, 0] + (vx + obs.neighbour_velocity[i, k, 0]) * t - x
-                oy = obs.neighbour_position[i, k, 1] + (vy + obs.neighbour_velocity[i, k, 1]) * t - y
-            else:
-                # as drones.py flies: the turn, then the speed, then the move
-                dx, dy = paths[k, DIR_X], paths[k, DIR_Y]
-                paths[k, DIR_X] = dx * paths[k, ROT_COS] - dy * paths[k, ROT_SIN]
-                paths[k, DIR_Y] = dx * paths[k, ROT_SIN] + dy * paths[k, ROT_COS]
-                paths[k, PATH_SPEED] = min(config.max_speed, max(0.0, paths[k, PATH_SPEED] + paths[k, ACCEL] * dt))
-                paths[k, PATH_X] += paths[k, PATH_SPEED] * paths[k, DIR_X] * dt
-                paths[k, PATH_Y] += paths[k, PATH_SPEED] * paths[k, DIR_Y] * dt
-                ox = paths[k, PATH_X] - x
-                oy = paths[k, PATH_Y] - y
+            ox = obs.neighbour_position[i, k, 0] + (vx + obs.neighbour_velocity[i, k, 0]) * t - x
+            oy = obs.neighbour_position[i, k, 1] + (vy + obs.neighbour_velocity[i, k, 1]) * t - y
             nearest = min(nearest, ox * ox + oy * oy)
     return math.sqrt(nearest)
 

@@ -194,13 +194,11 @@ def pass_headings(r, beta, first, last, margin, left_extra, right_extra):
 
 
 @borrowing
-def merge_close_obstacles(scan, groups, n, gap_needed, edge_uncertainty, merge_unseen, clusters):
+def merge_close_obstacles(scan, groups, n, gap_needed, merge_unseen, clusters):
     """Apply the gap rule to neighbouring obstacles (Algorithm 4, lines 4-10).
 
     ``D_fs`` is the distance between the inner edges of two neighbouring ``groups``; below
-    ``gap_needed`` they become one obstacle, bypassed by its outer edges (θ11, θ22). A true edge
-    lies up to one beam spacing beyond the last return, so ``D_fs`` may be measured
-    conservatively: less ``edge_uncertainty`` (rad) of arc at each inner edge. With
+    ``gap_needed`` they become one obstacle, bypassed by its outer edges (θ11, θ22). With
     ``merge_unseen`` a gap whose inner edges were not both seen to end is closed too, unless the
     free beams between them span at least ``gap_needed`` at the obstacles' distance.
 
@@ -216,7 +214,7 @@ def merge_close_obstacles(scan, groups, n, gap_needed, edge_uncertainty, merge_u
             b = groups.first[g]
             xa, ya = _point(P, a)
             xb, yb = _point(P, b)
-            D_fs = norm(xb - xa, yb - ya) - edge_uncertainty * (r[a] + r[b])
+            D_fs = norm(xb - xa, yb - ya)
             # a gap is measured only between edges the sensor saw end; an occluded inner edge
             # hides how wide the gap is, so the two are taken as one obstacle, unless the beams
             # between them, all free to the sensor's range, already leave the gap open where
