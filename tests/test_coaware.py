@@ -94,6 +94,38 @@ def test_fail_safe_leads_itself_and_rejoins():
     assert following and mode == "formation"
 
 
+def test_a_follower_that_lost_its_leader_catches_up_then_cruises():
+    # lines 14-17: leading itself, a follower that lost its leader beyond half the link range
+    # flies at max_speed for catch_up after it last saw it, so that it can close on a squad flying
+    # at cruise speed; a follower that never saw its leader, or saw it vanish nearer, a squad's
+    # head and a follower lost for longer fly at cruise speed
+    controller = Coaware()
+    config = observation((100, 100), 0, DEST).config
+    controller.reset(1, config)
+
+    def speed(t, slot_offset=None):
+        obs = observation((100, 100), 0, DEST, t=t, slot_offset=slot_offset, velocity=(8, 0))
+        commands = controller.act(obs)
+        assert MODES[int(commands.mode[0])] == "self_lead"
+        return float(np.hypot(*commands.velocity[0]))
+
+    catch_up = controller.params.catch_up
+    assert speed(0.0) == pytest.approx(config.cruise_speed)  # never saw its leader
+    controller.act(observation((100, 100), 0, DEST, t=5.0, leader=(112, 100), leader_velocity=(8, 0)))
+    assert speed(5.05) == pytest.approx(config.cruise_speed)  # it vanished 12 m ahead
+    far = (100 + 0.9 * config.neighbour_range, 100)
+    controller.act(observation((100, 100), 0, DEST, t=10.0, leader=far, leader_velocity=(8, 0)))
+    assert speed(10.05) == pytest.approx(config.max_speed)  # it fell out of range
+    assert speed(10.0 + catch_up - 1.0) == pytest.approx(config.max_speed)
+    assert speed(10.0 + catch_up + 1.0) == pytest.approx(config.cruise_speed)
+    assert speed(10.05, slot_offset=(0.0, 0.0)) == pytest.approx(config.cruise_speed)  # a squad's head
+    off = Coaware(catch_up=0.0)  # the paper's fail-safe at cruise speed
+    off.reset(1, config)
+    off.act(observation((100, 100), 0, DEST, t=10.0, leader=far, leader_velocity=(8, 0)))
+    commands = off.act(observation((100, 100), 0, DEST, t=10.05, velocity=(8, 0)))
+    assert float(np.hypot(*commands.velocity[0])) == pytest.approx(config.cruise_speed)
+
+
 # --- Algorithm 4: edges, gaps, sides ------------------------------------------------------
 
 

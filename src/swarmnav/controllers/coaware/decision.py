@@ -215,7 +215,10 @@ def situation(i, obs, params, memory):
     lx = obs.leader_position[i, 0]
     ly = obs.leader_position[i, 1]
     dest_x, dest_y = obs.destination[i, 0], obs.destination[i, 1]
+    lead_speed = config.cruise_speed
     if following:
+        memory.leader_seen[i] = obs.t
+        memory.leader_gap[i] = norm(lx, ly)
         slot = track_slot(i, obs, memory.leader_heading, params)
         E_formation, distance_error = calculate_formation_error(lx, ly, slot.leader_heading, obs.slot_offset[i],
                                                                 config, params)  # fmt: skip
@@ -230,12 +233,20 @@ def situation(i, obs, params, memory):
         memory.leader_heading[i] = np.nan
         slot = Slot(px, py, 0.0, 0.0, 0.0, 0.0, px, py, dest_x, dest_y)  # no leader: the destination
         E_formation, distance_error = 0.0, 0.0
+        # a follower (it has a place behind a leader) that fell out of its leader's link range: its
+        # squad, ahead, flies at cruise speed, so at cruise speed it would never close the gap. Not
+        # one that never saw its leader (spawned ahead of it, it would only run away), nor one whose
+        # leader vanished near it (lost or its link down: the queue behind would be strung out)
+        has_leader = obs.slot_offset[i, 0] != 0.0 or obs.slot_offset[i, 1] != 0.0
+        fell_behind = memory.leader_gap[i] > 0.5 * config.neighbour_range
+        if has_leader and fell_behind and obs.t - memory.leader_seen[i] < params.catch_up:
+            lead_speed = config.max_speed
     goal = wrap_angle(math.atan2(slot.target_y - py, slot.target_x - px) - h)
     # the tangent-line rule looks at the destination; a follower's destination is its slot, so
     # that it passes a large obstacle on the side its leader took
     toward_destination = goal if following else wrap_angle(math.atan2(dest_y - py, dest_x - px) - h)
     return Situation(i, obs.t, px, py, h, obs.velocity[i, 0], obs.velocity[i, 1], following, lx, ly, distance_error,
-                     E_formation, slot, goal, toward_destination, dest_x, dest_y, pursuit)  # fmt: skip
+                     E_formation, slot, goal, toward_destination, dest_x, dest_y, pursuit, lead_speed)  # fmt: skip
 
 
 @borrowing_inline
@@ -406,10 +417,10 @@ def keep_formation(s, config, params, out_velocity):
 
 @borrowing_inline
 def lead_to(s, dest_x, dest_y, speed_factor, turn, config, out_velocity):
-    """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at cruise speed (scaled), stopping on it, the
+    """Fly drone ``s.i`` to ``(dest_x, dest_y)`` at its lead speed (scaled), stopping on it, the
     course turned by ``turn`` rad."""
     dist = norm(dest_x - s.x, dest_y - s.y)
-    speed = speed_factor * approach_speed(dist, config.cruise_speed, config.max_accel, 0.5)
+    speed = speed_factor * approach_speed(dist, s.lead_speed, config.max_accel, 0.5)
     angle = math.atan2(dest_y - s.y, dest_x - s.x) + turn
     out_velocity[s.i, 0] = speed * math.cos(angle)
     out_velocity[s.i, 1] = speed * math.sin(angle)
@@ -486,7 +497,7 @@ def collision_avoidance(s, W, config, params, memory, out_velocity):
         speed = approach_speed(norm(s.dest_x - s.x, s.dest_y - s.y), config.cruise_speed, config.max_accel, 0.5)
     else:
         to_go = norm(s.slot.target_x - s.x, s.slot.target_y - s.y)
-        speed = approach_speed(to_go, config.cruise_speed, config.max_accel, 0.5)
+        speed = approach_speed(to_go, s.lead_speed, config.max_accel, 0.5)
     speed = min(max(0.0, speed), params.avoid_speed * config.max_speed)
     ahead = free_way(W.returns, W.directions, course, config.width / 2.0 + 0.5 * config.safe_distance)
     margin = config.safe_distance + config.width / 2.0
@@ -558,6 +569,8 @@ class Coaware(CompiledController):
             last_blocked=np.full(n_drones, -np.inf),
             last_sensed=np.full(n_drones, -np.inf),
             leader_heading=no_leader_heading(n_drones),
+            leader_seen=np.full(n_drones, -np.inf),
+            leader_gap=np.zeros(n_drones),
             turn_sign=np.zeros(n_drones),
         )
 

@@ -40,6 +40,14 @@ class CoawareParams(ControllerParams):
     )
     avoid_speed: float = Field(0.6, gt=0, le=1, description="Algorithm 4: top speed as a share of max speed")
     min_speed: float = Field(0.5, ge=0, description="Algorithm 4: speed never braked below, m/s")
+    catch_up: float = Field(
+        60.0,
+        ge=0,
+        description="lines 14-17: a follower that lost its leader beyond half the link range (it fell behind; one "
+        "lost nearer vanished beside it) leads itself to the destination at max_speed, not cruise_speed, for this "
+        "long after it last saw it, so that it closes on its squad flying at cruise speed (a follower that never saw "
+        "its leader, and a squad's head, fly at cruise_speed; 0: always), s",
+    )
     brake_share: float = Field(
         0.5,
         gt=0,

@@ -51,6 +51,7 @@ class Situation(NamedTuple):
     dest_x: float  # m, its destination
     dest_y: float  # m
     pursuit: bool  # it pursues its leader (eqs. 1-3 as written), else it steers to its slot
+    lead_speed: float  # m/s, the cruise of its own lead: max_speed while it catches up (catch_up), else cruise_speed
 
 
 class Aim(NamedTuple):
@@ -77,6 +78,8 @@ class CoawareMemory(NamedTuple):
     last_blocked: np.ndarray  # (N,) float64, s: when an obstacle last blocked its way (-inf: never)
     last_sensed: np.ndarray  # (N,) float64, s: when it last sensed a usable return (-inf: never)
     leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
+    leader_seen: np.ndarray  # (N,) float64, s: when it last saw its leader (-inf: never)
+    leader_gap: np.ndarray  # (N,) float64, m: how far its leader was then
     turn_sign: np.ndarray  # (N,) float64: the way its last turn on the spot went, +1 left, -1 right, 0 none
 
 if TYPE_CHECKING:
