@@ -221,25 +221,15 @@ class DroneConfig(NamedTuple):
     fov: float  # rad
     neighbour_range: float  # m
     arrival_radius: float  # m
-    # m: beyond this, a squad-mate's returns are not obstacles. In a queue nothing flies beside a
-    # drone (R_c); in a shape mates pass one another on their way to their places, and nearer
-    # than f_s + d_u the keep-offs alone would be the margin
-    mates_beside: float
-    # the drones of a squad when it flies a shape, 0 in a queue: squad-mates (ids
-    # (i // shape_squad) shape_squad + 1 ...) converge on their places from every side
-    shape_squad: int
 
     @classmethod
     def from_scenario(cls, scn: Scenario) -> DroneConfig:
         d, f = scn.swarm.drone, scn.formation
-        beside = scn.safety.collision_radius if f.shape == "queue" else scn.safety.safe_distance + d.width
         return cls(float(scn.dt), float(f.spacing), float(f.tolerance),
                    float(scn.safety.safe_distance), float(scn.safety.collision_radius), float(d.width),
                    float(d.cruise_speed), float(d.max_speed), max_accel_of(d), math.radians(d.max_turn_rate),
                    float(scn.sensors.obstacle.range), math.radians(scn.sensors.obstacle.fov),
-                   float(scn.sensors.neighbour.range), float(scn.arrival_radius),
-                   float(min(scn.safety.collision_radius, beside)),
-                   0 if f.shape == "queue" else int(scn.squad_size))  # fmt: skip
+                   float(scn.sensors.neighbour.range), float(scn.arrival_radius))  # fmt: skip
 
 
 def max_accel_of(spec: DroneSpec) -> float:
