@@ -12,9 +12,11 @@ from swarmnav.controllers import BUILTINS
 
 # a world where every branch is taken within 20 s: the swarm starts just short of a circle, a gap
 # between two rectangles and the paper's concave polygon; range noise and a lossy, delayed
-# channel; one fault of every kind; contacts for the controllers that make them; arrival and landing
+# channel; one fault of every kind; contacts for the controllers that make them; arrival and landing.
+# The ids are the drawn ones: the faults and contacts were placed for them
 WORLD = [
-    "swarm.spawn.region=[[196, 225], [226, 275]]", "destination=[335, 240]", "duration=25",
+    "swarm.spawn.region=[[196, 225], [226, 275]]", "swarm.spawn.assignment=drawn", "destination=[335, 240]",
+    "duration=25",
     "sensors.obstacle.noise_std=0.3", "sensors.neighbour.loss=0.2", "sensors.neighbour.delay=2",
     "on_arrival=land", "wind={velocity: [0.8, -0.5], gusts: {intensity: 0.6, length_scale: 40}}",
     "obstacles.5={polygon: [[300, 150], [315, 150], [315, 200], [300, 200], [300, 185], [292, 175], [300, 165]]}",

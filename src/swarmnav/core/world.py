@@ -17,6 +17,7 @@ from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from swarmnav.core.assignment import assign_places
 from swarmnav.core.geometry import CIRCLE, POLYGON, bin_boxes, signed_distance
 from swarmnav.core.records import Grid, Obstacles
 from swarmnav.core.shapes import column_places, followed_in, places
@@ -190,6 +191,8 @@ def build_world(scn: Scenario, seed: int) -> World:
     else:
         per_squad = _draw_destinations(scn, seed, explicit)
         destination = per_squad[squad]
+    if scn.swarm.positions is None and scn.swarm.spawn.assignment == "places":
+        spawn = _squads_in_place(spawn, destination, shape_places, designated, scn.squad_size)
 
     field: list[tuple[float, float, float]] = []
     if scn.obstacle_field is not None and scn.obstacle_field.count > 0:
@@ -223,6 +226,20 @@ def squad_shapes(scn: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         shape_places[first : first + m] = p
         column[first : first + m] = column_places(m, f.spacing)
     return designated, shape_places, column
+
+
+def _squads_in_place(spawn: np.ndarray, destination: np.ndarray, shape_places: np.ndarray,
+                     designated: np.ndarray, size: int) -> np.ndarray:  # fmt: skip
+    """Each squad's drones reordered to take their shape's places (core/assignment.py), the shape
+    facing from the squad's spawn centre towards its destination."""
+    out = spawn.copy()
+    for first in range(0, len(spawn), size):
+        squad = slice(first, min(first + size, len(spawn)))
+        heading = destination[first] - spawn[squad].mean(axis=0)
+        heading = heading / max(float(np.hypot(*heading)), 1e-9)
+        ahead = np.where(designated[squad] >= 0, designated[squad] - first, -1)
+        out[squad] = assign_places(spawn[squad], heading, shape_places[squad], ahead)
+    return out
 
 
 def _hilbert_order(points: np.ndarray) -> np.ndarray:

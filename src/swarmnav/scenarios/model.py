@@ -80,6 +80,12 @@ class Spawn(Strict):
 
     region: Region | None = None
     min_separation: PositiveFloat = 8.0
+    assignment: Literal["places", "drawn"] = Field(
+        "places",
+        description="places: each squad's drones take its shape's places by the least summed squared distance, "
+        "the shape facing the squad's destination (queue-20, seeds 0-9: formed in 10 runs, not 3); "
+        "drawn: the ids in the order the spawn was drawn.",
+    )
 
 
 class Swarm(Strict):

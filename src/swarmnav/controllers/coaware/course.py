@@ -93,6 +93,7 @@ def choose_course(s, aim, commit, W, config, params, memory):
     # lines 5-7: a gap beside it is flown through its middle
     left, right, gap_left, gap_right = passing_headings(q, k, cones, params)
     no_edge = not cones.left_visible[q] and not cones.right_visible[q]
+    guessed = False
     if gap_left != gap_right:
         # lines 4-7: more than one obstacle, and the gap beside this one is passable (the gap rule
         # kept them apart): "align the UAV to pass through the obstacles"
@@ -100,6 +101,9 @@ def choose_course(s, aim, commit, W, config, params, memory):
     elif no_edge:
         if side == 0.0:  # lines 14-16
             side = tangent_line_side(aim.toward_destination, left, right, W, config)
+            guessed = True
+        else:
+            guessed = memory.side_guessed[i]
     elif (
         params.out_of_view_rules
         and runs_out_of_view_on_one_side(q, W)
@@ -112,9 +116,13 @@ def choose_course(s, aim, commit, W, config, params, memory):
         # drones deadlocked)
         side = RIGHT if cones.last[q] == W.beam_angles.shape[0] - 1 else LEFT
     else:  # lines 11-13
-        taken = side if params.remember_side else 0.0
+        # the tangent line's side is a guess, made while no edge was in view: every obstacle first
+        # sighted at the edge of the range looks so (ring-corridor seed 2: a wall's two returns at
+        # 39.7 m, the guess held by side_hysteresis round a 240 m block beside a 25 m corridor)
+        taken = side if params.remember_side and not memory.side_guessed[i] else 0.0
         side = least_deviation_side(aim.goal, left, right, taken, commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
+    memory.side_guessed[i] = guessed
     if side != memory.side[i]:
         memory.side[i] = side
         memory.side_time[i] = s.t

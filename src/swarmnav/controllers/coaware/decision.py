@@ -382,9 +382,10 @@ def calculate_formation_error(lx, ly, leader_heading, offset, config, params):
 
 
 @borrowing
-def formation(s, target_x, target_y, config, params):
+def formation(s, target_x, target_y, slot_x, slot_y, config, params):
     """Algorithm 2: accelerate or decelerate from the distance error (eq. 1) and head along
-    the bearing to the target, the slot (eq. 2, atan2), as the unit vector of eq. 3."""
+    the bearing to the target (eq. 2, atan2), as the unit vector of eq. 3. The target is the
+    leader in a pursuit, else where the slot ``(slot_x, slot_y)`` will be (``head_for``)."""
     speed = s.slot.leader_speed + params.formation_gain * s.distance_error
     # back_off: nearer than the spacing to a leader too slow to open the gap, a pursuer backs away
     speed = min(config.max_speed, max(-config.cruise_speed if params.back_off and s.pursuit else 0.0, speed))
@@ -392,8 +393,11 @@ def formation(s, target_x, target_y, config, params):
     y = target_y - s.y
     angle = math.atan2(y, x)  # eq. 2
     dx, dy = math.cos(angle), math.sin(angle)  # eq. 3
-    # do not overshoot a slot that is close: the leader's speed plus a gain on what is left
-    speed = min(speed, s.slot.leader_speed + params.formation_gain * norm(x, y))
+    # do not overshoot: the leader's speed plus a gain on what is left, to the leader in a pursuit;
+    # else to the slot along the course, since the point ahead of it is aimed at, not stopped on (a
+    # grid follower that came from ahead held lead_time·v_L = 8 m ahead of its slot for good)
+    left = norm(x, y) if s.pursuit else (slot_x - s.x) * dx + (slot_y - s.y) * dy
+    speed = max(0.0, min(speed, s.slot.leader_speed + params.formation_gain * left))
     return speed * dx, speed * dy
 
 
@@ -404,7 +408,8 @@ def keep_formation(s, config, params, out_velocity):
     drone's own velocity). Returns the mode."""
     i = s.i
     if s.E_formation > 0.0:
-        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.slot.target_x, s.slot.target_y, config, params)
+        out_velocity[i, 0], out_velocity[i, 1] = formation(s, s.slot.target_x, s.slot.target_y, s.slot.slot_x,
+                                                           s.slot.slot_y, config, params)  # fmt: skip
         return FORMATION
     if not params.cruise:
         out_velocity[i, 0] = s.vx
@@ -456,7 +461,8 @@ def collision_aware_formation(s, W, config, params, memory, out_velocity):
     else:  # the pursuit's bearing turned: the leader moved `shift` to the left of the line to it
         ux, uy = unit(s.leader_x, s.leader_y)
         target_x, target_y = leader[0] - shift * uy, leader[1] + shift * ux
-    out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, config, params)
+        slot = (target_x, target_y)
+    out_velocity[s.i, 0], out_velocity[s.i, 1] = formation(s, target_x, target_y, slot[0], slot[1], config, params)
 
 
 @borrowing_inline
@@ -566,6 +572,7 @@ class Coaware(CompiledController):
         return CoawareMemory(
             side=np.zeros(n_drones),
             side_time=np.zeros(n_drones),
+            side_guessed=np.zeros(n_drones, np.bool_),
             last_blocked=np.full(n_drones, -np.inf),
             last_sensed=np.full(n_drones, -np.inf),
             leader_heading=no_leader_heading(n_drones),

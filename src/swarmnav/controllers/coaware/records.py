@@ -75,6 +75,7 @@ class CoawareMemory(NamedTuple):
 
     side: np.ndarray  # (N,) float64: the side it passes the blocking obstacle on, +1 left, -1 right, 0 none
     side_time: np.ndarray  # (N,) float64, s: when it took that side
+    side_guessed: np.ndarray  # (N,) bool: that side is the tangent line's, taken with no edge in view
     last_blocked: np.ndarray  # (N,) float64, s: when an obstacle last blocked its way (-inf: never)
     last_sensed: np.ndarray  # (N,) float64, s: when it last sensed a usable return (-inf: never)
     leader_heading: np.ndarray  # (N,) float64, rad: its smoothed estimate of its leader's heading (nan: none)
