@@ -126,11 +126,11 @@ class CoawareParams(ControllerParams):
         "keep-offs' linear program; off: its returns are obstacles, as the paper's",
     )
     reciprocal_horizon: float = Field(
-        1.0,
+        1.25,
         gt=0,
         description="reciprocal: ORCA's time horizon tau for the drones heard, s. At 3 s a follower among "
-        "squad mates that wait for it is held below 2 m/s (queue-20, seeds 0-9: 6 followers jammed, fleet "
-        "kept 0.76; at 1 s: 2 and 0.87)",
+        "squad mates that wait for it is held below 2 m/s (queue-20, seeds 0-9: 6 followers jammed; 1,000-drone "
+        "fleet, seeds 1-3: worst squad kept 0.13); at 1 s 2 of 400 ring swaps touch; at 1.25 s: 1, 0.70, none",
     )
     keep_right: float = Field(
         60.0, ge=0, le=90, description="reciprocal: a drone the drones it hears slow below half its command "
