@@ -43,7 +43,6 @@ EXTRAS = {
     "stopping_limit": "the speed lets the drone stop before the first return in its way",
     "remember_side": "the side taken round an obstacle is kept (hysteresis, dwell, memory)",
     "out_of_view_rules": "an obstacle running out of the view is passed on its other side",
-    "back_away_when_surrounded": "a drone blocked on every heading backs away",
     "paper_gap_rule": "the gap rule D_fs >= 2 f_s + d_u (paper: D_fs > R_c)",
     "edge_margin_beams": "a visible edge cleared by one beam more (the a2 test one beam wider)",
     "merge_unseen_gaps": "a gap whose edges were not seen to end is closed",

@@ -86,10 +86,6 @@ def choose_course(s, aim, commit, W, config, params, memory):
     # the side taken before: the tangent line's (lines 14-16: "the path is followed accordingly")
     # is kept while the obstacle blocks; the others only with remember_side
     side = memory.side[i]
-    if params.back_away_when_surrounded and cones.right[q] <= -math.pi and cones.left[q] >= math.pi:
-        rr = W.returns
-        b_near = first_extreme(rr, rr.shape[0], -1.0)
-        return Course(wrap_angle(W.beam_angles[b_near] + math.pi), cones.near[q], side, True)
     # lines 5-7: a gap beside it is flown through its middle
     left, right, gap_left, gap_right = passing_headings(q, k, cones, params)
     no_edge = not cones.left_visible[q] and not cones.right_visible[q]

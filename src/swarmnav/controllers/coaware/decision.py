@@ -47,7 +47,6 @@ all off; docs/method.md gives each one's measurement and lists the opt-ins, off)
 ``heard_turn_guard``          a turn at speed whose path meets a heard drone waits while the drone
                               brakes straight on
 ``remember_side``             the side taken round an obstacle is kept (hysteresis, dwell, memory)
-``back_away_when_surrounded`` a drone whose every heading is blocked backs away from the nearest return
 ``paper_gap_rule``            off (default): go through a gap when ``D_fs >= 2 f_s + d_u``; on:
                               Algorithm 4 line 6 as written, ``D_fs > R_c``
 ``edge_margin_beams``         a visible edge is cleared by this much more arc

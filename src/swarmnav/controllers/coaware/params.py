@@ -235,11 +235,6 @@ class CoawareParams(ControllerParams):
         "bypassed (Algorithm 4, lines 12-13; both controllers). Off, the old literal reading, no seed of paper "
         "arrives",
     )
-    back_away_when_surrounded: bool = Field(
-        True,
-        description="a drone whose every heading is blocked backs away from its nearest return (off: Algorithm 4 "
-        "treats it as an obstacle with no visible edge)",
-    )
     paper_gap_rule: bool = Field(
         False,
         description="Algorithm 4 line 6 as written: fly through a gap only when D_fs > R_c; off: when "
@@ -279,7 +274,6 @@ LITERAL = {
     "turn_guard": False,
     "heard_turn_guard": False,
     "remember_side": False,
-    "back_away_when_surrounded": False,
     "paper_gap_rule": True,
     "edge_margin_beams": 0.0,
     "merge_unseen_gaps": False,
