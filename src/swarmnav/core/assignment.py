@@ -47,24 +47,27 @@ def assign_places(spawn: np.ndarray, heading: np.ndarray, places: np.ndarray, ah
         moved = False
         for x in range(len(order)):
             for y in range(x + 1, min(len(order), x + 1 + WINDOW)):
-                a, b = order[x], order[y]
-                trial = taken.copy()
-                trial[a], trial[b] = taken[b], taken[a]
-                lo, hi = min(a, b), max(a, b)
-                if hi - lo > 1 and chained[lo + 1 : hi + 1].all():
-                    trial[lo : hi + 1] = taken[lo : hi + 1][::-1]
+                for trial in _moves(taken, order[x], order[y], chained):
                     c = cost(trial)
                     if c < best - 1e-9:
                         taken, best, moved = trial, c, True
-                        continue
-                    trial = taken.copy()
-                    trial[a], trial[b] = taken[b], taken[a]
-                c = cost(trial)
-                if c < best - 1e-9:
-                    taken, best, moved = trial, c, True
+                        break
         if not moved:
             break
     return spawn[taken]
+
+
+def _moves(taken: np.ndarray, a: int, b: int, chained: np.ndarray):
+    """The assignments one move from ``taken`` between places ``a`` and ``b``, in the order tried:
+    the run between them reversed, where it is a chain, then the two swapped."""
+    lo, hi = min(a, b), max(a, b)
+    if hi - lo > 1 and chained[lo + 1 : hi + 1].all():
+        reversed_run = taken.copy()
+        reversed_run[lo : hi + 1] = taken[lo : hi + 1][::-1]
+        yield reversed_run
+    swapped = taken.copy()
+    swapped[a], swapped[b] = taken[b], taken[a]
+    yield swapped
 
 
 def least_cost_matching(cost: np.ndarray) -> np.ndarray:
