@@ -82,9 +82,9 @@ class Spawn(Strict):
     min_separation: PositiveFloat = 8.0
     assignment: Literal["places", "drawn"] = Field(
         "places",
-        description="places: each squad's drones take its shape's places by the least summed squared distance, "
-        "the shape facing the squad's destination (queue-20, seeds 0-9: formed in 10 runs, not 3); "
-        "drawn: the ids in the order the spawn was drawn.",
+        description="places: each squad's drones take its shape's places by the link error, how far each follower "
+        "starts from where it should stand from its leader, the shape facing the squad's destination (queue-20, "
+        "seeds 0-9: formed in 10 runs, not 3); drawn: the ids in the order the spawn was drawn.",
     )
 
 
