@@ -14,7 +14,7 @@ import numpy as np
 
 from swarmnav.controllers.coaware.records import Course
 from swarmnav.controllers.shared.edges import Scan, detect_edges, hit_points, merge_close_obstacles, pass_headings
-from swarmnav.core.geometry import wrap_angle
+from swarmnav.core.geometry import norm, wrap_angle
 from swarmnav.core.jit import borrowing, borrowing_inline
 
 # at most this many obstacles in a scan (groups of returns, clusters, cones)
@@ -116,7 +116,9 @@ def choose_course(s, aim, commit, W, config, params, memory):
         # sighted at the edge of the range looks so (ring-corridor seed 2: a wall's two returns at
         # 39.7 m, the guess held by side_hysteresis round a 240 m block beside a 25 m corridor)
         taken = side if params.remember_side and not memory.side_guessed[i] else 0.0
-        side = least_deviation_side(aim.goal, left, right, taken, commit and not (
+        # on the spot the view sweeps round the drone, and a side switched there turns it back
+        on_the_spot = params.turn_one_way and norm(s.vx, s.vy) <= params.min_speed
+        side = least_deviation_side(aim.goal, left, right, taken, on_the_spot or commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
     memory.side_guessed[i] = guessed
     if side != memory.side[i]:
