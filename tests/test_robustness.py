@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -396,6 +397,54 @@ def test_a_turn_on_the_spot_that_flips_with_the_view_goes_on_the_way_it_began():
         m = swarmnav.simulate(swarmnav.load_scenario(world, overrides)).metrics
         assert clean(m), overrides
         assert m["longest_stall_s"] < 10.0
+
+
+def pocket(radii: tuple[float, float], gap: float, clearance: float, goal_deg: float) -> dict:
+    """Two circles ``gap`` apart (too narrow to fly: 2 f_s + d_u is 4.5 m) with their mouth to the
+    east, a drone in the nook between them ``clearance`` from each, its destination 140 m away
+    at ``goal_deg`` (0: straight through the mouth)."""
+    r1, r2 = radii
+    span = r1 + r2 + gap
+    a, b = r1 + clearance, r2 + clearance
+    along = (a * a - b * b + span * span) / (2.0 * span)
+    x, y = 150.0 - math.sqrt(a * a - along * along), 150.0 + along
+    goal = math.radians(goal_deg)
+    return {
+        "name": "pocket", "seed": 0, "duration": 90, "arena": {"width": 300, "height": 330},
+        "destination": [x + 140.0 * math.cos(goal), y + 140.0 * math.sin(goal)],
+        "swarm": {"count": 1, "positions": [[x, y]]},
+        "obstacles": [{"circle": {"center": [150.0, 150.0], "radius": r1}},
+                      {"circle": {"center": [150.0, 150.0 + span], "radius": r2}}],
+    }  # fmt: skip
+
+
+POCKETS = [
+    (radii, gap, clearance, goal)
+    for radii in ((7.5, 6.8), (5.0, 5.0), (10.0, 6.0))
+    for gap in (3.0, 3.5, 4.0)
+    for clearance in (2.4, 3.0, 4.0)
+    for goal in range(-60, 61, 30)
+]
+
+
+def test_a_drone_in_a_pocket_turns_round_and_leaves_it():
+    # the 10,000-drone fleet, seed 3 (2026-12-25): drone 2380, leading itself, stood 2.4 m from
+    # two circles 3.3 m apart, its destination beyond them. Turning on the spot, it saw the gap's
+    # far side come into view and go out of it, and least deviation switched its side each time:
+    # it turned back and forth for good. On the spot (turn_one_way) the side is kept
+    stalled = []
+    for case in POCKETS:
+        m = swarmnav.simulate(validate(pocket(*case))).metrics
+        assert m["obstacle_collisions"] == 0, case
+        if not m["all_arrived"]:
+            stalled.append(case)
+    assert stalled == []
+    # the paper's rule, the side chosen afresh at every step, stalls in half of these pockets (68
+    # of 135); the turn kept one way without the side kept, in 53
+    rule_off = [c for c in POCKETS if not swarmnav.simulate(
+        validate({**pocket(*c), "controller": {"name": "coaware", "params": {"turn_one_way": False}}})
+    ).metrics["all_arrived"]]  # fmt: skip
+    assert len(rule_off) > len(POCKETS) / 4
 
 
 @pytest.mark.parametrize("world", ["stress-68374-noise.yaml", "stress-14660-noise.yaml"])

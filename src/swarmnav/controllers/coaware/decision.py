@@ -41,7 +41,7 @@ all off; docs/method.md gives each one's measurement and lists the opt-ins, off)
 ``avoid_toward_slot``         collision avoidance steers a follower at the formation's speed
 ``stopping_limit``            in every avoiding mode the speed lets the drone stop before the first
                               return in its way
-``turn_one_way``              a turn on the spot goes on the way it began
+``turn_one_way``              a turn on the spot goes on the way it began, its side kept
 ``turn_guard``                a turn whose arc passes too close to a return gives way to the
                               nearest turn whose arc is clear
 ``heard_turn_guard``          a turn at speed whose path meets a heard drone waits while the drone

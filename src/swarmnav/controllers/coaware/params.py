@@ -176,10 +176,9 @@ class CoawareParams(ControllerParams):
     )
     turn_one_way: bool = Field(
         True,
-        description="a drone turning on the spot (slower than min_speed, its command more than 90 degrees off its "
-        "heading) keeps turning the way it started until the command is within 90 degrees of its heading: a course "
-        "that flips with the heading as the view turns otherwise turns the drone back and forth for good "
-        "(docs/method.md)",
+        description="a drone slower than min_speed keeps the side it passes an obstacle on, and while its command "
+        "is more than 90 degrees off its heading keeps turning the way it started: a course that flips with the "
+        "heading as the view turns otherwise turns the drone back and forth for good (docs/method.md)",
     )
     turn_guard: bool = Field(
         True,
