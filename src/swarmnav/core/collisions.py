@@ -33,8 +33,8 @@ SEARCH_RINGS = 2
 def new_contact_memory(drones: int, obstacles: int) -> ContactMemory:
     """No drone touches anything yet."""
     return ContactMemory(-np.ones((drones, SLOTS), np.int64), -np.ones((drones, SLOTS), np.int64), np.zeros(drones),
-                         np.zeros(drones), -np.ones(obstacles, np.int64),
-                         -np.ones((drones, 2 * SLOTS), np.int64))  # fmt: skip
+                         np.zeros(drones), -np.ones(obstacles, np.int64), -np.ones((drones, 2 * SLOTS), np.int64),
+                         np.zeros((drones, 2)), np.full(drones, -np.inf), np.full(1, np.inf))  # fmt: skip
 
 
 @borrowing
@@ -138,8 +138,20 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
     px = pos[i, 0]
     py = pos[i, 1]
     if active[i]:
-        d, count = nearest_obstacle(px, py, scene.obstacles, body_width / 2.0, touching, visited, step * n + i)
-        memory.clearance[i] = d - body_width / 2.0
+        # the distance to a still obstacle changes by no more than the drone moves: far enough from
+        # every threshold a reader compares it with (memory.exact_below), its bound will do
+        moved = math.hypot(px - memory.searched_at[i, 0], py - memory.searched_at[i, 1])
+        if memory.searched[i] - moved > memory.exact_below[0]:
+            memory.clearance[i] = memory.searched[i] - moved
+            count = 0 * n
+        else:
+            d, count = nearest_obstacle(px, py, scene.obstacles, body_width / 2.0, touching, visited, step * n + i)
+            memory.clearance[i] = d - body_width / 2.0
+            # what lies beyond the rings searched is that far at least, whatever was found
+            grid = scene.obstacles.grid
+            reach = min(max(grid.nx, grid.ny), SEARCH_RINGS) * grid.cell
+            memory.searched[i] = min(d, reach) - body_width / 2.0
+            memory.searched_at[i, 0], memory.searched_at[i, 1] = px, py
         _forget_absent(memory.obstacle_slots, i, touching, count)
         fresh = 0 * n  # not 0: numba would compile its users once more for a literal
         for q in range(count):

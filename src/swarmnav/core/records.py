@@ -307,6 +307,10 @@ class ContactMemory(NamedTuple):
     separation: np.ndarray  # (N,) float64, m: body edge to the nearest drone's body edge this step
     visited: np.ndarray  # (M,) int64: stamps of the one-thread nearest-obstacle search, -1 in a fresh one
     new_contacts: np.ndarray  # (N, 2 SLOTS) int64: obstacles, then drones, it began touching this step
+    # an obstacle's clearance changes by no more than the drone moves (collisions.drone_contacts)
+    searched_at: np.ndarray  # (N, 2) float64, m: where the drone was when its clearance was last searched
+    searched: np.ndarray  # (N,) float64, m: that clearance (-inf: never searched)
+    exact_below: np.ndarray  # (1,) float64, m: a clearance that may be below this is searched exactly
 
 
 
