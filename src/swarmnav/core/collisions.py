@@ -4,7 +4,10 @@ A contact is counted once when it begins: each drone remembers up to :data:`SLOT
 drones it currently touches, and a new event is raised only for a pair not touching the step
 before. The smallest clearance (body edge to obstacle, body edge to body edge) is tracked every
 step with an exact nearest search that widens ring by ring over the uniform grids, up to
-:data:`SEARCH_RINGS` obstacle cells (twice the sensor range) away.
+:data:`SEARCH_RINGS` obstacle cells (twice the sensor range) away. A drone whose last searched
+obstacle clearance, less how far it has moved since, is above ``ContactMemory.exact_below`` keeps
+that bound instead: every reader compares a clearance with a threshold below it or with the least
+so far (10,000 drones, 1,000 obstacles, ``direct``: 6 % more agent-steps/s).
 """
 
 from __future__ import annotations
