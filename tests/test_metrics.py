@@ -32,24 +32,26 @@ def test_clearance_of_a_near_miss():
 
 
 def test_a_clearance_kept_as_its_bound_is_exact_wherever_a_reader_could_tell():
-    # two drones, one from beyond the search's reach, weave between a circle and a square, in and out
-    # of both, with a reader's threshold (here 3 m) and without any: at or below it the two agree bit
-    # for bit, above it the bound is below the exact clearance and still above the threshold, and
-    # the contacts agree
+    # three drones, one from beyond the search's reach, weave between a circle and a square, in and
+    # out of both, and two meet head on; with a reader's threshold (here 3 m) and without any: at or
+    # below it the clearances and separations agree bit for bit, above it each bound lies between
+    # the threshold and the exact value, and the contacts agree
     obstacles = obstacles_from(circles=[(30.0, 0.0, 4.0)], polygons=[[(60, 10), (70, 10), (70, 20), (60, 20)]])
     t = np.linspace(0.0, 1.0, 400)
     paths = [
         np.column_stack([100.0 * t, 12.0 * np.sin(12.0 * t)]),
         np.column_stack([400.0 - 390.0 * t, 15.0 - 30.0 * t]),
+        np.column_stack([100.0 - 100.0 * t, 12.0 * np.sin(12.0 * (1.0 - t))]),
     ]
     positions = np.stack(paths, axis=1)
     n = positions.shape[1]
     exact, bounded = new_contact_memory(n, obstacles.count), new_contact_memory(n, obstacles.count)
-    bounded.exact_below[0] = 3.0
+    bounded.exact_below[0] = bounded.apart_below[0] = 3.0
     present = np.ones(n, np.bool_)
-    grid = drone_grid(obstacles, n)
+    grid = drone_grid(obstacles, n, cells_per_drone=5000)  # cells of 16 m, as in a fleet: drone 2 starts out of reach
     cells, fill = np.empty(n, np.int64), np.empty(grid.nx * grid.ny, np.int64)
-    kept = 0
+    kept = {"clearance": 0, "separation": 0}
+    touched = 0
     for k in range(positions.shape[0]):
         pos = np.ascontiguousarray(positions[k])
         bin_points(pos, present, grid, cells, fill)
@@ -57,13 +59,17 @@ def test_a_clearance_kept_as_its_bound_is_exact_wherever_a_reader_could_tell():
         for memory in (exact, bounded):
             check_contacts(k, scene, present, 0.5, memory, new_event_buffer(64), np.empty(SLOTS, np.int64))
         assert np.array_equal(exact.new_contacts, bounded.new_contacts), k
-        for i in range(n):
-            if exact.clearance[i] <= 3.0:
-                assert bounded.clearance[i] == exact.clearance[i], (k, i)
-            else:
-                assert 3.0 < bounded.clearance[i] <= exact.clearance[i], (k, i)
-                kept += bounded.clearance[i] != exact.clearance[i]
-    assert kept > positions.shape[0]  # the bound did stand in for a search, often
+        touched += int((exact.new_contacts >= 0).sum())
+        for name in kept:
+            right, bound = getattr(exact, name), getattr(bounded, name)
+            for i in range(n):
+                if right[i] <= 3.0:
+                    assert bound[i] == right[i], (name, k, i)
+                else:
+                    assert 3.0 < bound[i] <= right[i], (name, k, i)
+                    kept[name] += bound[i] != right[i]
+    assert touched >= 3  # the circle, the square and the two drones were each touched
+    assert min(kept.values()) > positions.shape[0]  # the bounds did stand in for searches, often
 
 
 def test_polygon_entry_from_inside_counts():

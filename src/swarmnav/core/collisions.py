@@ -7,7 +7,8 @@ step with an exact nearest search that widens ring by ring over the uniform grid
 :data:`SEARCH_RINGS` obstacle cells (twice the sensor range) away. A drone whose last searched
 obstacle clearance, less how far it has moved since, is above ``ContactMemory.exact_below`` keeps
 that bound instead: every reader compares a clearance with a threshold below it or with the least
-so far (10,000 drones, 1,000 obstacles, ``direct``: 6 % more agent-steps/s).
+so far (10,000 drones, 1,000 obstacles, ``direct``: 6 % more agent-steps/s). The separation keeps
+one the same way, less the longest way any drone has moved since (``note_drift``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from numba.extending import overload
 from swarmnav.codes import ACTIVE, CRASHED, CRASHED_MODE, EV_CRASH, EV_DRONE_COLLISION, EV_MODE, EV_OBSTACLE_COLLISION
 from swarmnav.core.drones import stop_for_good
 from swarmnav.core.events import raise_event
-from swarmnav.core.geometry import cell_of, signed_distance
+from swarmnav.core.geometry import cell_of, norm, signed_distance
 from swarmnav.core.jit import borrowing, compiled_only, inlined_copy
 from swarmnav.core.records import ContactMemory, Obstacles, Parallel, Scene
 
@@ -37,7 +38,9 @@ def new_contact_memory(drones: int, obstacles: int) -> ContactMemory:
     """No drone touches anything yet."""
     return ContactMemory(-np.ones((drones, SLOTS), np.int64), -np.ones((drones, SLOTS), np.int64), np.zeros(drones),
                          np.zeros(drones), -np.ones(obstacles, np.int64), -np.ones((drones, 2 * SLOTS), np.int64),
-                         np.zeros((drones, 2)), np.full(drones, -np.inf), np.full(1, np.inf))  # fmt: skip
+                         np.zeros((drones, 2)), np.full(drones, -np.inf), np.full(1, np.inf),
+                         np.zeros((drones, 2)), np.full(drones, -np.inf), np.zeros(drones), np.zeros(1),
+                         np.zeros((drones, 2)), np.full(1, np.inf))  # fmt: skip
 
 
 @borrowing
@@ -161,6 +164,14 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
             if not _remember(memory.obstacle_slots, i, touching[q]):
                 new_contacts[i, fresh] = touching[q]
                 fresh += 1
+    # two drones draw no nearer than each moves: far enough from every threshold a reader compares
+    # the separation with (memory.apart_below), its bound will do
+    lower = memory.apart[i] - math.hypot(px - memory.apart_at[i, 0], py - memory.apart_at[i, 1]) - (
+        memory.drift[0] - memory.drift_at[i])  # fmt: skip
+    if lower > memory.apart_below[0]:
+        memory.separation[i] = lower
+        _forget_absent(memory.drone_slots, i, touching, 0 * n)
+        return
     # nearest other drone: ring search over the drone grid, whose cell is its own
     # (world.drone_grid), as far as over the obstacles' grid
     cx, cy = cell_of(px, py, D)
@@ -204,6 +215,10 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
             break
         ring += 1
     memory.separation[i] = best
+    # every drone not searched is at least the rings' reach away
+    memory.apart[i] = min(best, max_ring * D.cell + inner - body_width)
+    memory.apart_at[i, 0], memory.apart_at[i, 1] = px, py
+    memory.drift_at[i] = memory.drift[0]
     _forget_absent(memory.drone_slots, i, touching, n_touch)
     fresh = SLOTS + 0 * n
     for q in range(n_touch):
@@ -215,6 +230,19 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
 # the same, inlined into the one-thread check_contacts (as one loop it was 3 % faster on `paper`);
 # the threads call it as a function (jit.inlined_copy says why)
 _drone_contacts_inline = inlined_copy(drone_contacts)
+
+
+@borrowing
+def note_drift(position, present, memory):
+    """Add the longest way a present drone moved since the last check to ``memory.drift``, and keep
+    the positions for the next: whatever moved them (a step, or a caller), the bounds hold."""
+    longest = 0.0
+    for i in range(position.shape[0]):
+        if present[i]:
+            longest = max(longest, norm(position[i, 0] - memory.last_position[i, 0],
+                                        position[i, 1] - memory.last_position[i, 1]))  # fmt: skip
+        memory.last_position[i, 0], memory.last_position[i, 1] = position[i, 0], position[i, 1]
+    memory.drift[0] += longest
 
 
 @compiled_only
@@ -286,6 +314,7 @@ def check_contacts(step, scene, active, body_width, memory, events, touching):
     ``memory.visited``, kept from step to step, stamps the obstacles searched).
 
     Steps must be checked in increasing order (``step * n + i`` stamps ``visited``)."""
+    note_drift(scene.position, scene.present, memory)
     for i in range(scene.position.shape[0]):
         _drone_contacts_inline(i, step, scene, active, body_width, memory, touching, memory.visited)
     return count_contacts(step, scene.present, active, memory, events)
@@ -302,6 +331,7 @@ def check_contacts_parallel(chunks, step, scene, active, body_width, memory, eve
     """:func:`check_contacts` with the drones split into ``chunks`` chunks on numba's threads
     (each with its own scratch); the events are raised after, in drone order, so the result
     is the same bit for bit."""
+    note_drift(scene.position, scene.present, memory)
     o = scene.obstacles
     _contacts_threads(chunks, step, o.kind, o.circle, o.segments, o.seg_start, o.seg_end, o.bound, o.grid,
                       scene.drones, scene.position, scene.present, active, body_width, memory)  # fmt: skip

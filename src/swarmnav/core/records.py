@@ -311,6 +311,13 @@ class ContactMemory(NamedTuple):
     searched_at: np.ndarray  # (N, 2) float64, m: where the drone was when its clearance was last searched
     searched: np.ndarray  # (N,) float64, m: that clearance (-inf: never searched)
     exact_below: np.ndarray  # (1,) float64, m: a clearance that may be below this is searched exactly
+    # a separation changes by no more than the drone and the farthest-flown other drone move
+    apart_at: np.ndarray  # (N, 2) float64, m: where the drone was when its separation was last searched
+    apart: np.ndarray  # (N,) float64, m: that separation (-inf: never searched)
+    drift_at: np.ndarray  # (N,) float64, m: ``drift`` then
+    drift: np.ndarray  # (1,) float64, m: the longest step of any present drone, summed over the steps
+    last_position: np.ndarray  # (N, 2) float64, m: every drone's position at the step before
+    apart_below: np.ndarray  # (1,) float64, m: a separation that may be below this is searched exactly
 
 
 

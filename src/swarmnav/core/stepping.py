@@ -46,7 +46,7 @@ from swarmnav.core.jit import borrowing, borrowing_inline, callable_copy, compil
 from swarmnav.core.records import Observations, Parallel, Scene, Scratch, StepScratch
 from swarmnav.core.reshape import reshape_formation
 from swarmnav.core.wind import blow
-from swarmnav.metrics.clearance import MIN_CLEAR
+from swarmnav.metrics.clearance import MIN_CLEAR, MIN_SEP
 from swarmnav.metrics.fold import accumulate, note_fault
 from swarmnav.metrics.shape import SHAPE_NOW, SLOT_NOW
 from swarmnav.sensors import sense
@@ -202,6 +202,9 @@ def finish_step(split, step, system, state, commands, output, scratch):
     # who reads a clearance: the jam (R_c), the learners' reward (f_s), the least so far (metrics)
     lowest = state.metrics.clearance[MIN_CLEAR] if params.measure else -np.inf
     state.contacts.exact_below[0] = max(params.formation.jam_clearance, system.config.safe_distance, lowest) + 1e-6
+    # who reads a separation: the learners' reward (f_s), the least so far (metrics)
+    nearest = state.metrics.clearance[MIN_SEP] if params.measure else -np.inf
+    state.contacts.apart_below[0] = max(system.config.safe_distance, nearest) + 1e-6
     summary = contacts(split, step + 1, scene, active, params.drone.width, state.contacts, events, scratch.touching)
     if (params.crash_on_obstacle or params.crash_on_drone) and (summary[2] > 0 or summary[3] > 0):
         if crash_on_contact(step + 1, swarm, state.contacts, params.crash_on_obstacle, params.crash_on_drone, events):
