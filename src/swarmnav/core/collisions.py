@@ -70,6 +70,12 @@ def _forget_absent(slots, i, touching, n_touching):
             slots[i, s] = -1
 
 
+@borrowing
+def obstacle_rings(grid):
+    """How many rings of cells round its own :func:`nearest_obstacle` searches at most."""
+    return min(max(grid.nx, grid.ny), SEARCH_RINGS)
+
+
 @compiled_only
 def nearest_obstacle(px, py, obstacles, touch, touching, visited, stamp):
     """Signed distance from the point to the nearest obstacle (inf if there is none), and the
@@ -84,7 +90,7 @@ def nearest_obstacle(px, py, obstacles, touch, touching, visited, stamp):
         return best, count
     cx, cy = cell_of(px, py, grid)
     ring = 0
-    max_ring = min(max(grid.nx, grid.ny), SEARCH_RINGS)
+    max_ring = obstacle_rings(grid)
     while ring <= max_ring:
         for iy in range(cy - ring, cy + ring + 1):
             if iy < 0 or iy >= grid.ny:
@@ -146,7 +152,7 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
     if active[i]:
         # the distance to a still obstacle changes by no more than the drone moves: far enough from
         # every threshold a reader compares it with (memory.exact_below), its bound will do
-        moved = math.hypot(px - memory.searched_at[i, 0], py - memory.searched_at[i, 1])
+        moved = norm(px - memory.searched_at[i, 0], py - memory.searched_at[i, 1])
         if memory.searched[i] - moved > memory.exact_below[0]:
             memory.clearance[i] = memory.searched[i] - moved
             count = 0 * n
@@ -154,8 +160,7 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
             d, count = nearest_obstacle(px, py, scene.obstacles, body_width / 2.0, touching, visited, step * n + i)
             memory.clearance[i] = d - body_width / 2.0
             # what lies beyond the rings searched is that far at least, whatever was found
-            grid = scene.obstacles.grid
-            reach = min(max(grid.nx, grid.ny), SEARCH_RINGS) * grid.cell
+            reach = obstacle_rings(scene.obstacles.grid) * scene.obstacles.grid.cell
             memory.searched[i] = min(d, reach) - body_width / 2.0
             memory.searched_at[i, 0], memory.searched_at[i, 1] = px, py
         _forget_absent(memory.obstacle_slots, i, touching, count)
@@ -166,7 +171,7 @@ def drone_contacts(i, step, scene, active, body_width, memory, touching, visited
                 fresh += 1
     # two drones draw no nearer than each moves: far enough from every threshold a reader compares
     # the separation with (memory.apart_below), its bound will do
-    lower = memory.apart[i] - math.hypot(px - memory.apart_at[i, 0], py - memory.apart_at[i, 1]) - (
+    lower = memory.apart[i] - norm(px - memory.apart_at[i, 0], py - memory.apart_at[i, 1]) - (
         memory.drift[0] - memory.drift_at[i])  # fmt: skip
     if lower > memory.apart_below[0]:
         memory.separation[i] = lower

@@ -117,8 +117,8 @@ def choose_course(s, aim, commit, W, config, params, memory):
         # 39.7 m, the guess held by side_hysteresis round a 240 m block beside a 25 m corridor)
         taken = side if params.remember_side and not memory.side_guessed[i] else 0.0
         # on the spot the view sweeps round the drone, and a side switched there turns it back
-        on_the_spot = params.turn_one_way and norm(s.vx, s.vy) <= params.min_speed
-        side = least_deviation_side(aim.goal, left, right, taken, on_the_spot or commit and not (
+        kept = params.turn_one_way and on_the_spot(s, params)
+        side = least_deviation_side(aim.goal, left, right, taken, kept or commit and not (
             cones.left_visible[q] and cones.right_visible[q]), params)  # fmt: skip
     memory.side_guessed[i] = guessed
     if side != memory.side[i]:
@@ -269,6 +269,13 @@ def runs_out_of_view_on(q, side, W):
     leftmost beam; RIGHT: its first). Passing it on that side turns the drone back past the edge,
     through whatever lies there unseen."""
     return W.joined.last[q] == W.beam_angles.shape[0] - 1 if side == LEFT else W.joined.first[q] == 0
+
+
+@borrowing_inline
+def on_the_spot(s, params):
+    """Whether drone ``s.i`` is slower than ``min_speed``: a turn there sweeps its view round it
+    without moving it (``turn_one_way``)."""
+    return norm(s.vx, s.vy) <= params.min_speed
 
 
 @borrowing_inline

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from swarmnav.controllers.coaware.course import usable_returns
+from swarmnav.controllers.coaware.course import on_the_spot, usable_returns
 from swarmnav.controllers.shared.common import heard_clearance
 from swarmnav.controllers.shared.edges import free_way, turn_clearance, unmark_near
 from swarmnav.core.geometry import norm, wrap_angle
@@ -66,7 +66,7 @@ def turn_one_way(s, params, memory, out_velocity):
     if command < 1e-12:
         return
     # only on the spot: at speed the heading sweeps an arc, and the turn guard watches that
-    if abs(turn) <= 0.5 * math.pi or norm(s.vx, s.vy) > params.min_speed:
+    if abs(turn) <= 0.5 * math.pi or not on_the_spot(s, params):
         memory.turn_sign[i] = 0.0
         return
     way = 1.0 if turn > 0.0 else -1.0
