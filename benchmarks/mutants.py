@@ -339,7 +339,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant(
         "turn-one-way-never",
         "controllers/coaware/guards.py",
-        "if abs(turn) <= 0.5 * math.pi or norm(s.vx, s.vy) > params.min_speed:",
+        "if abs(turn) <= 0.5 * math.pi or not on_the_spot(s, params):",
         "if True:",
         "a turn on the spot may reverse every step",
     ),
